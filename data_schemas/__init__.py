@@ -1,0 +1,1 @@
+"""Snapshot and case schemas (JSON Schema) and per-solver field-alias tables, as data."""

@@ -1,0 +1,70 @@
+"""The ``mpsshear`` command line: ``main(argv=None)`` and its subcommands.
+
+Each subcommand lives in the module that does its job; that module provides
+``add_arguments(parser)`` and ``main(args) -> int``. This file only dispatches and turns
+:class:`MpsshearError` into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from importlib import import_module
+
+#: subcommand -> (module, one-line help)
+SUBCOMMANDS = {
+    "demo": ("mpsshear.demo", "run small reference-solver cases and analyse them (the embedded default)"),
+    "run": ("reference_solver.cli", "run the bundled MPS reference solver on a scene"),
+    "info": ("mpsshear.io.info", "describe what a snapshot file or folder holds"),
+    "analyze": ("mpsshear.analyze", "wall shear for every snapshot: tables, figures, report"),
+    "study": ("mpsshear.study", "the source paper's validation matrix, end to end"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="mpsshear", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"mpsshear {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        sp = sub.add_parser(name, help=help_text, description=help_text)
+        sp.set_defaults(_module=module)
+        import_module(module).add_arguments(sp)
+    return parser
+
+
+def _version() -> str:
+    from mpsshear import __version__
+
+    return __version__
+
+
+def main(argv: list[str] | None = None) -> int:
+    from mpsshear.errors import MpsshearError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(import_module(args._module).main(args) or 0)
+    except MpsshearError as error:
+        print(f"mpsshear {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"mpsshear {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # an internal bug: still one line unless asked for the traceback
+        if os.environ.get("MPSSHEAR_DEBUG"):
+            raise
+        print(
+            f"mpsshear {args.command}: internal error: {type(error).__name__}: {error} "
+            "(set MPSSHEAR_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
