@@ -39,9 +39,18 @@ def _version() -> str:
     return __version__
 
 
-def main(argv: list[str] | None = None) -> int:
+def _user_errors() -> tuple[type[Exception], ...]:
+    """Exceptions that are the user's to fix: ours, and the reference solver's own SolverError."""
     from mpsshear.errors import MpsshearError
 
+    try:
+        from reference_solver import SolverError
+    except ImportError:
+        return (MpsshearError,)
+    return (MpsshearError, SolverError)
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
@@ -49,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(import_module(args._module).main(args) or 0)
-    except MpsshearError as error:
+    except _user_errors() as error:
         print(f"mpsshear {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
