@@ -1,0 +1,294 @@
+"""Matplotlib figures of one analysed snapshot series (off-screen, no pyplot).
+
+Each function takes data-model Datasets (snapshots, wall-shear results) or the summary table and
+returns a ``matplotlib.figure.Figure``; :func:`mpsshear.report.atomic.save_figure` writes it.
+The analytic curves come from :mod:`mpsshear.analytic` when the case names a reference flow.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from mpsshear.datamodel import FLUID, WALL
+
+#: at most this many particles are scattered per snapshot in a profile plot
+MAX_SCATTER = 6000
+OK = 0
+
+
+def _reference(case: dict | None) -> dict | None:
+    return (case or {}).get("reference") or None
+
+
+def _cylinder_center(case: dict | None) -> np.ndarray | None:
+    """The centre of polar coordinates: the reference Taylor-Couette centre or a declared cylinder's."""
+    ref = _reference(case)
+    if ref and ref.get("flow") == "taylor_couette":
+        return np.asarray(ref.get("center", [0.0, 0.0]), float)[:2]
+    for wall in (case or {}).get("walls") or []:
+        cyl = ((wall.get("surface") or {}).get("cylinder")) or None
+        if cyl:
+            return np.asarray(cyl["center"], float)[:2]
+    return None
+
+
+def profile_coordinates(position: np.ndarray, velocity: np.ndarray, case: dict | None):
+    """(coordinate [m], speed along the flow [m s-1], labels) for a velocity profile.
+
+    Polar (r, u_theta) about the cylinder centre for Taylor-Couette-like cases, else (y, u_x).
+    ``position``/``velocity`` are (N, d).
+    """
+    center = _cylinder_center(case)
+    if center is not None:
+        rel = position[:, :2] - center
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u_theta = (rel[:, 0] * velocity[:, 1] - rel[:, 1] * velocity[:, 0]) / r
+        return r, u_theta, ("r [m]", "u_theta [m/s]")
+    return position[:, 1], velocity[:, 0], ("y [m]", "u_x [m/s]")
+
+
+def _analytic_profile(case: dict, coordinate: np.ndarray, t: float) -> np.ndarray | None:
+    from mpsshear import analytic
+
+    ref = _reference(case)
+    if not ref:
+        return None
+    if ref["flow"] == "taylor_couette":
+        center = _cylinder_center(case)
+        position = np.column_stack([center[0] + coordinate, np.full_like(coordinate, center[1])])
+        return analytic.velocity(case, position, t)[:, 1]
+    position = np.column_stack([np.zeros_like(coordinate), coordinate])
+    return analytic.velocity(case, position, t)[:, 0]
+
+
+def _snapshot_arrays(ds: xr.Dataset):
+    snap = ds.isel(time=0) if "time" in ds.dims else ds
+    kind = snap["kind"].values
+    return float(np.atleast_1d(ds["time"].values)[0]), snap["position"].values, snap["velocity"].values, kind
+
+
+def velocity_profile_figure(snapshots: list[xr.Dataset], case: dict | None) -> Figure:
+    """Fluid velocity against the wall-normal coordinate at each snapshot's time, with the analytic profile.
+
+    ``snapshots``: one-time Datasets of the data model. Dots: particles (a subsample); circles: means in
+    bins one spacing wide; lines: the analytic start-up profile at the same time.
+    """
+    fig = Figure(figsize=(7.5, 4.8))
+    ax = fig.add_subplot()
+    colours = _colours(len(snapshots))
+    labels = ("coordinate", "velocity")
+    for ds, colour in zip(snapshots, colours):
+        t, pos, vel, kind = _snapshot_arrays(ds)
+        fluid = kind == FLUID
+        coord, u, labels = profile_coordinates(pos[fluid], vel[fluid], case)
+        keep = np.isfinite(coord) & np.isfinite(u)
+        coord, u = coord[keep], u[keep]
+        if not len(coord):
+            continue
+        step = max(1, len(coord) // MAX_SCATTER)
+        ax.plot(coord[::step], u[::step], ".", ms=1.5, color=colour, alpha=0.35)
+        centres, means = _binned(coord, u, case)
+        ax.plot(centres, means, "o", ms=3.5, mfc="none", color=colour, label=f"particles, t = {t:.3g} s")
+        if _reference(case):
+            grid = np.linspace(coord.min(), coord.max(), 200)
+            exact = _analytic_profile(case, grid, t)
+            if exact is not None:
+                ax.plot(grid, exact, "-", lw=1.2, color=colour, label=f"analytic, t = {t:.3g} s")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title("Velocity profile" + (f" ({_reference(case)['flow']})" if _reference(case) else ""))
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def _binned(coord: np.ndarray, u: np.ndarray, case: dict | None) -> tuple[np.ndarray, np.ndarray]:
+    spacing = (case or {}).get("spacing")
+    span = float(coord.max() - coord.min())
+    width = float(spacing) if spacing else span / 30 if span > 0 else 1.0
+    bins = max(1, min(200, int(math.ceil(span / width)) + 1))
+    idx = np.clip(((coord - coord.min()) / max(width, 1e-300)).astype(int), 0, bins - 1)
+    count = np.bincount(idx, minlength=bins)
+    total = np.bincount(idx, weights=u, minlength=bins)
+    ctotal = np.bincount(idx, weights=coord, minlength=bins)
+    has = count > 0
+    return ctotal[has] / count[has], total[has] / count[has]
+
+
+def _colours(n: int):
+    from matplotlib import colormaps
+
+    cmap = colormaps["viridis"]
+    return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
+
+
+def analytic_stress_curve(case: dict, body: str, times: np.ndarray) -> np.ndarray:
+    """The analytic wall shear stress [Pa] of ``body`` at ``times`` [s] (NaN where it is undefined)."""
+    from mpsshear import analytic
+
+    out = np.full(len(times), np.nan)
+    for i, t in enumerate(times):  # a handful of times, not particles
+        try:
+            out[i] = analytic.wall_shear_stress(case, body, float(t))
+        except (ValueError, ZeroDivisionError, FloatingPointError):
+            pass
+    return out
+
+
+def shear_history_figure(summary, case: dict | None) -> Figure:
+    """Mean wall shear stress of each body against time (band: min to max over ok particles), with the
+    analytic start-up curve. ``summary``: the summary table (pandas, columns ``time``, ``body``,
+    ``wall_shear_stress_mean``/``_min``/``_max``)."""
+    fig = Figure(figsize=(7.5, 4.5))
+    ax = fig.add_subplot()
+    bodies = list(dict.fromkeys(summary["body"]))
+    colours = _colours(len(bodies))
+    has_ref = bool(_reference(case))
+    t_max = float(summary["time"].max()) if len(summary) else 1.0
+    for body, colour in zip(bodies, colours):
+        rows = summary[summary["body"] == body].sort_values("time")
+        t = rows["time"].to_numpy()
+        ax.fill_between(t, rows["wall_shear_stress_min"], rows["wall_shear_stress_max"], color=colour, alpha=0.15, lw=0)
+        ax.plot(t, rows["wall_shear_stress_mean"], "o", ms=3.5, color=colour, label=f"{body}: estimate (mean, min-max)")
+        if has_ref:
+            grid = np.linspace(0.0, max(t_max, 1e-9), 300)[1:]
+            curve = analytic_stress_curve(case, body, grid)
+            if np.isfinite(curve).any():
+                ax.plot(grid, curve, "-", lw=1.2, color=colour, label=f"{body}: analytic start-up")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("wall shear stress [Pa]")
+    ax.set_title("Wall shear stress against time")
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    return fig
+
+
+def wall_coordinate(position: np.ndarray, case: dict | None, body: str) -> tuple[np.ndarray, str]:
+    """A coordinate along the wall for the particles of ``body``: the angle [deg] about a declared
+    cylinder's centre, or the distance [m] along the wall's main direction. ``position`` (M, d)."""
+    wall = next((w for w in (case or {}).get("walls") or [] if w.get("name") == body), None)
+    cyl = ((wall or {}).get("surface") or {}).get("cylinder")
+    if cyl:
+        rel = position[:, :2] - np.asarray(cyl["center"], float)[:2]
+        return np.degrees(np.arctan2(rel[:, 1], rel[:, 0])), "angle about the cylinder centre [deg]"
+    if len(position) < 2:
+        return np.zeros(len(position)), "position along the wall [m]"
+    centred = position - position.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    direction = vt[0] * (1.0 if vt[0][np.argmax(np.abs(vt[0]))] > 0 else -1.0)
+    return position @ direction, "position along the wall [m]"
+
+
+def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanings: dict[int, str] | None = None) -> Figure:
+    """Wall shear stress of every wall particle along its wall at one time (one panel per body);
+    flagged particles (status not ok) are marked with their flag, the analytic value is a line.
+
+    ``result``: the wall-shear result at one time (dims ``wall``, ``axis``), 2D stresses.
+    """
+    result = result.isel(time=0) if "time" in result.dims else result
+    t = float(result["time"].values) if "time" in result.coords else float("nan")
+    body = result["body"].values.astype(str)
+    status = result["status"].values
+    real = (body != "") & (body != "nan")
+    bodies = list(dict.fromkeys(body[real]))
+    meanings = status_meanings or _flag_meanings(result["status"])
+    fig = Figure(figsize=(7.5, 2.6 * max(1, len(bodies)) + 0.6))
+    axes = fig.subplots(max(1, len(bodies)), 1, squeeze=False)[:, 0]
+    stress = _scalar_stress(result)
+    markers = ["x", "^", "s", "v", "D", "*"]
+    for ax, name in zip(axes, bodies):
+        sel = body == name
+        coord, label = wall_coordinate(result["position"].values[sel], case, name)
+        tau = stress[sel]
+        st = status[sel]
+        ok = st == OK
+        ax.plot(coord[ok], tau[ok], ".", ms=4, color="tab:blue", label="estimate (ok)")
+        for j, code in enumerate(sorted(set(st[~ok].tolist()))):
+            these = st == code
+            shown = np.where(np.isfinite(tau[these]), tau[these], np.nanmean(tau[ok]) if ok.any() else 0.0)
+            ax.plot(coord[these], shown, markers[j % len(markers)], ms=6, color="tab:red", mfc="none",
+                    label=f"flagged: {meanings.get(int(code), code)} ({int(these.sum())})")
+        if _reference(case) and math.isfinite(t):
+            value = analytic_stress_curve(case, name, np.array([t]))[0]
+            if math.isfinite(value):
+                ax.axhline(value, color="k", lw=1.0, label=f"analytic {value:.4g} Pa")
+        ax.set_xlabel(label)
+        ax.set_ylabel("stress [Pa]")
+        ax.set_title(f"{name}, t = {t:.3g} s", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _flag_meanings(status: xr.DataArray) -> dict[int, str]:
+    values = np.atleast_1d(status.attrs.get("flag_values", []))
+    meanings = str(status.attrs.get("flag_meanings", "")).split()
+    return {int(v): m for v, m in zip(values, meanings)}
+
+
+def _scalar_stress(result: xr.Dataset) -> np.ndarray:
+    """The signed stress (2D) or the stress magnitude (3D vector) of each wall particle [Pa]."""
+    tau = result["wall_shear_stress"].values
+    if tau.ndim == result["body"].ndim + 1:
+        return np.linalg.norm(tau, axis=-1)
+    return tau
+
+
+def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figure:
+    """Particles at one time: fluid coloured by speed [m/s], wall particles by wall shear stress [Pa]
+    (when ``result``, the wall-shear result at the same time, is given), others grey. 2D (x, y)."""
+    t, pos, vel, kind = _snapshot_arrays(snapshot)
+    fig = Figure(figsize=(9.0, 5.0))
+    ax = fig.add_subplot()
+    span = np.ptp(pos[:, :2], axis=0) if len(pos) else np.ones(2)
+    aspect = float(span[1] / span[0]) if span[0] > 0 else 1.0
+    fig.set_size_inches(9.0, float(np.clip(9.0 * aspect * 0.8 + 1.2, 3.0, 9.0)))
+    size = _marker_size(pos, fig, span)
+    fluid = kind == FLUID
+    speed = np.linalg.norm(vel[fluid], axis=1)
+    rest = ~fluid
+    if result is not None:
+        res = result.isel(time=0) if "time" in result.dims else result
+        wall_idx = res["particle"].values
+        valid = wall_idx >= 0
+        rest[wall_idx[valid].astype(int)] = False
+    ax.scatter(pos[rest, 0], pos[rest, 1], s=size, c="0.75", lw=0)
+    sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=size, c=speed, cmap="viridis", lw=0)
+    fig.colorbar(sc, ax=ax, label="speed [m/s]", fraction=0.04, pad=0.01)
+    if result is not None:
+        tau = _scalar_stress(res)[valid]
+        wpos = res["position"].values[valid]
+        limit = float(np.nanmax(np.abs(tau))) if np.isfinite(tau).any() else 1.0
+        sw = ax.scatter(wpos[:, 0], wpos[:, 1], s=size * 1.6, c=tau, cmap="coolwarm", vmin=-limit, vmax=limit,
+                        lw=0.2, edgecolors="k", plotnonfinite=True)
+        fig.colorbar(sw, ax=ax, label="wall shear stress [Pa]", fraction=0.04, pad=0.02)
+    else:
+        ax.scatter(pos[kind == WALL, 0], pos[kind == WALL, 1], s=size, c="k", lw=0)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"Particles at t = {t:.3g} s: fluid by speed, wall by shear stress", fontsize=10)
+    return fig
+
+
+def _marker_size(pos: np.ndarray, fig: Figure, span: np.ndarray) -> float:
+    """A marker area [pt^2] that makes neighbouring particles about touch."""
+    if len(pos) < 2:
+        return 10.0
+    from scipy.spatial import cKDTree
+
+    sample = pos[:: max(1, len(pos) // 2000), :2]
+    distance, _ = cKDTree(pos[:, :2]).query(sample, k=2)
+    spacing = float(np.median(distance[:, 1]))
+    width_pt = fig.get_size_inches()[0] * 72 * 0.8
+    diameter = spacing / max(float(span.max()), 1e-300) * width_pt
+    return float(np.clip(diameter**2, 0.5, 60.0))
