@@ -1,0 +1,575 @@
+"""``mpsshear analyze``: wall shear and drag for every snapshot of a folder, tables, figures, report.
+
+From Python::
+
+    ds = mpsshear.analyze("run/", out="run-analysis", method="quadratic", jobs=2)
+
+Every snapshot is read and estimated on its own (lazily: one snapshot in memory per worker),
+serially or on dask workers (``jobs=N`` starts a LocalCluster on 127.0.0.1, ``scheduler=ADDR``
+uses an existing dask.distributed scheduler); the per-snapshot results are concatenated along
+``time`` in time order, so a parallel run gives exactly the serial result.
+
+Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
+
+- ``shear.nc``: the wall-shear result (dims ``time``, ``wall``, ``axis``) merged with the body
+  totals ``drag_force(time, body, axis)`` and ``torque(time, body)``, written with h5netcdf, CF
+  attributes;
+- ``summary.csv``: per time and body, mean/min/max shear rate [s-1] and stress [Pa] over the
+  particles with status ok, drag force [N m-1], torque [N], the counts of wall and flagged particles;
+- ``errors.csv`` (when the case names a reference flow): per time, body and quantity (wall shear
+  stress, and torque or drag), the analytic start-up value at that snapshot's time, the estimate,
+  the error and the relative error;
+- PNG figures and ``report.md``; ``mpsshear-run.json`` is written last and marks the run complete.
+
+Re-runs overwrite cleanly: the new outputs are staged in a hidden folder and moved into place
+only when all are written, and files of the previous run that this run does not make are
+removed; an interrupted run leaves the previous outputs untouched (see
+:class:`mpsshear.report.atomic.RunFolder`). A damaged snapshot among good ones is reported
+(warning, ``report.md``, the ``skipped`` attribute) and skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import sys
+import time as _time
+import warnings
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from mpsshear import case_flags, progress
+from mpsshear.errors import CaseError, EstimatorError, InputError, MpsshearError
+
+DEFAULT_OUT_ROOT = "mpsshear-out"
+#: how many snapshots the velocity-profile figure shows
+PROFILE_TIMES = 4
+
+
+# ----------------------------------------------------------------------------------------------
+# Command line
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``analyze`` subcommand's arguments."""
+    parser.add_argument("path", metavar="PATH", help="a snapshot folder, a .pvd series or one snapshot file")
+    parser.add_argument(
+        "--out", metavar="DIR",
+        help=f"output folder (default ./{DEFAULT_OUT_ROOT}/<name of PATH>); a re-run overwrites its "
+             "outputs cleanly, an interrupted run leaves the previous ones untouched",
+    )
+    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
+    parser.add_argument("--schema", metavar="S", help="solver field-alias table to read with (default: sniffed)")
+    parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: the estimators' default, quadratic)")
+    parser.add_argument("--radius", type=float, metavar="R", help="search radius, m (default: the method's)")
+    parser.add_argument("--jobs", type=int, metavar="N", help="analyse snapshots on N local dask workers")
+    parser.add_argument("--scheduler", metavar="ADDR", help="analyse on an existing dask.distributed scheduler")
+    parser.add_argument("--no-figures", action="store_true", help="write tables and report only")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary lines")
+    case_flags.add_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``analyze`` from parsed arguments; print where the report is."""
+    if args.quiet:
+        progress.set_quiet(True)
+    overrides = case_flags.case_from_flags(args)
+    result = analyze(
+        args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
+        method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
+        figures=not args.no_figures,
+    )
+    if not args.quiet:
+        out = Path(result.attrs["output_dir"])
+        print(f"analysed {result.sizes['time']} snapshot(s); skipped {len(_skipped(result))}")
+        print(f"report: {out / 'report.md'}")
+    return 0
+
+
+# ----------------------------------------------------------------------------------------------
+# The Python entry point
+
+
+def default_out(path: str | os.PathLike) -> Path:
+    """``./mpsshear-out/<name>``: the folder name of PATH, or the file stem of a single file."""
+    p = Path(path).resolve()
+    name = p.name if p.is_dir() else p.stem
+    return Path(DEFAULT_OUT_ROOT) / (name or "snapshots")
+
+
+def analyze(
+    path: str | os.PathLike,
+    *,
+    out: str | os.PathLike | None = None,
+    case: str | os.PathLike | dict | None = None,
+    case_overrides: dict | None = None,
+    schema: str | None = None,
+    method: str | None = None,
+    radius: float | None = None,
+    viscosity: float | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    figures: bool = True,
+    write: bool = True,
+    estimator_options: dict | None = None,
+) -> xr.Dataset:
+    """Estimate wall shear and drag on every snapshot under ``path``; write the outputs to ``out``.
+
+    ``case``: a case file or dict (default: what the reader finds next to the snapshots);
+    ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
+    ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
+    :func:`mpsshear.wall_shear`. Returns the results Dataset (wall-shear variables with dims
+    ``time``, ``wall``, ``axis`` plus ``drag_force``/``torque`` with dim ``body``); its attrs hold
+    ``output_dir`` (when written), ``skipped`` and ``analysis_seconds``.
+    """
+    started = _time.perf_counter()
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
+    refs, case_dict = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
+    _require_viscosity(path, case_dict, viscosity)
+    options = dict(estimator_options or {})
+    if method:
+        options["method"] = method
+    if radius is not None:
+        options["radius"] = float(radius)
+    if viscosity is not None:
+        options["viscosity"] = float(viscosity)
+
+    outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler)
+    good = [o for o in outcomes if o.result is not None]
+    skipped = [o.skip for o in outcomes if o.skip]
+    for reason in skipped:
+        warnings.warn(f"skipped snapshot {reason}", stacklevel=2)
+    if not good:
+        first = skipped[0] if skipped else "no snapshot"
+        raise InputError(f"{path}: no snapshot could be analysed ({first}); check the files or the case")
+    result = combine([o.result for o in good])
+    result = _finish_attrs(result, path, case_dict, options, skipped)
+    result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
+    if not write:
+        return result
+
+    out_dir = Path(out) if out is not None else default_out(path)
+    from mpsshear.report import atomic, markdown
+
+    summary = summary_table(result)
+    errors = error_table(result, case_dict) if (case_dict or {}).get("reference") else None
+    with atomic.RunFolder(out_dir) as run:
+        atomic.write_netcdf(run.path("shear.nc"), result)
+        atomic.write_csv(run.path("summary.csv"), summary)
+        if errors is not None:
+            atomic.write_csv(run.path("errors.csv"), errors)
+        made = make_figures(run, result, refs, good, case_dict) if figures else {"figures": [], "notes": []}
+        facts = {
+            "path": str(path),
+            "method": result.attrs.get("method"),
+            "radius": result.attrs.get("radius"),
+            "snapshots": int(result.sizes["time"]),
+            "skipped": skipped,
+            "seconds": round(_time.perf_counter() - started, 3),
+            "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        }
+        atomic.write_text(run.path("report.md"), markdown.analysis_report(
+            facts=facts, result=result, summary=summary, errors=errors, figures=made["figures"],
+            notes=made["notes"], case=case_dict))
+        run.commit(facts)
+    result.attrs["output_dir"] = str(out_dir)
+    return result
+
+
+def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
+    """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over)."""
+    from mpsshear import io
+    from mpsshear.case import load_case
+
+    base = None
+    if case is not None:
+        base = load_case(case)
+    refs = io.list_snapshots(path, case=base, schema=schema)
+    if not refs:
+        raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
+    found = base if base is not None else next((r.case for r in refs if r.case), None)
+    if case_overrides:
+        merged = case_flags.merge_case(found, case_overrides)
+        if "dimension" not in merged:
+            merged["dimension"] = 3 if any(len(w.get("surface", {}).get("plane", {}).get("point", [0, 0])) == 3
+                                           for w in merged.get("walls") or []) else 2
+        found = load_case(merged)
+        refs = io.list_snapshots(path, case=found, schema=schema)
+    elif found is not None and base is None:
+        refs = [r if r.case else dataclasses.replace(r, case=found) for r in refs]
+    return refs, found
+
+
+def _require_viscosity(path: Path, case: dict | None, viscosity: float | None) -> None:
+    if viscosity is not None:
+        return
+    if case is None:
+        raise CaseError(
+            f"{path}: no case.json was found and no case flags were given, so fluid.viscosity is missing; "
+            "pass --case FILE, or --viscosity MU (Pa s) with --kinds/--wall-plane/--wall-cylinder/--periodic as your data needs")
+    if (case.get("fluid") or {}).get("viscosity") is None:
+        raise CaseError(f"{path}: the case gives no fluid.viscosity; add it to the case file or pass --viscosity MU (Pa s)")
+
+
+# ----------------------------------------------------------------------------------------------
+# One snapshot, and many
+
+
+@dataclasses.dataclass
+class Outcome:
+    """What analysing one snapshot gave: the small result Dataset, or the reason it was skipped."""
+
+    index: int
+    time: float | None
+    result: xr.Dataset | None
+    skip: str | None
+    seconds: float
+
+
+def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> Outcome:
+    """Read one snapshot (``SnapshotRef``), estimate wall shear and drag; runs on dask workers too.
+
+    A snapshot that cannot be read (damaged file) is an Outcome with ``skip`` set; an estimator
+    error on a readable snapshot is re-raised (it would be the same on every snapshot).
+    """
+    from mpsshear import io
+    from mpsshear.estimators import wall_shear
+    from mpsshear.forces import drag
+
+    label = ", ".join(getattr(ref, "files", ()) or ()) or str(ref)
+    try:
+        ds = io.read_snapshot(ref)
+    except (InputError, OSError, ValueError, KeyError) as error:
+        return Outcome(index, getattr(ref, "time", None), None, f"{label}: {error}", 0.0)
+    t0 = _time.perf_counter()
+    shear = wall_shear(ds, case=case, **options)
+    totals = drag(shear, case)
+    merged = xr.merge([shear, totals], compat="override", combine_attrs="override").load()
+    seconds = _time.perf_counter() - t0
+    return Outcome(index, float(merged["time"].values[0]), merged, None, seconds)
+
+
+def run_snapshots(refs, case, options, *, jobs=None, scheduler=None) -> list[Outcome]:
+    """Analyse every ref, serially or on dask; the outcomes in time order (then file order)."""
+    if scheduler or (jobs and jobs > 1):
+        outcomes = _run_dask(refs, case, options, jobs=jobs, scheduler=scheduler)
+    else:
+        outcomes = [analyse_snapshot(ref, case, options, i)
+                    for i, ref in enumerate(progress.progress(refs, total=len(refs), desc="snapshots"))]
+    return sorted(outcomes, key=lambda o: (math.inf if o.time is None else o.time, o.index))
+
+
+@contextlib.contextmanager
+def dask_client(*, jobs: int | None = None, scheduler: str | None = None):
+    """A dask.distributed Client: on ``scheduler`` when given, else on a LocalCluster of ``jobs``
+    single-threaded worker processes on 127.0.0.1 (dashboard off), closed on exit."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as error:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({error}); check the address and that the scheduler runs") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cluster = LocalCluster(n_workers=int(jobs or 1), threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
+
+
+def _run_dask(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
+    from distributed import as_completed
+
+    with (contextlib.nullcontext(client) if client is not None else dask_client(jobs=jobs, scheduler=scheduler)) as cl:
+        futures = [cl.submit(analyse_snapshot, ref, case, options, i, pure=False) for i, ref in enumerate(refs)]
+        outcomes = []
+        with progress.bar(total=len(futures), desc="snapshots") as bar:
+            for future in as_completed(futures):
+                try:
+                    outcomes.append(future.result())
+                except MpsshearError:
+                    for f in futures:
+                        f.cancel()
+                    raise
+                bar.update(1)
+    return outcomes
+
+
+# ----------------------------------------------------------------------------------------------
+# Combining per-snapshot results
+
+
+def _fill_value(var: xr.DataArray, name: str, bad_input: int):
+    kind = var.dtype.kind
+    if name == "status":
+        return bad_input
+    if kind == "f":
+        return np.nan
+    if kind in "iu":
+        return -1 if name == "particle" else 0
+    if kind in "US" or kind == "O":
+        return ""
+    if kind == "b":
+        return False
+    return np.nan
+
+
+def _bad_input_code(ds: xr.Dataset) -> int:
+    status = ds.get("status")
+    if status is None:
+        return 5
+    values = np.atleast_1d(status.attrs.get("flag_values", []))
+    meanings = str(status.attrs.get("flag_meanings", "")).split()
+    lookup = dict(zip(meanings, values.tolist()))
+    return int(lookup.get("bad_input", max(values.tolist() or [5])))
+
+
+def pad_walls(ds: xr.Dataset, size: int) -> xr.Dataset:
+    """``ds`` with its ``wall`` dim padded to ``size`` (NaN, status bad_input, body "", particle -1)."""
+    n = ds.sizes.get("wall", 0)
+    if n >= size:
+        return ds
+    bad = _bad_input_code(ds)
+    out = {}
+    for name, var in ds.variables.items():
+        if "wall" not in var.dims:
+            continue
+        axis = var.dims.index("wall")
+        fill = _fill_value(var, name, bad)
+        values = var.values
+        if values.dtype.kind in "US":
+            values = values.astype(object)
+        widths = [(0, 0)] * values.ndim
+        widths[axis] = (0, size - n)
+        padded = np.pad(values, widths, mode="constant", constant_values=fill)
+        if var.dtype.kind in "US":
+            padded = padded.astype(str)
+        out[name] = xr.Variable(var.dims, padded, var.attrs, var.encoding)
+    return ds.drop_vars(list(out)).assign(out) if out else ds
+
+
+def combine(results: list[xr.Dataset]) -> xr.Dataset:
+    """Concatenate per-snapshot results (each ``time`` of length 1) along ``time``, padding ``wall``."""
+    size = max(r.sizes.get("wall", 0) for r in results)
+    padded = [pad_walls(r, size) for r in results]
+    if "wall" in padded[0].coords:
+        padded = [r.drop_vars("wall") for r in padded]
+    combined = xr.concat(padded, dim="time", data_vars="minimal", coords="minimal", join="outer",
+                         compat="override", combine_attrs="override")
+    for name in ("status", "n_neighbors", "particle"):
+        if name in combined and combined[name].dtype.kind == "f":
+            fill = _bad_input_code(results[0]) if name == "status" else (-1 if name == "particle" else 0)
+            combined[name] = combined[name].fillna(fill).astype(results[0][name].dtype)
+    return combined
+
+
+def _finish_attrs(result: xr.Dataset, path: Path, case: dict | None, options: dict, skipped: list[str]) -> xr.Dataset:
+    from mpsshear import __version__
+
+    result.attrs.update({
+        "Conventions": "CF-1.8",
+        "title": "wall shear stress and viscous drag estimated from particle snapshots",
+        "institution": "mpsshear",
+        "source": f"mpsshear {__version__} analyze",
+        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} mpsshear analyze {path}",
+        "references": "wall-shear estimator of the source paper (quadratic regression), see PHYSICS.md",
+        "input_path": str(path),
+        "skipped": json.dumps(skipped),
+        "estimator_options": json.dumps({k: v for k, v in options.items()}),
+    })
+    if case is not None:
+        result.attrs["case"] = json.dumps(case)
+    result["time"].attrs.update(units="s", standard_name="time", long_name="time", axis="T")
+    for name, var in result.variables.items():
+        var.attrs.setdefault("long_name", name.replace("_", " "))
+        if name in ("body",) or var.dtype.kind in "USO":
+            continue
+        var.attrs.setdefault("units", "1")
+    return result
+
+
+def _skipped(result: xr.Dataset) -> list[str]:
+    raw = result.attrs.get("skipped", "[]")
+    return json.loads(raw) if isinstance(raw, str) else list(raw)
+
+
+# ----------------------------------------------------------------------------------------------
+# Tables
+
+
+def _flat(result: xr.Dataset) -> pd.DataFrame:
+    """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress."""
+    body = result["body"].values.astype(str)
+    times = np.broadcast_to(result["time"].values[:, None], body.shape)
+    rate = result["shear_rate"].values
+    tau = result["wall_shear_stress"].values
+    if tau.ndim == 3:  # 3D: vectors; the tables use magnitudes
+        rate, tau = np.linalg.norm(rate, axis=-1), np.linalg.norm(tau, axis=-1)
+    frame = pd.DataFrame({
+        "time": times.ravel(), "body": body.ravel(), "status": result["status"].values.ravel(),
+        "shear_rate": rate.ravel(), "wall_shear_stress": tau.ravel(),
+    })
+    return frame[(frame["body"] != "") & (frame["body"] != "nan")]
+
+
+def summary_table(result: xr.Dataset) -> pd.DataFrame:
+    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa] over status-ok
+    particles, drag force [N m-1] per axis and torque [N] (2D, per unit depth)."""
+    frame = _flat(result)
+    frame["ok"] = frame["status"] == 0
+    keys = ["time", "body"]
+    counts = frame.groupby(keys, sort=True).agg(n_wall=("status", "size"), n_ok=("ok", "sum")).reset_index()
+    counts["n_flagged"] = counts["n_wall"] - counts["n_ok"]
+    ok = frame[frame["ok"]]
+    stats = ok.groupby(keys, sort=True).agg(
+        shear_rate_mean=("shear_rate", "mean"), shear_rate_min=("shear_rate", "min"), shear_rate_max=("shear_rate", "max"),
+        wall_shear_stress_mean=("wall_shear_stress", "mean"), wall_shear_stress_min=("wall_shear_stress", "min"),
+        wall_shear_stress_max=("wall_shear_stress", "max"),
+    ).reset_index()
+    table = counts.merge(stats, on=keys, how="left")
+    totals = body_totals(result)
+    if totals is not None:
+        table = table.merge(totals, on=keys, how="left")
+    return table[[c for c in _summary_columns(table) if c in table]]
+
+
+def _summary_columns(table: pd.DataFrame) -> list[str]:
+    lead = ["time", "body", "n_wall", "n_ok", "n_flagged"]
+    stats = [f"{q}_{s}" for q in ("shear_rate", "wall_shear_stress") for s in ("mean", "min", "max")]
+    rest = [c for c in table.columns if c not in lead + stats]
+    return lead + stats + rest
+
+
+def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
+    """Per time and body: ``drag_force_<axis>`` [N m-1] and ``torque`` [N], as a table."""
+    if "drag_force" not in result:
+        return None
+    force = result["drag_force"].transpose("time", "body", "axis")
+    axes = [str(a) for a in force["axis"].values]
+    times, bodies = force["time"].values, force["body"].values.astype(str)
+    grid_t = np.repeat(times, len(bodies))
+    grid_b = np.tile(bodies, len(times))
+    table = pd.DataFrame({"time": grid_t, "body": grid_b})
+    values = force.values.reshape(len(times) * len(bodies), len(axes))
+    for j, a in enumerate(axes):
+        table[f"drag_force_{a}"] = values[:, j]
+    if "torque" in result:
+        torque = result["torque"].transpose("time", "body", ...).values
+        table["torque"] = torque.reshape(len(times) * len(bodies), -1)[:, -1]
+    return table
+
+
+def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
+    """Estimate against the analytic start-up solution at each snapshot's time, per time and body.
+
+    Rows: quantity ``wall_shear_stress`` [Pa] (mean over status-ok particles), and ``torque`` [N]
+    for cylinder walls or ``drag_force_x`` [N m-1] for plane walls. ``relative_error`` =
+    |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
+    """
+    from mpsshear import analytic
+
+    summary = summary_table(result)
+    surfaces = {w["name"]: w.get("surface") or {} for w in case.get("walls") or []}
+    rows = []
+    for (t, body), group in summary.groupby(["time", "body"], sort=True):  # per (time, body), not per particle
+        row = group.iloc[0]
+        try:
+            exact_tau = analytic.wall_shear_stress(case, body, float(t))
+        except CaseError:
+            continue
+        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan)))
+        if "cylinder" in surfaces.get(body, {}) and "torque" in row:
+            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, float(t)), row["torque"]))
+        elif "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
+            rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, float(t))[0]),
+                         row["drag_force_x"]))
+    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate"])
+    table["error"] = table["estimate"] - table["analytic"]
+    scale = table["analytic"].abs()
+    table["relative_error"] = np.where(scale > 0, table["error"].abs() / scale.where(scale > 0, 1.0), np.nan)
+    return table[["time", "body", "quantity", "units", "analytic", "estimate", "error", "relative_error"]]
+
+
+# ----------------------------------------------------------------------------------------------
+# Figures
+
+
+def _times_for_profiles(times: np.ndarray, count: int = PROFILE_TIMES) -> list[int]:
+    """Indices of up to ``count`` snapshots spread over the run, always including the last."""
+    n = len(times)
+    if n <= count:
+        return list(range(n))
+    picks = np.unique(np.round(np.linspace(0, n - 1, count + 1)[1:]).astype(int))
+    return picks.tolist()
+
+
+def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict | None) -> dict:
+    """Write the PNG figures into the run folder; ``{"figures": [(file, caption)], "notes": [...]}``."""
+    from mpsshear import io
+    from mpsshear.report import atomic, figures, render
+
+    made, notes = [], []
+    summary = summary_table(result)
+    atomic.save_figure(run.path("shear_vs_time.png"), figures.shear_history_figure(summary, case))
+    made.append(("shear_vs_time.png", "Wall shear stress against time, with the analytic start-up curve"))
+
+    picks = _times_for_profiles(result["time"].values)
+    snapshots = {}
+    for i in picks:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                snapshots[i] = io.read_snapshot(refs[good[i].index])
+            except MpsshearError as error:  # pragma: no cover - it was read once already
+                notes.append(f"profile snapshot {i} could not be re-read: {error}")
+    if snapshots:
+        atomic.save_figure(run.path("velocity_profile.png"),
+                           figures.velocity_profile_figure(list(snapshots.values()), case))
+        made.append(("velocity_profile.png", "Velocity profile against the analytic one at chosen times"))
+    last = picks[-1]
+    last_result = result.isel(time=[last])
+    dim = int(result.attrs.get("dimension", 2))
+    if dim == 2:
+        atomic.save_figure(run.path("shear_along_wall.png"), figures.shear_along_wall_figure(last_result, case))
+        made.append(("shear_along_wall.png", "Wall shear stress along each wall, per particle, flagged particles marked"))
+    if last in snapshots:
+        snap = snapshots[last]
+        if dim == 2:
+            atomic.save_figure(run.path("particle_map.png"), figures.particle_map_figure(snap, last_result))
+            made.append(("particle_map.png", "Particles coloured by speed, wall particles by wall shear stress"))
+        ok, reason = render.probe()
+        if ok:
+            res = last_result.isel(time=0)
+            valid = res["particle"].values >= 0
+            kind = snap["kind"].values[0]
+            pos = snap["position"].values[0]
+            speed = np.linalg.norm(snap["velocity"].values[0], axis=1)
+            tau = figures._scalar_stress(res)[valid]
+            path, reason = render.render_particles_safe(
+                run.path("render.png"), pos[kind == 0], speed[kind == 0], res["position"].values[valid], tau,
+                title=f"t = {float(res['time'].values):.3g} s")
+            if path is not None:
+                made.append(("render.png", "pyvista render: fluid by speed, wall by shear stress"))
+        if not ok or reason != "ok":
+            notes.append(f"pyvista render skipped: {reason}")
+    return {"figures": made, "notes": notes}

@@ -1,0 +1,113 @@
+"""``report.md`` of an analysis: the facts, the key numbers, links to the figures.
+
+Plain functions of the tables ``analyze`` makes; they return Markdown text (the caller writes it
+atomically).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+
+
+def _fmt(value, digits: int = 4) -> str:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    if not math.isfinite(value):
+        return "n/a"
+    return f"{value:.{digits}g}"
+
+
+def _pct(value) -> str:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return "n/a"
+    return "n/a" if not math.isfinite(value) else f"{100 * value:.2f} %"
+
+
+def markdown_table(frame: pd.DataFrame, formats: dict | None = None) -> str:
+    """A GitHub Markdown table of ``frame``; ``formats`` maps a column to a function value -> str."""
+    formats = formats or {}
+    head = "| " + " | ".join(str(c) for c in frame.columns) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    lines = [head, rule]
+    for row in frame.itertuples(index=False):
+        cells = [formats.get(c, _fmt)(v) if not isinstance(v, str) else v for c, v in zip(frame.columns, row)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def key_errors(errors: pd.DataFrame, quantity: str = "wall_shear_stress") -> pd.DataFrame:
+    """Per body: the relative error of ``quantity`` at the last time, and the median and max over times
+    where the analytic value is at least 10 % of its largest magnitude (early start-up excluded)."""
+    rows = []
+    sub = errors[errors["quantity"] == quantity]
+    for body, group in sub.groupby("body", sort=False):
+        group = group.sort_values("time")
+        scale = group["analytic"].abs()
+        settled = group[scale >= 0.1 * scale.max()] if scale.max() > 0 else group.iloc[0:0]
+        last = group.iloc[-1]
+        rows.append({
+            "body": body, "time [s]": last["time"], "analytic": last["analytic"], "estimate": last["estimate"],
+            "relative error (last)": last["relative_error"],
+            "median rel. error": settled["relative_error"].median() if len(settled) else np.nan,
+            "max rel. error": settled["relative_error"].max() if len(settled) else np.nan,
+        })
+    return pd.DataFrame(rows)
+
+
+def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.DataFrame | None,
+                    figures: list[tuple[str, str]], notes: list[str], case: dict | None) -> str:
+    """The Markdown of ``report.md`` for one ``analyze`` run."""
+    ref = (case or {}).get("reference")
+    fluid = (case or {}).get("fluid") or {}
+    lines = [
+        "# mpsshear analysis report",
+        "",
+        f"- input: `{facts.get('path')}`",
+        f"- snapshots analysed: {facts.get('snapshots')}, times {_fmt(result['time'].values.min())} s "
+        f"to {_fmt(result['time'].values.max())} s",
+        f"- method: `{facts.get('method')}`, search radius {_fmt(facts.get('radius'))} m",
+        f"- fluid: viscosity {_fmt(fluid.get('viscosity'))} Pa s, density {_fmt(fluid.get('density'))} kg m-3",
+        f"- reference flow: {json.dumps(ref) if ref else 'none (no error table)'}",
+        f"- wall-clock: {_fmt(facts.get('seconds'), 3)} s, finished {facts.get('finished')}",
+        "",
+        "Files: `shear.nc` (all results, NetCDF), `summary.csv` (per time and body)"
+        + (", `errors.csv` (estimate against the analytic start-up solution)." if errors is not None else "."),
+        "",
+    ]
+    skipped = facts.get("skipped") or []
+    if skipped:
+        lines += ["## Skipped snapshots", ""] + [f"- {s}" for s in skipped] + [""]
+    last_t = summary["time"].max()
+    last = summary[summary["time"] == last_t]
+    cols = [c for c in ("body", "n_wall", "n_flagged", "wall_shear_stress_mean", "wall_shear_stress_min",
+                        "wall_shear_stress_max", "drag_force_x", "drag_force_y", "torque") if c in last]
+    lines += [f"## Last snapshot (t = {_fmt(last_t)} s)", "", markdown_table(last[cols]), ""]
+    if errors is not None and len(errors):
+        lines += ["## Error against the analytic solution", "",
+                  "Relative error of the mean wall shear stress over ok particles; median and max over the "
+                  "snapshots where the analytic stress is at least 10 % of its largest value.", "",
+                  markdown_table(key_errors(errors), {c: _pct for c in
+                                                      ("relative error (last)", "median rel. error", "max rel. error")}),
+                  ""]
+        for quantity in ("torque", "drag_force_x"):
+            if (errors["quantity"] == quantity).any():
+                lines += [f"{quantity}:", "", markdown_table(key_errors(errors, quantity), {c: _pct for c in (
+                    "relative error (last)", "median rel. error", "max rel. error")}), ""]
+    flagged = int(summary["n_flagged"].sum())
+    if flagged:
+        lines += [f"Flagged wall particles over all snapshots: {flagged} (see `status` in shear.nc).", ""]
+    if figures:
+        lines += ["## Figures", ""]
+        for name, caption in figures:
+            lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    if notes:
+        lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    return "\n".join(lines)

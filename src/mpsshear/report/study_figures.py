@@ -1,0 +1,191 @@
+"""Figures of the paper's study: convergence, speed against error, the paper's Fig. 7 and Fig. 10.
+
+Inputs are the study's error table (:func:`mpsshear.study.study_table`), its observed orders and
+the per-case records; every function returns a ``matplotlib.figure.Figure``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+FLOW_TITLES = {"poiseuille": "Poiseuille", "taylor_couette": "Taylor-Couette"}
+METHOD_STYLES = {"paper": ("tab:red", "o"), "quadratic": ("tab:blue", "s"), "linear": ("tab:green", "^"),
+                 "weighted": ("tab:purple", "v"), "lsq2d": ("tab:orange", "D"), "wall_force": ("tab:brown", "P")}
+
+
+def _style(method: str):
+    return METHOD_STYLES.get(method, ("0.4", "x"))
+
+
+def _colours(n: int):
+    from matplotlib import colormaps
+
+    cmap = colormaps["plasma"]
+    return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
+
+
+def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("paper", "quadratic")) -> Figure:
+    """Relative error against resolution, log-log: one panel per flow and method, one line per
+    parameter (and wall: solid the first wall, dashed the second), observed order p in the legend."""
+    flows = [f for f in FLOW_TITLES if f in set(table["case"])]
+    methods = [m for m in methods if f"{m}_error" in table]
+    fig = Figure(figsize=(5.2 * max(1, len(methods)), 3.9 * max(1, len(flows))))
+    axes = fig.subplots(max(1, len(flows)), max(1, len(methods)), squeeze=False)
+    for i, flow in enumerate(flows):
+        sub = table[table["case"] == flow]
+        params = sorted(set(sub["param_value"]))
+        walls = list(dict.fromkeys(sub["wall"]))
+        colours = dict(zip(params, _colours(len(params))))
+        for j, method in enumerate(methods):
+            ax = axes[i, j]
+            for value in params:
+                for w, wall in enumerate(walls):
+                    g = sub[(sub["param_value"] == value) & (sub["wall"] == wall)].sort_values("resolution")
+                    err = g[f"{method}_error"].to_numpy(float)
+                    keep = np.isfinite(err) & (err > 0)
+                    if not keep.any():
+                        continue
+                    p = orders[(orders["case"] == flow) & (orders["wall"] == wall) & (orders["method"] == method)
+                               & (orders["parameter"] == g["parameter"].iloc[0])]["observed_order"]
+                    label = f"{g['parameter'].iloc[0]}, {wall}"
+                    if len(p) and np.isfinite(p.iloc[0]):
+                        label += f" (p = {p.iloc[0]:.2f})"
+                    ax.plot(g["resolution"].to_numpy()[keep], 100 * err[keep], marker="o", ms=4,
+                            ls="-" if w == 0 else "--", color=colours[value], label=label)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("resolution")
+            ax.set_ylabel("relative error of wall shear stress [%]")
+            ax.set_title(f"{FLOW_TITLES[flow]}: method {method}", fontsize=10)
+            ax.grid(alpha=0.3, which="both")
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def speed_error_figure(table: pd.DataFrame, methods) -> Figure:
+    """Estimator cost [s per snapshot] against relative error (median over the cases of a flow and
+    resolution), per method (colour) and resolution (label); one panel per flow."""
+    flows = [f for f in FLOW_TITLES if f in set(table["case"])]
+    fig = Figure(figsize=(6.0 * max(1, len(flows)), 4.6))
+    axes = fig.subplots(1, max(1, len(flows)), squeeze=False)[0]
+    for ax, flow in zip(axes, flows):
+        sub = table[table["case"] == flow]
+        for method in methods:
+            if f"{method}_error" not in sub:
+                continue
+            colour, marker = _style(method)
+            agg = sub.groupby("resolution").agg(err=(f"{method}_error", "median"),
+                                                cost=(f"{method}_s_per_snapshot", "median")).reset_index()
+            agg = agg[np.isfinite(agg["err"]) & (agg["err"] > 0) & np.isfinite(agg["cost"]) & (agg["cost"] > 0)]
+            if not len(agg):
+                continue
+            ax.plot(100 * agg["err"], agg["cost"], marker=marker, color=colour, ls="-", lw=0.8, label=method)
+            for row in agg.itertuples(index=False):
+                ax.annotate(f"{row.resolution:g}", (100 * row.err, row.cost), fontsize=6,
+                            xytext=(3, 3), textcoords="offset points", color=colour)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("median relative error of wall shear stress [%]")
+        ax.set_ylabel("estimator cost [s per snapshot]")
+        ax.set_title(f"{FLOW_TITLES[flow]}: cost against error (labels: resolution)", fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def fig07_figure(table: pd.DataFrame, methods=("paper", "quadratic")) -> Figure:
+    """The paper's Fig. 7 re-made: Poiseuille error of the wall shear (mean of both walls) against
+    the body force, one line per resolution, one panel per method; the paper's reported errors at
+    resolution 100 drawn in black."""
+    sub = table[table["case"] == "poiseuille"]
+    methods = [m for m in methods if f"{m}_error" in sub]
+    fig = Figure(figsize=(5.2 * max(1, len(methods)), 4.2))
+    axes = fig.subplots(1, max(1, len(methods)), squeeze=False, sharey=True)[0]
+    resolutions = sorted(set(sub["resolution"]))
+    colours = dict(zip(resolutions, _colours(len(resolutions))))
+    for ax, method in zip(axes, methods):
+        mean = sub.groupby(["resolution", "param_value"])[f"{method}_error"].mean().reset_index()
+        for res in resolutions:
+            g = mean[mean["resolution"] == res].sort_values("param_value")
+            ax.plot(g["param_value"], 100 * g[f"{method}_error"], "o-", ms=4, color=colours[res], label=f"resolution {res:g}")
+        bound = sub.dropna(subset=["paper_error_bound"]).groupby("param_value")["paper_error_bound"].first()
+        if len(bound):
+            ax.plot(bound.index, 100 * bound.to_numpy(), "k_", ms=14, mew=2, label="paper, resolution 100 (bound or value)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("body force a [m/s$^2$]")
+        ax.set_title(f"Fig. 7 re-made: method {method}", fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("relative error of wall shear [%]")
+    fig.tight_layout()
+    return fig
+
+
+def fig10_figure(records: list[dict], methods=("paper", "quadratic")) -> Figure:
+    """The paper's Fig. 10 re-made: Taylor-Couette mean wall shear rate against time on the inner and
+    outer cylinders, for the lowest and highest omega run, every resolution (colour), the paper's
+    method (solid) and ours (dashed), with the analytic start-up curve (black)."""
+    tc = [r for r in records if r["case"]["flow"] == "taylor_couette"]
+    omegas = sorted({r["case"]["value"] for r in tc})
+    shown = sorted({omegas[0], omegas[-1]}) if omegas else []
+    fig = Figure(figsize=(10.5, 3.6 * max(1, len(shown))))
+    axes = fig.subplots(max(1, len(shown)), 2, squeeze=False)
+    resolutions = sorted({r["case"]["resolution"] for r in tc})
+    colours = dict(zip(resolutions, _colours(len(resolutions))))
+    styles = dict(zip(methods, ["-", "--", ":", "-."]))
+    for i, omega in enumerate(shown):
+        for j, wall in enumerate(("inner", "outer")):
+            ax = axes[i, j]
+            exact_done = False
+            for rec in sorted((r for r in tc if r["case"]["value"] == omega), key=lambda r: r["case"]["resolution"]):
+                res = rec["case"]["resolution"]
+                for method in methods:
+                    entry = rec["methods"].get(method, {}).get("bodies", {}).get(wall)
+                    if not entry:
+                        continue
+                    ax.plot(entry["time"], entry["shear_rate_mean"], styles.get(method, "-"), color=colours[res], lw=1.1,
+                            label=f"res {res:g}, {method}")
+                    if not exact_done and entry.get("analytic_series"):
+                        mu = 1.412
+                        ax.plot(entry["time"], np.asarray(entry["analytic_series"], float) / mu, "k-", lw=2.0,
+                                alpha=0.5, label="analytic start-up")
+                        exact_done = True
+            ax.set_title(f"{wall} cylinder, omega = {omega:g} rad/s", fontsize=10)
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel("wall shear rate [1/s]")
+            ax.grid(alpha=0.3)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=6, ncol=2)
+    fig.suptitle("Fig. 10 re-made: shear rate on the cylinders", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def write_all(out: Path, table: pd.DataFrame, orders: pd.DataFrame, records: list[dict], methods) -> list[tuple[str, str]]:
+    """Write the study's four figures into ``out``; return ``[(file, caption)]``."""
+    from mpsshear.report.atomic import save_figure
+
+    made = []
+    if not len(table):
+        return made
+    out = Path(out)
+    save_figure(out / "convergence.png", convergence_figure(table, orders))
+    made.append(("convergence.png", "Convergence: error against resolution (log-log) with observed orders"))
+    save_figure(out / "speed_vs_error.png", speed_error_figure(table, methods))
+    made.append(("speed_vs_error.png", "Speed against error per method and resolution"))
+    if (table["case"] == "poiseuille").any():
+        save_figure(out / "fig07_poiseuille_error.png", fig07_figure(table))
+        made.append(("fig07_poiseuille_error.png", "The paper's Fig. 7 re-made: Poiseuille error against body force"))
+    if any(r["case"]["flow"] == "taylor_couette" for r in records):
+        save_figure(out / "fig10_taylor_couette_shear.png", fig10_figure(records))
+        made.append(("fig10_taylor_couette_shear.png", "The paper's Fig. 10 re-made: shear rate on the cylinders"))
+    return made

@@ -1,0 +1,406 @@
+"""``mpsshear study paper``: the source paper's validation matrix, end to end (PHYSICS.md section 4).
+
+For every case of the matrix (Poiseuille: resolution H/l0 x body force a; Taylor-Couette:
+resolution (R2-R1)/l0 x inner angular velocity omega) the reference solver runs from rest to
+``t_end``; every snapshot is analysed with the paper's estimator and ours (and, cheaply, the
+others); the error of each wall's mean shear stress at the last snapshot against the analytic
+start-up solution at that time goes into the error table, next to the paper's reported error
+where known and the wall-clock costs.
+
+Outputs in ``--out`` (default ``./mpsshear-out/study``): ``study_table.csv`` and
+``study_table.md`` (the error table), ``convergence.csv`` (observed orders), ``convergence.png``,
+``speed_vs_error.png``, ``fig07_poiseuille_error.png``, ``fig10_taylor_couette_shear.png`` and
+``study.md``. The solver runs and per-case records live in ``--work`` (default
+``./mpsshear-out/study-runs``); a case whose record ``<work>/<case>/record.json`` is complete is
+skipped on a re-run, so an interrupted study resumes where it stopped. The plan (cases and
+predicted cost, from a cost model fitted to the records already made) is printed first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time as _time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mpsshear import progress
+from mpsshear.errors import MpsshearError
+
+DEFAULT_OUT = Path("mpsshear-out") / "study"
+DEFAULT_WORK = Path("mpsshear-out") / "study-runs"
+
+GLYCERIN = {"density": 1260.0, "viscosity": 1.412}
+CHANNEL = {"height": 0.2}
+ANNULUS = {"inner_radius": 0.05, "outer_radius": 0.125}
+
+#: the paper's matrix (PHYSICS.md section 4)
+PAPER_POISEUILLE_RESOLUTIONS = (20, 40, 100)
+PAPER_ACCELS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0)  # m s-2
+PAPER_TC_RESOLUTIONS = (15, 37.5, 40)
+PAPER_OMEGAS = (5.0, 10.0, 20.0, 50.0)  # rad s-1
+
+#: the estimators compared: the paper's, ours (the default) and the cheap others
+METHODS = ("paper", "quadratic", "linear", "weighted", "lsq2d", "wall_force")
+MAIN_METHODS = ("paper", "quadratic")
+
+#: simulated time [s] and output interval [s] per flow
+T_END = {"poiseuille": 1.0, "taylor_couette": 0.5}
+DT_OUT = {"poiseuille": 0.1, "taylor_couette": 0.05}
+
+#: a first guess of the solver's cost [s per particle per step], replaced by a fit to the records
+DEFAULT_COST_PER_PARTICLE_STEP = 3e-6
+
+
+@dataclass(frozen=True)
+class StudyCase:
+    """One solver run of the matrix. ``param`` is ``accel`` [m s-2] or ``omega`` [rad s-1]."""
+
+    flow: str
+    resolution: float
+    param: str
+    value: float
+    t_end: float
+    dt_out: float
+
+    @property
+    def case_id(self) -> str:
+        res = f"{self.resolution:g}".replace(".", "p")
+        val = f"{self.value:g}".replace(".", "p")
+        return f"{self.flow}_r{res}_{self.param}{val}"
+
+    def params(self) -> dict:
+        return {self.param: float(self.value)}
+
+
+def paper_reported_error(case: StudyCase) -> tuple[float | None, str]:
+    """The paper's reported error for this case: (number or bound, text), (None, "") where unknown."""
+    if case.flow == "poiseuille" and case.resolution == 100:
+        return (0.128, "12.8 %") if case.value == 10.0 else (0.05, "< 5 %")
+    return None, ""
+
+
+def matrix(kind: str = "full", *, t_end: dict | None = None) -> list[StudyCase]:
+    """The study's cases: ``"full"`` is the paper's matrix; ``"quick"`` a CI-sized subset at
+    resolutions 20 (Poiseuille, a = 0.5 and 5) and 15 (Taylor-Couette, omega = 5 and 20)."""
+    t_end = {**T_END, **(t_end or {})}
+    if kind == "full":
+        pois = [(r, a) for r in PAPER_POISEUILLE_RESOLUTIONS for a in PAPER_ACCELS]
+        tc = [(r, w) for r in PAPER_TC_RESOLUTIONS for w in PAPER_OMEGAS]
+    elif kind == "quick":
+        pois = [(20, 0.5), (20, 5.0)]
+        tc = [(15, 5.0), (15, 20.0)]
+    else:
+        raise MpsshearError(f"study matrix {kind!r} is unknown; use quick or full")
+    cases = [StudyCase("poiseuille", float(r), "accel", float(a), t_end["poiseuille"], DT_OUT["poiseuille"]) for r, a in pois]
+    cases += [StudyCase("taylor_couette", float(r), "omega", float(w), t_end["taylor_couette"], DT_OUT["taylor_couette"])
+              for r, w in tc]
+    return cases
+
+
+# ----------------------------------------------------------------------------------------------
+# The plan: particle counts, steps, predicted cost
+
+
+def case_size(case: StudyCase) -> tuple[int, int]:
+    """(particles, time steps) of a case, from the solver's layout and time-step rules
+    (dt = min(0.2 l0/U, 0.2 l0^2/nu), U the analytic peak speed at t_end)."""
+    from mpsshear import analytic
+
+    nu = GLYCERIN["viscosity"] / GLYCERIN["density"]
+    if case.flow == "poiseuille":
+        height = CHANNEL["height"]
+        rows = int(round(case.resolution))
+        l0 = height / rows
+        particles = 7 * (rows + 5)
+        speed = float(analytic.poiseuille_velocity(np.array([height / 2]), case.t_end, accel=case.value,
+                                                   height=height, nu=nu)[0])
+    else:
+        r1, r2 = ANNULUS["inner_radius"], ANNULUS["outer_radius"]
+        k = int(round(case.resolution))
+        l0 = (r2 - r1) / k
+        radii = r1 + np.arange(-2, k + 3) * l0
+        particles = int(np.round(2 * np.pi * radii / l0).sum())
+        speed = case.value * r1
+    dt = min(0.2 * l0 / max(speed, 1e-12), 0.2 * l0 * l0 / nu)
+    return particles, int(math.ceil(case.t_end / dt))
+
+
+def cost_model(records: list[dict]) -> float:
+    """Solver cost [s per particle-step]: the median over finished records, or the first guess."""
+    rates = [r["solver_seconds"] / max(1, r["particles"] * r["steps"]) for r in records if r.get("solver_seconds")]
+    return float(np.median(rates)) if rates else DEFAULT_COST_PER_PARTICLE_STEP
+
+
+def plan(cases: list[StudyCase], work: Path) -> pd.DataFrame:
+    """The plan table: case, particles, steps, done (record complete) and predicted solver seconds."""
+    records = [r for r in (read_record(work, c) for c in cases) if r]
+    rate = cost_model(records)
+    rows = []
+    for case in cases:
+        particles, steps = case_size(case)
+        done = read_record(work, case)
+        rows.append({"case": case.case_id, "particles": particles, "steps": steps, "done": bool(done),
+                     "predicted_s": 0.0 if done else rate * particles * steps})
+    return pd.DataFrame(rows)
+
+
+# ----------------------------------------------------------------------------------------------
+# One case
+
+
+def _record_path(work: Path, case: StudyCase) -> Path:
+    return Path(work) / case.case_id / "record.json"
+
+
+def read_record(work: Path, case: StudyCase) -> dict | None:
+    """The finished record of ``case`` under ``work``, or None."""
+    try:
+        record = json.loads(_record_path(work, case).read_text())
+    except (FileNotFoundError, ValueError):
+        return None
+    return record if record.get("complete") and record.get("case") == asdict(case) else None
+
+
+def available_methods(methods) -> list[str]:
+    """The requested methods the estimators know (all requested when no registry is exposed)."""
+    try:
+        from mpsshear import estimators
+
+        known = getattr(estimators, "METHODS", None)
+    except ImportError:  # pragma: no cover
+        known = None
+    if not known:
+        return list(methods)
+    return [m for m in methods if m in known]
+
+
+def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> dict:
+    """Run the solver on ``case`` (resuming its snapshots), analyse with every method, write the record."""
+    import reference_solver
+
+    from mpsshear.analyze import analyze
+    from mpsshear.report import atomic
+
+    folder = Path(work) / case.case_id
+    run_dir = folder / "run"
+    particles, steps = case_size(case)
+    t0 = _time.perf_counter()
+    solver_error = None
+    try:
+        reference_solver.run_scene(case.flow, resolution=case.resolution, params=case.params(), t_end=case.t_end,
+                                   dt_out=case.dt_out, out_dir=run_dir, resume=True,
+                                   progress=progress.enabled(quiet or None))
+    except Exception as error:  # noqa: BLE001 - a blow-up keeps its snapshots; analyse them, say so
+        if type(error).__name__ != "SolverError":
+            raise
+        solver_error = str(error)
+    solver_seconds = _time.perf_counter() - t0
+    record = {"case": asdict(case), "case_id": case.case_id, "particles": particles, "steps": steps,
+              "solver_seconds": solver_seconds, "solver_error": solver_error, "methods": {}}
+    for method in methods:
+        try:
+            result = analyze(run_dir, out=folder / method, method=method, figures=False)
+        except MpsshearError as error:
+            record["methods"][method] = {"error_message": str(error)}
+            continue
+        record["methods"][method] = method_record(result, folder / method)
+    record["complete"] = True
+    atomic.write_json(_record_path(work, case), record)
+    return record
+
+
+def method_record(result, analysis_dir: Path) -> dict:
+    """What the study keeps of one analysis: per body, the time series of mean shear rate and
+    stress, and at the last time the analytic value, estimate and relative error; the cost."""
+    summary = pd.read_csv(analysis_dir / "summary.csv")
+    errors = pd.read_csv(analysis_dir / "errors.csv") if (analysis_dir / "errors.csv").is_file() else None
+    n_snap = max(1, int(result.sizes["time"]))
+    out = {"seconds_per_snapshot": float(result.attrs.get("analysis_seconds", np.nan)) / n_snap,
+           "snapshots": n_snap, "bodies": {}}
+    for body, rows in summary.groupby("body", sort=False):
+        rows = rows.sort_values("time")
+        entry = {"time": rows["time"].tolist(), "shear_rate_mean": rows["shear_rate_mean"].tolist(),
+                 "wall_shear_stress_mean": rows["wall_shear_stress_mean"].tolist(),
+                 "n_flagged_last": int(rows["n_flagged"].iloc[-1]), "n_wall_last": int(rows["n_wall"].iloc[-1])}
+        if errors is not None:
+            e = errors[(errors["body"] == body) & (errors["quantity"] == "wall_shear_stress")].sort_values("time")
+            if len(e):
+                last = e.iloc[-1]
+                entry.update(time_last=float(last["time"]), analytic=float(last["analytic"]),
+                             estimate=float(last["estimate"]), relative_error=float(last["relative_error"]),
+                             analytic_series=e["analytic"].tolist())
+        out["bodies"][body] = entry
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Tables
+
+
+def study_table(records: list[dict], methods) -> pd.DataFrame:
+    """The error table: one row per case and wall; per method the estimate [Pa] and relative error;
+    the paper's reported error; solver and estimator wall-clock [s]."""
+    rows = []
+    for rec in records:
+        case = StudyCase(**rec["case"])
+        bound, text = paper_reported_error(case)
+        bodies = list(dict.fromkeys(b for m in rec["methods"].values() for b in m.get("bodies", {})))
+        for body in bodies:
+            row = {"case": case.flow, "resolution": case.resolution, "parameter": f"{case.param}={case.value:g}",
+                   "param_value": case.value, "wall": body, "time": np.nan, "analytic_Pa": np.nan}
+            for method in methods:
+                entry = rec["methods"].get(method, {}).get("bodies", {}).get(body, {})
+                if "analytic" in entry:
+                    row["time"], row["analytic_Pa"] = entry["time_last"], entry["analytic"]
+                row[f"{method}_Pa"] = entry.get("estimate", np.nan)
+                row[f"{method}_error"] = entry.get("relative_error", np.nan)
+                row[f"{method}_s_per_snapshot"] = rec["methods"].get(method, {}).get("seconds_per_snapshot", np.nan)
+            row["paper_reported_error"] = text
+            row["paper_error_bound"] = bound if bound is not None else np.nan
+            row["solver_s"] = rec["solver_seconds"]
+            row["solver_note"] = rec.get("solver_error") or ""
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def observed_orders(table: pd.DataFrame, methods) -> pd.DataFrame:
+    """Observed order p of each (flow, parameter, wall, method): the least-squares slope of
+    log(error) against log(resolution), error ~ resolution^-p (needs two resolutions or more)."""
+    rows = []
+    for (flow, param, wall), group in table.groupby(["case", "parameter", "wall"], sort=False):
+        for method in methods:
+            col = f"{method}_error"
+            if col not in group:
+                continue
+            g = group[np.isfinite(group[col]) & (group[col] > 0)].sort_values("resolution")
+            if g["resolution"].nunique() < 2:
+                order = np.nan
+            else:
+                order = -float(np.polyfit(np.log(g["resolution"]), np.log(g[col]), 1)[0])
+            rows.append({"case": flow, "parameter": param, "wall": wall, "method": method,
+                         "resolutions": " ".join(f"{r:g}" for r in g["resolution"]), "observed_order": order})
+    return pd.DataFrame(rows)
+
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not np.isfinite(v) else f"{100 * v:.2f} %"
+
+
+def table_markdown(table: pd.DataFrame, methods) -> str:
+    """The error table as Markdown (errors in %, estimates in Pa)."""
+    from mpsshear.report.markdown import markdown_table
+
+    cols = ["case", "resolution", "parameter", "wall", "time", "analytic_Pa"]
+    for m in methods:
+        cols += [f"{m}_Pa", f"{m}_error"]
+    cols += ["paper_reported_error", "solver_s"] + [f"{m}_s_per_snapshot" for m in methods[:2]]
+    cols = [c for c in cols if c in table]
+    fmt = {f"{m}_error": _pct for m in methods}
+    return markdown_table(table[cols], fmt)
+
+
+# ----------------------------------------------------------------------------------------------
+# Driving it
+
+
+def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str | Path | None = None,
+              methods=METHODS, t_end: dict | None = None, quiet: bool = False) -> pd.DataFrame:
+    """Run (or resume) the study and write its tables and figures; return the error table."""
+    from mpsshear.report import atomic, study_figures
+
+    out = Path(out) if out is not None else DEFAULT_OUT
+    work = Path(work) if work is not None else DEFAULT_WORK
+    cases = matrix(kind, t_end=t_end)
+    methods = available_methods(methods)
+    the_plan = plan(cases, work)
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    todo = the_plan[~the_plan["done"]]
+    say(f"study {kind}: {len(cases)} cases ({len(cases) - len(todo)} done), methods {', '.join(methods)}; "
+        f"predicted solver time {todo['predicted_s'].sum() / 60:.1f} min")
+    for row in the_plan.itertuples(index=False):
+        say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
+            + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
+    records = []
+    for case in cases:
+        record = read_record(work, case)
+        if record is None:
+            t0 = _time.perf_counter()
+            record = run_case(case, work, methods, quiet=quiet)
+            say(f"[study] {case.case_id}: solver {record['solver_seconds']:.1f} s, total "
+                f"{_time.perf_counter() - t0:.1f} s")
+        records.append(record)
+    table = study_table(records, methods)
+    orders = observed_orders(table, methods)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic.write_csv(out / "study_table.csv", table)
+    atomic.write_text(out / "study_table.md", table_markdown(table, methods) + "\n")
+    atomic.write_csv(out / "convergence.csv", orders)
+    figs = study_figures.write_all(out, table, orders, records, methods)
+    atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases))
+    say(f"study table: {out / 'study_table.md'}")
+    return table
+
+
+def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: list[tuple[str, str]],
+                   methods, cases: list[StudyCase]) -> str:
+    """``study.md``: how it was made, the headline numbers, the table and the figures."""
+    from mpsshear.report.markdown import markdown_table
+
+    t_ends = sorted({(c.flow, c.t_end) for c in cases})
+    lines = [f"# The paper's validation matrix ({kind})", "",
+             f"Made with `mpsshear study paper --{kind}`. Errors: relative error of each wall's mean wall "
+             "shear stress (status-ok particles) at the last snapshot against the analytic start-up "
+             "solution at that time; " + ", ".join(f"{f} to t = {t:g} s" for f, t in t_ends) + ".", ""]
+    lines += ["## Headline", ""]
+    head = []
+    for method in methods:
+        col = f"{method}_error"
+        if col in table and np.isfinite(table[col]).any():
+            finest = table[table["resolution"] == table.groupby("case")["resolution"].transform("max")]
+            head.append({"method": method, "median error": table[col].median(), "max error": table[col].max(),
+                         "max error, finest resolution": finest[col].max()})
+    if head:
+        lines += [markdown_table(pd.DataFrame(head), {c: _pct for c in ("median error", "max error",
+                                                                         "max error, finest resolution")}), ""]
+    lines += ["## Error table", "", table_markdown(table, methods), ""]
+    main = orders[orders["method"].isin(MAIN_METHODS) & np.isfinite(orders["observed_order"])]
+    if len(main):
+        lines += ["## Observed orders (error ~ resolution^-p)", "", markdown_table(main), ""]
+    for name, caption in figs:
+        lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    return "\n".join(lines)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``study`` subcommand's arguments."""
+    parser.add_argument("which", choices=["paper"], help="the study to run (the source paper's matrix)")
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("--quick", dest="kind", action="store_const", const="quick",
+                      help="a CI-sized subset at resolutions 20 and 15 (the default)")
+    size.add_argument("--full", dest="kind", action="store_const", const="full", help="the paper's whole matrix")
+    parser.set_defaults(kind="quick")
+    parser.add_argument("--out", metavar="DIR", help=f"tables and figures (default ./{DEFAULT_OUT})")
+    parser.add_argument("--work", metavar="DIR", help=f"solver runs and per-case records, for resuming (default ./{DEFAULT_WORK})")
+    parser.add_argument("--methods", metavar="M,M", help=f"estimators to compare (default {','.join(METHODS)})")
+    parser.add_argument("--plan", action="store_true", help="print the plan and predicted cost, run nothing")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the study (or print its plan)."""
+    if args.quiet:
+        progress.set_quiet(True)
+    methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
+    if args.plan:
+        work = Path(args.work) if args.work else DEFAULT_WORK
+        table = plan(matrix(args.kind), work)
+        print(table.to_string(index=False))
+        print(f"predicted solver time: {table['predicted_s'].sum() / 60:.1f} min")
+        return 0
+    run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet)
+    return 0
