@@ -1,0 +1,83 @@
+"""Legacy VTK files (``.vtk``): UNSTRUCTURED_GRID through meshio, POLYDATA through VTK.
+
+Covers ASCII and big-endian BINARY, arrays as SCALARS, VECTORS or FIELD (DualSPHysics PartVTK
+and SPlisHSPlasH write these). meshio reads no POLYDATA; VTK's generic legacy reader is asked
+to read *all* scalars, vectors and fields (by default it keeps only the first of each).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io as _io
+from pathlib import Path
+
+import numpy as np
+
+from mpsshear.errors import InputError
+from mpsshear.io import _scan
+from mpsshear.io.raw import RawSnapshot
+
+NAME = "vtk-legacy"
+EXTENSIONS = (".vtk",)
+
+
+def sniff(path: str) -> bool:
+    """True for a file whose first line is the legacy ``# vtk DataFile`` header."""
+    with open(path, "rb") as fh:
+        return fh.read(14) == b"# vtk DataFile"
+
+
+def array_names(path: str) -> list[str]:
+    return _scan.legacy_array_names(path)
+
+
+def file_time(path: str) -> float | None:
+    return None  # read from FIELD data at full read, if present
+
+
+def _meshio(path: str) -> RawSnapshot:
+    import meshio
+
+    sink = _io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        mesh = meshio.read(path, file_format="vtk")
+    return RawSnapshot(
+        path=path,
+        format=NAME,
+        points=np.asarray(mesh.points),
+        arrays={k: np.asarray(v) for k, v in mesh.point_data.items()},
+        field_data={k: np.atleast_1d(np.asarray(v)) for k, v in mesh.field_data.items()},
+    )
+
+
+def _vtk(path: str) -> RawSnapshot:
+    from vtkmodules.vtkIOLegacy import vtkGenericDataObjectReader
+
+    from mpsshear.io._vtk import read_with
+
+    reader = vtkGenericDataObjectReader()
+    for switch in ("ReadAllScalarsOn", "ReadAllVectorsOn", "ReadAllNormalsOn", "ReadAllTensorsOn",
+                   "ReadAllFieldsOn", "ReadAllColorScalarsOn", "ReadAllTCoordsOn"):
+        getattr(reader, switch)()
+    raw = read_with(reader, path, "a legacy VTK file")
+    raw.format = NAME
+    return raw
+
+
+def read(path: str) -> RawSnapshot:
+    """Read one legacy ``.vtk`` file: points, point arrays and dataset FIELD data."""
+    if Path(path).stat().st_size == 0:
+        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+    encoding, dataset = _scan.legacy_header(path)
+    if not encoding:
+        raise InputError(f"{path}: no '# vtk DataFile' header, so this is not a legacy VTK file; re-export it")
+    if encoding not in ("ASCII", "BINARY"):
+        raise InputError(f"{path}: line 3 must be ASCII or BINARY, found {encoding!r}; re-export the file")
+    if dataset == "UNSTRUCTURED_GRID":
+        try:
+            raw = _meshio(path)
+        except (SystemExit, Exception):
+            raw = _vtk(path)
+    else:
+        raw = _vtk(path)
+    return raw

@@ -1,0 +1,41 @@
+"""The format-neutral result of reading one particle file, before any solver convention applies.
+
+Every format reader (``vtu``, ``vtp``, ``legacy_vtk``) returns a :class:`RawSnapshot`; the solver
+layer (:mod:`mpsshear.io.solvers`) turns it into the data model. Keeping this step free of
+conventions is what lets one alias table serve several file formats.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class RawSnapshot:
+    """Arrays of one file exactly as stored.
+
+    ``points``: (N, 3) float [file length unit, m for every solver supported];
+    ``arrays``: per-point arrays by their name in the file, each (N,) or (N, k);
+    ``field_data``: dataset-level arrays (``TimeValue``...), each a 1-D array;
+    ``format``: the reader's name (``"vtu"``, ``"vtp"``, ``"vtk-legacy"``); ``path``: the file.
+    """
+
+    path: str
+    format: str
+    points: np.ndarray
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    field_data: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.points.shape[0])
+
+    def describe_arrays(self) -> str:
+        """``name(components)`` for every array, for error messages."""
+        if not self.arrays:
+            return "none"
+        return ", ".join(
+            f"{name}({1 if a.ndim == 1 else a.shape[1]})" for name, a in self.arrays.items()
+        )

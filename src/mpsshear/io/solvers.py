@@ -1,0 +1,318 @@
+"""Solver conventions as data: the alias tables of ``data_schemas/solvers/*.toml`` and their use.
+
+``choose_table`` sniffs which solver wrote a file from its array names and file name (scores, no
+array read); ``extract`` applies one table to a :class:`RawSnapshot` (velocity, kind, standard
+names); ``build_snapshot`` merges the parts of one time step and makes the data-model Dataset.
+Every rule lives in the tables; this module only interprets them.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import tomllib
+import warnings
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+import xarray as xr
+
+from mpsshear.datamodel import DUMMY, FLUID, KIND_CODES, OTHER, WALL, snapshot_dataset
+from mpsshear.errors import InputError
+from mpsshear.io.raw import RawSnapshot
+
+#: FieldData names that hold the snapshot time [s], in order of preference.
+TIME_FIELDS = ("TimeValue", "TIME", "Time", "time")
+_KIND_BY_NAME = {"fluid": FLUID, "wall": WALL, "dummy": DUMMY}
+_AXIS_NAMES = "xyz"
+
+
+@lru_cache(maxsize=1)
+def load_tables() -> dict[str, dict]:
+    """All alias tables by name (read once from the installed ``data_schemas/solvers``)."""
+    tables = {}
+    for entry in sorted(resources.files("mpsshear.data_schemas").joinpath("solvers").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            table = tomllib.loads(entry.read_text(encoding="utf-8"))
+            tables[table["name"]] = table
+    return tables
+
+
+def get_table(name: str) -> dict:
+    """The table called ``name``; an InputError listing the known names otherwise."""
+    tables = load_tables()
+    if name not in tables:
+        raise InputError(f"schema={name!r} is not a known solver table; use one of {', '.join(sorted(tables))}")
+    return tables[name]
+
+
+def score(table: dict, names: list[str], file_name: str) -> int:
+    """How well ``names`` (array names) and ``file_name`` fit ``table``; 0 means not at all."""
+    sniff = table.get("sniff", {})
+    if not sniff.get("enabled", True):
+        return 0
+    present = set(names)
+    if any(n not in present for n in sniff.get("all_of", [])) or any(n in present for n in sniff.get("none_of", [])):
+        return 0
+    value = 4 * len(sniff.get("all_of", [])) + sum(n in present for n in sniff.get("any_of", []))
+    kinds = table.get("kinds", {})
+    if kinds.get("field") in present:
+        value += 2
+    if value and sniff.get("file_name") and re.search(sniff["file_name"], file_name):
+        value += 3
+    return value
+
+
+def choose_table(names: list[str], file_name: str, path: str, *, schema: str | None, case_kinds: dict | None) -> dict:
+    """The table for a file with array ``names``: ``schema`` if given, else the best sniff.
+
+    No match falls back to the ``generic`` table when the case names the kinds; otherwise, like
+    a tie between tables, it is an InputError that lists the arrays and names the fix.
+    """
+    if schema:
+        return get_table(schema)
+    scores = sorted(((score(t, names, file_name), n) for n, t in load_tables().items()), reverse=True)
+    best = [n for s, n in scores if s and s == scores[0][0]]
+    found = ", ".join(repr(n) for n in names) or "none"
+    if len(best) == 1:
+        return load_tables()[best[0]]
+    if case_kinds:
+        return load_tables()["generic"]
+    known = ", ".join(sorted(n for n in load_tables() if n != "generic"))
+    if best:
+        raise InputError(
+            f"{path}: the layout fits several solvers ({', '.join(best)}; arrays found: {found}); "
+            "choose one with schema=/--schema"
+        )
+    raise InputError(
+        f"{path}: no known solver layout matches the arrays found ({found}); pass schema=/--schema "
+        f"(one of {known}) or a case file whose 'kinds' names the kind array and its values"
+    )
+
+
+@dataclass
+class Part:
+    """One file's particles after applying a table: arrays (N, 3) or (N,) or (N, k)."""
+
+    path: str
+    points: np.ndarray
+    velocity: np.ndarray
+    kind: np.ndarray
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    time: float | None = None
+
+
+def _sanitize(name: str) -> str:
+    return re.sub(r"\W+", "_", name.strip()).strip("_") or "array"
+
+
+def _map_kind(values: np.ndarray, spec: dict) -> np.ndarray:
+    values = np.asarray(values).reshape(-1)
+    out = np.full(values.shape[0], OTHER, dtype=np.int8)
+    for kind_name, code in _KIND_BY_NAME.items():
+        codes = spec.get(kind_name) or []
+        if codes:
+            out[np.isin(values, np.asarray(codes))] = code
+    return out
+
+
+def _kind(raw: RawSnapshot, table: dict, prefix: str, case_kinds: dict | None) -> tuple[np.ndarray, str | None]:
+    """Kind codes (N,) int8 and the array they came from (None when from the file name)."""
+    for spec in (case_kinds, table.get("kinds")):
+        if spec and spec.get("field") in raw.arrays:
+            return _map_kind(raw.arrays[spec["field"]], spec), spec["field"]
+    rules = table.get("file_kinds")
+    if rules:
+        for kind_name in ("fluid", "wall", "dummy"):
+            if rules.get(kind_name) and re.search(rules[kind_name], prefix):
+                return np.full(raw.n_points, _KIND_BY_NAME[kind_name], np.int8), None
+        if rules.get("default"):
+            return np.full(raw.n_points, KIND_CODES[rules["default"]], np.int8), None
+    wanted = (case_kinds or {}).get("field") or table.get("kinds", {}).get("field")
+    what = f"the kind array {wanted!r} is missing" if wanted else "no array or file name gives the particle kinds"
+    raise InputError(
+        f"{raw.path}: {what} (arrays found: {raw.describe_arrays()}); give a case file whose 'kinds' "
+        "names the kind array and its fluid/wall/dummy values, or pass schema=/--schema"
+    )
+
+
+def _velocity(raw: RawSnapshot, table: dict) -> tuple[np.ndarray, list[str]]:
+    """Velocity (N, 3) [m/s] and the source array names."""
+    aliases = table.get("fields", {}).get("velocity", [])
+    magnitude = None
+    for name in aliases:
+        if name in raw.arrays:
+            value = np.asarray(raw.arrays[name])
+            if value.ndim == 2 and value.shape[1] in (2, 3):
+                if value.shape[1] == 2:
+                    value = np.column_stack([value, np.zeros(value.shape[0], value.dtype)])
+                return value, [name]
+            magnitude = name
+    components = table.get("velocity_components", {}).get("names", [])
+    if components and all(c in raw.arrays for c in components[:2]):
+        cols = [np.asarray(raw.arrays[c]).reshape(-1) for c in components if c in raw.arrays]
+        while len(cols) < 3:
+            cols.append(np.zeros_like(cols[0]))
+        return np.column_stack(cols), [c for c in components if c in raw.arrays]
+    if magnitude:
+        raise InputError(
+            f"{raw.path}: the velocity array {magnitude!r} has 1 component (a magnitude, not a vector); "
+            "export the velocity vector (NumberOfComponents 3)"
+        )
+    looked = ", ".join(repr(a) for a in aliases + components) or "none"
+    raise InputError(
+        f"{raw.path}: no velocity array (looked for {looked}; arrays found: {raw.describe_arrays()}); "
+        "export the velocity vector or pass schema=/--schema naming the solver whose names fit"
+    )
+
+
+def file_time(raw: RawSnapshot) -> float | None:
+    """The time [s] stored in the file's FieldData, if any."""
+    for name in TIME_FIELDS:
+        if name in raw.field_data and np.size(raw.field_data[name]):
+            return float(np.asarray(raw.field_data[name]).reshape(-1)[0])
+    return None
+
+
+def extract(raw: RawSnapshot, table: dict, *, prefix: str, case_kinds: dict | None) -> Part:
+    """Apply ``table`` to one file: velocity, kind and data-model names for known arrays."""
+    velocity, used = _velocity(raw, table)
+    kind, kind_field = _kind(raw, table, prefix, case_kinds)
+    rename = {}
+    for std, aliases in table.get("fields", {}).items():
+        if std == "velocity":
+            continue
+        for alias in aliases:
+            if alias in raw.arrays and alias not in used:
+                rename[alias] = std
+                break
+    arrays = {}
+    for name, value in raw.arrays.items():
+        if name in used:
+            continue
+        key = rename.get(name) or _sanitize(name)
+        if key in ("kind", "position", "velocity") or (name == kind_field and key == "kind"):
+            continue
+        if key in arrays:
+            key = f"{key}_{_sanitize(name)}"
+        arrays[key] = np.asarray(value)
+    return Part(raw.path, np.asarray(raw.points), velocity, kind, arrays, file_time(raw))
+
+
+def _merge(parts: list[Part]) -> Part:
+    if len(parts) == 1:
+        return parts[0]
+    names = list(dict.fromkeys(k for p in parts for k in p.arrays))
+    arrays = {}
+    for name in names:
+        shapes = [p.arrays[name].shape[1:] for p in parts if name in p.arrays]
+        tail = shapes[0]
+        chunks = []
+        for p in parts:
+            value = p.arrays.get(name)
+            if value is None or value.shape[1:] != tail:
+                value = np.full((p.points.shape[0],) + tail, np.nan)
+            chunks.append(value)
+        arrays[name] = np.concatenate(chunks)
+    times = [p.time for p in parts if p.time is not None]
+    return Part(
+        " + ".join(p.path for p in parts),
+        np.concatenate([p.points for p in parts]),
+        np.concatenate([p.velocity for p in parts]),
+        np.concatenate([p.kind for p in parts]),
+        arrays,
+        times[0] if times else None,
+    )
+
+
+def _axes(points: np.ndarray, table: dict, dimension: int | None, path: str) -> list[int]:
+    """Indices of the file's coordinate columns that become the data model's x, y[, z]."""
+    if points.shape[0] == 0:
+        return [0, 1, 2] if dimension == 3 else [0, 1]
+    flat = [bool(np.all(points[:, i] == points[0, i])) for i in range(3)]
+    if dimension == 3:
+        return [0, 1, 2]
+    if flat[2]:
+        return [0, 1]
+    if table.get("plane_2d") == "xz" and flat[1]:
+        return [0, 2]
+    if dimension == 2:
+        if flat[1]:
+            return [0, 2]
+        if flat[0]:
+            return [1, 2]
+        raise InputError(
+            f"{path}: the case says dimension 2 but the particles spread along x, y and z; "
+            "set 'dimension': 3 in the case file"
+        )
+    return [0, 1, 2]
+
+
+def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
+    """Number of NaN/inf values per floating variable (only those with any)."""
+    out = {}
+    for name, var in ds.data_vars.items():
+        if np.issubdtype(var.dtype, np.floating):
+            count = int(var.size - np.count_nonzero(np.isfinite(var.values)))
+            if count:
+                out[name] = count
+    return out
+
+
+def build_snapshot(
+    parts: list[Part],
+    table: dict,
+    *,
+    time: float,
+    time_source: str,
+    source_format: str,
+    case: dict | None,
+    check: bool = True,
+) -> xr.Dataset:
+    """Merge the parts of one time step into a one-snapshot data-model Dataset.
+
+    With ``check`` a snapshot without fluid or without wall particles is an InputError; a
+    snapshot with no particles always is. NaN/inf values are kept, counted in the attrs
+    (``nonfinite_counts``, JSON) and reported with a warning.
+    """
+    merged = _merge(parts)
+    files = [p.path for p in parts]
+    where = files[0] if len(files) == 1 else " + ".join(files)
+    n = merged.points.shape[0]
+    if n == 0:
+        raise InputError(f"{where}: the snapshot holds 0 particles; check the export or remove the file")
+    dimension = case.get("dimension") if case else None
+    axes = _axes(merged.points, table, dimension, where)
+    arrays = {}
+    for name, value in merged.arrays.items():
+        if value.ndim == 2 and value.shape[1] == 3 and len(axes) == 2:
+            value = value[:, axes]
+        arrays[name] = value
+    kind = merged.kind
+    if check:
+        for code, label in ((FLUID, "fluid"), (WALL, "wall")):
+            if not np.any(kind == code):
+                counts = {k: int(np.sum(kind == c)) for k, c in KIND_CODES.items() if np.any(kind == c)}
+                raise InputError(
+                    f"{where}: no {label} particles (kinds found: {counts}); include the {label} files "
+                    "of this time step or give a case file whose 'kinds' names the right values"
+                )
+    attrs = {
+        "source_format": source_format,
+        "solver": table["name"],
+        "time_source": time_source,
+        "wall_surface_offset_spacings": float(table.get("wall_surface_offset_spacings", 0.0)),
+        "file_axes": " ".join(_AXIS_NAMES[i] for i in axes),
+        "files": files,
+        "skipped": [],
+    }
+    ds = snapshot_dataset(
+        merged.points[:, axes], merged.velocity[:, axes], kind, time, arrays=arrays, attrs=attrs, case=case
+    )
+    counts = nonfinite_counts(ds)
+    ds.attrs["nonfinite_counts"] = json.dumps(counts)
+    if counts:
+        warnings.warn(f"{where}: NaN/inf values kept: {counts}", stacklevel=3)
+    return ds

@@ -1,0 +1,66 @@
+"""XML UnstructuredGrid files (``.vtu``): meshio first, VTK's XML reader where meshio fails.
+
+meshio reads the common layouts fast (the benchmark's reference); it gives up (with
+``sys.exit``) on files some MPS codes write with a default ``xmlns='VTK'`` namespace, and on
+damaged files. Those go to ``vtkXMLUnstructuredGridReader``, whose failure is our InputError.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io as _io
+from pathlib import Path
+
+import numpy as np
+
+from mpsshear.errors import InputError
+from mpsshear.io import _scan
+from mpsshear.io.raw import RawSnapshot
+
+NAME = "vtu"
+EXTENSIONS = (".vtu",)
+
+
+def sniff(path: str) -> bool:
+    """True for a file that starts like an XML VTK UnstructuredGrid."""
+    with open(path, "rb") as fh:
+        head = fh.read(512)
+    return head.lstrip().startswith(b"<") and b"UnstructuredGrid" in head
+
+
+def array_names(path: str) -> list[str]:
+    return _scan.xml_point_array_names(path)
+
+
+def file_time(path: str) -> float | None:
+    return _scan.xml_time(path)
+
+
+def _meshio(path: str) -> RawSnapshot:
+    import meshio
+
+    sink = _io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        mesh = meshio.read(path, file_format="vtu")
+    return RawSnapshot(
+        path=path,
+        format=NAME,
+        points=np.asarray(mesh.points),
+        arrays=dict(mesh.point_data),
+        field_data={k: np.atleast_1d(np.asarray(v)) for k, v in mesh.field_data.items()},
+    )
+
+
+def read(path: str) -> RawSnapshot:
+    """Read one ``.vtu`` file: points, point arrays and FieldData."""
+    if Path(path).stat().st_size == 0:
+        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+    try:
+        return _meshio(path)
+    except (SystemExit, Exception):  # meshio calls sys.exit on some damaged files
+        pass
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+    from mpsshear.io._vtk import read_with
+
+    return read_with(vtkXMLUnstructuredGridReader(), path, "a VTU file")
