@@ -1,0 +1,221 @@
+"""``run_scene``: parameters, the time loop, snapshots, resume and blow-up handling.
+
+Output (through :mod:`reference_solver.writer`): ``<scene>_<NNNN>.vtu`` (arrays ``velocity``,
+``kind``, ``pressure``, ``number_density``, ``particle_id``), ``<scene>.pvd``, ``case.json``,
+and ``solver.json`` (scene, resolution, every parameter and scheme option, for ``--resume``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SolverError
+from .scenes import BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS
+from .solver import Simulation
+
+#: Choices of the string-valued scheme options.
+CHOICES = {
+    "source": ("standard", "mixed", "divergence"),
+    "gradient": ("min", "own"),
+    "wall_velocity": ("mirror", "extrapolate", "rigid"),
+    "closure": ("compressibility", "project"),
+    "n0_reference": ("initial", "lattice"),
+    "pressure_solver": ("auto", "direct", "amg"),
+    "scheme": ("default", "paper"),
+}
+
+
+def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
+    """(scene parameters, scheme options), defaults filled, values checked; SolverError on a bad key."""
+    spec = SCENES[scene]
+    scene_p = dict(spec["params"])
+    scheme = dict(SCHEME_DEFAULTS)
+    given = dict(params or {})
+    if given.get("scheme", "default") not in CHOICES["scheme"]:
+        raise SolverError(f"{scene}: parameter scheme={given['scheme']!r} is unknown: use --param scheme=default or scheme=paper.")
+    if given.pop("scheme", "default") == "paper":
+        scheme.update(PAPER_SCHEME)
+    for key, value in given.items():
+        if key in scene_p:
+            scene_p[key] = None if value is None else _finite(scene, key, value)
+        elif key in scheme:
+            default = SCHEME_DEFAULTS[key]
+            scheme[key] = _coerce(scene, key, value, default)
+        else:
+            known = ", ".join(sorted(set(scene_p) | set(scheme) | {"scheme"}))
+            raise SolverError(f"{scene}: parameter {key!r} is unknown: use one of {known}.")
+    return scene_p, scheme
+
+
+def _finite(scene: str, key: str, value) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = math.nan
+    if not math.isfinite(out) or isinstance(value, bool):
+        raise SolverError(f"{scene}: parameter {key}={value!r} is not a finite number: give --param {key}=<number>.")
+    return out
+
+
+def _coerce(scene: str, key: str, value, default):
+    if isinstance(default, bool):
+        if isinstance(value, str):
+            if value.lower() in ("1", "true", "yes", "on"):
+                return True
+            if value.lower() in ("0", "false", "no", "off"):
+                return False
+            raise SolverError(f"{scene}: parameter {key}={value!r} is not a boolean: give --param {key}=true or false.")
+        return bool(value)
+    if isinstance(default, str):
+        if value not in CHOICES[key]:
+            raise SolverError(f"{scene}: parameter {key}={value!r} is unknown: use one of {', '.join(CHOICES[key])}.")
+        return value
+    try:
+        out = type(default)(value)
+    except (TypeError, ValueError):
+        raise SolverError(f"{scene}: parameter {key}={value!r} is not a number: give --param {key}=<number>.") from None
+    if not math.isfinite(out) or (out <= 0 and key not in ("compressibility", "gamma")) or out < 0:
+        raise SolverError(f"{scene}: parameter {key}={value!r} is out of range: give a positive --param {key}.")
+    return out
+
+
+def _scene_name(scene: str) -> str:
+    if scene not in SCENES:
+        raise SolverError(f"scene {scene!r} is unknown: use one of {', '.join(SCENES)}.")
+    return scene
+
+
+def _settings(scene: str, resolution: float, scene_p: dict, scheme: dict) -> dict:
+    return {"scene": scene, "resolution": resolution, "params": scene_p, "scheme": scheme}
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _read_state(path: Path, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Positions, velocities (N, 2) and pressure (N,) of a written snapshot, ordered by particle_id."""
+    import meshio
+
+    try:
+        mesh = meshio.read(str(path))
+    except Exception as error:  # meshio raises many types
+        raise SolverError(f"cannot resume: {path} cannot be read ({error}): delete it or start without --resume.") from None
+    pid = np.asarray(mesh.point_data.get("particle_id", np.arange(len(mesh.points)))).astype(int).ravel()
+    if len(pid) != n or np.any(np.sort(pid) != np.arange(n)):
+        raise SolverError(f"cannot resume: {path} holds {len(pid)} particles where the scene has {n}: use the same --resolution and --param values, or start without --resume.")
+    order = np.argsort(pid)
+    vel = mesh.point_data.get("velocity")
+    if vel is None:
+        raise SolverError(f"cannot resume: {path} has no 'velocity' array: start without --resume.")
+    pressure = mesh.point_data.get("pressure")
+    return (np.asarray(mesh.points)[order, :2], np.asarray(vel)[order, :2],
+            None if pressure is None else np.asarray(pressure).ravel()[order])
+
+
+def run_scene(
+    scene: str,
+    *,
+    resolution: float | None = None,
+    params: dict | None = None,
+    t_end: float | None = None,
+    dt_out: float | None = None,
+    out_dir: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+) -> Path:
+    """Run one scene and write its snapshots into ``out_dir``; return ``out_dir`` as a Path.
+
+    ``resolution`` counts l0 across the channel or gap (see :data:`SCENES`); ``params`` holds scene
+    parameters and scheme options (``--param K=V``); ``t_end`` and ``dt_out`` in s. With
+    ``resume`` the run continues from the last snapshot in ``out_dir`` (same settings required).
+    Raises SolverError on a bad parameter, or on a NaN or blow-up after keeping every snapshot
+    written so far.
+    """
+    from .writer import SeriesWriter
+
+    scene = _scene_name(scene)
+    spec = SCENES[scene]
+    resolution = float(spec["resolution"] if resolution is None else resolution)
+    t_end = float(spec["t_end"] if t_end is None else t_end)
+    dt_out = float(spec["dt_out"] if dt_out is None else dt_out)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise SolverError(f"{scene}: --t-end {t_end} must be a positive time in seconds.")
+    if not (math.isfinite(dt_out) and dt_out > 0):
+        raise SolverError(f"{scene}: --dt-out {dt_out} must be a positive time in seconds.")
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise SolverError(f"{scene}: --resolution {resolution} must be a positive number.")
+    scene_p, scheme = split_params(scene, params)
+    built = BUILDERS[scene](resolution, scene_p, scheme["re_factor"])
+    out_dir = Path(out_dir)
+    settings = _settings(scene, resolution, scene_p, scheme)
+    settings_path = out_dir / "solver.json"
+    if resume and settings_path.exists():
+        old = json.loads(settings_path.read_text(encoding="utf-8"))
+        if old != json.loads(json.dumps(settings)):
+            raise SolverError(f"cannot resume: {settings_path} records other settings than this run's: repeat the original --resolution and --param values, or start without --resume.")
+    sim = Simulation(built, scheme)
+    writer = SeriesWriter(out_dir, name=scene, case=built.case, resume=resume)
+    _write_json_atomic(settings_path, settings)
+    last = writer.last() if resume else None
+    if last is not None:
+        pos, vel, pressure = _read_state(Path(last[1]), sim.N)
+        sim.restore(last[0], pos, vel, pressure)
+    else:
+        _write(writer, sim)
+    count = [0]
+    _loop(sim, writer, scene, t_end, dt_out, out_dir, progress, count)
+    return out_dir
+
+
+def _write(writer, sim: Simulation) -> Path:
+    s = sim.scene
+    return writer.write(sim.t, sim.pos, {
+        "velocity": sim.vel,
+        "kind": s.kind,
+        "pressure": sim.pressure,
+        "number_density": sim.number_density,
+        "particle_id": np.arange(sim.N),
+    })
+
+
+def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_dir: Path, progress: bool, count: list) -> None:
+    from tqdm import tqdm
+
+    eps = 1e-9 * max(dt_out, 1e-300)
+    k_out = int(math.floor(sim.t / dt_out + 1e-6)) + 1
+    quiet = not progress or not sys.stderr.isatty()
+    bar = tqdm(total=round(t_end - sim.t, 6), disable=quiet, unit="s", desc=scene,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
+    try:
+        while sim.t < t_end - eps:
+            next_out = min(k_out * dt_out, t_end)
+            dt = min(sim.time_step(), next_out - sim.t)
+            t_before = sim.t
+            sim.step(dt)
+            if next_out - sim.t < eps:
+                sim.t = next_out
+            reason = sim.check()
+            if reason is not None:
+                kept = writer.last()
+                where = f"the snapshots up to t = {kept[0]:.6g} s are kept in {out_dir}" if kept else "no snapshot was written"
+                raise SolverError(f"{scene}: the run blew up at t = {sim.t:.6g} s: {reason}; {where}; lower --param courant (now {sim.o['courant']:g}) or raise --resolution.")
+            bar.update(sim.t - t_before)
+            if sim.t >= next_out - eps:
+                _write(writer, sim)
+                k_out += 1
+    finally:
+        bar.close()

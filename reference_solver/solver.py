@@ -1,0 +1,263 @@
+"""One semi-implicit MPS time step (PHYSICS.md section 1) and its stability checks, 2D.
+
+Per step, with one neighbour search (a Verlet list of cut-off ``r_e + skin``, rebuilt when a
+point has moved more than ``skin/2`` since the last build, normally once per step, at ``x*``):
+
+1. wall particles get their wall's rigid-body velocity; dummies the no-slip velocity of
+   ``wall_velocity`` (boundary.py);
+2. explicit viscosity and body force on the fluid: ``u* = u + dt (nu <lap u> + a)``,
+   ``x* = x + dt u*``; walls move rigidly to ``t + dt`` (exact rotation/translation);
+3. the pressure Poisson equation on fluid and wall particles (pressure.py), source ``source``:
+   - ``"standard"`` (Koshizuka & Oka 1996, the paper): ``-<lap p> = rho/dt^2 (n* - n0)/n0``;
+   - ``"mixed"`` (Tanaka & Masunaga 2010, J. Comput. Phys. 229): ``-<lap p> = -rho/dt <div u*>
+     + gamma rho/dt^2 (n^k - n0)/n0``, a velocity-divergence source with a small number-density
+     term that keeps the density from drifting (``gamma`` = 0.01 by default);
+   - ``"divergence"``: the mixed source with ``gamma = 0``.
+   ``n0`` is each particle's own initial number density (``n0_reference="initial"``; equal to
+   the lattice n0 in the channels, it removes the ring-to-ring variation of the annulus) or the
+   lattice value (``"lattice"``, the paper). Dummies take the pressure of their nearest wall
+   particle.
+4. the correction ``u = u* - dt/rho <grad p>``, ``x = x* - dt^2/rho <grad p>`` with the gradient
+   of ``gradient`` (``"min"``: Koshizuka et al. 1998, ``phat_i = min_j p_j``; ``"own"``:
+   ``phat_i = p_i``), optionally through the corrective matrix of Khayyer & Gotoh (2011, J.
+   Comput. Phys. 230) (``corrective=True``), which makes the gradient exact for linear fields on
+   a disordered or truncated neighbourhood.
+
+The step size: ``dt = min(courant l0 / max|u|, diffusion l0^2 / nu, 0.25 sqrt(l0 / |a|))``; the
+explicit-viscosity stability limit of this Laplacian on the lattice is ``0.35 l0^2/nu``, so the
+default ``diffusion = 0.2`` keeps a factor 1.7.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .boundary import mirror_points, mls_values, wall_velocity
+from .errors import SolverError
+from .kernel import lattice_constants
+from .neighbors import directed, query_pairs
+from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density
+from .pressure import PressureSolver, assemble
+
+SKIN = 0.3  # Verlet skin, in units of l0
+
+
+class Simulation:
+    """State and stepping of one scene. Arrays: ``pos``, ``vel`` (N, 2) [m, m/s]; ``pressure``,
+    ``number_density`` (N,) [Pa, 1]; ``t`` [s]."""
+
+    def __init__(self, scene, options: dict):
+        self.scene, self.o = scene, options
+        l0 = scene.l0
+        self.l0 = l0
+        self.r_e = options["re_factor"] * l0
+        self.skin = SKIN * l0
+        self.n0, self.lam = lattice_constants(l0, self.r_e)
+        self.coef = 4.0 / (self.lam * self.n0)  # 2d/(lam n0), d = 2
+        self.nu = scene.viscosity / scene.density
+        kind = scene.kind
+        self.fluid = kind == 0
+        self.wallp = kind == 1
+        self.dummy = kind == 2
+        self.boundary = kind != 0
+        self.N = len(kind)
+        self.ppe = ~self.dummy
+        self.ppe_index = np.full(self.N, -1)
+        self.ppe_index[self.ppe] = np.arange(int(self.ppe.sum()))
+        self.x0_boundary = scene.pos[self.boundary].copy()
+        self.wall_of_boundary = scene.wall_of[self.boundary]
+        self.dummy_idx = np.flatnonzero(self.dummy)
+        self.dummy_partner = self._dummy_partners()
+        self.mirror_factors = {"mirror": (1,), "extrapolate": (1, 2), "rigid": ()}[options["wall_velocity"]]
+        self.solver = PressureSolver(options["pressure_solver"], options["closure"])
+        self.shift = options["compressibility"] * 4.0 / self.lam if options["closure"] == "compressibility" else 0.0
+        self.builds = 0
+        # reference number density: each particle's initial value, or the lattice's
+        self._pairs_at(scene.pos, 0.0)
+        n_init = number_density(PairGeometry.at(self.I, self.J, scene.pos, scene.box, self.r_e))
+        self.n0_ref = n_init if options["n0_reference"] == "initial" else np.full(self.N, self.n0)
+        self.t = 0.0
+        self.pos = scene.pos.copy()
+        self.vel = np.zeros_like(self.pos)
+        self.pressure = np.zeros(self.N)
+        self.number_density = n_init
+        self.steps = 0
+
+    # ------------------------------------------------------------------ set-up helpers
+    def _dummy_partners(self) -> np.ndarray:
+        """For each dummy, the index of the nearest wall particle of the same wall (fixed: rigid walls)."""
+        s = self.scene
+        partner = np.empty(len(self.dummy_idx), dtype=np.int64)
+        for k in range(len(s.walls)):  # loop over walls
+            w_idx = np.flatnonzero(self.wallp & (s.wall_of == k))
+            sel = s.wall_of[self.dummy_idx] == k
+            if not sel.any():
+                continue
+            pts = s.box.wrap(s.pos[w_idx])
+            q = s.box.wrap(s.pos[self.dummy_idx[sel]])
+            if s.box.periodic.any():
+                size = np.where(s.box.periodic, s.box.length, np.ptp(np.vstack([pts, q]), axis=0) * 3 + 1.0)
+                lo = np.where(s.box.periodic, s.box.lo, np.minimum(pts.min(0), q.min(0)))
+                tree = cKDTree(np.minimum(pts - lo, np.nextafter(size, 0)), boxsize=size)
+                _, j = tree.query(np.minimum(q - lo, np.nextafter(size, 0)))
+            else:
+                _, j = cKDTree(pts).query(q)
+            partner[sel] = w_idx[j]
+        return partner
+
+    def _mirrors(self, pos: np.ndarray) -> np.ndarray:
+        """Query points (M * len(factors), 2): mirror points of every dummy, per factor."""
+        if not self.mirror_factors:
+            return np.empty((0, 2))
+        xd = pos[self.dummy_idx]
+        wof = self.scene.wall_of[self.dummy_idx]
+        return np.concatenate([mirror_points(self.scene.walls, wof, xd, f) for f in self.mirror_factors])
+
+    def _pairs_at(self, pos: np.ndarray, t: float) -> None:
+        """Build the Verlet lists: particle pairs, and (data particle, mirror point) pairs."""
+        mirrors = self._mirrors(pos)
+        pts = np.concatenate([pos, mirrors])
+        pairs = query_pairs(pts, self.r_e + self.skin, self.scene.box)
+        a, b = pairs[:, 0], pairs[:, 1]
+        both = b < self.N  # a < b always
+        self.I, self.J = directed(pairs[both])
+        cross = (a < self.N) & (b >= self.N)
+        data, q = a[cross], b[cross] - self.N
+        keep = ~self.dummy[data]
+        self.mls_data, self.mls_q = data[keep], q[keep]
+        self.built_at = pts.copy()
+        self.builds += 1
+
+    def _ensure_pairs(self, pos: np.ndarray) -> None:
+        pts = np.concatenate([pos, self._mirrors(pos)])
+        d = self.scene.box.minimum_image(pts - self.built_at)
+        if np.einsum("pk,pk->p", d, d).max(initial=0.0) > (0.5 * self.skin) ** 2:
+            self._pairs_at(pos, self.t)
+
+    # ------------------------------------------------------------------ physics
+    def boundary_velocity(self, pos: np.ndarray, vel: np.ndarray) -> None:
+        """Set wall and dummy velocities in ``vel`` (N, 2) in place from the fluid at ``pos``."""
+        walls = self.scene.walls
+        wof = self.scene.wall_of
+        w = np.flatnonzero(self.wallp)
+        vel[w] = wall_velocity(walls, wof[w], pos[w])
+        d = self.dummy_idx
+        vd = wall_velocity(walls, wof[d], pos[d])
+        if self.mirror_factors:
+            m = len(d)
+            q_pts = self._mirrors(pos)
+            dx = self.scene.box.minimum_image(pos[self.mls_data] - q_pts[self.mls_q])
+            r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
+            v_q = mls_values(self.mls_q, dx, r, vel[self.mls_data], len(q_pts), self.r_e, self.l0)
+            rel = v_q - wall_velocity(walls, np.tile(wof[d], len(self.mirror_factors)), q_pts)
+            bad = ~np.isfinite(rel).all(axis=1)
+            rel[bad] = 0.0
+            if len(self.mirror_factors) == 1:
+                vd = vd - rel[:m]
+            else:
+                vd = vd - 3.0 * rel[:m] + rel[m:]
+        vel[d] = vd
+
+    def time_step(self) -> float:
+        """The stable step [s] for the current state (Courant, diffusion and body-force limits)."""
+        o = self.o
+        umax = np.sqrt(np.einsum("nk,nk->n", self.vel[~self.dummy], self.vel[~self.dummy]).max(initial=0.0))
+        dts = [o["diffusion"] * self.l0**2 / self.nu]
+        if umax > 0:
+            dts.append(o["courant"] * self.l0 / umax)
+        amax = float(np.linalg.norm(self.scene.accel))
+        if amax > 0:
+            dts.append(0.25 * np.sqrt(self.l0 / amax))
+        return float(min(dts))
+
+    def step(self, dt: float) -> None:
+        """Advance the state by ``dt`` [s] (one MPS step)."""
+        s, o = self.scene, self.o
+        F = self.fluid
+        rho = s.density
+        pos, vel = self.pos, self.vel
+        self._ensure_pairs(pos)
+        g = PairGeometry.at(self.I, self.J, pos, s.box, self.r_e)
+        self.boundary_velocity(pos, vel)
+        lap = laplacian(g, vel, self.n0, self.lam)
+        u_star = vel.copy()
+        u_star[F] += dt * (self.nu * lap[F] + s.accel)
+        source = o["source"]
+        if source in ("mixed", "divergence"):
+            div = divergence(g, u_star, self.n0)
+            n_k = number_density(g)
+        x_star = pos.copy()
+        x_star[F] += dt * u_star[F]
+        t_new = self.t + dt
+        for k, wall in enumerate(s.walls):  # loop over walls: rigid motion
+            sel = self.wall_of_boundary == k
+            x_star[np.flatnonzero(self.boundary)[sel]] = wall.moved(self.x0_boundary[sel], t_new)
+        x_star = s.box.wrap(x_star)
+        self._ensure_pairs(x_star)
+        gs = PairGeometry.at(self.I, self.J, x_star, s.box, self.r_e)
+        n_star = number_density(gs)
+        n0 = self.n0_ref
+        if source == "standard":
+            b = rho / dt**2 * (n_star - n0) / n0
+        elif source == "mixed":
+            b = -rho / dt * div + o["gamma"] * rho / dt**2 * (n_k - n0) / n0
+        else:
+            b = -rho / dt * div
+        A = assemble(gs.I, gs.J, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift)
+        p = np.zeros(self.N)
+        p[self.ppe] = self.solver.solve(A, b[self.ppe])
+        p[self.dummy_idx] = p[self.dummy_partner]
+        corr = corrective_matrix(gs, self.n0) if o["corrective"] else None
+        grad = gradient(gs, p, self.n0, base=o["gradient"], correction=corr)
+        u_new = u_star
+        u_new[F] -= dt / rho * grad[F]
+        x_new = x_star
+        x_new[F] -= dt * dt / rho * grad[F]
+        self.pos = s.box.wrap(x_new)
+        self.vel = u_new
+        self.pressure = p
+        self.number_density = n_star
+        self.t = t_new
+        self.steps += 1
+
+    def check(self) -> str | None:
+        """The reason the state is unusable (NaN, blow-up, particle through a wall), or None."""
+        o, s = self.o, self.scene
+        F = self.fluid
+        if not (np.isfinite(self.vel).all() and np.isfinite(self.pos).all()):
+            return "a NaN or infinity appeared in the fluid velocity or position"
+        if not np.isfinite(self.pressure).all():
+            return "a NaN or infinity appeared in the pressure"
+        umax = float(np.sqrt(np.einsum("nk,nk->n", self.vel[F], self.vel[F]).max(initial=0.0)))
+        limit = o["velocity_limit"] * s.char_speed
+        if umax > limit:
+            return f"the fluid speed reached {umax:.4g} m/s, above the limit {limit:.4g} m/s ({o['velocity_limit']:g} x the characteristic {s.char_speed:.4g} m/s)"
+        ratio = self.number_density[F] / self.n0_ref[F]
+        lo, hi = float(ratio.min(initial=1.0)), float(ratio.max(initial=1.0))
+        if lo < o["density_low"] or hi > o["density_high"]:
+            return f"the fluid number density left [{o['density_low']:g}, {o['density_high']:g}] x n0 (range {lo:.3f} to {hi:.3f})"
+        out = ~s.inside(self.pos[F])
+        if out.any():
+            return f"{int(out.sum())} fluid particle(s) crossed a wall"
+        return None
+
+    def disorder(self) -> float:
+        """Spread of the fluid number density: std(n_i/n0_i) over the fluid (dimensionless)."""
+        F = self.fluid
+        return float(np.std(self.number_density[F] / self.n0_ref[F]))
+
+    def restore(self, t: float, pos: np.ndarray, vel: np.ndarray, pressure: np.ndarray | None) -> None:
+        """Resume from a written state at time ``t`` [s] (fluid from the file, walls recomputed)."""
+        s = self.scene
+        pos = np.array(pos, dtype=float)
+        for k, wall in enumerate(s.walls):
+            sel = self.wall_of_boundary == k
+            pos[np.flatnonzero(self.boundary)[sel]] = wall.moved(self.x0_boundary[sel], t)
+        self.pos = s.box.wrap(pos)
+        self.vel = np.array(vel, dtype=float)
+        if pressure is not None:
+            self.pressure = np.array(pressure, dtype=float)
+        self.t = float(t)
+        self._pairs_at(self.pos, self.t)
+        self.number_density = number_density(PairGeometry.at(self.I, self.J, self.pos, s.box, self.r_e))
