@@ -260,7 +260,8 @@ def _finish(position, velocity, kind, t, case, wall_style, extra_attrs=None, dim
         "wall_surface_offset_spacings": WALL_STYLES[wall_style],
     }
     attrs.update(extra_attrs or {})
-    return snapshot_dataset(position, velocity, kind, 0.0 if not np.isfinite(t) else t, attrs=attrs, case=case)
+    # a steady scene carries time = inf, so analytic.*(case, ..., ds.time) gives the steady reference
+    return snapshot_dataset(position, velocity, kind, float(t), attrs=attrs, case=case)
 
 
 def _steady_time(t):
@@ -275,7 +276,7 @@ def poiseuille_channel(resolution: float = 20, *, accel: float = 0.5, t: float =
     """Plane Poiseuille flow (body force ``accel`` [m/s^2] along x) in a periodic strip, walls at y = 0, H.
 
     ``resolution`` = H / l0; ``strip_length`` [m] defaults to 16 l0; ``t`` [s] is the time since the
-    start from rest (``np.inf``: steady; the Dataset's time is then 0). ``dimension=3`` extrudes the
+    start from rest (``np.inf``: steady, and the Dataset's time is then inf). ``dimension=3`` extrudes the
     strip along z (``depth_layers`` layers, periodic).
     """
     fluid = fluid or GLYCERIN

@@ -1,0 +1,230 @@
+"""Wall-shear estimators: :func:`wall_shear` and the registry of methods (one module per method).
+
+``METHODS`` maps a method name to its module; every module provides ``DEFAULT_RADIUS`` (in
+spacings), ``DEFAULT_FALLBACK`` and ``estimate(scene, *, radius, fallback, intercept, max_condition)``
+returning per-wall-particle arrays. The methods, their formulas and when each fits are in their
+module docstrings:
+
+- ``paper``: exactly the source paper (kept for comparison);
+- ``quadratic`` (default): the paper's regression made robust (surface distance, rigid motion,
+  free intercept, fallbacks);
+- ``linear``: first order from the nearest fluid layer (a baseline);
+- ``weighted``: kernel-weighted quadratic least squares;
+- ``lsq2d``: quadratic in normal and tangential coordinates (flows varying along the wall);
+- ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline).
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import import_module
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from mpsshear.datamodel import AXES, case_of
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators import status as st
+from mpsshear.estimators.scene import build_scene
+from mpsshear.neighbors import make_box, nearest_distance, pairs_within
+
+__all__ = ["wall_shear", "METHODS", "method_module", "DEFAULT_METHOD"]
+
+#: method name -> module (imported on first use)
+METHODS = {
+    "paper": "mpsshear.estimators.paper",
+    "quadratic": "mpsshear.estimators.quadratic",
+    "linear": "mpsshear.estimators.linear",
+    "weighted": "mpsshear.estimators.weighted",
+    "lsq2d": "mpsshear.estimators.lsq2d",
+    "wall_force": "mpsshear.estimators.wall_force",
+}
+DEFAULT_METHOD = "quadratic"
+_DEFAULT = object()
+
+
+def method_module(name: str):
+    """The module of a registered method."""
+    if name not in METHODS:
+        raise EstimatorError(f"wall_shear method {name!r} is unknown: use one of {', '.join(METHODS)}")
+    return import_module(METHODS[name])
+
+
+def _normalise_case(case, ds) -> dict:
+    if case is None:
+        case = case_of(ds)
+    if isinstance(case, (str, Path)) or isinstance(case, dict):
+        try:
+            from mpsshear.case import load_case  # the case module validates and fills defaults
+        except ImportError:
+            load_case = None
+        if load_case is not None:
+            case = load_case(case)
+        elif not isinstance(case, dict):
+            case = json.loads(Path(case).read_text())
+    return dict(case or {})
+
+
+def _viscosity(case: dict, viscosity) -> float:
+    if viscosity is None:
+        viscosity = (case.get("fluid") or {}).get("viscosity")
+    if viscosity is None:
+        raise EstimatorError("the dynamic viscosity is unknown: pass wall_shear(..., viscosity=MU_IN_PA_S) "
+                             "or set fluid.viscosity in the case file")
+    viscosity = float(viscosity)
+    if not (np.isfinite(viscosity) and viscosity > 0):
+        raise EstimatorError(f"viscosity {viscosity!r} must be a positive dynamic viscosity in Pa s")
+    return viscosity
+
+
+def _spacing(case: dict, ds: xr.Dataset, box) -> float:
+    spacing = case.get("spacing")
+    if spacing:
+        return float(spacing)
+    kind = ds["kind"].isel(time=0).values
+    pos = ds["position"].isel(time=0).values
+    spacing = nearest_distance(pos[kind == 0] if (kind == 0).sum() > 1 else pos, box=box)
+    if not np.isfinite(spacing) or spacing <= 0:
+        raise EstimatorError("the particle spacing cannot be found from the particles: set 'spacing' (m) in the case")
+    return spacing
+
+
+def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
+               radius_spacings=None, wall_offset=None, fallback=_DEFAULT, intercept=None,
+               max_condition=None, neighbors=None, spacing=None) -> xr.Dataset:
+    """Wall shear stress at every wall particle facing the fluid, for every snapshot of ``ds``.
+
+    Parameters
+    ----------
+    ds : snapshot Dataset of the data model (dims time, particle, axis), 2D or 3D.
+    case : case dict or path (default: ``ds.attrs['case']``); walls, surfaces, motion, spacing,
+        periodicity, viscosity.
+    viscosity : dynamic viscosity [Pa s]; overrides the case's.
+    method : one of :data:`METHODS` (default ``"quadratic"``).
+    radius : search radius [m]; default the method's ``DEFAULT_RADIUS`` spacings (or
+        ``radius_spacings`` spacings).
+    wall_offset : [m] distance from the wall-particle centres to the wall surface, toward the fluid,
+        for walls without a declared surface (default ``ds.attrs['wall_surface_offset_spacings']``
+        spacings, else 0: the MPS convention).
+    fallback : chain of ``"radius"`` / ``("radius", factor)`` / ``"constrained"`` steps for fits that
+        fail (default: the method's ``DEFAULT_FALLBACK``; ``()`` for none).
+    intercept : ``"free"`` (default) or ``"no_slip"`` for the regression methods.
+    max_condition : fits with a larger condition number are rank deficient (default 1e4).
+    neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
+    spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance).
+
+    Returns
+    -------
+    Dataset with dims ``time``, ``wall``, ``axis``: ``wall_shear_stress`` [Pa] and ``shear_rate``
+    [1/s] (time, wall) signed along the tangent in 2D, (time, wall, axis) vectors in 3D; ``normal``,
+    ``tangent``, ``position`` (the surface point) (time, wall, axis); ``body`` (str), ``particle``
+    (index into ``particle``, -1 for padding), ``surface_element`` [m or m^2], ``n_neighbors``,
+    ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall).
+    """
+    module = method_module(method)
+    case = _normalise_case(case, ds)
+    mu = _viscosity(case, viscosity)
+    for name in ("position", "velocity", "kind"):
+        if name not in ds:
+            raise EstimatorError(f"the snapshot Dataset has no {name!r} variable: read it with mpsshear.io or build "
+                                 "it with mpsshear.datamodel.snapshot_dataset")
+    dim = int(ds.sizes["axis"])
+    box = make_box(case.get("periodic"), dim)
+    spacing = float(spacing) if spacing else _spacing(case, ds, box)
+    if radius is None:
+        radius = (radius_spacings if radius_spacings is not None else module.DEFAULT_RADIUS) * spacing
+    radius = float(radius)
+    if not radius > 0:
+        raise EstimatorError(f"wall_shear radius {radius!r} must be a positive length in m")
+    if wall_offset is None:
+        wall_offset = float(ds.attrs.get("wall_surface_offset_spacings", 0.0)) * spacing
+    fallback = module.DEFAULT_FALLBACK if fallback is _DEFAULT else (fallback or ())
+    from mpsshear.estimators.profile import parse_fallback
+
+    steps = parse_fallback(fallback)
+    reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
+    source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
+
+    per_time = []
+    for it in range(ds.sizes["time"]):
+        snap = ds.isel(time=it)
+        scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
+                            spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
+                            source=str(source), neighbors=neighbors or pairs_within)
+        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
+                              max_condition=max_condition)
+        per_time.append((scene, out))
+    return _result(ds, per_time, mu, dim, method, radius, case)
+
+
+def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
+    """Pad the per-snapshot arrays to one ``wall`` dim and build the result Dataset."""
+    nt = len(per_time)
+    nw = max((s.n_walls for s, _ in per_time), default=0)
+    axes = list(AXES[:dim])
+
+    def full(shape, value, dtype=float):
+        return np.full((nt, nw) + shape, value, dtype=dtype)
+
+    rate = full((dim,), np.nan) if dim == 3 else full((), np.nan)
+    std = full((), np.nan)
+    normal, tangent, position = full((dim,), np.nan), full((dim,), np.nan), full((dim,), np.nan)
+    body = full((), "", dtype=object)
+    particle = full((), -1, dtype=np.int64)
+    element, cond, radius_used = full((), np.nan), full((), np.nan), full((), np.nan)
+    count = full((), 0, dtype=np.int64)
+    status = full((), st.BAD_INPUT, dtype=np.int8)
+    for it, (scene, out) in enumerate(per_time):
+        m = scene.n_walls
+        slope = out["shear_rate"]  # (m, d-1) along the tangents
+        if dim == 2:
+            rate[it, :m] = slope[:, 0]
+            tangent[it, :m] = scene.tangents[:, 0]
+            std[it, :m] = out["std_error"][:, 0]
+        else:
+            vec = np.einsum("mk,mkd->md", slope, scene.tangents)
+            rate[it, :m] = vec
+            mag = np.linalg.norm(vec, axis=1)
+            direction = np.where((mag > 0)[:, None], vec / np.where(mag > 0, mag, 1)[:, None], scene.tangents[:, 0])
+            tangent[it, :m] = direction
+            std[it, :m] = np.sqrt(np.sum(out["std_error"] ** 2, axis=1))
+        normal[it, :m] = scene.normal
+        position[it, :m] = scene.point
+        names = np.array([b.name for b in scene.bodies] + [""], dtype=object)
+        body[it, :m] = names[scene.body]
+        particle[it, :m] = scene.particle
+        element[it, :m] = scene.element
+        cond[it, :m] = out["condition"]
+        count[it, :m] = out["n_neighbors"]
+        status[it, :m] = out["status"]
+        radius_used[it, :m] = out["radius"]
+    vec_dims = ("time", "wall", "axis")
+    sc_dims = ("time", "wall")
+    rate_dims = vec_dims if dim == 3 else sc_dims
+    res = xr.Dataset(
+        {
+            "wall_shear_stress": (rate_dims, mu * rate, {"units": "Pa", "long_name": "wall shear stress" + (
+                " vector" if dim == 3 else ", signed along the tangent")}),
+            "shear_rate": (rate_dims, rate, {"units": "s-1", "long_name": "wall shear rate t.(G - G_wall).n"}),
+            "normal": (vec_dims, normal, {"units": "1", "long_name": "unit wall normal into the fluid"}),
+            "tangent": (vec_dims, tangent, {"units": "1", "long_name": "unit wall tangent (n_y, -n_x) in 2D; "
+                                                                           "shear direction in 3D"}),
+            "position": (vec_dims, position, {"units": "m", "long_name": "point of the wall surface estimated"}),
+            "body": (sc_dims, body.astype(str), {"long_name": "wall (body) name from the case"}),
+            "particle": (sc_dims, particle, {"units": "1", "long_name": "index into the snapshot's particle dim"}),
+            "surface_element": (sc_dims, element, {"units": "m" if dim == 2 else "m2",
+                                                   "long_name": "wall length (2D) or area (3D) per wall particle"}),
+            "n_neighbors": (sc_dims, count, {"units": "1", "long_name": "fluid samples in the fit"}),
+            "condition": (sc_dims, cond, {"units": "1", "long_name": "2-norm condition number of the scaled fit"}),
+            "std_error": (sc_dims, std, {"units": "s-1", "long_name": "standard error of the shear rate from the "
+                                                                       "residuals"}),
+            "status": (sc_dims, status, st.status_attrs()),
+            "radius": (sc_dims, radius_used, {"units": "m", "long_name": "search radius used"}),
+        },
+        coords={"time": ds["time"].values, "axis": axes},
+    )
+    res["time"].attrs.update(ds["time"].attrs)
+    res.attrs.update(method=method, radius=float(radius), viscosity=float(mu), dimension=dim,
+                     case=json.dumps(case))
+    return res

@@ -1,0 +1,224 @@
+"""The shared regression driver: fit a velocity profile around every wall particle, with fallbacks.
+
+A method describes its fit by a :class:`FitSpec` (basis, weights, intercept, search centre); this
+module gathers the samples, builds the design in non-dimensional coordinates (``d / radius``,
+``s / radius``), solves all wall particles at once (:func:`mpsshear.estimators.lsq.batched_lstsq`),
+flags the failures and re-runs only those along the fallback chain:
+
+- ``"radius"`` (or ``("radius", factor)``, default factor 1.5): the same fit with a larger radius;
+- ``"constrained"``: the no-slip-constrained fit (intercept fixed at 0, the wall velocity) at the
+  largest radius tried so far.
+
+The shear rate is the coefficient of ``d`` divided by the radius, one per tangent direction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators import status as st
+from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene, gather
+
+#: default factor of a ``"radius"`` fallback step
+RADIUS_FACTOR = 1.5
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """How one method fits.
+
+    ``basis(d_hat (P,), s_hat (P, d-1)) -> (P, p)`` with the constant column first when
+    ``intercept`` is True and the column of ``d_hat`` at ``slope_column``; ``weight(q) -> (P,)`` of
+    q = distance / radius (None: unweighted); ``centre`` as in :func:`~mpsshear.estimators.scene.gather`;
+    ``keep_singular``: return the number of a rank-deficient fit (flagged) instead of NaN.
+    """
+
+    basis: Callable
+    slope_column: int
+    intercept: bool = True
+    weight: Callable | None = None
+    centre: str = "surface"
+    keep_singular: bool = False
+    max_condition: float = 1e4
+    rcond: float = 1e-13
+    select: Callable | None = None  # select(samples, scene, group, M) -> (P,) bool: samples that enter the fit
+    curved: bool = True  # on declared cylinders, fit R u / r against (R / r)^2 - 1 (see fit_once)
+
+
+def parse_fallback(fallback) -> list[tuple[str, float]]:
+    """The fallback chain as ``[("radius", factor) | ("constrained", 0.0), ...]``."""
+    steps = []
+    for step in fallback or ():
+        if isinstance(step, str):
+            name, _, arg = step.partition(":")
+            factor = float(arg) if arg else RADIUS_FACTOR
+        else:
+            name, factor = step[0], float(step[1]) if len(step) > 1 else RADIUS_FACTOR
+        if name not in ("radius", "constrained"):
+            raise EstimatorError(f"fallback step {step!r} is unknown: use 'radius', ('radius', factor) or 'constrained'")
+        if name == "radius" and not factor > 1:
+            raise EstimatorError(f"fallback step {step!r}: the radius factor must be above 1")
+        steps.append((name, factor if name == "radius" else 0.0))
+    return steps
+
+
+def _constrained(spec: FitSpec) -> FitSpec:
+    if not spec.intercept:
+        return spec
+    basis = spec.basis
+    return replace(spec, basis=lambda d, s: basis(d, s)[:, 1:], slope_column=spec.slope_column - 1, intercept=False)
+
+
+def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray) -> dict:
+    """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m]."""
+    m = len(walls)
+    local = np.full(scene.n_walls, -1)
+    local[walls] = np.arange(m)
+    samples = gather(scene, radius, walls, centre=spec.centre)
+    g = local[samples.wall]
+    r_pair = radius[g]
+    if spec.select is not None:
+        keep = spec.select(samples, scene, g, m)
+        g, r_pair = g[keep], r_pair[keep]
+        d, s, u, dist = samples.d[keep], samples.s[keep], samples.u[keep], samples.distance[keep]
+        rho_all = samples.rho[keep]
+    else:
+        d, s, u, dist, rho_all = samples.d, samples.s, samples.u, samples.distance, samples.rho
+    x = d / r_pair
+    y = u
+    cyl = np.zeros(m, bool)
+    radius_c = np.ones(m)
+    side = np.ones(m)
+    if spec.curved and spec.centre == "surface":
+        for b, body in enumerate(scene.bodies):
+            if body.surface is not None and body.surface["kind"] == "cylinder":
+                mine = scene.body[walls] == b
+                cyl[mine] = True
+                radius_c[mine] = body.surface["radius"]
+                side[mine] = body.surface["side"]
+    scale = np.abs((radius_c / np.maximum(radius_c + side * radius, 1e-300 * radius_c)) ** 2 - 1.0)
+    pc = cyl[g] & np.isfinite(rho_all)
+    if pc.any():
+        # steady flow next to a cylinder has r^2 tau constant, so u/r is linear in eta = (R/r)^2 - 1:
+        # fitting R u / r against eta makes the regression exact there, as u(d) is for channels
+        rho = rho_all[pc]
+        rc = radius_c[g[pc]]
+        x = x.copy()
+        y = y.copy()
+        x[pc] = ((rc / rho) ** 2 - 1.0) / scale[g[pc]]
+        y[pc] = y[pc] * (rc / rho)[:, None]
+    design = spec.basis(x, s / r_pair[:, None])
+    weight = None if spec.weight is None else spec.weight(dist / r_pair)
+    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond)
+    p = design.shape[1]
+    contrast = np.zeros((m, p))
+    contrast[:, spec.slope_column] = np.where(cyl, -2.0 * side / (radius_c * scale), 1.0 / radius)
+    if spec.intercept:
+        # d(u)/dd at the wall = side / R * (Y(0) - 2 dY/d eta) with Y = R u / r
+        contrast[:, 0] += np.where(cyl, side / radius_c, 0.0)
+    slope, std = fit.contrast(contrast)
+    n = fit.count
+    status = np.zeros(m, dtype=np.int8)
+    status[fit.condition > spec.max_condition] = st.RANK_DEFICIENT
+    status[n < p] = st.TOO_FEW
+    status[n == 0] = st.NO_FLUID
+    behind = np.bincount(g, (d < -1e-6 * scene.spacing).astype(float), m) > 0
+    return {"shear_rate": slope, "std_error": std, "condition": fit.condition, "n_neighbors": n,
+            "status": status, "behind": behind}
+
+
+def run(scene: Scene, spec: FitSpec, radius: float, fallback) -> dict:
+    """Fit every wall particle of ``scene``, re-running failures along ``fallback``.
+
+    Returns arrays over the scene's wall particles: ``shear_rate`` (M, d-1) [1/s] along the tangents,
+    ``std_error`` (M, d-1) [1/s], ``condition`` (M,), ``n_neighbors`` (M,), ``status`` (M,) int8,
+    ``radius`` (M,) [m] actually used.
+    """
+    m = scene.n_walls
+    walls = np.flatnonzero(~scene.bad)
+    radii = np.full(m, float(radius))
+    out = {"shear_rate": np.full((m, scene.dimension - 1), np.nan), "std_error": np.full((m, scene.dimension - 1), np.nan),
+           "condition": np.full(m, np.nan), "n_neighbors": np.zeros(m, np.int64), "status": np.full(m, st.BAD_INPUT, np.int8),
+           "radius": radii}
+    behind = np.zeros(m, bool)
+
+    def store(idx, res, code=None):
+        for key in ("shear_rate", "std_error", "condition", "n_neighbors"):
+            out[key][idx] = res[key]
+        failed = res["status"] >= st.FAILED
+        s = res["status"].copy()
+        if code is not None:
+            s[~failed] = code
+        out["status"][idx] = s
+        behind[idx] = res["behind"]
+        return idx[failed]
+
+    pending = store(walls, fit_once(scene, spec, walls, radii[walls]))
+    current = spec
+    for name, factor in parse_fallback(fallback):
+        if not len(pending):
+            break
+        if name == "radius":
+            radii[pending] *= factor
+            res = fit_once(scene, current, pending, radii[pending])
+            code = st.FALLBACK_RADIUS if current is spec else st.FALLBACK_CONSTRAINED
+        else:
+            current = _constrained(spec)
+            res = fit_once(scene, current, pending, radii[pending])
+            code = st.FALLBACK_CONSTRAINED
+        better = res["status"] < st.FAILED
+        sub = pending[better]
+        store(sub, {k: v[better] for k, v in res.items()}, code)
+        # keep the original failure's code for those still failing, but the latest numbers' counts
+        pending = pending[~better]
+
+    failed = out["status"] >= st.FAILED
+    if not spec.keep_singular:
+        out["shear_rate"][failed] = np.nan
+        out["std_error"][failed] = np.nan
+    else:
+        # the source paper's behaviour: a singular fit still gives its number (flagged)
+        kill = failed & (out["status"] != st.RANK_DEFICIENT)
+        out["shear_rate"][kill] = np.nan
+        out["std_error"][kill] = np.nan
+    soft = np.where(behind, st.BEHIND_WALL, st.OK).astype(np.int8)
+    soft = np.maximum(soft, np.where(scene.normal_estimated & (scene.normal_quality > POOR_NORMAL_QUALITY),
+                                     st.POOR_NORMAL, st.OK).astype(np.int8))
+    out["status"] = st.worst(out["status"], np.where(out["status"] < st.FAILED, soft, 0))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Bases in non-dimensional coordinates
+
+
+def basis_quadratic(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[1, d, d^2]``: the source paper's profile."""
+    return np.column_stack([np.ones_like(d), d, d * d])
+
+
+def basis_linear(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[d]``: a line through the no-slip point."""
+    return d[:, None]
+
+
+def basis_tangential(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Quadratic in ``d`` and the tangential coordinates: 2D ``[1, d, d^2, s, s d, s^2]``;
+    3D ``[1, d, d^2, s1, s2, s1 d, s2 d, s1^2, s1 s2, s2^2]``."""
+    cols = [np.ones_like(d), d, d * d]
+    k = s.shape[1]
+    cols += [s[:, i] for i in range(k)]
+    cols += [s[:, i] * d for i in range(k)]
+    cols += [s[:, i] * s[:, j] for i in range(k) for j in range(i, k)]
+    return np.column_stack(cols)
+
+
+def wendland(q: np.ndarray) -> np.ndarray:
+    """Wendland C2 weight ``(1 - q)^4 (1 + 4 q)`` of q = r / radius in [0, 1]."""
+    q = np.clip(q, 0.0, 1.0)
+    return (1 - q) ** 4 * (1 + 4 * q)

@@ -1,0 +1,39 @@
+"""``quadratic`` (default): the paper's quadratic regression, made robust.
+
+Formula: over the fluid within the radius of the wall SURFACE point, ``d_j`` is the exact signed
+distance to the wall surface (declared plane or cylinder; otherwise along the estimated normal
+from the offset surface) and ``u_j = (v_j - V_wall(x_j)) . t_j`` the velocity relative to the
+wall's rigid motion evaluated at the sample, along the tangent at the sample's own foot point. Fit
+``u = a + b d + c d^2`` (``intercept="free"``, the default) or ``u = b d + c d^2``
+(``intercept="no_slip"``); the wall shear rate is ``b``. 3D: both tangential components at once.
+
+When it fits: everywhere the flow is smooth over a few spacings normal to the wall and its
+tangential variation is weak (otherwise ``lsq2d``). The free intercept makes the slope at the
+declared surface exact for any steady channel profile even when the solver's effective no-slip
+point is shifted (the stress is linear across a channel), while a no-slip intercept is biased by
+about shift / half-width; a singular or ill-conditioned fit falls back to a larger radius, then to
+the no-slip fit, and is flagged. Default radius 3.1 spacings (measured: see
+benchmarks/bench_estimators.py).
+"""
+
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators.profile import FitSpec, _constrained, basis_quadratic, run
+
+DEFAULT_RADIUS = 3.1  # spacings
+DEFAULT_FALLBACK = ("radius", "constrained")
+SPEC = FitSpec(basis=basis_quadratic, slope_column=1, intercept=True)
+INTERCEPTS = ("free", "no_slip")
+
+
+def spec_for(intercept=None, max_condition=None, base=SPEC):
+    intercept = intercept or "free"
+    if intercept not in INTERCEPTS:
+        raise EstimatorError(f"wall_shear intercept={intercept!r} is unknown: use 'free' or 'no_slip'")
+    spec = base if intercept == "free" else _constrained(base)
+    if max_condition is not None:
+        spec = FitSpec(**{**spec.__dict__, "max_condition": float(max_condition)})
+    return spec
+
+
+def estimate(scene, *, radius, fallback, intercept=None, max_condition=None):
+    return run(scene, spec_for(intercept, max_condition), radius, fallback)

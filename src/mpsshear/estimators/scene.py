@@ -1,0 +1,298 @@
+"""One snapshot prepared for the estimators: walls, bodies, normals, facing rows, motion, samples.
+
+:func:`build_scene` turns the arrays of one snapshot and the case into a :class:`Scene` (facing
+wall particles with their surface points, normals, tangents, body, rigid motion and surface
+element). :func:`gather` then collects, for a set of wall particles and a search radius, the fluid
+samples every estimator fits: normal distance ``d`` to the wall surface, tangential coordinates
+``s`` and the tangential velocity ``u`` relative to the wall's rigid motion, all as flat pair arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from mpsshear import geometry
+from mpsshear.datamodel import DUMMY, FLUID, WALL
+from mpsshear.errors import EstimatorError
+from mpsshear.neighbors import Box, near_mask, pairs_within
+
+#: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
+POOR_NORMAL_QUALITY = 0.3
+
+
+@dataclass
+class Body:
+    """One wall: its name, declared surface (internal form or None) and rigid motion (arrays)."""
+
+    name: str
+    surface: dict | None
+    motion: dict
+    motion_fitted: bool
+
+
+@dataclass
+class Scene:
+    """A snapshot ready for estimation. M = facing wall particles, F = fluid particles kept.
+
+    ``particle`` (M,) index into the snapshot's particle dim; ``wall_position`` (M, d) [m] the
+    particle centres; ``point`` (M, d) [m] where the wall surface is (the estimate's location);
+    ``normal`` (M, d) into the fluid; ``tangents`` (M, d-1, d); ``body`` (M,) index into ``bodies``;
+    ``element`` (M,) [m or m^2]; ``normal_quality`` (M,); ``wall_velocity`` (M, d) [m/s];
+    ``fluid_position``/``fluid_velocity`` (F, d) the fluid near walls, ``fluid_particle`` (F,).
+    ``solid_*``: every wall and dummy particle, with ``solid_body`` (S,).
+    """
+
+    dimension: int
+    spacing: float
+    box: Box
+    bodies: list[Body]
+    particle: np.ndarray
+    wall_position: np.ndarray
+    wall_velocity: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    tangents: np.ndarray
+    body: np.ndarray
+    element: np.ndarray
+    normal_quality: np.ndarray
+    normal_estimated: np.ndarray
+    bad: np.ndarray
+    fluid_position: np.ndarray
+    fluid_velocity: np.ndarray
+    fluid_particle: np.ndarray
+    solid_position: np.ndarray
+    solid_velocity: np.ndarray
+    solid_body: np.ndarray
+    solid_particle: np.ndarray
+    neighbors: object = field(default=pairs_within)
+
+    @property
+    def n_walls(self) -> int:
+        return len(self.particle)
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def _components(position: np.ndarray, spacing: float, box: Box) -> np.ndarray:
+    """Connected components (N,) of particles closer than 1.6 spacing (solid walls without surfaces)."""
+    pairs = pairs_within(position, position, 1.6 * spacing, box=box)
+    n = len(position)
+    graph = coo_matrix((np.ones(len(pairs.query)), (pairs.query, pairs.index)), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    # number components by their first particle, so the order is reproducible
+    first = np.full(labels.max() + 1, n)
+    np.minimum.at(first, labels, np.arange(n))
+    rank = np.argsort(np.argsort(first))
+    return rank[labels]
+
+
+def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray, spacing: float, box: Box,
+            dimension: int, source: str):
+    """Body index (S,) of every solid particle and the list of (name, parsed surface)."""
+    surfaces = [geometry.parse_surface(w.get("surface"), dimension, w.get("name", "?")) for w in case_walls]
+    declared = [i for i, s in enumerate(surfaces) if s is not None]
+    undeclared = [i for i, s in enumerate(surfaces) if s is None]
+    for i in declared:
+        s = surfaces[i]
+        if s["kind"] == "cylinder" and len(fluid_pos):
+            s["side"] = geometry.cylinder_side(s, fluid_pos, 4 * spacing)
+    body = np.full(len(solid_pos), -1, dtype=np.intp)
+    if declared:
+        dist = np.stack([np.abs(geometry.signed_distance(surfaces[i], solid_pos)[0]) for i in declared], axis=1)
+        nearest = np.argmin(dist, axis=1)
+        close = dist[np.arange(len(solid_pos)), nearest] <= 4.0 * spacing if undeclared else np.ones(len(solid_pos), bool)
+        body[close] = np.asarray(declared)[nearest[close]]
+    rest = np.flatnonzero(body < 0)
+    if len(rest):
+        labels = _components(solid_pos[rest], spacing, box)
+        n_comp = labels.max() + 1
+        if undeclared and n_comp == len(undeclared):
+            body[rest] = np.asarray(undeclared)[labels]
+        elif not case_walls:
+            names = [{"name": f"wall{k}"} for k in range(n_comp)]
+            case_walls.extend(names)
+            surfaces.extend([None] * n_comp)
+            body[rest] = labels
+        elif len(undeclared) == 1:
+            body[rest] = undeclared[0]
+        else:
+            raise EstimatorError(
+                f"{source}: the wall particles without a declared surface form {n_comp} separate walls but the "
+                f"case lists {len(undeclared)} walls without one: declare each wall's surface in case walls[*].surface")
+    return body, surfaces
+
+
+def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
+                box: Box, search_radius: float, wall_offset: float, source: str = "snapshot",
+                neighbors=pairs_within) -> Scene:
+    """Prepare one snapshot: ``position``/``velocity`` (N, d), ``kind`` (N,) data-model codes.
+
+    ``search_radius`` [m] is the largest radius any later query uses (fluid farther than that from
+    every wall is dropped before the neighbour search); ``wall_offset`` [m] moves the surface of
+    walls without a declared surface from the particle centres toward the fluid.
+    """
+    dim = position.shape[1]
+    finite = np.isfinite(position).all(axis=1)
+    fluid_all = np.flatnonzero((kind == FLUID) & finite)
+    solid_idx = np.flatnonzero(((kind == WALL) | (kind == DUMMY)) & finite)
+    bad_walls = np.flatnonzero((kind == WALL) & ~finite)
+    if len(solid_idx) == 0:
+        raise EstimatorError(f"{source}: no wall particles (kind == wall) found: map the solver's wall type in the "
+                             "case 'kinds' entry or the reader's alias table")
+    walls_cfg = [dict(w) for w in (case.get("walls") or [])]
+    solid_pos = position[solid_idx]
+    solid_vel = velocity[solid_idx]
+    solid_body, surfaces = _assign(walls_cfg, solid_pos, position[fluid_all], spacing, box, dim, source)
+
+    bodies = []
+    for b, cfg in enumerate(walls_cfg):
+        motion = geometry.parse_motion(cfg.get("motion"), dim)
+        fitted = motion is None
+        if fitted:
+            mine = solid_body == b
+            motion = geometry.fit_rigid_motion(solid_pos[mine], solid_vel[mine]) if mine.any() else \
+                geometry.parse_motion({}, dim)
+        bodies.append(Body(cfg.get("name", f"wall{b}"), surfaces[b], motion, fitted))
+
+    is_wall = kind[solid_idx] == WALL
+    w_pos, w_body, w_part = solid_pos[is_wall], solid_body[is_wall], solid_idx[is_wall]
+    normal = np.zeros_like(w_pos)
+    quality = np.zeros(len(w_pos))
+    estimated = np.zeros(len(w_pos), bool)
+    point = w_pos.copy()
+    for b, body in enumerate(bodies):
+        mine = np.flatnonzero(w_body == b)
+        if not len(mine):
+            continue
+        if body.surface is not None:
+            dist, n = geometry.signed_distance(body.surface, w_pos[mine])
+            normal[mine] = n
+            point[mine] = w_pos[mine] - dist[:, None] * n
+        else:
+            solid_mine = solid_body == b
+            pca_radius = max(search_radius, 3.0 * spacing)
+            n_all, q_all, _ = geometry.estimate_normals(solid_pos[solid_mine], position[fluid_all], pca_radius,
+                                                        box=box, orient_radius=2.5 * pca_radius)
+            # rows of the solid subset that are wall particles, in the order of `mine`
+            lookup = np.full(len(solid_pos), -1)
+            lookup[np.flatnonzero(solid_mine)] = np.arange(solid_mine.sum())
+            rows = lookup[np.flatnonzero(is_wall)[mine]]
+            normal[mine] = n_all[rows]
+            quality[mine] = q_all[rows]
+            estimated[mine] = True
+            point[mine] = w_pos[mine] + wall_offset * normal[mine]
+
+    facing = geometry.facing_mask(w_pos, normal, solid_pos, spacing, box=box)
+    sel = np.flatnonzero(facing)
+    w_pos, w_body, w_part, normal, quality, estimated, point = (
+        a[sel] for a in (w_pos, w_body, w_part, normal, quality, estimated, point))
+    tangents = np.zeros((len(sel), dim - 1, dim))
+    for b, body in enumerate(bodies):
+        mine = w_body == b
+        if mine.any():
+            tangents[mine] = geometry.tangent_basis(normal[mine], body.surface)
+    element = geometry.surface_elements(point, tangents, w_body, spacing, box=box)
+    w_vel = velocity[w_part]
+    bad = ~np.isfinite(w_vel).all(axis=1)
+
+    keep = near_mask(position[fluid_all], point, search_radius, box=box) if len(point) else \
+        np.zeros(len(fluid_all), bool)
+    fluid_idx = fluid_all[keep]
+    if len(bad_walls):
+        # padded or damaged wall particles: reported as bad_input rows
+        w_part = np.concatenate([w_part, bad_walls])
+        nan = np.full((len(bad_walls), dim), np.nan)
+        w_pos, point, normal, w_vel = (np.concatenate([a, nan]) for a in (w_pos, point, normal, w_vel))
+        tangents = np.concatenate([tangents, np.full((len(bad_walls), dim - 1, dim), np.nan)])
+        w_body = np.concatenate([w_body, np.full(len(bad_walls), -1)])
+        element = np.concatenate([element, np.full(len(bad_walls), np.nan)])
+        quality = np.concatenate([quality, np.full(len(bad_walls), np.nan)])
+        estimated = np.concatenate([estimated, np.zeros(len(bad_walls), bool)])
+        bad = np.concatenate([bad, np.ones(len(bad_walls), bool)])
+    return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
+                 quality, estimated, bad, position[fluid_idx], velocity[fluid_idx], fluid_idx,
+                 solid_pos, solid_vel, solid_body, solid_idx, neighbors)
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Samples:
+    """Fluid samples around a set of wall particles, as flat pair arrays (P pairs).
+
+    ``wall`` (P,) index into the scene's wall particles; ``fluid`` (P,) index into the scene's fluid;
+    ``d`` (P,) [m] normal distance to the wall surface (positive in the fluid); ``s`` (P, d-1) [m]
+    tangential coordinates along the wall particle's tangents; ``u`` (P, d-1) [m/s] velocity
+    relative to the wall's rigid motion, along the tangents at the sample's own foot point;
+    ``distance`` (P,) [m] from the search centre; ``displacement`` (P, d) [m]; ``rho`` (P,) [m]
+    the sample's distance from the axis of a declared cylinder wall (NaN on other walls).
+    """
+
+    wall: np.ndarray
+    fluid: np.ndarray
+    d: np.ndarray
+    s: np.ndarray
+    u: np.ndarray
+    distance: np.ndarray
+    displacement: np.ndarray
+    rho: np.ndarray
+
+
+def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str = "surface") -> Samples:
+    """Samples within ``radius`` [m] (scalar or per wall) of the given wall particles (default all).
+
+    ``centre="surface"`` searches around the surface point and measures d to the declared surface
+    (exact, curvature aware) or along the wall normal from the surface point, with velocities
+    relative to the wall's rigid motion evaluated at each sample; ``centre="particle"`` is the
+    source paper's choice: search around the wall particle, d along its normal from its centre,
+    velocity relative to the wall particle's own velocity.
+    """
+    walls = np.arange(scene.n_walls) if walls is None else np.asarray(walls)
+    ok = ~scene.bad[walls]
+    walls_ok = walls[ok]
+    centres = scene.point[walls_ok] if centre == "surface" else scene.wall_position[walls_ok]
+    r = np.asarray(radius, dtype=float)
+    r = r[ok] if r.ndim else r
+    pairs = scene.neighbors(scene.fluid_position, centres, r, box=scene.box)
+    wall = walls_ok[pairs.query]
+    fluid = pairs.index
+    disp = pairs.displacement
+    vel = scene.fluid_velocity[fluid]
+    good = np.isfinite(vel).all(axis=1)
+    if not good.all():
+        wall, fluid, disp, vel = wall[good], fluid[good], disp[good], vel[good]
+        dist = pairs.distance[good]
+    else:
+        dist = pairs.distance
+    normal_i = scene.normal[wall]
+    tang_i = scene.tangents[wall]
+    s = np.einsum("pkd,pd->pk", tang_i, disp)
+    if centre == "particle":
+        d = np.einsum("pd,pd->p", disp, normal_i)
+        u = np.einsum("pkd,pd->pk", tang_i, vel - scene.wall_velocity[wall])
+        return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
+    x = scene.point[wall] + disp
+    d = np.einsum("pd,pd->p", disp, normal_i)
+    u = np.empty_like(s)
+    rho = np.full(len(d), np.nan)
+    body = scene.body[wall]
+    for b, spec in enumerate(scene.bodies):
+        mine = np.flatnonzero(body == b)
+        if not len(mine):
+            continue
+        rel = vel[mine] - geometry.rigid_velocity(spec.motion, x[mine])
+        if spec.surface is not None:
+            d[mine], n_j = geometry.signed_distance(spec.surface, x[mine])
+            t_j = geometry.tangent_basis(n_j, spec.surface)
+            if spec.surface["kind"] == "cylinder":
+                rho[mine] = spec.surface["radius"] + spec.surface["side"] * d[mine]
+        else:
+            t_j = tang_i[mine]
+        u[mine] = np.einsum("pkd,pd->pk", t_j, rel)
+    return Samples(wall, fluid, d, s, u, dist, disp, rho)

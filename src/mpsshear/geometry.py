@@ -1,0 +1,290 @@
+"""Wall geometry: declared surfaces, signed distances, estimated normals, facing rows, rigid motion.
+
+Conventions (docs/ARCHITECTURE.md): normals are unit vectors pointing INTO the fluid; in 2D the
+tangent is ``t = (n_y, -n_x)``; in 3D the tangent plane has the basis ``(t1, t2)`` with
+``t2 = n x t1``. Positions are (N, d) [m], velocities (N, d) [m/s].
+
+A declared surface (from the case's ``walls[*].surface``) is a small dict::
+
+    {"kind": "plane", "point": (d,), "normal": (d,)}
+    {"kind": "cylinder", "center": (d,), "radius": R, "axis": (3,) or None, "side": +1 | -1}
+
+``side`` is +1 when the fluid is outside the cylinder (an inner cylinder), -1 when inside; it is
+found from the fluid particles (:func:`cylinder_side`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from mpsshear.errors import CaseError
+from mpsshear.neighbors import Box, minimum_image, pairs_within
+
+__all__ = [
+    "parse_surface",
+    "cylinder_side",
+    "signed_distance",
+    "tangent_basis",
+    "assign_bodies",
+    "estimate_normals",
+    "facing_mask",
+    "surface_elements",
+    "rigid_velocity",
+    "rigid_gradient",
+    "fit_rigid_motion",
+    "parse_motion",
+]
+
+
+# ----------------------------------------------------------------------------------------------
+# Declared surfaces
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)
+
+
+def parse_surface(surface: dict | None, dimension: int, wall_name: str = "?") -> dict | None:
+    """The declared surface of one wall in the internal form (see module doc), or None."""
+    if not surface:
+        return None
+    if "plane" in surface:
+        plane = surface["plane"]
+        point = np.zeros(dimension)
+        given = np.asarray(plane["point"], dtype=float)[:dimension]
+        point[: len(given)] = given
+        normal = np.zeros(dimension)
+        given = np.asarray(plane["normal"], dtype=float)[:dimension]
+        normal[: len(given)] = given
+        if not np.linalg.norm(normal) > 0:
+            raise CaseError(f"case walls[{wall_name}].surface.plane.normal is zero: give the normal into the fluid")
+        return {"kind": "plane", "point": point, "normal": _unit(normal)}
+    if "cylinder" in surface:
+        cyl = surface["cylinder"]
+        center = np.zeros(dimension)
+        given = np.asarray(cyl["center"], dtype=float)[:dimension]
+        center[: len(given)] = given
+        radius = float(cyl["radius"])
+        if not radius > 0:
+            raise CaseError(f"case walls[{wall_name}].surface.cylinder.radius must be positive")
+        axis = None
+        if dimension == 3:
+            axis = _unit(np.asarray(cyl.get("axis", [0.0, 0.0, 1.0]), dtype=float))
+        return {"kind": "cylinder", "center": center, "radius": radius, "axis": axis, "side": 1.0}
+    raise CaseError(f"case walls[{wall_name}].surface has no 'plane' or 'cylinder' entry: declare one or drop it")
+
+
+def _radial(surface: dict, x: np.ndarray):
+    rel = np.asarray(x, dtype=float) - surface["center"]
+    axis = surface.get("axis")
+    if axis is not None:
+        rel = rel - (rel @ axis)[:, None] * axis
+    rho = np.linalg.norm(rel, axis=1)
+    return rel, rho
+
+
+def cylinder_side(surface: dict, fluid_position: np.ndarray, band: float) -> float:
+    """+1 if the fluid within ``band`` [m] of the cylinder lies outside it, else -1."""
+    _, rho = _radial(surface, fluid_position)
+    near = np.abs(rho - surface["radius"]) < band
+    gap = rho[near] - surface["radius"] if near.any() else rho - surface["radius"]
+    return 1.0 if np.median(gap) >= 0 else -1.0
+
+
+def signed_distance(surface: dict, x: np.ndarray):
+    """Signed distance (N,) [m] of points (N, d) to a surface (positive in the fluid) and the unit
+    normal (N, d) at each point's foot on the surface (exact, curvature-aware for cylinders)."""
+    x = np.asarray(x, dtype=float)
+    if surface["kind"] == "plane":
+        n = surface["normal"]
+        return (x - surface["point"]) @ n, np.broadcast_to(n, x.shape).copy()
+    rel, rho = _radial(surface, x)
+    side = surface.get("side", 1.0)
+    e_r = rel / np.where(rho > 0, rho, 1.0)[:, None]
+    return side * (rho - surface["radius"]), side * e_r
+
+
+def tangent_basis(normal: np.ndarray, surface: dict | None = None) -> np.ndarray:
+    """Tangent basis (N, d-1, d) at unit normals (N, d): 2D ``t = (n_y, -n_x)``; 3D ``(t1, n x t1)``.
+
+    In 3D ``t1`` is ``axis x n`` on a cylinder (so neighbouring foot points share an orientation), or
+    else the coordinate axis least aligned with ``n``, made orthogonal to it.
+    """
+    normal = np.asarray(normal, dtype=float)
+    if normal.shape[1] == 2:
+        return np.stack([normal[:, 1], -normal[:, 0]], axis=1)[:, None, :]
+    if surface is not None and surface["kind"] == "cylinder" and surface.get("axis") is not None:
+        t1 = _unit(np.cross(surface["axis"], normal))
+    else:
+        ref = np.eye(3)[np.argmin(np.abs(normal), axis=1)]
+        t1 = _unit(ref - np.einsum("ij,ij->i", ref, normal)[:, None] * normal)
+    t2 = np.cross(normal, t1)
+    return np.stack([t1, t2], axis=1)
+
+
+def assign_bodies(position: np.ndarray, surfaces: list[dict]) -> np.ndarray:
+    """Index (N,) of the nearest declared surface for each point (|signed distance| smallest)."""
+    dist = np.stack([np.abs(signed_distance(s, position)[0]) for s in surfaces], axis=1)
+    return np.argmin(dist, axis=1)
+
+
+# ----------------------------------------------------------------------------------------------
+# Estimated normals, facing rows, surface elements
+
+
+def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radius: float, *,
+                     box: Box | None = None, orient_radius: float | None = None):
+    """Normals (N, d) at wall particles from PCA of the wall neighbourhood, oriented toward the fluid.
+
+    The normal is the covariance eigenvector of least variance over the wall particles within
+    ``radius`` [m]; its sign is that of the mean displacement to the fluid within ``orient_radius``
+    (default ``2 radius``). Returns ``(normal, quality, oriented)``: ``quality`` (N,) = smallest /
+    middle covariance eigenvalue (0 on a flat wall, near 1 at corners and in clutter) and
+    ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign.
+    """
+    n, dim = wall_position.shape
+    pairs = pairs_within(wall_position, wall_position, radius, box=box)
+    q, disp = pairs.query, pairs.displacement
+    count = np.maximum(np.bincount(q, minlength=n), 1)
+    mean = np.stack([np.bincount(q, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
+    cov = np.zeros((n, dim, dim))
+    for a in range(dim):
+        for b in range(a, dim):
+            cov[:, a, b] = cov[:, b, a] = np.bincount(q, disp[:, a] * disp[:, b], n) / count - mean[:, a] * mean[:, b]
+    evals, evecs = np.linalg.eigh(cov)
+    normal = evecs[:, :, 0]
+    quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
+    quality = np.where(evals[:, 1] > 0, quality, 1.0)
+    fpairs = pairs_within(fluid_position, wall_position, orient_radius or 2 * radius, box=box)
+    toward = np.stack([np.bincount(fpairs.query, fpairs.displacement[:, k], n) for k in range(dim)], axis=1)
+    dot = np.einsum("ij,ij->i", toward, normal)
+    oriented = np.abs(dot) > 0
+    normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
+    return _unit(normal), quality, oriented
+
+
+def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,
+                box: Box | None = None) -> np.ndarray:
+    """(N,) bool: wall particles with no solid particle right in front of them (the row facing the fluid).
+
+    A particle is a deeper row when some solid (wall or dummy) particle lies within 1.6 ``spacing``,
+    more than half a spacing along its normal and less than 0.75 spacing off the normal line.
+    """
+    pairs = pairs_within(solid_position, position, 1.6 * spacing, box=box)
+    along = np.einsum("ij,ij->i", pairs.displacement, normal[pairs.query])
+    across = np.sqrt(np.maximum(pairs.distance**2 - along**2, 0.0))
+    shadow = (along > 0.5 * spacing) & (across < 0.75 * spacing)
+    return np.bincount(pairs.query[shadow], minlength=len(position)) == 0
+
+
+def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, spacing: float, *,
+                     box: Box | None = None) -> np.ndarray:
+    """Wall length (2D, [m]) or area (3D, [m^2]) each surface point stands for, (N,).
+
+    2D: half the distance to the nearest same-body point on each side along the tangent (the one
+    side's distance at an open end). 3D: the squared mean distance to the four nearest same-body
+    points. Falls back to ``spacing`` (``spacing^2``) for an isolated point.
+    """
+    n, dim = point.shape
+    out = np.full(n, spacing ** (dim - 1), dtype=float)
+    for b in np.unique(body):
+        idx = np.flatnonzero(body == b)
+        if len(idx) < 2:
+            continue
+        pts = point[idx]
+        k = min(len(idx), 7 if dim == 2 else 5)
+        pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
+        keep = pairs.index != pairs.query
+        q, disp, dist = pairs.query[keep], pairs.displacement[keep], pairs.distance[keep]
+        if dim == 2:
+            s = np.einsum("ij,ij->i", disp, tangents[idx][q, 0])
+            big = np.inf
+            plus = np.full(len(idx), big)
+            minus = np.full(len(idx), big)
+            np.minimum.at(plus, q[s > 0], dist[s > 0])
+            np.minimum.at(minus, q[s < 0], dist[s < 0])
+            both = np.isfinite(plus) & np.isfinite(minus)
+            one = np.where(np.isfinite(plus), plus, minus)
+            elem = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, spacing))
+        else:
+            order = np.lexsort((dist, q))
+            q, dist = q[order], dist[order]
+            start = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(idx)))])
+            rank = np.arange(len(q)) - start[q]
+            near = rank < k - 1
+            cnt = np.bincount(q[near], minlength=len(idx))
+            mean = np.bincount(q[near], dist[near], len(idx)) / np.maximum(cnt, 1)
+            elem = np.where(cnt > 0, mean**2, spacing**2)
+        out[idx] = elem
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# Rigid-body wall motion
+
+
+def parse_motion(motion: dict | None, dimension: int) -> dict | None:
+    """A case's ``walls[*].motion`` as arrays: velocity (d,), angular_velocity (scalar 2D, (3,) 3D), center (d,)."""
+    if motion is None:
+        return None
+    vel = np.zeros(dimension)
+    given = np.asarray(motion.get("velocity", np.zeros(dimension)), dtype=float)[:dimension]
+    vel[: len(given)] = given
+    spin = np.asarray(motion.get("angular_velocity", 0.0), dtype=float)
+    if dimension == 2:
+        spin = float(spin.ravel()[-1]) if spin.size else 0.0
+    else:
+        spin = np.array([0.0, 0.0, float(spin)]) if spin.ndim == 0 else spin.reshape(3)
+    center = np.zeros(dimension)
+    given = np.asarray(motion.get("center", np.zeros(dimension)), dtype=float)[:dimension]
+    center[: len(given)] = given
+    return {"velocity": vel, "angular_velocity": spin, "center": center}
+
+
+def rigid_velocity(motion: dict, x: np.ndarray, box: Box | None = None) -> np.ndarray:
+    """Velocity (N, d) [m/s] of the rigid motion ``V + omega x (x - c)`` at points (N, d)."""
+    rel = minimum_image(np.asarray(x, dtype=float) - motion["center"], box)
+    spin = motion["angular_velocity"]
+    if rel.shape[1] == 2:
+        return motion["velocity"] + float(spin) * np.column_stack([-rel[:, 1], rel[:, 0]])
+    return motion["velocity"] + np.cross(spin, rel)
+
+
+def rigid_gradient(motion: dict, dimension: int) -> np.ndarray:
+    """Gradient (d, d) [1/s] of the rigid velocity field (the spin tensor)."""
+    spin = motion["angular_velocity"]
+    if dimension == 2:
+        w = float(spin)
+        return np.array([[0.0, -w], [w, 0.0]])
+    wx, wy, wz = spin
+    return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
+
+
+def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray) -> dict:
+    """Least-squares rigid motion (translation + rotation about the centroid) of wall particles.
+
+    ``position``/``velocity`` (N, d); non-finite rows are ignored. Returns the motion dict of
+    :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit.
+    """
+    good = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
+    x, v = position[good], velocity[good]
+    dim = position.shape[1]
+    if len(x) == 0:
+        return {"velocity": np.zeros(dim), "angular_velocity": 0.0 if dim == 2 else np.zeros(3),
+                "center": np.zeros(dim), "residual": float("nan")}
+    c = x.mean(axis=0)
+    vel = v.mean(axis=0)
+    r, dv = x - c, v - vel
+    if dim == 2:
+        denom = float(np.sum(r * r))
+        spin = float(np.sum(r[:, 0] * dv[:, 1] - r[:, 1] * dv[:, 0]) / denom) if denom > 0 else 0.0
+    else:
+        inertia = np.sum(r * r) * np.eye(3) - r.T @ r
+        spin = np.linalg.lstsq(inertia, np.cross(r, dv).sum(axis=0), rcond=1e-10)[0]
+    motion = {"velocity": vel, "angular_velocity": spin, "center": c}
+    resid = v - rigid_velocity(motion, x)
+    motion["residual"] = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
+    return motion

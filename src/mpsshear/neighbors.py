@@ -1,0 +1,188 @@
+"""The one neighbour search: fixed-radius pairs with cKDTree, in periodic boxes, as CSR-like arrays.
+
+External data holds no ghost copies, so periodicity lives here: coordinates on periodic axes are
+wrapped into ``[0, L)`` for cKDTree's ``boxsize``, non-periodic axes get a box far larger than the
+data, and every displacement returned is the minimum image.
+
+A :class:`PairList` is the whole answer of a query: for query point ``i`` its neighbours are
+``index[offset[i]:offset[i + 1]]`` (point indices, sorted by query) with displacements
+``displacement[offset[i]:offset[i + 1]]`` (point - query, minimum image, [m]) and distances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image"]
+
+
+@dataclass(frozen=True)
+class Box:
+    """A periodic box: ``lower`` (d,) [m] and ``length`` (d,) [m], ``length`` = inf on open axes."""
+
+    lower: np.ndarray
+    length: np.ndarray
+
+    @property
+    def periodic(self) -> np.ndarray:
+        return np.isfinite(self.length)
+
+
+def make_box(periodic: dict | None, dimension: int) -> Box:
+    """A :class:`Box` from a case's ``periodic`` entry, e.g. ``{"x": [0.0, 0.5]}``."""
+    lower = np.zeros(dimension)
+    length = np.full(dimension, np.inf)
+    for name, bounds in (periodic or {}).items():
+        k = "xyz".index(name)
+        if k < dimension:
+            lower[k], length[k] = float(bounds[0]), float(bounds[1]) - float(bounds[0])
+    return Box(lower, length)
+
+
+def minimum_image(disp: np.ndarray, box: Box | None) -> np.ndarray:
+    """Displacements (..., d) [m] wrapped to the nearest periodic image."""
+    if box is None or not box.periodic.any():
+        return disp
+    per = box.periodic
+    out = np.array(disp, dtype=float, copy=True)
+    length = box.length[per]
+    out[..., per] -= length * np.round(out[..., per] / length)
+    return out
+
+
+def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, span: np.ndarray):
+    """Coordinates in [0, boxsize) and the boxsize for cKDTree (None without periodic axes)."""
+    if box is None or not box.periodic.any():
+        return points, None
+    per = box.periodic
+    size = np.where(per, box.length, 3.0 * span + 1.0)
+    shifted = np.where(per, np.mod(points - box.lower, np.where(per, box.length, 1.0)), points - origin + span)
+    # mod can return L itself by rounding; cKDTree requires [0, L)
+    shifted = np.where(shifted >= size, 0.0, shifted)
+    return shifted, size
+
+
+def _frame(points: np.ndarray, queries: np.ndarray):
+    both = np.concatenate([points, queries]) if len(queries) else points
+    origin = both.min(axis=0) if len(both) else np.zeros(points.shape[1])
+    span = (both.max(axis=0) - origin) if len(both) else np.ones(points.shape[1])
+    return origin, span + 1e-9
+
+
+@dataclass(frozen=True)
+class PairList:
+    """Fixed-radius neighbours of ``n_queries`` query points among a point set, CSR-like.
+
+    ``query`` (P,) and ``index`` (P,) int: the query and point of each pair, sorted by query;
+    ``offset`` (n_queries + 1,); ``displacement`` (P, d) [m] = point - query (minimum image);
+    ``distance`` (P,) [m].
+    """
+
+    query: np.ndarray
+    index: np.ndarray
+    offset: np.ndarray
+    displacement: np.ndarray
+    distance: np.ndarray
+
+    @property
+    def n_queries(self) -> int:
+        return len(self.offset) - 1
+
+    def counts(self) -> np.ndarray:
+        """Neighbours per query point, (n_queries,) int."""
+        return np.diff(self.offset)
+
+    def subset(self, mask: np.ndarray) -> "PairList":
+        """The pairs where ``mask`` (P,) bool is True, offsets recomputed."""
+        q = self.query[mask]
+        offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=self.n_queries))])
+        return PairList(q, self.index[mask], offset, self.displacement[mask], self.distance[mask])
+
+
+def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
+    """All (query, point) pairs closer than ``radius`` [m] (a scalar or (n_queries,) per query).
+
+    ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
+    (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
+    """
+    points = np.asarray(points, dtype=float)
+    queries = np.asarray(queries, dtype=float)
+    dim = points.shape[1] if points.ndim == 2 else queries.shape[1]
+    radius = np.asarray(radius, dtype=float)
+    r_max = float(radius.max()) if radius.size else 0.0
+    if len(points) == 0 or len(queries) == 0 or r_max <= 0:
+        empty = np.zeros(0, dtype=np.intp)
+        return PairList(empty, empty, np.zeros(len(queries) + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
+    origin, span = _frame(points, queries)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    q_tree, _ = _tree_coordinates(queries, box, origin, span)
+    tp = cKDTree(p_tree, boxsize=size)
+    tq = cKDTree(q_tree, boxsize=size)
+    coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
+    qi = coo["i"].astype(np.intp)
+    pj = coo["j"].astype(np.intp)
+    order = np.lexsort((pj, qi))
+    qi, pj = qi[order], pj[order]
+    disp = minimum_image(points[pj] - queries[qi], box)
+    dist = np.sqrt(np.einsum("ij,ij->i", disp, disp))
+    keep = dist < (radius[qi] if radius.ndim else radius)
+    if not keep.all():
+        qi, pj, disp, dist = qi[keep], pj[keep], disp[keep], dist[keep]
+    offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=len(queries)))]).astype(np.intp)
+    return PairList(qi, pj, offset, disp, dist)
+
+
+def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Box | None = None) -> np.ndarray:
+    """(N,) bool: which ``points`` may lie within ``radius`` [m] of some anchor (a cheap superset).
+
+    Bins the anchors into cells of size ``radius`` and keeps the points whose cell or a neighbouring
+    cell holds an anchor: O(N log M) sorting, no tree over all points. Used to send only the fluid
+    near walls into the neighbour search.
+    """
+    points = np.asarray(points, dtype=float)
+    anchors = np.asarray(anchors, dtype=float)
+    if len(points) == 0 or len(anchors) == 0:
+        return np.zeros(len(points), dtype=bool)
+    dim = points.shape[1]
+    periodic = np.zeros(dim, bool) if box is None else box.periodic
+    origin = np.minimum(points.min(axis=0), anchors.min(axis=0))
+    cell = np.full(dim, float(radius))
+    ncell = np.zeros(dim, dtype=np.int64)
+    if periodic.any():
+        length = box.length[periodic]
+        origin[periodic] = box.lower[periodic]
+        counts = np.maximum(np.floor(length / radius), 1).astype(np.int64)
+        cell[periodic] = length / counts  # whole cells per period, each at least `radius` wide
+        ncell[periodic] = counts
+
+    def cells(x):
+        c = np.floor((x - origin) / cell).astype(np.int64)
+        return np.where(periodic, np.mod(c, np.maximum(ncell, 1)), c + 1)  # +1: open axes stay >= 0
+
+    pc, ac = cells(points), cells(anchors)
+    size = np.where(periodic, ncell, np.maximum(pc.max(axis=0), ac.max(axis=0)) + 2)
+    offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij"), -1).reshape(-1, dim)
+    dilated = ac[:, None, :] + offsets[None, :, :]
+    dilated = np.where(periodic, np.mod(dilated, np.maximum(size, 1)), dilated)
+    strides = np.cumprod(np.concatenate([[1], size[:-1]]))
+    keys = np.unique((dilated * strides).sum(axis=-1).ravel())
+    return np.isin((pc * strides).sum(axis=-1), keys)
+
+
+def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
+    """Median distance [m] from a point to its nearest other point (on a sample of at most ``sample`` points)."""
+    points = np.asarray(points, dtype=float)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < 2:
+        return float("nan")
+    origin, span = _frame(points, points[:0])
+    coords, size = _tree_coordinates(points, box, origin, span)
+    tree = cKDTree(coords, boxsize=size)
+    if len(points) > sample:
+        pick = np.random.default_rng(seed).choice(len(points), sample, replace=False)
+        coords = coords[pick]
+    dist, _ = tree.query(coords, k=2)
+    return float(np.median(dist[:, 1]))
