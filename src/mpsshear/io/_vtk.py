@@ -57,8 +57,8 @@ def _arrays(data) -> dict[str, np.ndarray]:
     return out
 
 
-def read_with(reader, path: str, fmt: str) -> RawSnapshot:
-    """Run ``reader`` (a configured VTK reader) on ``path`` and return its points and arrays."""
+def read_with(reader, path: str, fmt: str, what: str) -> RawSnapshot:
+    """Run ``reader`` (a configured VTK reader) on ``path``; ``fmt`` names the format, ``what`` describes it."""
     from vtkmodules.util.numpy_support import vtk_to_numpy
 
     reader.SetFileName(path)
@@ -67,7 +67,7 @@ def read_with(reader, path: str, fmt: str) -> RawSnapshot:
     text = messages[0] if messages else ""
     output = reader.GetOutput()
     if "ERROR" in text or output is None:
-        raise InputError(f"{path}: the file is damaged or not {fmt} ({_first_error(text)}); re-export it")
+        raise InputError(f"{path}: the file is damaged or not {what} ({_first_error(text)}); re-export it")
     if not hasattr(output, "GetPoints"):
         raise InputError(
             f"{path}: the file holds a {type(output).__name__}, not particles; export the particles as points"

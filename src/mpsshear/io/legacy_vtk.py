@@ -59,9 +59,7 @@ def _vtk(path: str) -> RawSnapshot:
     for switch in ("ReadAllScalarsOn", "ReadAllVectorsOn", "ReadAllNormalsOn", "ReadAllTensorsOn",
                    "ReadAllFieldsOn", "ReadAllColorScalarsOn", "ReadAllTCoordsOn"):
         getattr(reader, switch)()
-    raw = read_with(reader, path, "a legacy VTK file")
-    raw.format = NAME
-    return raw
+    return read_with(reader, path, NAME, "a legacy VTK file")
 
 
 def read(path: str) -> RawSnapshot:

@@ -145,17 +145,20 @@ def list_snapshots(path, *, case=None, schema: str | None = None) -> list[Snapsh
     return [SnapshotRef(files, time, number, table_name, case_dict) for files, number, time in groups]
 
 
+class DamagedFileError(InputError):
+    """A file of a series cannot be read at all (missing, truncated, garbage): skippable."""
+
+
 def _read_file(path: str):
     if not Path(path).is_file():
-        raise InputError(f"{path}: file not found (listed in the series); restore it or remove it from the .pvd")
-    reader = registry.reader_for(path)
+        raise DamagedFileError(f"{path}: file not found (listed in the series); restore it or remove it from the .pvd")
     try:
-        return reader.read(path)
-    except InputError:
-        raise
+        return registry.reader_for(path).read(path)
+    except InputError as error:
+        raise DamagedFileError(str(error)) from None
     except (SystemExit, Exception) as error:  # any reader failure is bad input, with its reason
         reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise InputError(f"{path}: the file is damaged or unreadable ({reason}); re-export it") from None
+        raise DamagedFileError(f"{path}: the file is damaged or unreadable ({reason}); re-export it") from None
 
 
 def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
@@ -189,7 +192,7 @@ def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
 def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = True) -> Iterator[xr.Dataset]:
     """Yield the snapshots of a series one at a time (one in memory at a time).
 
-    A damaged snapshot among several is skipped with a warning; every yielded Dataset lists the
+    A damaged snapshot (a file that cannot be read) among several is skipped with a warning; every yielded Dataset lists the
     skips so far in ``attrs['skipped']`` (``"path: reason"``). A lone snapshot that fails, or a
     series where all fail, raises. 2D and 3D snapshots mixed in one series raise.
     """
@@ -199,7 +202,7 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
     for ref in refs:
         try:
             ds = read_snapshot(ref, check=check)
-        except InputError as error:
+        except DamagedFileError as error:
             if len(refs) == 1:
                 raise
             skipped.append(str(error))
@@ -215,7 +218,7 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
         ds.attrs["skipped"] = list(skipped)
         yield ds
     if first is None:
-        raise InputError(f"{path}: all {len(refs)} snapshots are unreadable (first: {skipped[0]}); re-export them")
+        raise InputError(f"{path}: none of the {len(refs)} snapshots can be read; the first fails with: {skipped[0]}")
 
 
 def _stack(snapshots: list[xr.Dataset]) -> xr.Dataset:

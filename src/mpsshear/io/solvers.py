@@ -189,8 +189,9 @@ def extract(raw: RawSnapshot, table: dict, *, prefix: str, case_kinds: dict | No
                 rename[alias] = std
                 break
     arrays = {}
+    dropped = set(table.get("drop", []))
     for name, value in raw.arrays.items():
-        if name in used:
+        if name in used or name in dropped:
             continue
         key = rename.get(name) or _sanitize(name)
         if key in ("kind", "position", "velocity") or (name == kind_field and key == "kind"):

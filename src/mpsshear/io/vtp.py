@@ -35,4 +35,4 @@ def read(path: str) -> RawSnapshot:
 
     from mpsshear.io._vtk import read_with
 
-    return read_with(vtkXMLPolyDataReader(), path, "a VTP file")
+    return read_with(vtkXMLPolyDataReader(), path, NAME, "a VTP file")

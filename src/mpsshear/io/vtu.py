@@ -63,4 +63,4 @@ def read(path: str) -> RawSnapshot:
 
     from mpsshear.io._vtk import read_with
 
-    return read_with(vtkXMLUnstructuredGridReader(), path, "a VTU file")
+    return read_with(vtkXMLUnstructuredGridReader(), path, NAME, "a VTU file")
