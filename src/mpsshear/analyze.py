@@ -51,6 +51,9 @@ from mpsshear import case_flags, progress
 from mpsshear.errors import CaseError, EstimatorError, InputError, MpsshearError
 
 DEFAULT_OUT_ROOT = "mpsshear-out"
+#: in the merged results, the per-wall-particle body name (``body(time, wall)`` of the wall-shear
+#: result) is renamed to this, because the body totals own the dimension ``body``
+WALL_BODY = "wall_body"
 #: how many snapshots the velocity-profile figure shows
 PROFILE_TIMES = 4
 
@@ -118,6 +121,7 @@ def analyze(
     viscosity: float | None = None,
     jobs: int | None = None,
     scheduler: str | None = None,
+    client=None,
     figures: bool = True,
     write: bool = True,
     estimator_options: dict | None = None,
@@ -127,7 +131,8 @@ def analyze(
     ``case``: a case file or dict (default: what the reader finds next to the snapshots);
     ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
     ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
-    :func:`mpsshear.wall_shear`. Returns the results Dataset (wall-shear variables with dims
+    :func:`mpsshear.wall_shear`. ``jobs``/``scheduler``/``client`` (a ``distributed.Client``)
+    choose dask execution (see :func:`run_snapshots`). Returns the results Dataset (wall-shear variables with dims
     ``time``, ``wall``, ``axis`` plus ``drag_force``/``torque`` with dim ``body``); its attrs hold
     ``output_dir`` (when written), ``skipped`` and ``analysis_seconds``.
     """
@@ -145,7 +150,7 @@ def analyze(
     if viscosity is not None:
         options["viscosity"] = float(viscosity)
 
-    outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler)
+    outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler, client=client)
     good = [o for o in outcomes if o.result is not None]
     skipped = [o.skip for o in outcomes if o.skip]
     for reason in skipped:
@@ -251,19 +256,25 @@ def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> O
     try:
         ds = io.read_snapshot(ref)
     except (InputError, OSError, ValueError, KeyError) as error:
-        return Outcome(index, getattr(ref, "time", None), None, f"{label}: {error}", 0.0)
+        reason = str(error) if label in str(error) else f"{label}: {error}"
+        return Outcome(index, getattr(ref, "time", None), None, reason, 0.0)
     t0 = _time.perf_counter()
     shear = wall_shear(ds, case=case, **options)
     totals = drag(shear, case)
-    merged = xr.merge([shear, totals], compat="override", combine_attrs="override").load()
+    merged = merge_totals(shear, totals).load()
     seconds = _time.perf_counter() - t0
     return Outcome(index, float(merged["time"].values[0]), merged, None, seconds)
 
 
-def run_snapshots(refs, case, options, *, jobs=None, scheduler=None) -> list[Outcome]:
-    """Analyse every ref, serially or on dask; the outcomes in time order (then file order)."""
-    if scheduler or (jobs and jobs > 1):
-        outcomes = _run_dask(refs, case, options, jobs=jobs, scheduler=scheduler)
+def run_snapshots(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
+    """Analyse every ref, serially or on dask; the outcomes in time order (then file order).
+
+    Dask is used with ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address)
+    or ``jobs > 1`` (a LocalCluster of that many worker processes); otherwise the loop is serial.
+    Each task reads and estimates its own snapshot and returns the small per-snapshot result.
+    """
+    if client is not None or scheduler or (jobs and jobs > 1):
+        outcomes = _run_dask(refs, case, options, jobs=jobs, scheduler=scheduler, client=client)
     else:
         outcomes = [analyse_snapshot(ref, case, options, i)
                     for i, ref in enumerate(progress.progress(refs, total=len(refs), desc="snapshots"))]
@@ -317,6 +328,23 @@ def _run_dask(refs, case, options, *, jobs=None, scheduler=None, client=None) ->
 
 # ----------------------------------------------------------------------------------------------
 # Combining per-snapshot results
+
+
+def merge_totals(shear: xr.Dataset, totals: xr.Dataset) -> xr.Dataset:
+    """One Dataset of the wall-shear result and the body totals of :func:`mpsshear.drag`.
+
+    The result's ``body(time, wall)`` becomes ``wall_body`` (the totals' ``drag_force(time, body,
+    axis)`` and ``torque(time, body)`` own the dimension and coordinate ``body``); the attrs are
+    the wall-shear result's.
+    """
+    if "body" in shear.variables and "body" in totals.dims:
+        shear = shear.rename_vars({"body": WALL_BODY})
+        shear[WALL_BODY].attrs.setdefault("long_name", "body (wall name) of each wall particle")
+    totals = totals.drop_vars([v for v in totals.variables if v in shear.variables and v not in totals.dims
+                               and v not in totals.coords], errors="ignore")
+    merged = xr.merge([shear, totals], compat="override", combine_attrs="drop_conflicts", join="outer")
+    merged.attrs = dict(shear.attrs)
+    return merged
 
 
 def _fill_value(var: xr.DataArray, name: str, bad_input: int):
@@ -419,7 +447,7 @@ def _skipped(result: xr.Dataset) -> list[str]:
 
 def _flat(result: xr.Dataset) -> pd.DataFrame:
     """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress."""
-    body = result["body"].values.astype(str)
+    body = result[WALL_BODY].values.astype(str)
     times = np.broadcast_to(result["time"].values[:, None], body.shape)
     rate = result["shear_rate"].values
     tau = result["wall_shear_stress"].values

@@ -195,7 +195,7 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
     """
     result = result.isel(time=0) if "time" in result.dims else result
     t = float(result["time"].values) if "time" in result.coords else float("nan")
-    body = result["body"].values.astype(str)
+    body = _wall_body(result).values.astype(str)
     status = result["status"].values
     real = (body != "") & (body != "nan")
     bodies = list(dict.fromkeys(body[real]))
@@ -229,6 +229,11 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
     return fig
 
 
+def _wall_body(result: xr.Dataset) -> xr.DataArray:
+    """The body name of each wall particle (``wall_body`` in analyze's merged results, else ``body``)."""
+    return result["wall_body"] if "wall_body" in result else result["body"]
+
+
 def _flag_meanings(status: xr.DataArray) -> dict[int, str]:
     values = np.atleast_1d(status.attrs.get("flag_values", []))
     meanings = str(status.attrs.get("flag_meanings", "")).split()
@@ -238,7 +243,7 @@ def _flag_meanings(status: xr.DataArray) -> dict[int, str]:
 def _scalar_stress(result: xr.Dataset) -> np.ndarray:
     """The signed stress (2D) or the stress magnitude (3D vector) of each wall particle [Pa]."""
     tau = result["wall_shear_stress"].values
-    if tau.ndim == result["body"].ndim + 1:
+    if tau.ndim == _wall_body(result).ndim + 1:
         return np.linalg.norm(tau, axis=-1)
     return tau
 
@@ -270,7 +275,8 @@ def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figu
         limit = float(np.nanmax(np.abs(tau))) if np.isfinite(tau).any() else 1.0
         sw = ax.scatter(wpos[:, 0], wpos[:, 1], s=size * 1.6, c=tau, cmap="coolwarm", vmin=-limit, vmax=limit,
                         lw=0.2, edgecolors="k", plotnonfinite=True)
-        fig.colorbar(sw, ax=ax, label="wall shear stress [Pa]", fraction=0.04, pad=0.02)
+        fig.colorbar(sw, ax=ax, label="wall shear stress [Pa]", orientation="horizontal", fraction=0.05, pad=0.08,
+                     shrink=0.8)
     else:
         ax.scatter(pos[kind == WALL, 0], pos[kind == WALL, 1], s=size, c="k", lw=0)
     ax.set_aspect("equal")

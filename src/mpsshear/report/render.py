@@ -146,22 +146,22 @@ def _draw(npz: str, png: str) -> None:
     data = np.load(npz)
     position, wall_position = data["position"], data["wall_position"]
     dim = position.shape[1] if position.ndim == 2 else 2
-    plotter = pv.Plotter(off_screen=True, window_size=(1200, 800))
+    plotter = pv.Plotter(off_screen=True, window_size=(1400, 800))
     plotter.set_background("white")
     fluid = pv.PolyData(_as3d(position))
     fluid["speed [m/s]"] = data["speed"]
     spacing = _spacing(position)
-    plotter.add_mesh(fluid, scalars="speed [m/s]", cmap="viridis", point_size=max(2.0, 600.0 * spacing / _extent(position)),
+    plotter.add_mesh(fluid, scalars="speed [m/s]", cmap="viridis", point_size=max(2.0, 420.0 * spacing / _extent(position)),
                      render_points_as_spheres=True,
-                     scalar_bar_args={"title": "speed [m/s]", "color": "black", "position_x": 0.05, "position_y": 0.04, "width": 0.4})
+                     scalar_bar_args={"title": "speed [m/s]", "color": "black", "vertical": True, "position_x": 0.74, "position_y": 0.15, "height": 0.7, "width": 0.06})
     if len(wall_position):
         wall = pv.PolyData(_as3d(wall_position))
         wall["wall shear stress [Pa]"] = data["wall_stress"]
         plotter.add_mesh(wall, scalars="wall shear stress [Pa]", cmap="coolwarm",
-                         point_size=max(3.0, 900.0 * spacing / _extent(position)), render_points_as_spheres=True,
+                         point_size=max(3.0, 560.0 * spacing / _extent(position)), render_points_as_spheres=True,
                          nan_color="black",
-                         scalar_bar_args={"title": "wall shear stress [Pa]", "color": "black", "position_x": 0.55,
-                                          "position_y": 0.04, "width": 0.4})
+                         scalar_bar_args={"title": "wall shear stress [Pa]", "color": "black", "vertical": True,
+                                          "position_x": 0.90, "position_y": 0.15, "height": 0.7, "width": 0.06})
     title = str(data["title"])
     if title:
         plotter.add_text(title, font_size=10, color="black")
@@ -170,7 +170,7 @@ def _draw(npz: str, png: str) -> None:
     else:
         plotter.view_isometric()
     plotter.reset_camera()
-    plotter.camera.zoom(1.2)
+    plotter.camera.zoom(0.85)
     plotter.screenshot(png)
     plotter.close()
 
