@@ -71,7 +71,10 @@ def read(path: str) -> RawSnapshot:
         raise InputError(f"{path}: no '# vtk DataFile' header, so this is not a legacy VTK file; re-export it")
     if encoding not in ("ASCII", "BINARY"):
         raise InputError(f"{path}: line 3 must be ASCII or BINARY, found {encoding!r}; re-export the file")
-    if dataset == "UNSTRUCTURED_GRID":
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    dataset_field = 0 <= head.find(b"\nFIELD") < head.find(b"\nPOINTS")  # meshio drops dataset FIELD data
+    if dataset == "UNSTRUCTURED_GRID" and not dataset_field:
         try:
             raw = _meshio(path)
         except (SystemExit, Exception):

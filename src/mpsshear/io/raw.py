@@ -28,6 +28,12 @@ class RawSnapshot:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     field_data: dict[str, np.ndarray] = field(default_factory=dict)
 
+    def __post_init__(self):
+        # one-component arrays come as (N, 1) from some readers: store them as (N,)
+        for name, value in list(self.arrays.items()):
+            value = np.asarray(value)
+            self.arrays[name] = value[:, 0] if value.ndim == 2 and value.shape[1] == 1 else value
+
     @property
     def n_points(self) -> int:
         return int(self.points.shape[0])
