@@ -21,7 +21,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.neighbors import Box, near_mask, pairs_within
 
 #: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
-POOR_NORMAL_QUALITY = 0.3
+POOR_NORMAL_QUALITY = 0.15
 
 
 @dataclass
@@ -197,6 +197,11 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         if mine.any():
             tangents[mine] = geometry.tangent_basis(normal[mine], body.surface)
     element = geometry.surface_elements(point, tangents, w_body, spacing, box=box)
+    for b, body in enumerate(bodies):
+        if body.surface is not None and body.surface["kind"] == "cylinder" and dim == 2:
+            mine = w_body == b  # chords between foot points -> arcs of the circle
+            two_r = 2.0 * body.surface["radius"]
+            element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
     w_vel = velocity[w_part]
     bad = ~np.isfinite(w_vel).all(axis=1)
 

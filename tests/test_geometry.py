@@ -1,0 +1,86 @@
+"""Wall geometry: signed distances, estimated normals, facing rows, surface elements, rigid motion."""
+
+import numpy as np
+import pytest
+
+from mpsshear import geometry
+from mpsshear.neighbors import make_box
+
+
+def test_cylinder_distance_and_normals_are_exact():
+    surf = geometry.parse_surface({"cylinder": {"center": [1.0, 2.0], "radius": 0.5}}, 2)
+    rng = np.random.default_rng(0)
+    theta = rng.uniform(0, 2 * np.pi, 100)
+    r = rng.uniform(0.6, 1.0, 100)
+    x = np.column_stack([1 + r * np.cos(theta), 2 + r * np.sin(theta)])
+    surf["side"] = geometry.cylinder_side(surf, x, 1.0)
+    assert surf["side"] == 1.0
+    d, n = geometry.signed_distance(surf, x)
+    np.testing.assert_allclose(d, r - 0.5, atol=1e-14)
+    np.testing.assert_allclose(n, np.column_stack([np.cos(theta), np.sin(theta)]), atol=1e-14)
+    t = geometry.tangent_basis(n)[:, 0]
+    np.testing.assert_allclose(t, np.column_stack([n[:, 1], -n[:, 0]]))
+
+
+def test_3d_cylinder_with_tilted_axis():
+    axis = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    surf = geometry.parse_surface({"cylinder": {"center": [0, 0, 0], "radius": 1.0, "axis": axis.tolist()}}, 3)
+    surf["side"] = -1.0  # fluid inside
+    x = np.array([[0.3, 0.3, 0.5], [2.0, 2.0, -0.2]])
+    d, n = geometry.signed_distance(surf, x)
+    np.testing.assert_allclose(d, [0.5, 0.8])
+    np.testing.assert_allclose(n, [[0, 0, -1], [0, 0, 1]], atol=1e-14)
+    basis = geometry.tangent_basis(n, surf)
+    np.testing.assert_allclose(np.einsum("mkd,md->mk", basis, n), 0, atol=1e-14)
+    np.testing.assert_allclose(np.abs(basis[:, 1] @ axis), 1, atol=1e-14)
+
+
+def test_pca_normals_on_a_flat_wall_and_a_corner():
+    s = 0.01
+    xs = np.arange(-20, 21) * s
+    wall = np.column_stack([xs, np.zeros_like(xs)])
+    corner = np.concatenate([wall[xs <= 0], np.column_stack([np.zeros(20), np.arange(1, 21) * s])])
+    fluid = np.stack(np.meshgrid(np.arange(-20, 21) * s, np.arange(1, 10) * s), -1).reshape(-1, 2)
+    n, quality, oriented = geometry.estimate_normals(wall, fluid, 3.5 * s)
+    np.testing.assert_allclose(n, np.tile([0.0, 1.0], (len(wall), 1)), atol=1e-12)
+    assert quality.max() < 1e-12 and oriented.all()
+    fluid_c = fluid[fluid[:, 0] > 0]
+    n, quality, _ = geometry.estimate_normals(corner, fluid_c, 3.5 * s)
+    at_corner = np.linalg.norm(corner, axis=1) < 1e-12
+    assert quality[at_corner][0] > 0.15  # flagged as poor (estimators.scene.POOR_NORMAL_QUALITY)
+    far = corner[:, 0] < -5 * s
+    np.testing.assert_allclose(n[far], np.tile([0.0, 1.0], (far.sum(), 1)), atol=1e-12)
+
+
+def test_facing_rows_and_elements():
+    s = 0.01
+    xs = (np.arange(10) + 0.5) * s
+    rows = [np.column_stack([xs, np.full(10, -k * s)]) for k in range(3)]
+    solid = np.concatenate(rows)
+    normal = np.tile([0.0, 1.0], (len(solid), 1))
+    box = make_box({"x": [0.0, 0.1]}, 2)
+    facing = geometry.facing_mask(solid, normal, solid, s, box=box)
+    np.testing.assert_array_equal(facing, np.arange(30) < 10)
+    t = geometry.tangent_basis(normal[:10])
+    np.testing.assert_allclose(geometry.surface_elements(rows[0], t, np.zeros(10, int), s, box=box), s)
+    # without periodicity the two ends stand for their one neighbour's distance
+    el = geometry.surface_elements(rows[0], t, np.zeros(10, int), s)
+    np.testing.assert_allclose(el, s)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_rigid_motion_fit_recovers_translation_and_rotation(dim):
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(50, dim))
+    if dim == 2:
+        motion = {"velocity": np.array([0.3, -0.1]), "angular_velocity": 2.5, "center": np.array([0.2, 0.1])}
+    else:
+        motion = {"velocity": np.array([0.3, -0.1, 0.2]), "angular_velocity": np.array([1.0, -2.0, 0.5]),
+                  "center": np.array([0.2, 0.1, -0.3])}
+    v = geometry.rigid_velocity(motion, x)
+    fit = geometry.fit_rigid_motion(x, v)
+    np.testing.assert_allclose(geometry.rigid_velocity(fit, x), v, atol=1e-12)
+    np.testing.assert_allclose(fit["angular_velocity"], motion["angular_velocity"], atol=1e-12)
+    assert fit["residual"] < 1e-12
+    grad = geometry.rigid_gradient(motion, dim)
+    np.testing.assert_allclose(grad @ (x[1] - x[0]), v[1] - v[0], atol=1e-12)
