@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import io as _io
+import re
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +63,21 @@ def _vtk(path: str) -> RawSnapshot:
     return read_with(reader, path, NAME, "a legacy VTK file")
 
 
+_SIZES = {"float": 4, "double": 8, "int": 4, "unsigned_int": 4, "long": 8, "unsigned_long": 8,
+          "vtktypeint64": 8, "vtktypeuint64": 8, "short": 2, "unsigned_short": 2, "char": 1, "unsigned_char": 1}
+
+
+def _check_points_complete(path: str, head: bytes, encoding: str) -> None:
+    """VTK reads a binary POINTS block cut short without complaint: check its length here."""
+    match = re.search(rb"\nPOINTS[ \t]+(\d+)[ \t]+(\w+)[^\n]*\n", head)
+    if not match or encoding != "BINARY":
+        return
+    n, vtype = int(match.group(1)), match.group(2).decode().lower()
+    need = match.end() + 3 * n * _SIZES.get(vtype, 4)
+    if Path(path).stat().st_size < need:
+        raise InputError(f"{path}: the file is damaged (truncated inside POINTS, {n} points declared); re-export it")
+
+
 def read(path: str) -> RawSnapshot:
     """Read one legacy ``.vtk`` file: points, point arrays and dataset FIELD data."""
     if Path(path).stat().st_size == 0:
@@ -73,6 +89,7 @@ def read(path: str) -> RawSnapshot:
         raise InputError(f"{path}: line 3 must be ASCII or BINARY, found {encoding!r}; re-export the file")
     with open(path, "rb") as fh:
         head = fh.read(4096)
+    _check_points_complete(path, head, encoding)
     dataset_field = 0 <= head.find(b"\nFIELD") < head.find(b"\nPOINTS")  # meshio drops dataset FIELD data
     if dataset == "UNSTRUCTURED_GRID" and not dataset_field:
         try:
