@@ -48,8 +48,10 @@ def _schema_message(error) -> str:
     """One clause naming the offending key for a jsonschema ValidationError."""
     from jsonschema.exceptions import best_match
 
-    if error.validator in ("oneOf", "anyOf") and error.context:
-        error = best_match(error.context)
+    while error.validator in ("oneOf", "anyOf") and error.context:
+        # "null or object" alternatives: the null branch's complaint says nothing useful
+        useful = [e for e in error.context if not (e.validator == "type" and e.validator_value == "null")]
+        error = best_match(useful or error.context)
     where = list(error.absolute_path)
     if error.validator == "required":
         missing = error.message.split("'")[1] if "'" in error.message else error.message
@@ -58,8 +60,6 @@ def _schema_message(error) -> str:
         extra = sorted(set(error.instance) - set(error.schema.get("properties", {})))
         names = ", ".join(f"'{_key_path(where + [e])}'" for e in extra)
         return f"key {names} is not allowed here; remove or rename it (see data_schemas/case.schema.json)"
-    if error.validator == "propertyNames":
-        return f"key '{_key_path(where)}' has a name that is not x, y or z; use the axis names x, y, z"
     if error.validator in ("enum", "const"):
         allowed = error.schema.get("enum", [error.schema.get("const")])
         return f"key '{_key_path(where)}' is {error.instance!r}; use one of {allowed}"
