@@ -54,6 +54,8 @@ def method_module(name: str):
 def _normalise_case(case, ds) -> dict:
     if case is None:
         case = case_of(ds)
+    if isinstance(case, dict) and "dimension" not in case:
+        case = {**case, "dimension": int(ds.sizes["axis"])}  # the data say it
     if isinstance(case, (str, Path)) or isinstance(case, dict):
         try:
             from mpsshear.case import load_case  # the case module validates and fills defaults
