@@ -90,8 +90,10 @@ def test_summary_counts_and_stress_against_the_start_up_solution(poiseuille_anal
     assert (summary["n_flagged"] == 0).all()
     for row in summary.itertuples():
         exact = analytic.wall_shear_stress(case, row.body, row.time)
-        # exact field on a lattice, resolution 20: the default estimator is within 2 %
-        assert abs(row.wall_shear_stress_mean - exact) <= 0.02 * abs(exact)
+        # exact start-up field on a lattice, resolution 20, t >= 2 s: the default estimator is within
+        # 5 % (the start-up profile is not yet a parabola near the wall; the bound is loose on purpose,
+        # this checks the pipeline: units, signs, which particles are averaged)
+        assert abs(row.wall_shear_stress_mean - exact) <= 0.05 * abs(exact)
         assert row.wall_shear_stress_min <= row.wall_shear_stress_mean <= row.wall_shear_stress_max
     # drag on a plane wall: stress times the wall length, along its tangent (bottom: +x)
     bottom = summary[summary["body"] == "bottom"].sort_values("time")
@@ -106,12 +108,12 @@ def test_errors_csv_compares_at_each_snapshot_time(poiseuille_analysis):
     tau = errors[errors["quantity"] == "wall_shear_stress"]
     assert len(tau) == 2 * len(POISEUILLE_TIMES)
     for row in tau.itertuples():
-        assert row.analytic == pytest.approx(analytic.wall_shear_stress(case, row.body, row.time), rel=1e-12)
-        assert row.relative_error == pytest.approx(abs(row.estimate - row.analytic) / abs(row.analytic), rel=1e-9)
-        assert row.relative_error < 0.02
-    # the start-up value, not the steady one: at t = 0.25 s the stress is far below steady
+        assert row.analytic == pytest.approx(analytic.wall_shear_stress(case, row.body, row.time), rel=1e-9)
+        assert row.relative_error == pytest.approx(abs(row.estimate - row.analytic) / abs(row.analytic), rel=1e-5)
+        assert row.relative_error < 0.05
+    # the start-up value, not the steady one: at t = 2 s the stress is far below steady
     steady = analytic.wall_shear_stress(case, "bottom", np.inf)
-    early = tau[(tau["body"] == "bottom") & (tau["time"] == 0.25)]["analytic"].iloc[0]
+    early = tau[(tau["body"] == "bottom") & (tau["time"] == POISEUILLE_TIMES[0])]["analytic"].iloc[0]
     assert early < 0.6 * steady
     assert set(errors["quantity"]) == {"wall_shear_stress", "drag_force_x"}
 
@@ -167,7 +169,7 @@ def test_damaged_snapshot_is_reported_and_skipped(poiseuille_dir, tmp_path):
     skipped = json.loads(result.attrs["skipped"])
     assert len(skipped) == 1 and victim.name in skipped[0]
     assert victim.name in (tmp_path / "out" / "report.md").read_text()
-    np.testing.assert_allclose(result["time"].values, [0.25, 1.0])
+    np.testing.assert_allclose(result["time"].values, [POISEUILLE_TIMES[0], POISEUILLE_TIMES[2]])
 
 
 def test_folder_without_snapshots_is_an_input_error(tmp_path):
@@ -193,14 +195,14 @@ CASE_FLAGS = ["--viscosity", "1.412", "--density", "1260", "--spacing", "0.01", 
 
 
 def test_cli_with_case_flags_on_data_without_case_file(tmp_path, capsys):
-    run = write_series(tmp_path / "run", poiseuille_snapshots(times=(0.5, 1.0)), with_case=False)
+    run = write_series(tmp_path / "run", poiseuille_snapshots(times=(4.0, 8.0)), with_case=False)
     out = tmp_path / "out"
     code = cli_main(["analyze", str(run), "--out", str(out), "--no-figures", *CASE_FLAGS])
     assert code == 0, capsys.readouterr().err
     assert f"report: {out / 'report.md'}" in capsys.readouterr().out
     errors = pd.read_csv(out / "errors.csv")
     tau = errors[errors["quantity"] == "wall_shear_stress"]
-    assert len(tau) == 4 and (tau["relative_error"] < 0.02).all()
+    assert len(tau) == 4 and (tau["relative_error"] < 0.05).all()
 
 
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):

@@ -96,6 +96,7 @@ def test_csv_round_trip_keeps_full_precision(tmp_path):
 
 
 def test_progress_is_quiet_when_asked_or_not_a_terminal(monkeypatch):
+    monkeypatch.setattr(progress, "_QUIET", False)
     assert list(progress.progress(range(3))) == [0, 1, 2]
     assert progress.enabled() is False  # pytest captures stderr: not a terminal
 
@@ -112,11 +113,9 @@ def test_progress_is_quiet_when_asked_or_not_a_terminal(monkeypatch):
     monkeypatch.setattr("sys.stderr", Tty())
     monkeypatch.delenv("MPSSHEAR_QUIET", raising=False)
     assert progress.enabled() is True
-    progress.set_quiet(True)
-    try:
-        assert progress.enabled() is False
-    finally:
-        progress.set_quiet(False)
+    assert progress.set_quiet(True) is False
+    assert progress.enabled() is False
+    assert progress.set_quiet(False) is True
     monkeypatch.setenv("MPSSHEAR_QUIET", "1")
     assert progress.enabled() is False
     assert list(progress.progress(range(2), quiet=True)) == [0, 1]

@@ -84,7 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run ``analyze`` from parsed arguments; print where the report is."""
     if args.quiet:
-        progress.set_quiet(True)
+        progress.set_quiet(True)  # for this process: a CLI run
     overrides = case_flags.case_from_flags(args)
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
@@ -489,7 +489,8 @@ def _summary_columns(table: pd.DataFrame) -> list[str]:
 
 
 def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
-    """Per time and body: ``drag_force_<axis>`` [N m-1] and ``torque`` [N], as a table."""
+    """Per time and body: ``drag_force_<axis>`` [N m-1], ``torque`` [N] and ``coverage`` (the fraction
+    of the body's surface whose estimates entered the sums), as a table."""
     if "drag_force" not in result:
         return None
     force = result["drag_force"].transpose("time", "body", "axis")
@@ -501,9 +502,10 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
     values = force.values.reshape(len(times) * len(bodies), len(axes))
     for j, a in enumerate(axes):
         table[f"drag_force_{a}"] = values[:, j]
-    if "torque" in result:
-        torque = result["torque"].transpose("time", "body", ...).values
-        table["torque"] = torque.reshape(len(times) * len(bodies), -1)[:, -1]
+    for name in ("torque", "coverage"):
+        if name in result and result[name].dims[:1] == ("time",) and "body" in result[name].dims:
+            values = result[name].transpose("time", "body", ...).values
+            table[name] = values.reshape(len(times) * len(bodies), -1)[:, -1]
     return table
 
 

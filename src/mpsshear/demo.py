@@ -81,7 +81,7 @@ def run_demo(out: str | Path | None = None, *, verbose: bool = True) -> Path:
 def main(args: argparse.Namespace) -> int:
     """Run the demo and print where its report is."""
     if args.quiet:
-        progress.set_quiet(True)
+        progress.set_quiet(True)  # for this process: a CLI run
     report = run_demo(args.out, verbose=not args.quiet)
     print(f"report: {report}")
     return 0

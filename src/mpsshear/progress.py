@@ -16,10 +16,11 @@ T = TypeVar("T")
 _QUIET = False
 
 
-def set_quiet(quiet: bool) -> None:
-    """Silence (``True``) or allow (``False``) every progress bar of this process."""
+def set_quiet(quiet: bool) -> bool:
+    """Silence (``True``) or allow (``False``) every progress bar of this process; return the old setting."""
     global _QUIET
-    _QUIET = bool(quiet)
+    previous, _QUIET = _QUIET, bool(quiet)
+    return previous
 
 
 def enabled(quiet: bool | None = None) -> bool:

@@ -394,7 +394,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the study (or print its plan)."""
     if args.quiet:
-        progress.set_quiet(True)
+        progress.set_quiet(True)  # for this process: a CLI run
     methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
     if args.plan:
         work = Path(args.work) if args.work else DEFAULT_WORK
