@@ -98,3 +98,19 @@ def test_vtu_with_default_namespace_falls_back_to_vtk_reader(tmp_path):
     pos, vel, kind, p = _particles()
     path = write_xml_vtk(tmp_path / "a_1.vtu", pos, {"velocity": vel, "kind": kind, "pressure": p}, xmlns="VTK", quote="'")
     _check(open_snapshot(path), pos, vel, kind, p)
+
+
+def test_snapshot_refs_are_picklable_and_self_contained(tmp_path):
+    import pickle
+
+    from mpsshear.io import read_snapshot
+
+    for i in range(2):
+        pos, vel, kind, p = _particles(seed=i)
+        write_xml_vtk(tmp_path / f"r_{i}.vtu", pos, {"velocity": vel, "kind": kind, "pressure": p})
+    refs = list_snapshots(tmp_path, case={"dimension": 3})
+    clone = pickle.loads(pickle.dumps(refs[1]))
+    assert clone == refs[1] and clone.case == {**clone.case, "dimension": 3}
+    a, b = read_snapshot(refs[1]), read_snapshot(clone)
+    np.testing.assert_array_equal(a["position"].values, b["position"].values)
+    assert a.attrs == b.attrs

@@ -40,7 +40,16 @@ def xml_point_array_names(path: str) -> list[str]:
             return []
         end = data.find(b"</PointData", start)
         end = len(data) if end < 0 else end
-        names = [m.group(1).decode(errors="replace") for m in _XML_ARRAY.finditer(data, start, end)]
+        names, pos = [], start
+        while True:  # bytes.find skips the (large) payloads far faster than a regex scan
+            pos = data.find(b"<DataArray", pos, end)
+            if pos < 0:
+                break
+            close = data.find(b">", pos, end)
+            match = _XML_ARRAY.match(data[pos : close + 1 if close > 0 else end])
+            if match:
+                names.append(match.group(1).decode(errors="replace"))
+            pos = close if close > pos else pos + 10
         return list(dict.fromkeys(names))
     finally:
         if fh is not None:

@@ -38,7 +38,7 @@ class SnapshotRef:
     files: tuple[str, ...]
     time: float | None = None
     number: int | None = None
-    schema: str = "generic"
+    schema: str | None = "generic"  # None: sniff from the arrays when read
     case: dict | None = field(default=None, compare=False, hash=False)
 
 
@@ -168,9 +168,13 @@ def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
     else the file number; ``attrs['time_source']`` says which. With ``check`` (default), a
     snapshot without fluid or wall particles is an InputError.
     """
-    table = solvers.get_table(ref.schema)
     kinds = ref.case.get("kinds") if ref.case else None
     raws = [_read_file(f) for f in ref.files]
+    if ref.schema is None:
+        names = list(dict.fromkeys(n for raw in raws for n in raw.arrays))
+        table = solvers.choose_table(names, Path(ref.files[0]).name, ref.files[0], schema=None, case_kinds=kinds)
+    else:
+        table = solvers.get_table(ref.schema)
     parts = [solvers.extract(raw, table, prefix=file_prefix(raw.path), case_kinds=kinds) for raw in raws]
     times = [p.time for p in parts if p.time is not None]
     if times:
@@ -198,7 +202,7 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
     """
     refs = list_snapshots(path, case=case, schema=schema)
     skipped: list[str] = []
-    first = None
+    first = None  # (dimension, first file) of the first snapshot read; not the snapshot itself
     for ref in refs:
         try:
             ds = read_snapshot(ref, check=check)
@@ -209,14 +213,15 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
             warnings.warn(f"snapshot skipped: {error}", stacklevel=2)
             continue
         if first is None:
-            first = ds
-        elif ds.attrs["dimension"] != first.attrs["dimension"]:
+            first = (ds.attrs["dimension"], ref.files[0])
+        elif ds.attrs["dimension"] != first[0]:
             raise InputError(
-                f"{ref.files[0]}: the snapshot is {ds.attrs['dimension']}D but {first.attrs['files'][0]} is "
-                f"{first.attrs['dimension']}D; keep one dimension per series (separate the files)"
+                f"{ref.files[0]}: the snapshot is {ds.attrs['dimension']}D but {first[1]} is "
+                f"{first[0]}D; keep one dimension per series (separate the files)"
             )
         ds.attrs["skipped"] = list(skipped)
         yield ds
+        del ds  # hold no snapshot while reading the next
     if first is None:
         raise InputError(f"{path}: none of the {len(refs)} snapshots can be read; the first fails with: {skipped[0]}")
 
@@ -274,5 +279,11 @@ def open_snapshot(path, *, case=None, schema: str | None = None) -> xr.Dataset:
     p = Path(path)
     if p.is_dir() or p.suffix.lower() in registry.SERIES_EXTENSIONS:
         raise InputError(f"{path}: open_snapshot reads one particle file; use open_series for a folder or .pvd")
-    refs = list_snapshots(path, case=case, schema=schema)
-    return read_snapshot(refs[0])
+    if not p.exists():
+        raise InputError(f"{path}: no such file or folder; check the path")
+    registry.reader_for(p)
+    if schema is not None:
+        solvers.get_table(schema)
+    resolved = str(p.resolve())
+    ref = SnapshotRef((resolved,), None, _as_number(_split_name(resolved)[1]), schema, resolve_case(case, p))
+    return read_snapshot(ref)  # the solver is sniffed from the arrays read, no extra scan

@@ -256,7 +256,11 @@ def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
     out = {}
     for name, var in ds.data_vars.items():
         if np.issubdtype(var.dtype, np.floating):
-            count = int(var.size - np.count_nonzero(np.isfinite(var.values)))
+            values = var.values
+            with np.errstate(over="ignore", invalid="ignore"):
+                if np.isfinite(np.sum(values)):  # fast path: a finite sum means no NaN/inf
+                    continue
+            count = int(values.size - np.count_nonzero(np.isfinite(values)))
             if count:
                 out[name] = count
     return out
@@ -286,10 +290,11 @@ def build_snapshot(
         raise InputError(f"{where}: the snapshot holds 0 particles; check the export or remove the file")
     dimension = case.get("dimension") if case else None
     axes = _axes(merged.points, table, dimension, where)
+    take = slice(0, len(axes)) if axes in ([0, 1], [0, 1, 2]) else axes  # a view where possible
     arrays = {}
     for name, value in merged.arrays.items():
         if value.ndim == 2 and value.shape[1] == 3 and len(axes) == 2:
-            value = value[:, axes]
+            value = value[:, take]
         arrays[name] = value
     kind = merged.kind
     if check:
@@ -310,7 +315,7 @@ def build_snapshot(
         "skipped": [],
     }
     ds = snapshot_dataset(
-        merged.points[:, axes], merged.velocity[:, axes], kind, time, arrays=arrays, attrs=attrs, case=case
+        merged.points[:, take], merged.velocity[:, take], kind, time, arrays=arrays, attrs=attrs, case=case
     )
     counts = nonfinite_counts(ds)
     ds.attrs["nonfinite_counts"] = json.dumps(counts)
