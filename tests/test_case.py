@@ -113,3 +113,11 @@ def test_case_json_beside_snapshots_is_picked_up_and_kinds_apply(tmp_path):
     (tmp_path / "case.json").write_text(json.dumps(bad))
     with pytest.raises(CaseError, match=r"case\.json: key 'dimension' is 5"):
         open_snapshot(path)
+
+
+def test_load_case_is_idempotent():
+    once = load_case(DESIGN_EXAMPLE)
+    assert load_case(once) == once
+    three = load_case({"dimension": 3, "walls": [{"name": "c", "surface": {"cylinder": {"center": [0, 0, 0], "radius": 1}},
+                                                  "motion": {"angular_velocity": [0, 0, 1]}}]})
+    assert load_case(three) == three and three["walls"][0]["surface"]["cylinder"]["axis"] == [0.0, 0.0, 1.0]
