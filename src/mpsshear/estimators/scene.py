@@ -174,7 +174,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             normal[mine] = n
             point[mine] = w_pos[mine] - dist[:, None] * n
         else:
-            solid_mine = solid_body == b
+            # PCA over the body's wall-kind particles (MPS: the one wall row, so wall ends stay clean)
+            solid_mine = (solid_body == b) & is_wall
             pca_radius = max(search_radius, 3.0 * spacing)
             n_all, q_all, _ = geometry.estimate_normals(solid_pos[solid_mine], position[fluid_all], pca_radius,
                                                         box=box, orient_radius=2.5 * pca_radius)

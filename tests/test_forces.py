@@ -1,0 +1,58 @@
+"""Drag and torque per body against the exact totals of mpsshear.analytic."""
+
+import numpy as np
+import pytest
+
+import mpsshear
+from mpsshear import analytic, synthetic
+from mpsshear.datamodel import case_of
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators import status as st
+
+
+def test_taylor_couette_torque_on_both_cylinders():
+    ds = synthetic.taylor_couette_annulus(20, omega=10.0)
+    out = mpsshear.drag(mpsshear.wall_shear(ds))
+    case = case_of(ds)
+    for wall in ("inner", "outer"):
+        exact = analytic.torque_per_length(case, wall, np.inf)
+        assert out["torque"].sel(body=wall).item() == pytest.approx(exact, rel=1e-6)
+        # a full ring feels no net force
+        assert np.abs(out["drag_force"].sel(body=wall).values).max() < 1e-9 * abs(exact) / 0.05
+    assert out["torque"].attrs["units"] == "N"
+
+
+def test_channel_drag_per_unit_depth():
+    ds = synthetic.couette_channel(20, speed=0.4, strip_length=0.3)
+    out = mpsshear.drag(mpsshear.wall_shear(ds))
+    case = case_of(ds)
+    for wall in ("bottom", "top"):
+        exact = analytic.drag_per_length(case, wall, np.inf)
+        np.testing.assert_allclose(out["drag_force"].sel(body=wall).values[0], exact, rtol=1e-9)
+        assert out["coverage"].sel(body=wall).item() == 1.0
+
+
+def test_failed_particles_are_left_out_and_counted():
+    ds = synthetic.poiseuille_channel(20)
+    res = mpsshear.wall_shear(ds)
+    res["status"].values[0, :4] = st.RANK_DEFICIENT
+    out = mpsshear.drag(res)
+    assert out["n_failed"].sel(body="bottom").item() == 4
+    assert out["coverage"].sel(body="bottom").item() == pytest.approx(12 / 16)
+
+
+def test_3d_torque_about_the_cylinder_axis():
+    layers = 3
+    ds = synthetic.taylor_couette_annulus(10, omega=10.0, dimension=3, depth_layers=layers)
+    out = mpsshear.drag(mpsshear.wall_shear(ds))
+    case = case_of(ds)
+    depth = layers * case["spacing"]
+    exact = analytic.torque_per_length(case, "inner", np.inf) * depth
+    # 3D surface elements come from neighbour distances on the wall: within a few per cent
+    assert out["torque"].sel(body="inner").item() == pytest.approx(exact, rel=0.03)
+    assert out["torque"].attrs["units"] == "N m"
+
+
+def test_drag_needs_a_result():
+    with pytest.raises(EstimatorError, match="wall_shear"):
+        mpsshear.drag(synthetic.poiseuille_channel(10))
