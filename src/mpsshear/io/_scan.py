@@ -1,9 +1,9 @@
 """Cheap look-ups in a particle file without decoding its arrays (for sniffing and listing).
 
-The file is memory-mapped and searched with byte regexes: the array names of XML VTK files
-(``<DataArray ... Name="...">``), of legacy VTK files (``SCALARS``/``VECTORS``/``FIELD`` headers),
-and an XML FieldData time value. Binary payloads may in principle contain a false match; the
-names are only used to pick an alias table, and the full read re-checks everything.
+The file is memory-mapped and searched: the array names of XML VTK files
+(``<DataArray ... Name="...">``) and of legacy VTK files (``SCALARS``/``VECTORS``/``FIELD``
+headers). Binary payloads may in principle contain a false match; the names only pick an alias
+table, and the full read re-checks everything.
 """
 
 from __future__ import annotations
@@ -12,9 +12,6 @@ import mmap
 import re
 
 _XML_ARRAY = re.compile(rb"<DataArray\b[^>]*?\bName\s*=\s*[\"']([^\"']+)[\"']", re.S)
-_XML_TIME = re.compile(
-    rb"<FieldData>\s*(?:<DataArray\b[^>]*?Name\s*=\s*[\"'](?:TimeValue|TIME|Time)[\"'][^>]*>\s*([-+0-9.eE]+))", re.S
-)
 _LEGACY_ATTR = re.compile(rb"\n(?:SCALARS|VECTORS|NORMALS|TENSORS)[ \t]+(\S+)")
 _LEGACY_FIELD = re.compile(
     rb"\n(\S+)[ \t]+(\d+)[ \t]+(\d+)[ \t]+(?:float|double|int|unsigned_int|short|unsigned_short|char|"
@@ -55,14 +52,6 @@ def xml_point_array_names(path: str) -> list[str]:
         if fh is not None:
             data.close()
             fh.close()
-
-
-def xml_time(path: str) -> float | None:
-    """The FieldData time (``TimeValue``, ``TIME`` or ``Time``) of an XML VTK file, if ascii."""
-    with open(path, "rb") as fh:
-        head = fh.read(1 << 16)
-    match = _XML_TIME.search(head)
-    return float(match.group(1)) if match else None
 
 
 def legacy_array_names(path: str) -> list[str]:

@@ -7,8 +7,6 @@ to read *all* scalars, vectors and fields (by default it keeps only the first of
 
 from __future__ import annotations
 
-import contextlib
-import io as _io
 import re
 from pathlib import Path
 
@@ -32,16 +30,11 @@ def array_names(path: str) -> list[str]:
     return _scan.legacy_array_names(path)
 
 
-def file_time(path: str) -> float | None:
-    return None  # read from FIELD data at full read, if present
-
-
 def _meshio(path: str) -> RawSnapshot:
-    import meshio
+    # meshio's format reader itself: it raises ReadError where meshio.read would print and sys.exit
+    from meshio import vtk as meshio_vtk
 
-    sink = _io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        mesh = meshio.read(path, file_format="vtk")
+    mesh = meshio_vtk.read(path)
     return RawSnapshot(
         path=path,
         format=NAME,

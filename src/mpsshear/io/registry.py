@@ -1,7 +1,7 @@
 """The explicit registry of file formats: extension -> reader module (no import-time magic).
 
-A reader module provides ``NAME``, ``EXTENSIONS``, ``sniff(path)``, ``read(path) -> RawSnapshot``,
-``array_names(path)`` (cheap) and ``file_time(path)`` (cheap, None when unknown). The ``.pvd``
+A reader module provides ``NAME``, ``EXTENSIONS``, ``sniff(path)``, ``read(path) -> RawSnapshot``
+and ``array_names(path)`` (cheap: no array decoded). The ``.pvd``
 collection is not a snapshot format but a series index (:mod:`mpsshear.io.pvd`).
 """
 

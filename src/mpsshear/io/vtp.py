@@ -23,10 +23,6 @@ def array_names(path: str) -> list[str]:
     return _scan.xml_point_array_names(path)
 
 
-def file_time(path: str) -> float | None:
-    return _scan.xml_time(path)
-
-
 def read(path: str) -> RawSnapshot:
     """Read one ``.vtp`` file: points, point arrays and FieldData."""
     if Path(path).stat().st_size == 0:

@@ -7,8 +7,6 @@ damaged files. Those go to ``vtkXMLUnstructuredGridReader``, whose failure is ou
 
 from __future__ import annotations
 
-import contextlib
-import io as _io
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +30,11 @@ def array_names(path: str) -> list[str]:
     return _scan.xml_point_array_names(path)
 
 
-def file_time(path: str) -> float | None:
-    return _scan.xml_time(path)
-
-
 def _meshio(path: str) -> RawSnapshot:
-    import meshio
+    # meshio's format reader itself: it raises ReadError where meshio.read would print and sys.exit
+    from meshio import vtu as meshio_vtu
 
-    sink = _io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        mesh = meshio.read(path, file_format="vtu")
+    mesh = meshio_vtu.read(path)
     return RawSnapshot(
         path=path,
         format=NAME,
