@@ -9,6 +9,7 @@ it needs nothing but the ref.
 
 from __future__ import annotations
 
+import json
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -268,9 +269,9 @@ def open_series(path, *, case=None, schema: str | None = None) -> xr.Dataset:
     series.attrs["skipped"] = list(snapshots[-1].attrs["skipped"])
     counts: dict[str, int] = {}
     for ds in snapshots:
-        for key, value in solvers.json.loads(ds.attrs["nonfinite_counts"]).items():
+        for key, value in json.loads(ds.attrs["nonfinite_counts"]).items():
             counts[key] = counts.get(key, 0) + value
-    series.attrs["nonfinite_counts"] = solvers.json.dumps(counts)
+    series.attrs["nonfinite_counts"] = json.dumps(counts)
     return series
 
 
