@@ -114,3 +114,12 @@ def test_snapshot_refs_are_picklable_and_self_contained(tmp_path):
     a, b = read_snapshot(refs[1]), read_snapshot(clone)
     np.testing.assert_array_equal(a["position"].values, b["position"].values)
     assert a.attrs == b.attrs
+
+
+def test_big_endian_arrays_become_native(tmp_path):
+    pos, vel, kind, p = _particles()
+    path = write_legacy_vtk(tmp_path / "be_1.vtk", pos, {"velocity": vel, "kind": kind, "pressure": p},
+                            dataset="UNSTRUCTURED_GRID", binary=True)
+    ds = open_snapshot(path)
+    assert all(var.dtype.isnative for var in ds.data_vars.values())
+    np.testing.assert_allclose(ds["pressure"].values[0], p, rtol=1e-6)

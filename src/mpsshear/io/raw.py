@@ -12,6 +12,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+def _native(value) -> np.ndarray:
+    value = np.asarray(value)
+    return value.astype(value.dtype.newbyteorder("=")) if not value.dtype.isnative else value
+
+
 @dataclass
 class RawSnapshot:
     """Arrays of one file exactly as stored.
@@ -29,9 +34,11 @@ class RawSnapshot:
     field_data: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self):
-        # one-component arrays come as (N, 1) from some readers: store them as (N,)
+        # one-component arrays come as (N, 1) from some readers: store them as (N,);
+        # big-endian arrays (legacy VTK read by meshio) become native, as numpy code expects
+        self.points = _native(self.points)
         for name, value in list(self.arrays.items()):
-            value = np.asarray(value)
+            value = _native(value)
             self.arrays[name] = value[:, 0] if value.ndim == 2 and value.shape[1] == 1 else value
 
     @property
