@@ -123,3 +123,44 @@ def test_big_endian_arrays_become_native(tmp_path):
     ds = open_snapshot(path)
     assert all(var.dtype.isnative for var in ds.data_vars.values())
     np.testing.assert_allclose(ds["pressure"].values[0], p, rtol=1e-6)
+
+
+@pytest.mark.parametrize("ext", ["vtu", "vtp"])
+def test_files_written_by_vtk_itself(tmp_path, ext):
+    """VTK's own XML writers (appended raw, zlib), as SPHinXsys with VTK and ParaView write them."""
+    import pyvista as pv
+
+    pos, vel, kind, p = _particles()
+    n = len(kind)
+    cells = np.column_stack([np.ones(n, np.int64), np.arange(n)]).ravel()
+    if ext == "vtu":
+        mesh = pv.UnstructuredGrid(cells, np.ones(n, np.uint8), pos.astype(float))
+    else:
+        mesh = pv.PolyData(pos.astype(float), verts=cells)
+    mesh.point_data["velocity"] = vel
+    mesh.point_data["kind"] = kind
+    mesh.point_data["pressure"] = p
+    mesh.field_data["TimeValue"] = np.array([0.75])
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter, vtkXMLUnstructuredGridWriter
+
+    path = tmp_path / f"vtk_5.{ext}"
+    writer = vtkXMLUnstructuredGridWriter() if ext == "vtu" else vtkXMLPolyDataWriter()
+    writer.SetInputData(mesh)
+    writer.SetFileName(str(path))
+    writer.SetDataModeToAppended()
+    writer.EncodeAppendedDataOff()  # raw bytes after <AppendedData encoding="raw">
+    writer.Write()
+    assert b'format="appended"' in path.read_bytes() and b'encoding="raw"' in path.read_bytes()
+    ds = open_snapshot(path)
+    _check(ds, pos, vel, kind, p)
+    assert float(ds["time"][0]) == 0.75 and ds.attrs["time_source"] == "file"
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "geteuid") or __import__("os").geteuid() == 0,
+                    reason="root reads files whatever their permissions")
+def test_unreadable_file(tmp_path):
+    pos, vel, kind, p = _particles()
+    path = write_xml_vtk(tmp_path / "locked_1.vtu", pos, {"velocity": vel, "kind": kind, "pressure": p})
+    path.chmod(0)
+    with pytest.raises(Exception, match=r"locked_1\.vtu: .*(denied|damaged|unreadable)"):
+        open_snapshot(path)
