@@ -15,7 +15,8 @@ Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
   totals ``drag_force(time, body, axis)`` and ``torque(time, body)``, written with h5netcdf, CF
   attributes;
 - ``summary.csv``: per time and body, mean/min/max shear rate [s-1] and stress [Pa] over the
-  particles with status ok, drag force [N m-1], torque [N], the counts of wall and flagged particles;
+  trusted estimates (status ok or a fallback used), drag force [N m-1], torque [N], the counts of
+  wall, ok, flagged and failed particles (see :func:`summary_table`);
 - ``errors.csv`` (when the case names a reference flow): per time, body and quantity (wall shear
   stress, and torque or drag), the analytic start-up value at that snapshot's time, the estimate,
   the error and the relative error;
@@ -460,21 +461,40 @@ def _flat(result: xr.Dataset) -> pd.DataFrame:
     return frame[(frame["body"] != "") & (frame["body"] != "nan")]
 
 
+def failed_code(result: xr.Dataset) -> int:
+    """The first status value whose estimate is not trusted (``too_few_neighbors``): values below it
+    (ok, and the flags that keep their estimate, such as a fallback used) are trusted."""
+    status = result["status"]
+    values = np.atleast_1d(status.attrs.get("flag_values", []))
+    meanings = str(status.attrs.get("flag_meanings", "")).split()
+    return int(dict(zip(meanings, values.tolist())).get("too_few_neighbors", 5))
+
+
 def summary_table(result: xr.Dataset) -> pd.DataFrame:
-    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa] over status-ok
-    particles, drag force [N m-1] per axis and torque [N] (2D, per unit depth)."""
+    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa], drag force
+    [N m-1] per axis and torque [N] (2D, per unit depth).
+
+    Counts: ``n_wall`` wall particles, ``n_ok`` with status ok, ``n_flagged`` with any other status
+    (a fallback used, or failed), ``n_failed`` whose estimate is not trusted. The statistics are over
+    the trusted estimates (status below ``too_few_neighbors``: ok or a fallback used), the estimates
+    :func:`mpsshear.drag` sums; ``wall_shear_stress_mean_all`` is the mean over every finite estimate,
+    trusted or not (what a method that never flags would report).
+    """
     frame = _flat(result)
     frame["ok"] = frame["status"] == 0
+    frame["failed"] = frame["status"] >= failed_code(result)
     keys = ["time", "body"]
-    counts = frame.groupby(keys, sort=True).agg(n_wall=("status", "size"), n_ok=("ok", "sum")).reset_index()
+    counts = frame.groupby(keys, sort=True).agg(n_wall=("status", "size"), n_ok=("ok", "sum"),
+                                                n_failed=("failed", "sum")).reset_index()
     counts["n_flagged"] = counts["n_wall"] - counts["n_ok"]
-    ok = frame[frame["ok"]]
-    stats = ok.groupby(keys, sort=True).agg(
+    trusted = frame[~frame["failed"]]
+    stats = trusted.groupby(keys, sort=True).agg(
         shear_rate_mean=("shear_rate", "mean"), shear_rate_min=("shear_rate", "min"), shear_rate_max=("shear_rate", "max"),
         wall_shear_stress_mean=("wall_shear_stress", "mean"), wall_shear_stress_min=("wall_shear_stress", "min"),
         wall_shear_stress_max=("wall_shear_stress", "max"),
     ).reset_index()
-    table = counts.merge(stats, on=keys, how="left")
+    every = frame.groupby(keys, sort=True).agg(wall_shear_stress_mean_all=("wall_shear_stress", "mean")).reset_index()
+    table = counts.merge(stats, on=keys, how="left").merge(every, on=keys, how="left")
     totals = body_totals(result)
     if totals is not None:
         table = table.merge(totals, on=keys, how="left")
@@ -482,8 +502,9 @@ def summary_table(result: xr.Dataset) -> pd.DataFrame:
 
 
 def _summary_columns(table: pd.DataFrame) -> list[str]:
-    lead = ["time", "body", "n_wall", "n_ok", "n_flagged"]
+    lead = ["time", "body", "n_wall", "n_ok", "n_flagged", "n_failed"]
     stats = [f"{q}_{s}" for q in ("shear_rate", "wall_shear_stress") for s in ("mean", "min", "max")]
+    stats.append("wall_shear_stress_mean_all")
     rest = [c for c in table.columns if c not in lead + stats]
     return lead + stats + rest
 
@@ -512,7 +533,7 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
 def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
     """Estimate against the analytic start-up solution at each snapshot's time, per time and body.
 
-    Rows: quantity ``wall_shear_stress`` [Pa] (mean over status-ok particles), and ``torque`` [N]
+    Rows: quantity ``wall_shear_stress`` [Pa] (mean over the trusted estimates), and ``torque`` [N]
     for cylinder walls or ``drag_force_x`` [N m-1] for plane walls. ``relative_error`` =
     |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
     """

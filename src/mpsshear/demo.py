@@ -23,8 +23,8 @@ DEFAULT_OUT = Path("mpsshear-out") / "demo"
 
 #: the demo's cases: name -> (scene, resolution, params, t_end [s], dt_out [s])
 DEMO_CASES = {
-    "poiseuille": ("poiseuille", 20, {"accel": 0.5}, 1.0, 0.1),
-    "taylor_couette": ("taylor_couette", 15, {"omega": 5.0}, 0.5, 0.05),
+    "poiseuille": ("poiseuille", 20, {"accel": 0.5}, 4.0, 0.25),
+    "taylor_couette": ("taylor_couette", 15, {"omega": 5.0}, 1.0, 0.1),
 }
 
 

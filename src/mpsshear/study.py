@@ -22,7 +22,7 @@ import argparse
 import json
 import math
 import time as _time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -49,11 +49,14 @@ METHODS = ("paper", "quadratic", "linear", "weighted", "lsq2d", "wall_force")
 MAIN_METHODS = ("paper", "quadratic")
 
 #: simulated time [s] and output interval [s] per flow
-T_END = {"poiseuille": 1.0, "taylor_couette": 0.5}
+T_END = {"poiseuille": 2.0, "taylor_couette": 1.0}
 DT_OUT = {"poiseuille": 0.1, "taylor_couette": 0.05}
 
-#: a first guess of the solver's cost [s per particle per step], replaced by a fit to the records
-DEFAULT_COST_PER_PARTICLE_STEP = 3e-6
+#: a first guess of the solver's cost per step, c0 + c1 * particles [s], replaced by a fit to the records
+DEFAULT_STEP_COST = 3e-3
+DEFAULT_COST_PER_PARTICLE_STEP = 2e-5
+#: a first guess of one analysis [s per snapshot and method]
+DEFAULT_ANALYSIS_COST = 0.05
 
 
 @dataclass(frozen=True)
@@ -130,22 +133,36 @@ def case_size(case: StudyCase) -> tuple[int, int]:
     return particles, int(math.ceil(case.t_end / dt))
 
 
-def cost_model(records: list[dict]) -> float:
-    """Solver cost [s per particle-step]: the median over finished records, or the first guess."""
-    rates = [r["solver_seconds"] / max(1, r["particles"] * r["steps"]) for r in records if r.get("solver_seconds")]
-    return float(np.median(rates)) if rates else DEFAULT_COST_PER_PARTICLE_STEP
+def cost_model(records: list[dict]) -> tuple[float, float]:
+    """Solver cost per step ``c0 + c1 * particles`` [s]: (c0, c1) fitted (non-negative least squares)
+    to the finished records, or the first guess when fewer than two records of different sizes exist."""
+    rows = [(r["steps"], r["steps"] * r["particles"], r["solver_seconds"]) for r in records
+            if r.get("solver_seconds") and r.get("steps")]
+    if len({r[1] / r[0] for r in rows}) >= 2:
+        from scipy.optimize import nnls
+
+        a = np.array([r[:2] for r in rows], float)
+        b = np.array([r[2] for r in rows], float)
+        scale = 1.0 / b  # relative residuals: small and large runs count alike
+        (c0, c1), _ = nnls(a * scale[:, None], b * scale)
+        if c0 + c1 > 0:
+            return float(c0), float(c1)
+    return DEFAULT_STEP_COST, DEFAULT_COST_PER_PARTICLE_STEP
 
 
-def plan(cases: list[StudyCase], work: Path) -> pd.DataFrame:
-    """The plan table: case, particles, steps, done (record complete) and predicted solver seconds."""
+def plan(cases: list[StudyCase], work: Path, n_methods: int = len(METHODS)) -> pd.DataFrame:
+    """The plan table: case, particles, steps, done (record complete) and predicted seconds (solver,
+    from :func:`cost_model`, plus the analyses)."""
     records = [r for r in (read_record(work, c) for c in cases) if r]
-    rate = cost_model(records)
+    c0, c1 = cost_model(records)
     rows = []
     for case in cases:
         particles, steps = case_size(case)
         done = read_record(work, case)
+        snapshots = int(round(case.t_end / case.dt_out)) + 1
+        predicted = steps * (c0 + c1 * particles) + snapshots * n_methods * DEFAULT_ANALYSIS_COST
         rows.append({"case": case.case_id, "particles": particles, "steps": steps, "done": bool(done),
-                     "predicted_s": 0.0 if done else rate * particles * steps})
+                     "predicted_s": 0.0 if done else predicted})
     return pd.DataFrame(rows)
 
 
@@ -189,17 +206,27 @@ def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> di
     folder = Path(work) / case.case_id
     run_dir = folder / "run"
     particles, steps = case_size(case)
-    t0 = _time.perf_counter()
-    solver_error = None
+    solver_json = folder / "solver.json"
     try:
-        reference_solver.run_scene(case.flow, resolution=case.resolution, params=case.params(), t_end=case.t_end,
-                                   dt_out=case.dt_out, out_dir=run_dir, resume=True,
-                                   progress=progress.enabled(quiet or None))
-    except Exception as error:  # noqa: BLE001 - a blow-up keeps its snapshots; analyse them, say so
-        if type(error).__name__ != "SolverError":
-            raise
-        solver_error = str(error)
-    solver_seconds = _time.perf_counter() - t0
+        solver = json.loads(solver_json.read_text())
+        if solver.get("case") != asdict(case):
+            solver = None
+    except (FileNotFoundError, ValueError):
+        solver = None
+    if solver is None:  # run (or resume) the solver; its facts are kept so that a re-run does not redo it
+        t0 = _time.perf_counter()
+        solver_error = None
+        try:
+            reference_solver.run_scene(case.flow, resolution=case.resolution, params=case.params(), t_end=case.t_end,
+                                       dt_out=case.dt_out, out_dir=run_dir, resume=True,
+                                       progress=progress.enabled(True if quiet else None))
+        except Exception as error:  # noqa: BLE001 - a blow-up keeps its snapshots; analyse them, say so
+            if type(error).__name__ != "SolverError":
+                raise
+            solver_error = str(error)
+        solver = {"case": asdict(case), "seconds": _time.perf_counter() - t0, "error": solver_error}
+        atomic.write_json(solver_json, solver)
+    solver_seconds, solver_error = solver["seconds"], solver["error"]
     record = {"case": asdict(case), "case_id": case.case_id, "particles": particles, "steps": steps,
               "solver_seconds": solver_seconds, "solver_error": solver_error, "methods": {}}
     for method in methods:
@@ -220,20 +247,28 @@ def method_record(result, analysis_dir: Path) -> dict:
     summary = pd.read_csv(analysis_dir / "summary.csv")
     errors = pd.read_csv(analysis_dir / "errors.csv") if (analysis_dir / "errors.csv").is_file() else None
     n_snap = max(1, int(result.sizes["time"]))
+    viscosity = float(result.attrs.get("viscosity") or json.loads(result.attrs["case"])["fluid"]["viscosity"])
     out = {"seconds_per_snapshot": float(result.attrs.get("analysis_seconds", np.nan)) / n_snap,
            "snapshots": n_snap, "bodies": {}}
     for body, rows in summary.groupby("body", sort=False):
         rows = rows.sort_values("time")
+        last_row = rows.iloc[-1]
         entry = {"time": rows["time"].tolist(), "shear_rate_mean": rows["shear_rate_mean"].tolist(),
                  "wall_shear_stress_mean": rows["wall_shear_stress_mean"].tolist(),
-                 "n_flagged_last": int(rows["n_flagged"].iloc[-1]), "n_wall_last": int(rows["n_wall"].iloc[-1])}
+                 "n_flagged_last": int(last_row["n_flagged"]), "n_failed_last": int(last_row["n_failed"]),
+                 "n_wall_last": int(last_row["n_wall"])}
         if errors is not None:
             e = errors[(errors["body"] == body) & (errors["quantity"] == "wall_shear_stress")].sort_values("time")
             if len(e):
                 last = e.iloc[-1]
-                entry.update(time_last=float(last["time"]), analytic=float(last["analytic"]),
-                             estimate=float(last["estimate"]), relative_error=float(last["relative_error"]),
-                             analytic_series=e["analytic"].tolist())
+                estimate, trusted = float(last["estimate"]), True
+                if not np.isfinite(estimate):  # no trusted estimate: report the number the method gives, flagged
+                    estimate, trusted = float(last_row["wall_shear_stress_mean_all"]), False
+                exact = float(last["analytic"])
+                entry.update(time_last=float(last["time"]), analytic=exact, estimate=estimate, trusted=trusted,
+                             relative_error=abs(estimate - exact) / abs(exact) if exact else float("nan"),
+                             analytic_series=e["analytic"].tolist(),
+                             analytic_rate_series=(e["analytic"] / viscosity).tolist())
         out["bodies"][body] = entry
     return out
 
@@ -243,7 +278,9 @@ def method_record(result, analysis_dir: Path) -> dict:
 
 
 def study_table(records: list[dict], methods) -> pd.DataFrame:
-    """The error table: one row per case and wall; per method the estimate [Pa] and relative error;
+    """The error table: one row per case and wall; per method the estimate [Pa] (the mean of the
+    trusted estimates; where a method trusts none, the mean of the numbers it gives anyway), its
+    relative error and ``<method>_failed``, the fraction of wall particles without a trusted estimate;
     the paper's reported error; solver and estimator wall-clock [s]."""
     rows = []
     for rec in records:
@@ -259,6 +296,7 @@ def study_table(records: list[dict], methods) -> pd.DataFrame:
                     row["time"], row["analytic_Pa"] = entry["time_last"], entry["analytic"]
                 row[f"{method}_Pa"] = entry.get("estimate", np.nan)
                 row[f"{method}_error"] = entry.get("relative_error", np.nan)
+                row[f"{method}_failed"] = entry.get("n_failed_last", 0) / max(1, entry.get("n_wall_last", 1))
                 row[f"{method}_s_per_snapshot"] = rec["methods"].get(method, {}).get("seconds_per_snapshot", np.nan)
             row["paper_reported_error"] = text
             row["paper_error_bound"] = bound if bound is not None else np.nan
@@ -298,9 +336,10 @@ def table_markdown(table: pd.DataFrame, methods) -> str:
     cols = ["case", "resolution", "parameter", "wall", "time", "analytic_Pa"]
     for m in methods:
         cols += [f"{m}_Pa", f"{m}_error"]
+    cols += [f"{m}_failed" for m in methods[:1]]
     cols += ["paper_reported_error", "solver_s"] + [f"{m}_s_per_snapshot" for m in methods[:2]]
     cols = [c for c in cols if c in table]
-    fmt = {f"{m}_error": _pct for m in methods}
+    fmt = {f"{m}_error": _pct for m in methods} | {f"{m}_failed": _pct for m in methods}
     return markdown_table(table[cols], fmt)
 
 
@@ -309,19 +348,24 @@ def table_markdown(table: pd.DataFrame, methods) -> str:
 
 
 def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str | Path | None = None,
-              methods=METHODS, t_end: dict | None = None, quiet: bool = False) -> pd.DataFrame:
-    """Run (or resume) the study and write its tables and figures; return the error table."""
+              methods=METHODS, t_end: dict | None = None, quiet: bool = False,
+              cases: list[StudyCase] | None = None) -> pd.DataFrame:
+    """Run (or resume) the study and write its tables and figures; return the error table.
+
+    ``kind`` picks the matrix (``quick``/``full``) unless ``cases`` gives one; finished cases
+    (complete record in ``work``) are not run again.
+    """
     from mpsshear.report import atomic, study_figures
 
     out = Path(out) if out is not None else DEFAULT_OUT
     work = Path(work) if work is not None else DEFAULT_WORK
-    cases = matrix(kind, t_end=t_end)
+    cases = list(cases) if cases is not None else matrix(kind, t_end=t_end)
     methods = available_methods(methods)
-    the_plan = plan(cases, work)
+    the_plan = plan(cases, work, len(methods))
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     todo = the_plan[~the_plan["done"]]
     say(f"study {kind}: {len(cases)} cases ({len(cases) - len(todo)} done), methods {', '.join(methods)}; "
-        f"predicted solver time {todo['predicted_s'].sum() / 60:.1f} min")
+        f"predicted time {todo['predicted_s'].sum() / 60:.1f} min")
     for row in the_plan.itertuples(index=False):
         say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
@@ -400,7 +444,7 @@ def main(args: argparse.Namespace) -> int:
         work = Path(args.work) if args.work else DEFAULT_WORK
         table = plan(matrix(args.kind), work)
         print(table.to_string(index=False))
-        print(f"predicted solver time: {table['predicted_s'].sum() / 60:.1f} min")
+        print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min")
         return 0
     run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet)
     return 0

@@ -87,12 +87,13 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
         lines += ["## Skipped snapshots", ""] + [f"- {s}" for s in skipped] + [""]
     last_t = summary["time"].max()
     last = summary[summary["time"] == last_t]
-    cols = [c for c in ("body", "n_wall", "n_flagged", "wall_shear_stress_mean", "wall_shear_stress_min",
+    cols = [c for c in ("body", "n_wall", "n_flagged", "n_failed", "wall_shear_stress_mean", "wall_shear_stress_min",
                         "wall_shear_stress_max", "drag_force_x", "drag_force_y", "torque") if c in last]
     lines += [f"## Last snapshot (t = {_fmt(last_t)} s)", "", markdown_table(last[cols]), ""]
     if errors is not None and len(errors):
         lines += ["## Error against the analytic solution", "",
-                  "Relative error of the mean wall shear stress over ok particles; median and max over the "
+                  "Relative error of the mean wall shear stress over the trusted estimates (status ok or a "
+                  "fallback used); median and max over the "
                   "snapshots where the analytic stress is at least 10 % of its largest value.", "",
                   markdown_table(key_errors(errors), {c: _pct for c in
                                                       ("relative error (last)", "median rel. error", "max rel. error")}),
@@ -101,9 +102,10 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
             if (errors["quantity"] == quantity).any():
                 lines += [f"{quantity}:", "", markdown_table(key_errors(errors, quantity), {c: _pct for c in (
                     "relative error (last)", "median rel. error", "max rel. error")}), ""]
-    flagged = int(summary["n_flagged"].sum())
+    flagged, failed = int(summary["n_flagged"].sum()), int(summary["n_failed"].sum())
     if flagged:
-        lines += [f"Flagged wall particles over all snapshots: {flagged} (see `status` in shear.nc).", ""]
+        lines += [f"Flagged wall particles over all snapshots: {flagged}, of which {failed} without a trusted "
+                  "estimate (see `status` in shear.nc and its flag_meanings).", ""]
     if figures:
         lines += ["## Figures", ""]
         for name, caption in figures:

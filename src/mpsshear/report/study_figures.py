@@ -28,6 +28,16 @@ def _colours(n: int):
     return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
 
 
+def _plain_log(ax, x: bool = True, y: bool = True) -> None:
+    """Log axes labelled with plain numbers (0.5, 1, 2, 5...) instead of powers of ten."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    for on, axis in ((x, ax.xaxis), (y, ax.yaxis)):
+        if on:
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
+
+
 def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("paper", "quadratic")) -> Figure:
     """Relative error against resolution, log-log: one panel per flow and method, one line per
     parameter (and wall: solid the first wall, dashed the second), observed order p in the legend."""
@@ -58,6 +68,7 @@ def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("pape
                             ls="-" if w == 0 else "--", color=colours[value], label=label)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            _plain_log(ax)
             ax.set_xlabel("resolution")
             ax.set_ylabel("relative error of wall shear stress [%]")
             ax.set_title(f"{FLOW_TITLES[flow]}: method {method}", fontsize=10)
@@ -91,6 +102,7 @@ def speed_error_figure(table: pd.DataFrame, methods) -> Figure:
                             xytext=(3, 3), textcoords="offset points", color=colour)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        _plain_log(ax)
         ax.set_xlabel("median relative error of wall shear stress [%]")
         ax.set_ylabel("estimator cost [s per snapshot]")
         ax.set_title(f"{FLOW_TITLES[flow]}: cost against error (labels: resolution)", fontsize=10)
@@ -121,6 +133,7 @@ def fig07_figure(table: pd.DataFrame, methods=("paper", "quadratic")) -> Figure:
             ax.plot(bound.index, 100 * bound.to_numpy(), "k_", ms=14, mew=2, label="paper, resolution 100 (bound or value)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        _plain_log(ax)
         ax.set_xlabel("body force a [m/s$^2$]")
         ax.set_title(f"Fig. 7 re-made: method {method}", fontsize=10)
         ax.grid(alpha=0.3, which="both")
@@ -154,10 +167,9 @@ def fig10_figure(records: list[dict], methods=("paper", "quadratic")) -> Figure:
                         continue
                     ax.plot(entry["time"], entry["shear_rate_mean"], styles.get(method, "-"), color=colours[res], lw=1.1,
                             label=f"res {res:g}, {method}")
-                    if not exact_done and entry.get("analytic_series"):
-                        mu = 1.412
-                        ax.plot(entry["time"], np.asarray(entry["analytic_series"], float) / mu, "k-", lw=2.0,
-                                alpha=0.5, label="analytic start-up")
+                    if not exact_done and entry.get("analytic_rate_series"):
+                        ax.plot(entry["time"], entry["analytic_rate_series"], "k-", lw=2.0, alpha=0.5,
+                                label="analytic start-up")
                         exact_done = True
             ax.set_title(f"{wall} cylinder, omega = {omega:g} rad/s", fontsize=10)
             ax.set_xlabel("t [s]")
