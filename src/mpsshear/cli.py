@@ -22,15 +22,24 @@ SUBCOMMANDS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mpsshear", description=__doc__.splitlines()[0])
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only `command`'s module is imported (so `info` never pays for dask or the solver)."""
+    parser = argparse.ArgumentParser(
+        prog="mpsshear",
+        description="Wall shear stress and viscous drag from particle-method (MPS, SPH) snapshots.",
+    )
     parser.add_argument("--version", action="version", version=f"mpsshear {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in SUBCOMMANDS.items():
         sp = sub.add_parser(name, help=help_text, description=help_text)
         sp.set_defaults(_module=module)
-        import_module(module).add_arguments(sp)
+        if name == command:
+            import_module(module).add_arguments(sp)
     return parser
+
+
+def _command_in(argv: list[str]) -> str | None:
+    return next((word for word in argv if word in SUBCOMMANDS), None)
 
 
 def _version() -> str:
@@ -51,7 +60,8 @@ def _user_errors() -> tuple[type[Exception], ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
         parser.print_help()
