@@ -49,7 +49,7 @@ METHODS = ("paper", "quadratic", "linear", "weighted", "lsq2d", "wall_force")
 MAIN_METHODS = ("paper", "quadratic")
 
 #: simulated time [s] and output interval [s] per flow
-T_END = {"poiseuille": 2.0, "taylor_couette": 1.0}
+T_END = {"poiseuille": 1.0, "taylor_couette": 0.5}
 DT_OUT = {"poiseuille": 0.1, "taylor_couette": 0.05}
 
 #: a first guess of the solver's cost per step, c0 + c1 * particles [s], replaced by a fit to the records
@@ -349,11 +349,12 @@ def table_markdown(table: pd.DataFrame, methods) -> str:
 
 def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str | Path | None = None,
               methods=METHODS, t_end: dict | None = None, quiet: bool = False,
-              cases: list[StudyCase] | None = None) -> pd.DataFrame:
+              cases: list[StudyCase] | None = None, jobs: int | None = None) -> pd.DataFrame:
     """Run (or resume) the study and write its tables and figures; return the error table.
 
     ``kind`` picks the matrix (``quick``/``full``) unless ``cases`` gives one; finished cases
-    (complete record in ``work``) are not run again.
+    (complete record in ``work``) are not run again. ``jobs > 1`` runs the cases on that many
+    local dask worker processes (127.0.0.1), one case per task.
     """
     from mpsshear.report import atomic, study_figures
 
@@ -369,15 +370,17 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     for row in the_plan.itertuples(index=False):
         say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
-    records = []
-    for case in cases:
-        record = read_record(work, case)
-        if record is None:
+    records = {case.case_id: read_record(work, case) for case in cases}
+    todo_cases = [c for c in cases if records[c.case_id] is None]
+    if jobs and jobs > 1 and len(todo_cases) > 1:
+        records.update(_run_cases_dask(todo_cases, work, methods, jobs, say))
+    else:
+        for case in todo_cases:
             t0 = _time.perf_counter()
-            record = run_case(case, work, methods, quiet=quiet)
-            say(f"[study] {case.case_id}: solver {record['solver_seconds']:.1f} s, total "
+            records[case.case_id] = run_case(case, work, methods, quiet=quiet)
+            say(f"[study] {case.case_id}: solver {records[case.case_id]['solver_seconds']:.1f} s, total "
                 f"{_time.perf_counter() - t0:.1f} s")
-        records.append(record)
+    records = [records[c.case_id] for c in cases]
     table = study_table(records, methods)
     orders = observed_orders(table, methods)
     out.mkdir(parents=True, exist_ok=True)
@@ -388,6 +391,21 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases))
     say(f"study table: {out / 'study_table.md'}")
     return table
+
+
+def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
+    from distributed import as_completed
+
+    from mpsshear.analyze import dask_client
+
+    done = {}
+    with dask_client(jobs=jobs) as client:
+        futures = {client.submit(run_case, c, work, methods, quiet=True, pure=False): c for c in cases}
+        for future in as_completed(futures):
+            case = futures[future]
+            done[case.case_id] = future.result()
+            say(f"[study] {case.case_id}: solver {done[case.case_id]['solver_seconds']:.1f} s")
+    return done
 
 
 def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: list[tuple[str, str]],
@@ -431,6 +449,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help=f"tables and figures (default ./{DEFAULT_OUT})")
     parser.add_argument("--work", metavar="DIR", help=f"solver runs and per-case records, for resuming (default ./{DEFAULT_WORK})")
     parser.add_argument("--methods", metavar="M,M", help=f"estimators to compare (default {','.join(METHODS)})")
+    parser.add_argument("--t-end", action="append", metavar="FLOW=T",
+                        help=f"simulated time per flow, s (default {', '.join(f'{k}={v:g}' for k, v in T_END.items())})")
+    parser.add_argument("--jobs", type=int, metavar="N", help="run N cases at a time on local dask workers")
     parser.add_argument("--plan", action="store_true", help="print the plan and predicted cost, run nothing")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -440,11 +461,29 @@ def main(args: argparse.Namespace) -> int:
     if args.quiet:
         progress.set_quiet(True)  # for this process: a CLI run
     methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
+    t_end = parse_t_end(args.t_end)
     if args.plan:
         work = Path(args.work) if args.work else DEFAULT_WORK
-        table = plan(matrix(args.kind), work)
+        table = plan(matrix(args.kind, t_end=t_end), work, len(methods))
         print(table.to_string(index=False))
-        print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min")
+        print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min on one worker")
         return 0
-    run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet)
+    run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs)
     return 0
+
+
+def parse_t_end(specs) -> dict:
+    """``["poiseuille=2", ...]`` -> ``{"poiseuille": 2.0}`` (the flows of the matrix only)."""
+    out = {}
+    for spec in specs or []:
+        flow, sep, value = spec.partition("=")
+        try:
+            if not sep or flow not in T_END:
+                raise ValueError
+            out[flow] = float(value)
+            if not out[flow] > 0:
+                raise ValueError
+        except ValueError:
+            raise MpsshearError(f"command line --t-end {spec!r}: expected FLOW=T with FLOW one of "
+                                f"{', '.join(T_END)} and T > 0 in seconds, e.g. poiseuille=2") from None
+    return out

@@ -1,0 +1,88 @@
+"""Figures (matplotlib, off-screen) and the crash-safe pyvista probe and render."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib import image
+
+from mpsshear import synthetic
+from mpsshear.datamodel import case_of
+from mpsshear.report import atomic, figures, markdown, render
+
+
+def _png_ok(path):
+    pixels = image.imread(path)
+    return pixels.shape[0] > 150 and pixels.shape[1] > 150 and pixels[..., :3].std() > 0.05
+
+
+def test_profile_figures_for_plane_and_annular_flows(tmp_path):
+    pois = [synthetic.poiseuille_channel(20, accel=0.5, t=t, layout="jittered", jitter=0.1) for t in (0.5, 2.0)]
+    tc = [synthetic.taylor_couette_annulus(15, omega=5.0, t=t) for t in (0.1, 0.5)]
+    atomic.save_figure(tmp_path / "p.png", figures.velocity_profile_figure(pois, case_of(pois[0])))
+    atomic.save_figure(tmp_path / "tc.png", figures.velocity_profile_figure(tc, case_of(tc[0])))
+    atomic.save_figure(tmp_path / "map.png", figures.particle_map_figure(tc[1], None))
+    assert all(_png_ok(tmp_path / n) for n in ("p.png", "tc.png", "map.png"))
+
+
+def test_profile_coordinates_are_polar_for_taylor_couette():
+    ds = synthetic.taylor_couette_annulus(15, omega=5.0, t=0.5)
+    snap = ds.isel(time=0)
+    fluid = snap["kind"].values == 0
+    r, u, labels = figures.profile_coordinates(snap["position"].values[fluid], snap["velocity"].values[fluid], case_of(ds))
+    assert labels == ("r [m]", "u_theta [m/s]")
+    np.testing.assert_allclose(r, np.linalg.norm(snap["position"].values[fluid], axis=1))
+    speed = np.linalg.norm(snap["velocity"].values[fluid], axis=1)
+    np.testing.assert_allclose(np.abs(u), speed, rtol=1e-9, atol=1e-12)  # purely azimuthal flow
+
+
+def test_wall_coordinate_is_an_angle_on_cylinders_and_a_distance_on_planes():
+    case = {"walls": [{"name": "inner", "surface": {"cylinder": {"center": [1.0, 0.0], "radius": 0.5}}}]}
+    pos = np.array([[1.5, 0.0], [1.0, 0.5], [0.5, 0.0]])
+    angle, label = figures.wall_coordinate(pos, case, "inner")
+    np.testing.assert_allclose(angle, [0.0, 90.0, 180.0])
+    along, label = figures.wall_coordinate(np.array([[0.0, 0.2], [0.3, 0.2], [0.1, 0.2]]), None, "bottom")
+    np.testing.assert_allclose(along - along.min(), [0.0, 0.3, 0.1])
+
+
+def test_key_errors_skip_the_start_up_where_the_analytic_value_is_tiny():
+    errors = pd.DataFrame({"time": [0.0, 0.1, 1.0, 2.0], "body": "w", "quantity": "wall_shear_stress",
+                           "analytic": [0.0, 0.05, 1.0, 2.0], "estimate": [0.0, 0.5, 1.1, 2.0],
+                           "relative_error": [np.nan, 9.0, 0.1, 0.0]})
+    row = markdown.key_errors(errors).iloc[0]
+    assert row["relative error (last)"] == 0.0
+    assert row["max rel. error"] == pytest.approx(0.1)  # the 900 % at t = 0.1 s (|analytic| < 10 % of max) is left out
+    assert row["median rel. error"] == pytest.approx(0.05)
+
+
+def test_a_crashing_probe_costs_a_figure_not_the_job(tmp_path, monkeypatch):
+    monkeypatch.setattr(render, "_probe_result", None)
+    monkeypatch.setattr(render, "_PROBE_CODE", "import os; os.abort()")
+    monkeypatch.delenv("MPSSHEAR_PYVISTA", raising=False)
+    ok, reason = render.probe()
+    assert ok is False and "signal" in reason
+    path, why = render.render_particles_safe(tmp_path / "r.png", np.zeros((3, 2)), np.zeros(3), np.zeros((1, 2)),
+                                             np.zeros(1))
+    assert path is None and why == reason
+    assert not list(tmp_path.iterdir())
+
+
+def test_renders_can_be_turned_off(monkeypatch):
+    monkeypatch.setattr(render, "_probe_result", None)
+    monkeypatch.setenv("MPSSHEAR_PYVISTA", "0")
+    assert render.probe() == (False, "pyvista renders turned off by MPSSHEAR_PYVISTA=0")
+
+
+def test_render_of_2d_and_3d_particles_where_the_machine_can(tmp_path, monkeypatch):
+    monkeypatch.setattr(render, "_probe_result", None)
+    monkeypatch.delenv("MPSSHEAR_PYVISTA", raising=False)
+    ok, reason = render.probe()
+    if not ok:
+        pytest.skip(f"no off-screen rendering here: {reason}")
+    ds = synthetic.poiseuille_channel(10, accel=0.5, t=1.0, dimension=3, depth_layers=3)
+    snap = ds.isel(time=0)
+    kind = snap["kind"].values
+    pos, vel = snap["position"].values, snap["velocity"].values
+    path, why = render.render_particles_safe(tmp_path / "r3.png", pos[kind == 0], np.linalg.norm(vel[kind == 0], axis=1),
+                                             pos[kind == 1], pos[kind == 1][:, 0], title="3D")
+    assert why == "ok" and _png_ok(path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r3.png"]
