@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 
 @dataclass
@@ -136,23 +137,28 @@ def mls_values(
     ex, ey = dx[:, 0] / scale, dx[:, 1] / scale
     basis = np.stack([np.ones_like(ex), ex, ey, ex * ex, ex * ey, ey * ey], axis=1)
     nb = basis.shape[1]
-    outer = (basis[:, :, None] * basis[:, None, :] * wt[:, None, None]).reshape(len(wt), nb * nb)
-    mom = np.stack([np.bincount(q_index, outer[:, c], minlength=m) for c in range(nb * nb)], axis=1).reshape(m, nb, nb)
     k = values.shape[1]
-    rhs_terms = (basis[:, :, None] * (wt[:, None] * values)[:, None, :]).reshape(len(wt), nb * k)
-    rhs = np.stack([np.bincount(q_index, rhs_terms[:, c], minlength=m) for c in range(nb * k)], axis=1).reshape(m, nb, k)
+    # one sparse product sums every moment and right-hand-side entry per query point
+    S = sp.csr_matrix((wt, (q_index, np.arange(len(wt)))), shape=(m, len(wt)))
+    terms = np.concatenate([(basis[:, :, None] * basis[:, None, :]).reshape(len(wt), nb * nb),
+                            (basis[:, :, None] * values[:, None, :]).reshape(len(wt), nb * k)], axis=1)
+    sums = S @ terms
+    mom = sums[:, : nb * nb].reshape(m, nb, nb)
+    rhs = sums[:, nb * nb :].reshape(m, nb, k)
     out = np.full((m, k), np.nan)
     count = np.bincount(q_index, wt > 0, minlength=m)
     for size in (6, 3):  # quadratic, then linear where it fails
-        todo = np.isnan(out[:, 0]) & (count >= size + 1)
-        if not todo.any():
+        todo = np.flatnonzero(np.isnan(out[:, 0]) & (count >= size + 1))
+        if not len(todo):
             continue
         a = mom[todo][:, :size, :size]
-        good = np.linalg.cond(a) < 1e8
-        idx = np.flatnonzero(todo)[good]
+        diag = np.sqrt(np.einsum("mii->mi", a))
+        scaled = a / (diag[:, :, None] * diag[:, None, :])
+        # determinant of the unit-diagonal scaling: in (0, 1], tiny when ill-conditioned
+        good = np.linalg.det(scaled) > 1e-9
+        idx = todo[good]
         if len(idx):
-            sol = np.linalg.solve(a[good], rhs[idx][:, :size, :])
-            out[idx] = sol[:, 0, :]
+            out[idx] = np.linalg.solve(a[good], rhs[idx][:, :size, :])[:, 0, :]
     rest = np.isnan(out[:, 0]) & (mom[:, 0, 0] > 0)
     out[rest] = rhs[rest][:, 0, :] / mom[rest][:, 0, 0][:, None]
     return out

@@ -60,18 +60,26 @@ def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2) ->
 
 
 def corrective_matrix(g: PairGeometry, n0: float) -> np.ndarray:
-    """Khayyer & Gotoh (2011) corrective matrix ``C_i = [1/n0 sum_j w_ij dx dx^T / r^2]^-1`` (N, d, d).
+    """Khayyer & Gotoh (2011) corrective matrix ``C_i = [1/n0 sum_j w_ij dx dx^T / r^2]^-1`` (N, 2, 2).
 
-    On an isotropic full neighbourhood ``C_i = d I`` and the corrected gradient equals the
-    standard one; where the matrix is near-singular (condition > 1e6) the standard ``d I`` is kept.
+    On an isotropic full neighbourhood ``C_i = 2 I`` and the corrected gradient equals the
+    standard one; where the matrix is near-singular (eigenvalue ratio > 1e6, e.g. too few
+    neighbours) the standard ``2 I`` is kept. 2D only (closed-form 2x2 inverse).
     """
-    d = g.dx.shape[1]
     inv = np.divide(g.w, g.r**2, out=np.zeros_like(g.r), where=g.w > 0) / n0
-    outer = g.dx[:, :, None] * g.dx[:, None, :] * inv[:, None, None]
-    m = g.sum(outer.reshape(len(inv), d * d)).reshape(g.n, d, d)
-    good = np.linalg.cond(m) < 1e6
-    c = np.broadcast_to(d * np.eye(d), m.shape).copy()
-    c[good] = np.linalg.inv(m[good])
+    a = g.sum(inv * g.dx[:, 0] ** 2)
+    b = g.sum(inv * g.dx[:, 0] * g.dx[:, 1])
+    d = g.sum(inv * g.dx[:, 1] ** 2)
+    det = a * d - b * b
+    half_tr = 0.5 * (a + d)
+    disc = np.sqrt(np.maximum(half_tr**2 - det, 0.0))
+    good = (half_tr - disc) > 1e-6 * (half_tr + disc)
+    c = np.zeros((g.n, 2, 2))
+    c[:, 0, 0] = c[:, 1, 1] = 2.0
+    dg = det[good]
+    c[good, 0, 0] = d[good] / dg
+    c[good, 1, 1] = a[good] / dg
+    c[good, 0, 1] = c[good, 1, 0] = -b[good] / dg
     return c
 
 

@@ -10,11 +10,11 @@ i.e. ``-<lap p> + shift p = b``, with ``b`` from the source term (see ``solver.p
 Closed domains (no free surface) make ``-<lap>`` a pure-Neumann operator, singular with the
 constants as null space. Two sound closures, switchable:
 
-- ``"compressibility"`` (default): ``shift = eps * 2d/lam`` [1/m^2], a small artificial
+- ``"compressibility"``: ``shift = eps * 2d/lam`` [1/m^2], a small artificial
   compressibility as in the quasi-compressible MPS of Ikeda et al. (2001) and the
   compressibility term of Kondo & Koshizuka (2011): the relation ``(n* - n0)/n0 = alpha p``
   with ``alpha = eps (2d/lam) dt^2/rho`` [1/Pa]. A is then symmetric positive definite.
-- ``"project"``: ``b`` is projected onto the range of A (its mean removed: the compatibility
+- ``"project"`` (default): ``b`` is projected onto the range of A (its mean removed: the compatibility
   condition of the Neumann problem), one pressure is pinned to make the matrix definite, and
   the solution is shifted to zero mean (a null-space projection).
 
@@ -31,15 +31,24 @@ import scipy.sparse.linalg as spla
 
 from .errors import SolverError
 
-AUTO_DIRECT_MAX = 20000
+AUTO_DIRECT_MAX = 3000
 
 
-def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float) -> sp.csr_matrix:
-    """``A`` (m, m) from directed pairs (I, J, w) (P,); ``index`` (N,) maps particles to unknowns or -1."""
+def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float,
+             pin: bool = False) -> sp.csr_matrix:
+    """``A`` (m, m) from directed pairs (I, J, w) (P,); ``index`` (N,) maps particles to unknowns or -1.
+
+    ``pin=True`` replaces row and column 0 by those of the identity (the ``"project"`` closure),
+    which keeps A symmetric and makes it definite.
+    """
     a, b = index[I], index[J]
     keep = (a >= 0) & (b >= 0) & (w > 0)
     a, b, wk = a[keep], b[keep], w[keep]
     diag = coef * np.bincount(a, wk, minlength=m) + shift
+    if pin:
+        off = (a != 0) & (b != 0)
+        a, b, wk = a[off], b[off], wk[off]
+        diag[0] = 1.0
     rows = np.concatenate([a, np.arange(m)])
     cols = np.concatenate([b, np.arange(m)])
     vals = np.concatenate([-coef * wk, diag])
@@ -49,7 +58,7 @@ def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: 
 class PressureSolver:
     """Solves ``A p = b`` step after step; keeps the AMG hierarchy and last solution between calls."""
 
-    def __init__(self, method: str = "auto", closure: str = "compressibility", tol: float = 1e-8, amg_reuse: int = 10):
+    def __init__(self, method: str = "auto", closure: str = "project", tol: float = 1e-6, amg_reuse: int = 10):
         if method not in ("auto", "direct", "amg"):
             raise SolverError(f"pressure solver {method!r} is unknown: use --param pressure_solver=auto, direct or amg.")
         if closure not in ("compressibility", "project"):
@@ -60,20 +69,28 @@ class PressureSolver:
         self._last = None
         self.iterations = 0
 
+    @property
+    def pin(self) -> bool:
+        """Whether :func:`assemble` must pin unknown 0 (the ``"project"`` closure)."""
+        return self.closure == "project"
+
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        """Pressure (m,) [Pa]; raises SolverError when the iterative solver does not converge."""
+        """Pressure (m,) [Pa] from A (assembled with ``pin=self.pin``) and the source ``b`` (m,).
+
+        Raises SolverError when the iterative solver does not converge.
+        """
         m = A.shape[0]
         if self.closure == "project":
-            b = b - b.mean()
-            # pin unknown 0: zero its row and column, put 1 on the diagonal (keeps A symmetric)
-            A = _pin_first(A)
-            b = b.copy()
-            b[0] = 0.0
+            b = b - b.mean()  # the compatibility condition of the Neumann problem
+            b[0] = 0.0  # the pinned unknown
         method = self.method
         if method == "auto":
             method = "direct" if m <= AUTO_DIRECT_MAX else "amg"
         if method == "direct":
-            p = spla.spsolve(A.tocsc(), b)
+            # symmetric mode with a minimum-degree ordering of A + A^T: measured 2-3x faster than
+            # spsolve's default COLAMD on these matrices
+            lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+            p = lu.solve(b)
             self.iterations = 0
         else:
             p = self._amg_cg(A, b)
@@ -86,33 +103,53 @@ class PressureSolver:
         import pyamg
 
         if self._ml is None or self._age >= self.amg_reuse or self._ml.levels[0].A.shape != A.shape:
-            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
+            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
             self._age = 0
         self._age += 1
-        M = self._ml.aspreconditioner(cycle="V")
-        x0 = self._last if self._last is not None and len(self._last) == len(b) else None
-        count = [0]
-
-        def cb(_):
-            count[0] += 1
-
-        scale = np.linalg.norm(b) or 1.0
-        p, info = spla.cg(A, b, x0=x0, rtol=self.tol, atol=self.tol * scale * 1e-3, maxiter=500, M=M, callback=cb)
-        self.iterations = count[0]
-        if info != 0:
-            # the stale hierarchy may be the cause: rebuild once and retry before giving up
-            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=200)
+        x0 = self._last if self._last is not None and len(self._last) == len(b) else np.zeros_like(b)
+        if self.closure == "project":
+            x0 = x0 - x0[0]  # the pinned unknown is 0
+        p, its, ok = pcg(A, b, x0, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 200)
+        if not ok:  # the reused hierarchy may be stale: rebuild once and retry
+            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
             self._age = 1
-            p, info = spla.cg(A, b, x0=p, rtol=self.tol, maxiter=1000, M=self._ml.aspreconditioner(cycle="V"))
-            if info != 0:
-                raise SolverError("the pressure equation did not converge in 1000 CG iterations: lower the time step (--param courant=...) or use --param pressure_solver=direct.")
+            p, more, ok = pcg(A, b, p, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 1000)
+            its += more
+            if not ok:
+                raise SolverError("the pressure equation did not converge in 1200 CG iterations: lower the time step (--param courant=...) or use --param pressure_solver=direct.")
+        self.iterations = its
         return p
 
 
-def _pin_first(A: sp.csr_matrix) -> sp.csr_matrix:
-    """A copy of A with row and column 0 replaced by the identity's (symmetric pinning)."""
-    m = A.shape[0]
-    keep = np.ones(m)
-    keep[0] = 0.0
-    D = sp.diags(keep)
-    return (D @ A @ D + sp.csr_matrix(([1.0], ([0], [0])), shape=(m, m))).tocsr()
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    # einsum, not BLAS: BLAS threads on a shared 2-core machine cost more than they give here
+    return float(np.einsum("i,i->", a, b))
+
+
+def pcg(A, b: np.ndarray, x: np.ndarray, precondition, tol: float, maxiter: int) -> tuple[np.ndarray, int, bool]:
+    """Preconditioned conjugate gradients for SPD ``A`` (m, m): (x, iterations, converged).
+
+    Stops when ``|b - A x| <= tol |b|``. ``precondition(r)`` applies M^-1. A loop over
+    iterations (tens), each one vectorised.
+    """
+    x = np.array(x, dtype=float, copy=True)
+    r = b - A @ x
+    bnorm = np.sqrt(_dot(b, b)) or 1.0
+    if np.sqrt(_dot(r, r)) <= tol * bnorm:
+        return x, 0, True
+    z = precondition(r)
+    d = z.copy()
+    rz = _dot(r, z)
+    for k in range(1, maxiter + 1):
+        Ad = A @ d
+        alpha = rz / _dot(d, Ad)
+        x += alpha * d
+        r -= alpha * Ad
+        if np.sqrt(_dot(r, r)) <= tol * bnorm:
+            return x, k, True
+        z = precondition(r)
+        rz_new = _dot(r, z)
+        d *= rz_new / rz
+        d += z
+        rz = rz_new
+    return x, maxiter, False

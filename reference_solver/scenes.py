@@ -42,7 +42,7 @@ SCHEME_DEFAULTS = {
     "gradient": "min",  # min | own
     "corrective": True,  # Khayyer & Gotoh corrective matrix on the pressure gradient
     "wall_velocity": "extrapolate",  # mirror | extrapolate | rigid
-    "closure": "compressibility",  # compressibility | project
+    "closure": "project",  # project | compressibility
     "compressibility": 1e-3,  # eps: diagonal shift relative to the Laplacian diagonal
     "n0_reference": "initial",  # initial (each particle's own initial n) | lattice
     "pressure_solver": "auto",  # auto | direct | amg
@@ -58,6 +58,7 @@ PAPER_SCHEME = {
     "corrective": False,
     "wall_velocity": "mirror",
     "n0_reference": "lattice",
+    "closure": "compressibility",
     # not the paper's (it states no closure for its periodic channel): with the standard source
     # the weak default (1e-3) lets the closed-domain pressure grow until the run blows up at
     # t ~ 0.5 s (Poiseuille, resolution 20); 0.05 keeps it bounded (see README.md)

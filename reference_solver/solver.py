@@ -204,7 +204,7 @@ class Simulation:
             b = -rho / dt * div + o["gamma"] * rho / dt**2 * (n_k - n0) / n0
         else:
             b = -rho / dt * div
-        A = assemble(gs.I, gs.J, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift)
+        A = assemble(gs.I, gs.J, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift, pin=self.solver.pin)
         p = np.zeros(self.N)
         p[self.ppe] = self.solver.solve(A, b[self.ppe])
         p[self.dummy_idx] = p[self.dummy_partner]
