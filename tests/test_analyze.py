@@ -197,12 +197,22 @@ CASE_FLAGS = ["--viscosity", "1.412", "--density", "1260", "--spacing", "0.01", 
 def test_cli_with_case_flags_on_data_without_case_file(tmp_path, capsys):
     run = write_series(tmp_path / "run", poiseuille_snapshots(times=(4.0, 8.0)), with_case=False)
     out = tmp_path / "out"
-    code = cli_main(["analyze", str(run), "--out", str(out), "--no-figures", *CASE_FLAGS])
+    code = cli_main(["analyze", str(run), "--out", str(out), "--times", "4", *CASE_FLAGS])
     assert code == 0, capsys.readouterr().err
     assert f"report: {out / 'report.md'}" in capsys.readouterr().out
     errors = pd.read_csv(out / "errors.csv")
     tau = errors[errors["quantity"] == "wall_shear_stress"]
     assert len(tau) == 4 and (tau["relative_error"] < 0.05).all()
+    assert (out / "velocity_profile.png").is_file()
+
+
+def test_profile_times_pick_the_nearest_snapshots():
+    from mpsshear.analyze import _times_for_profiles
+
+    times = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 8.0])
+    assert _times_for_profiles(times, chosen=[4.2, 7.9, 8.0]) == [4, 5]
+    assert _times_for_profiles(times, count=3) == [2, 3, 5]
+    assert _times_for_profiles(times[:2], count=4) == [0, 1]
 
 
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):

@@ -39,7 +39,9 @@ def test_local_cluster_gives_the_serial_result(series, tmp_path):
                           dashboard_address=None) as cluster, Client(cluster) as client:
             parallel = analyze(series, out=tmp_path / "parallel", figures=False, client=client)
             used = {w for w, tasks in client.has_what().items()}
+            by_address = analyze(series, figures=False, write=False, scheduler=cluster.scheduler_address)
     assert len(used) == 2
+    xr.testing.assert_identical(_without_run_facts(by_address), _without_run_facts(serial))
     np.testing.assert_array_equal(parallel["time"].values, TIMES)
     xr.testing.assert_identical(_without_run_facts(parallel), _without_run_facts(serial))
     assert (tmp_path / "serial" / "summary.csv").read_text() == (tmp_path / "parallel" / "summary.csv").read_text()
@@ -62,3 +64,19 @@ def test_dask_run_skips_a_damaged_snapshot_like_the_serial_run(series, tmp_path)
             result = analyze(run, figures=False, write=False, client=client)
     np.testing.assert_array_equal(result["time"].values, [1.0, 2.0, 4.0, 5.0])
     assert victim.name in result.attrs["skipped"]
+
+
+def test_jobs_starts_a_local_cluster_of_processes(series):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        serial = analyze(series, figures=False, write=False)
+        parallel = analyze(series, figures=False, write=False, jobs=2)
+    xr.testing.assert_identical(_without_run_facts(parallel), _without_run_facts(serial))
+
+
+def test_unreachable_scheduler_is_one_clear_error(series, monkeypatch):
+    from mpsshear.errors import InputError
+
+    monkeypatch.setattr("mpsshear.analyze.SCHEDULER_TIMEOUT", "1s")
+    with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
+        analyze(series, figures=False, write=False, scheduler="tcp://127.0.0.1:9")

@@ -55,6 +55,8 @@ DEFAULT_OUT_ROOT = "mpsshear-out"
 #: in the merged results, the per-wall-particle body name (``body(time, wall)`` of the wall-shear
 #: result) is renamed to this, because the body totals own the dimension ``body``
 WALL_BODY = "wall_body"
+#: how long to wait for a dask scheduler given by address
+SCHEDULER_TIMEOUT = "20s"
 #: how many snapshots the velocity-profile figure shows
 PROFILE_TIMES = 4
 
@@ -77,6 +79,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--radius", type=float, metavar="R", help="search radius, m (default: the method's)")
     parser.add_argument("--jobs", type=int, metavar="N", help="analyse snapshots on N local dask workers")
     parser.add_argument("--scheduler", metavar="ADDR", help="analyse on an existing dask.distributed scheduler")
+    parser.add_argument("--times", metavar="T,T", help="times [s] of the velocity profiles (nearest snapshots; "
+                        "default: 4 spread over the run, the last included)")
     parser.add_argument("--no-figures", action="store_true", help="write tables and report only")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary lines")
     case_flags.add_arguments(parser)
@@ -90,13 +94,22 @@ def main(args: argparse.Namespace) -> int:
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
         method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
-        figures=not args.no_figures,
+        figures=not args.no_figures, profile_times=_parse_times(args.times),
     )
     if not args.quiet:
         out = Path(result.attrs["output_dir"])
         print(f"analysed {result.sizes['time']} snapshot(s); skipped {len(_skipped(result))}")
         print(f"report: {out / 'report.md'}")
     return 0
+
+
+def _parse_times(text: str | None) -> list[float] | None:
+    if not text:
+        return None
+    try:
+        return [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise InputError(f"command line --times {text!r}: give comma-separated times in seconds, e.g. 0.5,1,2") from None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -124,6 +137,7 @@ def analyze(
     scheduler: str | None = None,
     client=None,
     figures: bool = True,
+    profile_times=None,
     write: bool = True,
     estimator_options: dict | None = None,
 ) -> xr.Dataset:
@@ -133,7 +147,9 @@ def analyze(
     ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
     ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
     :func:`mpsshear.wall_shear`. ``jobs``/``scheduler``/``client`` (a ``distributed.Client``)
-    choose dask execution (see :func:`run_snapshots`). Returns the results Dataset (wall-shear variables with dims
+    choose dask execution (see :func:`run_snapshots`). ``profile_times`` [s]: the snapshots (nearest)
+    shown in the velocity-profile figure (default: up to 4 spread over the run; the particle map,
+    shear along the wall and render show the last of them). Returns the results Dataset (wall-shear variables with dims
     ``time``, ``wall``, ``axis`` plus ``drag_force``/``torque`` with dim ``body``); its attrs hold
     ``output_dir`` (when written), ``skipped`` and ``analysis_seconds``.
     """
@@ -175,7 +191,8 @@ def analyze(
         atomic.write_csv(run.path("summary.csv"), summary)
         if errors is not None:
             atomic.write_csv(run.path("errors.csv"), errors)
-        made = make_figures(run, result, refs, good, case_dict) if figures else {"figures": [], "notes": []}
+        made = (make_figures(run, result, refs, good, case_dict, times=profile_times) if figures
+                else {"figures": [], "notes": []})
         facts = {
             "path": str(path),
             "method": result.attrs.get("method"),
@@ -290,7 +307,7 @@ def dask_client(*, jobs: int | None = None, scheduler: str | None = None):
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
         except (OSError, TimeoutError) as error:
             raise InputError(f"--scheduler {scheduler}: cannot connect ({error}); check the address and that the scheduler runs") from None
         try:
@@ -565,16 +582,19 @@ def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
 # Figures
 
 
-def _times_for_profiles(times: np.ndarray, count: int = PROFILE_TIMES) -> list[int]:
-    """Indices of up to ``count`` snapshots spread over the run, always including the last."""
+def _times_for_profiles(times: np.ndarray, count: int = PROFILE_TIMES, chosen=None) -> list[int]:
+    """Indices of the snapshots nearest the ``chosen`` times [s], else of up to ``count`` snapshots
+    spread over the run, always including the last."""
     n = len(times)
+    if chosen:
+        return sorted({int(np.argmin(np.abs(times - float(t)))) for t in chosen})
     if n <= count:
         return list(range(n))
     picks = np.unique(np.round(np.linspace(0, n - 1, count + 1)[1:]).astype(int))
     return picks.tolist()
 
 
-def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict | None) -> dict:
+def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict | None, times=None) -> dict:
     """Write the PNG figures into the run folder; ``{"figures": [(file, caption)], "notes": [...]}``."""
     from mpsshear import io
     from mpsshear.report import atomic, figures, render
@@ -584,7 +604,7 @@ def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict 
     atomic.save_figure(run.path("shear_vs_time.png"), figures.shear_history_figure(summary, case))
     made.append(("shear_vs_time.png", "Wall shear stress against time, with the analytic start-up curve"))
 
-    picks = _times_for_profiles(result["time"].values)
+    picks = _times_for_profiles(result["time"].values, chosen=times)
     snapshots = {}
     for i in picks:
         with warnings.catch_warnings():
