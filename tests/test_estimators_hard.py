@@ -44,7 +44,7 @@ def _sparse_scene(n_fluid_at):
     fluid = []
     for i, count in n_fluid_at.items():
         for k in range(count):
-            fluid.append([xs[i] + 0.1 * l0 * k, (1 + k) * l0])
+            fluid.append([xs[i] + 0.1 * l0 * k, (1 + 0.4 * k) * l0])
     fluid = np.array(fluid).reshape(-1, 2)
     pos = np.concatenate([fluid, wall, dummies])
     kind = np.concatenate([np.full(len(fluid), FLUID), np.full(10, WALL), np.full(20, DUMMY)])
@@ -57,7 +57,8 @@ def _sparse_scene(n_fluid_at):
 
 def test_zero_one_two_fluid_neighbours():
     ds = _sparse_scene({2: 1, 7: 2})
-    res = mpsshear.wall_shear(ds, fallback=())
+    radius = 0.015  # 1.5 spacings: each wall particle sees at most the fluid above it and its neighbours'
+    res = mpsshear.wall_shear(ds, fallback=(), radius=radius)
     status = res["status"].values[0]
     count = res["n_neighbors"].values[0]
     rate = res["shear_rate"].values[0]
@@ -67,7 +68,7 @@ def test_zero_one_two_fluid_neighbours():
     assert np.isnan(rate).all()
     # the default chain: no larger radius finds more fluid; the two-parameter no-slip fit takes the
     # particles with two neighbours (flagged), the others stay failed and NaN
-    res = mpsshear.wall_shear(ds)
+    res = mpsshear.wall_shear(ds, radius=radius)
     status = res["status"].values[0]
     count = res["n_neighbors"].values[0]
     rate = res["shear_rate"].values[0]
@@ -76,7 +77,7 @@ def test_zero_one_two_fluid_neighbours():
     np.testing.assert_allclose(rate[status == st.FALLBACK_CONSTRAINED], 100.0, rtol=1e-10)
     assert np.isnan(rate[status >= st.TOO_FEW]).all()
     # the one-parameter linear baseline works from a single neighbour: u = 100 y exactly
-    res = mpsshear.wall_shear(ds, method="linear", fallback=())
+    res = mpsshear.wall_shear(ds, method="linear", fallback=(), radius=radius)
     ok = res["status"].values[0] == st.OK
     assert ok.sum() >= 2
     np.testing.assert_allclose(res["shear_rate"].values[0][ok], 100.0, rtol=1e-12)

@@ -246,8 +246,10 @@ def parse_motion(motion: dict | None, dimension: int) -> dict | None:
 
 def rigid_velocity(motion: dict, x: np.ndarray, box: Box | None = None) -> np.ndarray:
     """Velocity (N, d) [m/s] of the rigid motion ``V + omega x (x - c)`` at points (N, d)."""
-    rel = minimum_image(np.asarray(x, dtype=float) - motion["center"], box)
     spin = motion["angular_velocity"]
+    if not np.any(spin):
+        return np.broadcast_to(motion["velocity"], np.shape(x))  # a translation (often at rest)
+    rel = minimum_image(np.asarray(x, dtype=float) - motion["center"], box)
     if rel.shape[1] == 2:
         return motion["velocity"] + float(spin) * np.column_stack([-rel[:, 1], rel[:, 0]])
     return motion["velocity"] + np.cross(spin, rel)
@@ -263,11 +265,13 @@ def rigid_gradient(motion: dict, dimension: int) -> np.ndarray:
     return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
 
 
-def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray) -> dict:
+def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bool = True) -> dict:
     """Least-squares rigid motion (translation + rotation about the centroid) of wall particles.
 
-    ``position``/``velocity`` (N, d); non-finite rows are ignored. Returns the motion dict of
-    :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit.
+    ``position``/``velocity`` (N, d); non-finite rows are ignored. ``rotation=False`` fits a
+    translation only (a wall spanning a periodic box cannot rotate, and a rotation fitted to
+    non-rigid wall velocities, such as mirrored ghost values, would bias every slope). Returns the
+    motion dict of :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit.
     """
     good = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
     x, v = position[good], velocity[good]
@@ -278,7 +282,9 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray) -> dict:
     c = x.mean(axis=0)
     vel = v.mean(axis=0)
     r, dv = x - c, v - vel
-    if dim == 2:
+    if not rotation:
+        spin = 0.0 if dim == 2 else np.zeros(3)
+    elif dim == 2:
         denom = float(np.sum(r * r))
         spin = float(np.sum(r[:, 0] * dv[:, 1] - r[:, 1] * dv[:, 0]) / denom) if denom > 0 else 0.0
     else:

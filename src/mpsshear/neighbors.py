@@ -76,7 +76,8 @@ def _frame(points: np.ndarray, queries: np.ndarray):
 class PairList:
     """Fixed-radius neighbours of ``n_queries`` query points among a point set, CSR-like.
 
-    ``query`` (P,) and ``index`` (P,) int: the query and point of each pair, sorted by query;
+    ``query`` (P,) and ``index`` (P,) int: the query and point of each pair, sorted by query (the
+    order of points within one query is unspecified);
     ``offset`` (n_queries + 1,); ``displacement`` (P, d) [m] = point - query (minimum image);
     ``distance`` (P,) [m].
     """
@@ -124,7 +125,7 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
     qi = coo["i"].astype(np.intp)
     pj = coo["j"].astype(np.intp)
-    order = np.lexsort((pj, qi))
+    order = np.argsort(qi, kind="stable")
     qi, pj = qi[order], pj[order]
     disp = minimum_image(points[pj] - queries[qi], box)
     dist = np.sqrt(np.einsum("ij,ij->i", disp, disp))
@@ -168,8 +169,13 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
     dilated = ac[:, None, :] + offsets[None, :, :]
     dilated = np.where(periodic, np.mod(dilated, np.maximum(size, 1)), dilated)
     strides = np.cumprod(np.concatenate([[1], size[:-1]]))
-    keys = np.unique((dilated * strides).sum(axis=-1).ravel())
-    return np.isin((pc * strides).sum(axis=-1), keys)
+    keys = (dilated * strides).sum(axis=-1).ravel()
+    total = int(np.prod(size.astype(float)))
+    if total <= 50_000_000:  # a dense occupancy grid: O(N) lookups, no sorting
+        occupied = np.zeros(total, dtype=bool)
+        occupied[keys] = True
+        return occupied[(pc * strides).sum(axis=-1)]
+    return np.isin((pc * strides).sum(axis=-1), np.unique(keys))
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:

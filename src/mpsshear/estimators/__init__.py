@@ -86,7 +86,11 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
         return float(spacing)
     kind = ds["kind"].isel(time=0).values
     pos = ds["position"].isel(time=0).values
-    spacing = nearest_distance(pos[kind == 0] if (kind == 0).sum() > 1 else pos, box=box)
+    # wall rows are usually regular even where the fluid is not: their spacing first
+    for mask in (kind == 1, kind == 0, np.ones(len(kind), bool)):
+        if mask.sum() > 1:
+            spacing = nearest_distance(pos[mask], box=box)
+            break
     if not np.isfinite(spacing) or spacing <= 0:
         raise EstimatorError("the particle spacing cannot be found from the particles: set 'spacing' (m) in the case")
     return spacing
@@ -114,7 +118,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     intercept : ``"free"`` (default) or ``"no_slip"`` for the regression methods.
     max_condition : fits with a larger condition number are rank deficient (default 1e4).
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
-    spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance).
+    spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
+        of the wall particles, else of the fluid).
 
     Returns
     -------

@@ -127,6 +127,18 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
     return body, surfaces
 
 
+def _may_rotate(surface: dict | None, position: np.ndarray, box: Box) -> bool:
+    """Whether a wall's fitted motion may include a rotation: not for planes, nor for walls that
+    span a periodic box (rotating them is meaningless, and fitting one to non-rigid wall velocities
+    would bias the slopes)."""
+    if surface is not None and surface["kind"] == "plane":
+        return False
+    for k in np.flatnonzero(box.periodic):
+        if np.ptp(position[:, k]) > 0.8 * box.length[k]:
+            return False
+    return True
+
+
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
                 box: Box, search_radius: float, wall_offset: float, source: str = "snapshot",
                 neighbors=pairs_within) -> Scene:
@@ -155,8 +167,9 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         fitted = motion is None
         if fitted:
             mine = solid_body == b
-            motion = geometry.fit_rigid_motion(solid_pos[mine], solid_vel[mine]) if mine.any() else \
-                geometry.parse_motion({}, dim)
+            motion = geometry.fit_rigid_motion(solid_pos[mine], solid_vel[mine],
+                                               rotation=_may_rotate(surfaces[b], solid_pos[mine], box)) \
+                if mine.any() else geometry.parse_motion({}, dim)
         bodies.append(Body(cfg.get("name", f"wall{b}"), surfaces[b], motion, fitted))
 
     is_wall = kind[solid_idx] == WALL

@@ -1,0 +1,294 @@
+"""Speed and accuracy of the wall-shear estimators. Prints figures; asserts nothing about time.
+
+1. Estimator time for 1e4..1e6 fluid and 1e3..1e5 wall particles (steady Poiseuille strips), as
+   ratios against a bare cKDTree build + query over the same points, against a per-wall-particle
+   Python loop with np.polyfit on the same data, and against reading the snapshot from a VTU.
+2. Error against cost for every method on five exact-field scenes (table + PNG).
+3. The measurements behind the defaults of ``quadratic``: free vs no-slip intercept against a
+   shifted no-slip point, and the radius against truncation error, noise and fallbacks.
+
+Run: ``.venv/bin/python benchmarks/bench_estimators.py [--quick]`` (the PNG goes to
+docs/benchmarks/estimators_error_vs_cost.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+import mpsshear
+from mpsshear import analytic, synthetic
+from mpsshear.datamodel import FLUID, case_of
+from mpsshear.estimators import METHODS
+from mpsshear.estimators import status as st
+
+ROOT = Path(__file__).resolve().parents[1]
+PNG = ROOT / "docs" / "benchmarks" / "estimators_error_vs_cost.png"
+
+
+def best_of(fn, repeat=3):
+    """Smallest wall-clock time [s] of ``repeat`` calls (the machine is shared), and the last result."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def rel_error(ds, res, walls=None):
+    """Per-wall-particle relative error of the shear rate against the case's reference flow."""
+    case = case_of(ds)
+    t = ds["time"].values[0]
+    body = res["body"].values[0]
+    err = np.full(len(body), np.nan)
+    for wall in (walls or sorted(set(body) - {""})):
+        sel = body == wall
+        err[sel] = res["shear_rate"].values[0][sel] / analytic.wall_shear_rate(case, wall, t) - 1
+    return err
+
+
+# ----------------------------------------------------------------------------------------------
+# 1. speed
+
+
+def polyfit_loop(ds, res, sample):
+    """The naive estimator: per wall particle, a tree query and np.polyfit (tree prebuilt: generous)."""
+    pos = ds["position"].values[0]
+    vel = ds["velocity"].values[0]
+    fluid = ds["kind"].values[0] == FLUID
+    case = case_of(ds)
+    length = case["periodic"]["x"][1]
+    fpos, fvel = pos[fluid], vel[fluid]
+    tree = cKDTree(np.column_stack([np.mod(fpos[:, 0], length), fpos[:, 1] + 1.0]), boxsize=[length, 1e6])
+    r = res.attrs["radius"]
+    pts = res["position"].values[0][sample]
+    normals = res["normal"].values[0][sample]
+    t0 = time.perf_counter()
+    out = np.empty(len(sample))
+    for k in range(len(sample)):  # the loop this project replaces
+        idx = tree.query_ball_point([np.mod(pts[k, 0], length), pts[k, 1] + 1.0], r)
+        disp = fpos[idx] - pts[k]
+        disp[:, 0] -= length * np.round(disp[:, 0] / length)
+        d = disp @ normals[k]
+        u = fvel[idx] @ np.array([normals[k, 1], -normals[k, 0]])
+        out[k] = np.polyfit(d, u, 2)[1]
+    return time.perf_counter() - t0, out
+
+
+def bare_tree(ds, res):
+    """A bare cKDTree build over all fluid plus one fixed-radius query at every estimate point."""
+    pos = ds["position"].values[0]
+    fluid = ds["kind"].values[0] == FLUID
+    length = case_of(ds)["periodic"]["x"][1]
+    fp = np.column_stack([np.mod(pos[fluid, 0], length), pos[fluid, 1] + 1.0])
+    qp = res["position"].values[0]
+    qp = np.column_stack([np.mod(qp[:, 0], length), qp[:, 1] + 1.0])
+
+    def run():
+        tree = cKDTree(fp, boxsize=[length, 1e6])
+        return tree.query_ball_point(qp, res.attrs["radius"], return_sorted=False)
+
+    return best_of(run, 2)[0]
+
+
+def read_time(ds, folder):
+    """Seconds to read the snapshot back from a binary VTU (mpsshear.io.open_snapshot)."""
+    import meshio
+
+    path = Path(folder) / "snap_0000.vtu"
+    pos = ds["position"].values[0]
+    pts = np.column_stack([pos, np.zeros(len(pos))])
+    vel = np.column_stack([ds["velocity"].values[0], np.zeros(len(pos))])
+    mesh = meshio.Mesh(pts, [("vertex", np.arange(len(pos))[:, None])],
+                       point_data={"velocity": vel, "kind": ds["kind"].values[0].astype(np.int32),
+                                   "pressure": np.zeros(len(pos))})
+    meshio.write(path, mesh, binary=True, compression=None)
+    case = case_of(ds)
+    try:
+        from mpsshear.io import open_snapshot
+
+        t, _ = best_of(lambda: open_snapshot(path, case=case), 2)
+        how = "mpsshear.io.open_snapshot"
+    except Exception as error:  # the reader may reject a bare file: fall back to meshio itself
+        t, _ = best_of(lambda: meshio.read(path), 2)
+        how = f"meshio.read ({type(error).__name__})"
+    path.unlink()
+    return t, how
+
+
+def speed(quick):
+    print("\n== 1. speed: steady Poiseuille strips (resolution = fluid rows + 1), default method ==")
+    configs = [(500, 20), (5000, 20), (50000, 20), (1000, 1000)]
+    if quick:
+        configs = [(500, 20), (5000, 20)]
+    header = (f"{'fluid':>9} {'walls':>7} {'estimate s':>10} {'us/wall':>8} {'x bare tree':>11} "
+              f"{'polyfit loop x':>14} {'x read':>7}")
+    print(header)
+    rows = []
+    with tempfile.TemporaryDirectory(dir=os.environ.get("TMPDIR")) as folder:
+        for nx, res_ in configs:
+            l0 = 0.2 / res_
+            ds = synthetic.poiseuille_channel(res_, strip_length=nx * l0)
+            n_fluid = int((ds["kind"].values[0] == FLUID).sum())
+            t_est, res = best_of(lambda: mpsshear.wall_shear(ds), 2 if n_fluid < 5e5 else 1)
+            n_walls = res.sizes["wall"]
+            t_tree = bare_tree(ds, res)
+            rng = np.random.default_rng(0)
+            sample = np.sort(rng.choice(n_walls, min(n_walls, 2000), replace=False))
+            t_loop, slopes = polyfit_loop(ds, res, sample)
+            agree = np.abs(slopes / res["shear_rate"].values[0][sample] - 1).max()
+            t_loop_all = t_loop * n_walls / len(sample)
+            t_read, how = read_time(ds, folder) if n_fluid >= 5e5 else (np.nan, "")
+            rows.append((n_fluid, n_walls, t_est, t_tree, t_loop_all, t_read))
+            print(f"{n_fluid:9d} {n_walls:7d} {t_est:10.3f} {1e6 * t_est / n_walls:8.1f} {t_est / t_tree:11.2f} "
+                  f"{t_loop_all / t_est:14.1f} {t_est / t_read if np.isfinite(t_read) else float('nan'):7.2f}"
+                  f"   (loop on {len(sample)} walls, scaled; max |loop/ours - 1| = {agree:.1e}"
+                  + (f"; read {t_read:.2f} s by {how}" if how else "") + ")")
+    print("x bare tree: estimator / (cKDTree build + query_ball_point at the wall points); "
+          "polyfit loop x: loop time / estimator; x read: estimator / reading the VTU (goal <= 0.25)")
+    return rows
+
+
+# ----------------------------------------------------------------------------------------------
+# 2. error against cost
+
+
+def scenes():
+    l0 = 0.2 / 20
+    noisy = synthetic.poiseuille_channel(20, layout="jittered", jitter=0.2, strip_length=64 * l0)
+    rng = np.random.default_rng(1)
+    fluid = noisy["kind"].values[0] == FLUID
+    noisy["velocity"].values[0, fluid] += 0.01 * np.abs(noisy["velocity"].values).max() * rng.standard_normal(
+        (fluid.sum(), 2))
+    return {
+        "Poiseuille start-up, jittered, res 20, t=2 s": synthetic.poiseuille_channel(
+            20, t=2.0, layout="jittered", jitter=0.2, strip_length=64 * l0),
+        "SPH rows, relaxed, no surfaces, no-slip shift 0.2 l0, res 20": synthetic.poiseuille_channel(
+            20, layout="relaxed", wall_style="sph", declare_surfaces=False, slip_shift=0.2 * l0,
+            strip_length=64 * l0),
+        "Taylor-Couette start-up, rings, res 20, t=1.5 s": synthetic.taylor_couette_annulus(20, t=1.5),
+        "Stokes first problem, res 40, t=0.2 s": synthetic.stokes_first_plate(40, t=0.2, strip_length=0.32),
+        "Poiseuille steady, jittered, 1% velocity noise, res 20": noisy,
+    }
+
+
+def error_vs_cost(quick):
+    print("\n== 2. error against cost, every method (rms / max relative error over wall particles; "
+          "time per wall particle) ==")
+    table = {}
+    for name, ds in scenes().items():
+        print(f"-- {name}")
+        for method in METHODS:
+            t, res = best_of(lambda: mpsshear.wall_shear(ds, method=method), 1 if quick else 3)
+            err = rel_error(ds, res)
+            good = res["status"].values[0] < st.TOO_FEW
+            rms = float(np.sqrt(np.nanmean(err[good] ** 2))) if good.any() else np.nan
+            mx = float(np.nanmax(np.abs(err[good]))) if good.any() else np.nan
+            us = 1e6 * t / res.sizes["wall"]
+            flagged = int((res["status"].values[0] != st.OK).sum())
+            table[(name, method)] = (rms, mx, us)
+            print(f"   {method:11s} rms {rms:9.2e}  max {mx:9.2e}  {us:8.1f} us/wall  flagged {flagged}/{res.sizes['wall']}")
+    plot(table)
+    return table
+
+
+def plot(table):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(k[0] for k in table))
+    markers = "osD^v"
+    colors = dict(zip(METHODS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    fig, ax = plt.subplots(figsize=(8.5, 5.5))
+    floor = 1e-14
+    for i, name in enumerate(names):
+        for method in METHODS:
+            rms, _, us = table[(name, method)]
+            if np.isfinite(rms):
+                ax.scatter(us, max(rms, floor), marker=markers[i], color=colors[method], s=45)
+    for method in METHODS:
+        ax.scatter([], [], color=colors[method], marker="s", label=method)
+    for i, name in enumerate(names):
+        ax.scatter([], [], color="grey", marker=markers[i], label=name)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("time per wall particle [us] (whole wall_shear call)")
+    ax.set_ylabel(f"rms relative error of the wall shear rate (floored at {floor:g})")
+    ax.set_title("mpsshear estimators: error against cost on exact fields")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.tight_layout()
+    PNG.parent.mkdir(parents=True, exist_ok=True)
+    tmp = PNG.with_name(PNG.name + f".tmp-{os.getpid()}.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, PNG)
+    print(f"   figure: {PNG.relative_to(ROOT)}")
+
+
+# ----------------------------------------------------------------------------------------------
+# 3. the defaults
+
+
+def defaults(quick):
+    print("\n== 3a. intercept: steady SPH-style channel (relaxed, surfaces declared), effective no-slip point "
+          "shifted by delta beyond the surface; max relative error ==")
+    print(f"{'res':>4} {'delta/l0':>8} {'free':>10} {'no_slip':>10} {'paper':>10} {'linear':>10} {'wall_force':>10}")
+    for res_ in ((20,) if quick else (20, 40)):
+        l0 = 0.2 / res_
+        for delta in (0.0, 0.1, 0.25, 0.5):
+            ds = synthetic.poiseuille_channel(res_, layout="relaxed", wall_style="sph", slip_shift=delta * l0,
+                                              accel=1e-8 * 1000 / 1260, fluid={"density": 1000.0, "viscosity": 1e-3})
+            cells = []
+            for kw in ({}, {"intercept": "no_slip"}, {"method": "paper"}, {"method": "linear"},
+                       {"method": "wall_force"}):
+                cells.append(np.nanmax(np.abs(rel_error(ds, mpsshear.wall_shear(ds, **kw)))))
+            print(f"{res_:4d} {delta:8.2f} " + " ".join(f"{c:10.2e}" for c in cells))
+    print("   (wall shear stress here ~1e-6 Pa: no absolute tolerance anywhere)")
+
+    print("\n== 3b. radius of 'quadratic' (free intercept): max rel. error on Taylor-Couette start-up (rings, "
+          "res 20, t=1.5 s), start-up Poiseuille (jittered, res 20, t=2 s), rms rel. error under 1% noise, "
+          "share of fallbacks on a relaxed layout ==")
+    l0 = 0.2 / 20
+    tc = synthetic.taylor_couette_annulus(20, t=1.5)
+    po = synthetic.poiseuille_channel(20, t=2.0, layout="jittered", jitter=0.2, strip_length=64 * l0)
+    noisy = scenes()["Poiseuille steady, jittered, 1% velocity noise, res 20"]
+    relaxed = synthetic.poiseuille_channel(20, layout="relaxed", strip_length=64 * l0, seed=5)
+    print(f"{'radius/l0':>9} {'TC':>10} {'Pois.':>10} {'noise rms':>10} {'fallbacks':>9} {'weighted TC':>11} "
+          f"{'weighted noise':>14}")
+    for rs in ((2.6, 3.1, 4.1) if quick else (2.6, 3.1, 3.6, 4.1, 5.1)):
+        tc_e = np.nanmax(np.abs(rel_error(tc, mpsshear.wall_shear(tc, radius_spacings=rs))))
+        po_e = np.nanmax(np.abs(rel_error(po, mpsshear.wall_shear(po, radius_spacings=rs))))
+        no_e = np.sqrt(np.nanmean(rel_error(noisy, mpsshear.wall_shear(noisy, radius_spacings=rs)) ** 2))
+        rr = mpsshear.wall_shear(relaxed, radius_spacings=rs)
+        fb = float(np.mean(rr["status"].values[0] >= st.FALLBACK_RADIUS))
+        wtc = np.nanmax(np.abs(rel_error(tc, mpsshear.wall_shear(tc, method="weighted", radius_spacings=rs))))
+        wno = np.sqrt(np.nanmean(rel_error(noisy, mpsshear.wall_shear(noisy, method="weighted",
+                                                                        radius_spacings=rs)) ** 2))
+        print(f"{rs:9.1f} {tc_e:10.2e} {po_e:10.2e} {no_e:10.2e} {fb:9.2f} {wtc:11.2e} {wno:14.2e}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes only (about 20 s)")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    speed(args.quick)
+    error_vs_cost(args.quick)
+    defaults(args.quick)
+    print(f"\n(total {time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
