@@ -271,7 +271,8 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     ``position``/``velocity`` (N, d); non-finite rows are ignored. ``rotation=False`` fits a
     translation only (a wall spanning a periodic box cannot rotate, and a rotation fitted to
     non-rigid wall velocities, such as mirrored ghost values, would bias every slope). Returns the
-    motion dict of :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit.
+    motion dict of :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit. A fitted rotation
+    is dropped (translation only) unless it leaves a residual below 10 % of the velocity spread.
     """
     good = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
     x, v = position[good], velocity[good]
@@ -293,4 +294,10 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     motion = {"velocity": vel, "angular_velocity": spin, "center": c}
     resid = v - rigid_velocity(motion, x)
     motion["residual"] = float(np.sqrt(np.mean(np.sum(resid**2, axis=1))))
+    if rotation and np.any(spin):
+        # keep the rotation only if it explains the velocities (rigid to 10 % of the spread); a
+        # rotation fitted to non-rigid wall velocities (mirrored ghost values) would bias the slopes
+        spread = float(np.sqrt(np.mean(np.sum(dv**2, axis=1))))
+        if not motion["residual"] <= 0.1 * spread:
+            return fit_rigid_motion(position, velocity, rotation=False)
     return motion
