@@ -212,7 +212,7 @@ def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_
             if reason is not None:
                 kept = writer.last()
                 where = f"the snapshots up to t = {kept[0]:.6g} s are kept in {out_dir}" if kept else "no snapshot was written"
-                raise SolverError(f"{scene}: the run blew up at t = {sim.t:.6g} s: {reason}; {where}; lower --param courant (now {sim.o['courant']:g}) or raise --resolution.")
+                raise SolverError(f"{scene}: the run blew up at t = {sim.t:.6g} s: {reason}; {where}; lower --param courant (now {sim.o['courant']:g}) or --param diffusion (now {sim.o['diffusion']:g}), or raise --resolution.")
             bar.update(sim.t - t_before)
             if sim.t >= next_out - eps:
                 _write(writer, sim)
