@@ -219,3 +219,24 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     code = cli_main(["analyze", str(tmp_path / "missing"), "--quiet"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and err.count("\n") == 0 and "no such file or folder" in err
+
+
+def test_3d_series_keeps_the_sign_convention_and_compares_per_unit_depth(tmp_path):
+    snaps = [synthetic.poiseuille_channel(10, accel=0.5, t=t, dimension=3, depth_layers=3) for t in (4.0, 8.0)]
+    run = write_series(tmp_path / "run", snaps)
+    result = analyze(run, out=tmp_path / "out", figures=False)
+    assert result.attrs["dimension"] == 3 and result["wall_shear_stress"].ndim == 3
+    errors = pd.read_csv(tmp_path / "out" / "errors.csv")
+    case = json.loads(result.attrs["case"])
+    tau = errors[errors["quantity"] == "wall_shear_stress"].set_index(["time", "body"])
+    drag = errors[errors["quantity"] == "drag_force_x"].set_index(["time", "body"])
+    for t in (4.0, 8.0):
+        # signed along the in-plane tangent: bottom positive, top negative, as in 2D
+        assert tau.loc[(t, "bottom"), "estimate"] > 0 > tau.loc[(t, "top"), "estimate"]
+        assert tau.loc[(t, "bottom"), "relative_error"] < 0.1  # resolution 10: coarse
+        # 3D force [N] over the periodic depth is the 2D force per unit depth: stress x wall length
+        length = case["periodic"]["x"][1] - case["periodic"]["x"][0]
+        assert drag.loc[(t, "bottom"), "estimate"] == pytest.approx(tau.loc[(t, "bottom"), "estimate"] * length, rel=1e-6)
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    np.testing.assert_allclose(summary["wall_shear_stress_magnitude_mean"], summary["wall_shear_stress_mean"].abs(),
+                               rtol=1e-6)

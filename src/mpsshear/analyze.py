@@ -464,16 +464,27 @@ def _skipped(result: xr.Dataset) -> list[str]:
 
 
 def _flat(result: xr.Dataset) -> pd.DataFrame:
-    """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress."""
+    """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress.
+
+    2D: the signed values along the tangent. 3D (vectors): the component along the in-plane tangent
+    ``(n_y, -n_x, 0)/|.|`` of each particle's normal, which carries the 2D sign convention for flows
+    in the (x, y) plane (all the reference flows), and the magnitude as ``wall_shear_stress_magnitude``.
+    """
     body = result[WALL_BODY].values.astype(str)
     times = np.broadcast_to(result["time"].values[:, None], body.shape)
     rate = result["shear_rate"].values
     tau = result["wall_shear_stress"].values
-    if tau.ndim == 3:  # 3D: vectors; the tables use magnitudes
-        rate, tau = np.linalg.norm(rate, axis=-1), np.linalg.norm(tau, axis=-1)
+    columns = {}
+    if tau.ndim == 3:
+        columns["wall_shear_stress_magnitude"] = np.linalg.norm(tau, axis=-1).ravel()
+        normal = result["normal"].values
+        t2 = np.stack([normal[..., 1], -normal[..., 0], np.zeros(normal.shape[:-1])], axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t2 /= np.linalg.norm(t2, axis=-1, keepdims=True)
+        rate, tau = np.einsum("...i,...i->...", rate, t2), np.einsum("...i,...i->...", tau, t2)
     frame = pd.DataFrame({
         "time": times.ravel(), "body": body.ravel(), "status": result["status"].values.ravel(),
-        "shear_rate": rate.ravel(), "wall_shear_stress": tau.ravel(),
+        "shear_rate": rate.ravel(), "wall_shear_stress": tau.ravel(), **columns,
     })
     return frame[(frame["body"] != "") & (frame["body"] != "nan")]
 
@@ -511,6 +522,10 @@ def summary_table(result: xr.Dataset) -> pd.DataFrame:
         wall_shear_stress_max=("wall_shear_stress", "max"),
     ).reset_index()
     every = frame.groupby(keys, sort=True).agg(wall_shear_stress_mean_all=("wall_shear_stress", "mean")).reset_index()
+    if "wall_shear_stress_magnitude" in frame:
+        magnitude = trusted.groupby(keys, sort=True).agg(
+            wall_shear_stress_magnitude_mean=("wall_shear_stress_magnitude", "mean")).reset_index()
+        every = every.merge(magnitude, on=keys, how="left")
     table = counts.merge(stats, on=keys, how="left").merge(every, on=keys, how="left")
     totals = body_totals(result)
     if totals is not None:
@@ -551,12 +566,17 @@ def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
     """Estimate against the analytic start-up solution at each snapshot's time, per time and body.
 
     Rows: quantity ``wall_shear_stress`` [Pa] (mean over the trusted estimates), and ``torque`` [N]
-    for cylinder walls or ``drag_force_x`` [N m-1] for plane walls. ``relative_error`` =
+    for cylinder walls or ``drag_force_x`` [N m-1] for plane walls, per unit depth (3D totals are
+    divided by the periodic z length; without one they are left out). ``relative_error`` =
     |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
     """
     from mpsshear import analytic
 
     summary = summary_table(result)
+    depth = 1.0
+    if int(result.attrs.get("dimension", result.sizes.get("axis", 2))) == 3:
+        z = (case.get("periodic") or {}).get("z")
+        depth = float(z[1] - z[0]) if z else None
     surfaces = {w["name"]: w.get("surface") or {} for w in case.get("walls") or []}
     rows = []
     for (t, body), group in summary.groupby(["time", "body"], sort=True):  # per (time, body), not per particle
@@ -566,11 +586,13 @@ def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
         except CaseError:
             continue
         rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan)))
+        if depth is None:
+            continue
         if "cylinder" in surfaces.get(body, {}) and "torque" in row:
-            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, float(t)), row["torque"]))
+            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, float(t)), row["torque"] / depth))
         elif "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
             rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, float(t))[0]),
-                         row["drag_force_x"]))
+                         row["drag_force_x"] / depth))
     table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate"])
     table["error"] = table["estimate"] - table["analytic"]
     scale = table["analytic"].abs()
