@@ -225,13 +225,26 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
     if case_overrides:
         merged = case_flags.merge_case(found, case_overrides)
         if "dimension" not in merged:
-            merged["dimension"] = 3 if any(len(w.get("surface", {}).get("plane", {}).get("point", [0, 0])) == 3
-                                           for w in merged.get("walls") or []) else 2
+            merged["dimension"] = _data_dimension(refs)
         found = load_case(merged)
         refs = io.list_snapshots(path, case=found, schema=schema)
     elif found is not None and base is None:
         refs = [r if r.case else dataclasses.replace(r, case=found) for r in refs]
     return refs, found
+
+
+def _data_dimension(refs) -> int:
+    """The dimension of the data (2 or 3), from the first readable snapshot (for flag-only cases)."""
+    from mpsshear import io
+
+    for ref in refs[:3]:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return int(io.read_snapshot(ref, check=False).attrs.get("dimension", 2))
+        except (MpsshearError, OSError, ValueError):
+            continue
+    return 2
 
 
 def _require_viscosity(path: Path, case: dict | None, viscosity: float | None) -> None:
