@@ -11,9 +11,9 @@ import numpy as np
 def weight(r: np.ndarray, r_e: float) -> np.ndarray:
     """Koshizuka-Oka weight ``w(r) = r_e/r - 1`` for ``0 < r < r_e``, else 0; ``r`` any shape [m]."""
     r = np.asarray(r, dtype=float)
-    out = np.zeros_like(r)
-    inside = (r > 0.0) & (r < r_e)
-    out[inside] = r_e / r[inside] - 1.0
+    out = np.divide(r_e, r, out=np.zeros_like(r), where=r > 0.0)
+    out -= 1.0
+    np.maximum(out, 0.0, out=out)  # r >= r_e gives r_e/r - 1 <= 0; r = 0 gives 0 - 1
     return out
 
 

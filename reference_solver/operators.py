@@ -1,8 +1,10 @@
-"""MPS operators over a directed pair list (PHYSICS.md section 1), all by ``np.bincount``.
+"""MPS operators over an unordered pair list (PHYSICS.md section 1), all by ``np.bincount``.
 
-A :class:`PairGeometry` holds, for P directed pairs (i -> j), the arrays ``I``, ``J`` (P,),
-``dx = x_j - x_i`` (P, d) [m] (minimum image), ``r`` (P,) [m] and ``w`` (P,) (the MPS weight,
-0 beyond ``r_e``). Particle fields are (N,) or (N, k) arrays. No loop over particles or pairs.
+A :class:`PairGeometry` holds, for P unordered pairs (a < b), the arrays ``a``, ``b`` (P,),
+``dx = x_b - x_a`` (P, d) [m] (minimum image), ``r`` (P,) [m] and ``w`` (P,) (the MPS weight,
+0 beyond ``r_e``). Each pair is evaluated once and scattered to both particles: symmetric
+quantities (``w``, ``dx dx^T``) with the same sign, antisymmetric ones with opposite signs.
+Particle fields are (N,) or (N, k) arrays. No loop over particles or pairs.
 """
 
 from __future__ import annotations
@@ -17,46 +19,53 @@ from .neighbors import Box
 
 @dataclass
 class PairGeometry:
-    """Directed pairs at one configuration: I, J (P,), dx (P, d) [m], r (P,) [m], w (P,), n particles."""
+    """Unordered pairs at one configuration: a, b (P,), dx = x_b - x_a (P, d) [m], r, w (P,), n particles."""
 
-    I: np.ndarray
-    J: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
     dx: np.ndarray
     r: np.ndarray
     w: np.ndarray
     n: int
 
     @classmethod
-    def at(cls, I: np.ndarray, J: np.ndarray, pos: np.ndarray, box: Box, r_e: float) -> "PairGeometry":
-        """Evaluate separations and weights of the pairs (I, J) at positions ``pos`` (N, d)."""
-        dx = box.minimum_image(pos[J] - pos[I])
+    def at(cls, a: np.ndarray, b: np.ndarray, pos: np.ndarray, box: Box, r_e: float) -> "PairGeometry":
+        """Evaluate separations and weights of the pairs (a, b) at positions ``pos`` (N, d)."""
+        dx = box.minimum_image(pos[b] - pos[a])
         r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
-        return cls(I, J, dx, r, weight(r, r_e), len(pos))
+        return cls(a, b, dx, r, weight(r, r_e), len(pos))
 
-    def sum(self, values: np.ndarray) -> np.ndarray:
-        """Per-particle sum over pairs of ``values`` (P,) or (P, k) -> (N,) or (N, k)."""
-        if values.ndim == 1:
-            return np.bincount(self.I, values, minlength=self.n)
-        return np.stack([np.bincount(self.I, values[:, c], minlength=self.n) for c in range(values.shape[1])], axis=1)
+    def symmetric(self, v: np.ndarray) -> np.ndarray:
+        """``sum_j v_ij`` (N,) for a pair quantity with ``v_ji = v_ij``, ``v`` (P,)."""
+        return np.bincount(self.a, v, minlength=self.n) + np.bincount(self.b, v, minlength=self.n)
+
+    def antisymmetric(self, v: np.ndarray) -> np.ndarray:
+        """``sum_j v_ij`` (N,) for a pair quantity with ``v_ji = -v_ij``, ``v`` (P,) given for (a, b)."""
+        return np.bincount(self.a, v, minlength=self.n) - np.bincount(self.b, v, minlength=self.n)
+
+    def w_over_r2(self) -> np.ndarray:
+        """``w_ij / r_ij^2`` (P,) [1/m^2], 0 where w = 0."""
+        return np.divide(self.w, self.r**2, out=np.zeros_like(self.r), where=self.w > 0)
 
 
 def number_density(g: PairGeometry) -> np.ndarray:
     """Particle number density ``n_i = sum_j w_ij`` (N,), dimensionless."""
-    return g.sum(g.w)
+    return g.symmetric(g.w)
 
 
 def laplacian(g: PairGeometry, phi: np.ndarray, n0: float, lam: float, dimension: int = 2) -> np.ndarray:
     """MPS Laplacian ``2d/(lam n0) sum_j (phi_j - phi_i) w_ij`` of ``phi`` (N,) or (N, k) [phi/m^2]."""
     coef = 2.0 * dimension / (lam * n0)
-    wv = g.w if phi.ndim == 1 else g.w[:, None]
-    return coef * (g.sum(wv * phi[g.J]) - g.sum(g.w)[(...,) + (None,) * (phi.ndim - 1)] * phi)
+    if phi.ndim == 1:
+        return coef * g.antisymmetric((phi[g.b] - phi[g.a]) * g.w)
+    d = (phi[g.b] - phi[g.a]) * g.w[:, None]
+    return coef * np.stack([g.antisymmetric(d[:, c]) for c in range(phi.shape[1])], axis=1)
 
 
 def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2) -> np.ndarray:
     """MPS divergence ``d/n0 sum_j (u_j - u_i).(x_j - x_i)/r^2 w_ij`` of ``u`` (N, d) -> (N,) [1/s]."""
-    du = u[g.J] - u[g.I]
-    inv = np.divide(g.w, g.r**2, out=np.zeros_like(g.r), where=g.w > 0)
-    return dimension / n0 * g.sum(np.einsum("pk,pk->p", du, g.dx) * inv)
+    s = np.einsum("pk,pk->p", u[g.b] - u[g.a], g.dx) * g.w_over_r2()
+    return dimension / n0 * g.symmetric(s)
 
 
 def corrective_matrix(g: PairGeometry, n0: float) -> np.ndarray:
@@ -66,10 +75,10 @@ def corrective_matrix(g: PairGeometry, n0: float) -> np.ndarray:
     standard one; where the matrix is near-singular (eigenvalue ratio > 1e6, e.g. too few
     neighbours) the standard ``2 I`` is kept. 2D only (closed-form 2x2 inverse).
     """
-    inv = np.divide(g.w, g.r**2, out=np.zeros_like(g.r), where=g.w > 0) / n0
-    a = g.sum(inv * g.dx[:, 0] ** 2)
-    b = g.sum(inv * g.dx[:, 0] * g.dx[:, 1])
-    d = g.sum(inv * g.dx[:, 1] ** 2)
+    inv = g.w_over_r2() / n0
+    a = g.symmetric(inv * g.dx[:, 0] ** 2)
+    b = g.symmetric(inv * g.dx[:, 0] * g.dx[:, 1])
+    d = g.symmetric(inv * g.dx[:, 1] ** 2)
     det = a * d - b * b
     half_tr = 0.5 * (a + d)
     disc = np.sqrt(np.maximum(half_tr**2 - det, 0.0))
@@ -91,6 +100,7 @@ def gradient(
     *,
     base: str = "min",
     correction: np.ndarray | None = None,
+    rows: np.ndarray | None = None,
 ) -> np.ndarray:
     """MPS pressure gradient (N, d) [p/m] of ``p`` (N,).
 
@@ -102,13 +112,17 @@ def gradient(
     if base == "min":
         phat = p.copy()
         near = g.w > 0
-        np.minimum.at(phat, g.I[near], p[g.J[near]])
+        np.minimum.at(phat, g.a[near], p[g.b[near]])
+        np.minimum.at(phat, g.b[near], p[g.a[near]])
     elif base == "own":
         phat = p
     else:
         raise ValueError(f"unknown gradient base {base!r}")
-    inv = np.divide(g.w, g.r**2, out=np.zeros_like(g.r), where=g.w > 0)
-    s = g.sum(((p[g.J] - phat[g.I]) * inv)[:, None] * g.dx) / n0
+    k = g.w_over_r2()
+    fa = (p[g.b] - phat[g.a]) * k  # contribution to a, times dx
+    fb = (p[g.a] - phat[g.b]) * k  # contribution to b, times -dx
+    s = np.stack([np.bincount(g.a, fa * g.dx[:, c], minlength=g.n) - np.bincount(g.b, fb * g.dx[:, c], minlength=g.n)
+                  for c in range(g.dx.shape[1])], axis=1) / n0
     if correction is None:
         return dimension * s
     return np.einsum("nij,nj->ni", correction, s)

@@ -36,7 +36,8 @@ AUTO_DIRECT_MAX = 3000
 
 def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float,
              pin: bool = False) -> sp.csr_matrix:
-    """``A`` (m, m) from directed pairs (I, J, w) (P,); ``index`` (N,) maps particles to unknowns or -1.
+    """``A`` (m, m) from unordered pairs (I, J, w) (P,), each pair once; ``index`` (N,) maps
+    particles to unknowns or -1.
 
     ``pin=True`` replaces row and column 0 by those of the identity (the ``"project"`` closure),
     which keeps A symmetric and makes it definite.
@@ -44,14 +45,15 @@ def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: 
     a, b = index[I], index[J]
     keep = (a >= 0) & (b >= 0) & (w > 0)
     a, b, wk = a[keep], b[keep], w[keep]
-    diag = coef * np.bincount(a, wk, minlength=m) + shift
+    diag = coef * (np.bincount(a, wk, minlength=m) + np.bincount(b, wk, minlength=m)) + shift
     if pin:
         off = (a != 0) & (b != 0)
         a, b, wk = a[off], b[off], wk[off]
         diag[0] = 1.0
-    rows = np.concatenate([a, np.arange(m)])
-    cols = np.concatenate([b, np.arange(m)])
-    vals = np.concatenate([-coef * wk, diag])
+    rows = np.concatenate([a, b, np.arange(m)])
+    cols = np.concatenate([b, a, np.arange(m)])
+    off = -coef * wk
+    vals = np.concatenate([off, off, diag])
     return sp.csr_matrix((vals, (rows, cols)), shape=(m, m))
 
 

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from .boundary import mirror_points, mls_values, wall_velocity
 from .errors import SolverError
 from .kernel import lattice_constants
-from .neighbors import directed, query_pairs
+from .neighbors import query_pairs
 from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density
 from .pressure import PressureSolver, assemble
 
@@ -121,7 +121,7 @@ class Simulation:
         pairs = query_pairs(pts, self.r_e + self.skin, self.scene.box)
         a, b = pairs[:, 0], pairs[:, 1]
         both = b < self.N  # a < b always
-        self.I, self.J = directed(pairs[both])
+        self.I, self.J = pairs[both, 0], pairs[both, 1]  # unordered, each pair once
         cross = (a < self.N) & (b >= self.N)
         data, q = a[cross], b[cross] - self.N
         keep = ~self.dummy[data]
@@ -204,7 +204,7 @@ class Simulation:
             b = -rho / dt * div + o["gamma"] * rho / dt**2 * (n_k - n0) / n0
         else:
             b = -rho / dt * div
-        A = assemble(gs.I, gs.J, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift, pin=self.solver.pin)
+        A = assemble(gs.a, gs.b, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift, pin=self.solver.pin)
         p = np.zeros(self.N)
         p[self.ppe] = self.solver.solve(A, b[self.ppe])
         p[self.dummy_idx] = p[self.dummy_partner]

@@ -6,7 +6,7 @@ import scipy.sparse.linalg as spla
 
 from reference_solver.boundary import Wall, mirror_points, mls_values
 from reference_solver.kernel import lattice_constants, weight
-from reference_solver.neighbors import Box, directed, query_pairs
+from reference_solver.neighbors import Box, query_pairs
 from reference_solver.operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density
 from reference_solver.pressure import PressureSolver, assemble, pcg
 
@@ -23,8 +23,8 @@ def lattice(n=15, jitter=0.0, seed=0):
 
 def geometry(x, box=None):
     box = box or Box.make(2)
-    I, J = directed(query_pairs(x, RE * 1.1, box))
-    return PairGeometry.at(I, J, x, box, RE)
+    pairs = query_pairs(x, RE * 1.1, box)
+    return PairGeometry.at(pairs[:, 0], pairs[:, 1], x, box, RE)
 
 
 def interior(x, margin=3):
@@ -40,7 +40,7 @@ def test_weight_vanishes_outside_and_lattice_constants_match_a_direct_sum():
     g = geometry(x)
     centre = np.argmin(np.linalg.norm(x - x.mean(0), axis=1))
     assert number_density(g)[centre] == pytest.approx(n0, rel=1e-12)
-    sel = g.I == centre
+    sel = (g.a == centre) | (g.b == centre)
     assert (g.r[sel] ** 2 * g.w[sel]).sum() / g.w[sel].sum() == pytest.approx(lam, rel=1e-12)
 
 
@@ -145,9 +145,9 @@ def test_closed_domain_pressure_equation_is_solved_soundly(closure, method):
     b = np.sin(40 * x[:, 0]) * np.cos(30 * x[:, 1]) + 0.3  # not compatible: mean 0.3
     solver = PressureSolver(method, closure, tol=1e-10)
     shift = 1e-3 * 4.0 / lam if closure == "compressibility" else 0.0
-    A = assemble(g.I, g.J, g.w, index, len(x), coef, shift, pin=solver.pin)
+    A = assemble(g.a, g.b, g.w, index, len(x), coef, shift, pin=solver.pin)
     p = solver.solve(A, b)
-    plain = assemble(g.I, g.J, g.w, index, len(x), coef, shift)
+    plain = assemble(g.a, g.b, g.w, index, len(x), coef, shift)
     if closure == "project":
         assert abs(p.mean()) < 1e-9 * np.abs(p).max()
         res = plain @ p - (b - b.mean())
@@ -159,7 +159,7 @@ def test_closed_domain_pressure_equation_is_solved_soundly(closure, method):
 def test_pcg_matches_a_direct_solve():
     x = lattice(12)
     g = geometry(x)
-    A = assemble(g.I, g.J, g.w, np.arange(len(x)), len(x), 1.0, 0.5)
+    A = assemble(g.a, g.b, g.w, np.arange(len(x)), len(x), 1.0, 0.5)
     b = np.random.default_rng(0).normal(size=len(x))
     p, its, ok = pcg(A, b, np.zeros_like(b), lambda r: r / A.diagonal(), 1e-12, 500)
     assert ok and its > 1

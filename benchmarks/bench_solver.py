@@ -1,0 +1,113 @@
+"""Speed of the reference MPS solver (issue 4, item 7). Prints figures; asserts nothing about time.
+
+1. microseconds per particle-step at about 10^3, 10^4 and 10^5 particles (Poiseuille strips),
+   CPU time of this process (robust on a shared machine) and wall time;
+2. the ratio of a whole step to the neighbour search alone (goal: at most 8x);
+3. the wall time to reach the steady Poiseuille wall shear within 1 % at resolution 40
+   (a = 0.5 m/s^2, glycerin, H = 0.2 m), with an estimate for a weakly compressible SPH code
+   at PySPH's 4.3 us per particle-step.
+
+Run: ``.venv/bin/python benchmarks/bench_solver.py [--skip-steady] [--sizes 1e3,1e4,1e5]``.
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # BLAS threads only fight on a shared 2-core box
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from reference_solver.neighbors import query_pairs  # noqa: E402
+from reference_solver.scenes import BUILDERS, SCENES, SCHEME_DEFAULTS  # noqa: E402
+from reference_solver.solver import Simulation  # noqa: E402
+
+PYSPH_US = 4.3  # PySPH's compiled serial solver, its 1,680-particle Poiseuille example
+
+
+def strip(resolution: int, target: int) -> Simulation:
+    """A Poiseuille strip of about ``target`` particles at ``resolution`` (H / l0), a = 0.5."""
+    params = dict(SCENES["poiseuille"]["params"])
+    l0 = params["height"] / resolution
+    params["length"] = max(7, round(target / (resolution + 5))) * l0
+    return Simulation(BUILDERS["poiseuille"](resolution, params, 2.1), dict(SCHEME_DEFAULTS))
+
+
+def per_step(sim: Simulation, steps: int) -> tuple[float, float, float]:
+    """(CPU s, wall s, neighbour-search CPU s) per step, after a 3-step warm-up from a moving state."""
+    sim.vel[sim.fluid, 0] = 0.5  # a sheared, moving state: rows slide, the Verlet list is rebuilt
+    for _ in range(3):
+        sim.step(sim.time_step())
+    c0, w0 = time.process_time(), time.perf_counter()
+    for _ in range(steps):
+        sim.step(sim.time_step())
+    cpu, wall = (time.process_time() - c0) / steps, (time.perf_counter() - w0) / steps
+    pts = np.concatenate([sim.pos, sim._mirrors(sim.pos)])
+    c0 = time.process_time()
+    reps = max(3, steps)
+    for _ in range(reps):
+        query_pairs(pts, sim.r_e + sim.skin, sim.scene.box)
+    search = (time.process_time() - c0) / reps
+    return cpu, wall, search
+
+
+def wall_shear(sim: Simulation) -> float:
+    """Mean bottom-wall shear stress [Pa]: least squares u = b y + c y^2 (no slip) over y <= 4 l0."""
+    f = sim.fluid & (sim.pos[:, 1] <= 4.01 * sim.l0)
+    y, u = sim.pos[f, 1], sim.vel[f, 0]
+    (b, _c), *_ = np.linalg.lstsq(np.stack([y, y * y], 1), u, rcond=None)
+    return sim.scene.viscosity * b
+
+
+def steady(resolution: int = 40) -> None:
+    sim = strip(resolution, 0)
+    s = sim.scene
+    tau_steady = s.density * s.accel[0] * 0.1  # rho a h
+    c0, w0 = time.process_time(), time.perf_counter()
+    t_check, hit = 0.25, None
+    while sim.t < 40.0:
+        sim.step(min(sim.time_step(), t_check - sim.t))
+        if sim.t >= t_check - 1e-12:
+            t_check += 0.25
+            if abs(wall_shear(sim) / tau_steady - 1.0) < 0.01:
+                hit = sim.t
+                break
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    if hit is None:
+        print("  steady wall shear not reached within 1 % by t = 40 s")
+        return
+    nu = s.viscosity / s.density
+    u_max = s.accel[0] * 0.2**2 / (8 * nu)
+    # weakly compressible SPH: c0 = 10 u_max, dt = min(0.25 h / c0, 0.125 h^2 / nu) with h = l0
+    dt_wc = min(0.25 * sim.l0 / (10 * u_max), 0.125 * sim.l0**2 / nu)
+    wc_cost = hit / dt_wc * sim.N * PYSPH_US * 1e-6
+    print(f"  resolution {resolution}, {sim.N} particles: wall shear within 1 % of rho a h = {tau_steady:.4g} Pa at t = {hit:.2f} s "
+          f"(analytic: t = 16 s) after {sim.steps} steps")
+    print(f"  cost: {wall:.1f} s wall, {cpu:.1f} s CPU = {cpu / sim.steps / sim.N * 1e6:.2f} us per particle-step")
+    print(f"  a weakly compressible SPH run at {PYSPH_US} us/particle-step would need {hit / dt_wc:.0f} steps "
+          f"(dt = {dt_wc:.2e} s) = {wc_cost:.0f} s: ratio {wc_cost / cpu:.1f}x in our favour (estimate)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="1e3,1e4,1e5")
+    ap.add_argument("--skip-steady", action="store_true")
+    args = ap.parse_args()
+    print("reference solver speed (CPU time of this process; wall time in brackets)")
+    for target in [int(float(v)) for v in args.sizes.split(",")]:
+        resolution = {1000: 20, 10000: 50, 100000: 100}.get(target, 40)
+        sim = strip(resolution, target)
+        steps = max(3, min(60, int(3e5 // sim.N)))
+        cpu, wall, search = per_step(sim, steps)
+        print(f"  N = {sim.N:6d} (resolution {resolution}): {cpu / sim.N * 1e6:6.2f} us/particle-step "
+              f"[{wall / sim.N * 1e6:.2f}], {cpu * 1e3:8.2f} ms/step; neighbour search {search * 1e3:7.2f} ms: "
+              f"step/search = {cpu / search:.1f}x; vs PySPH {PYSPH_US} us: {PYSPH_US / (cpu / sim.N * 1e6):.2f}x; "
+              f"PPE {sim.solver.method} ({sim.solver.iterations} CG its)")
+    if not args.skip_steady:
+        print("time to the steady Poiseuille wall shear:")
+        steady()
+
+
+if __name__ == "__main__":
+    main()
