@@ -416,7 +416,7 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
     t_ends = sorted({(c.flow, c.t_end) for c in cases})
     lines = [f"# The paper's validation matrix ({kind})", "",
              f"Made with `mpsshear study paper --{kind}`. Errors: relative error of each wall's mean wall "
-             "shear stress (status-ok particles) at the last snapshot against the analytic start-up "
+             "shear stress (trusted estimates: status ok or a fallback used; where a method trusts none, the number it gives anyway, see `<method>_failed`) at the last snapshot against the analytic start-up "
              "solution at that time; " + ", ".join(f"{f} to t = {t:g} s" for f, t in t_ends) + ".", ""]
     lines += ["## Headline", ""]
     head = []

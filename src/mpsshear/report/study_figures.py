@@ -30,10 +30,11 @@ def _colours(n: int):
 
 def _plain_log(ax, x: bool = True, y: bool = True) -> None:
     """Log axes labelled with plain numbers (0.5, 1, 2, 5...) instead of powers of ten."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     for on, axis in ((x, ax.xaxis), (y, ax.yaxis)):
         if on:
+            axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
             axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
             axis.set_minor_formatter(NullFormatter())
 
