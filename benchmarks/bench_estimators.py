@@ -83,6 +83,27 @@ def polyfit_loop(ds, res, sample):
     return time.perf_counter() - t0, out
 
 
+def brute_loop(ds, res, sample):
+    """The plainest loop: per wall particle, distances to every fluid particle, then np.polyfit."""
+    pos = ds["position"].values[0]
+    vel = ds["velocity"].values[0]
+    fluid = ds["kind"].values[0] == FLUID
+    length = case_of(ds)["periodic"]["x"][1]
+    fpos, fvel = pos[fluid], vel[fluid]
+    r = res.attrs["radius"]
+    pts = res["position"].values[0][sample]
+    normals = res["normal"].values[0][sample]
+    t0 = time.perf_counter()
+    for k in range(len(sample)):
+        disp = fpos - pts[k]
+        disp[:, 0] -= length * np.round(disp[:, 0] / length)
+        near = np.hypot(disp[:, 0], disp[:, 1]) < r
+        d = disp[near] @ normals[k]
+        u = fvel[near] @ np.array([normals[k, 1], -normals[k, 0]])
+        np.polyfit(d, u, 2)
+    return time.perf_counter() - t0
+
+
 def bare_tree(ds, res):
     """A bare cKDTree build over all fluid plus one fixed-radius query at every estimate point."""
     pos = ds["position"].values[0]
@@ -130,7 +151,7 @@ def speed(quick):
     if quick:
         configs = [(500, 20), (5000, 20)]
     header = (f"{'fluid':>9} {'walls':>7} {'estimate s':>10} {'us/wall':>8} {'x bare tree':>11} "
-              f"{'polyfit loop x':>14} {'x read':>7}")
+              f"{'tree loop x':>14} {'brute loop x':>14} {'x read':>7}")
     print(header)
     rows = []
     with tempfile.TemporaryDirectory(dir=os.environ.get("TMPDIR")) as folder:
@@ -138,7 +159,7 @@ def speed(quick):
             l0 = 0.2 / res_
             ds = synthetic.poiseuille_channel(res_, strip_length=nx * l0)
             n_fluid = int((ds["kind"].values[0] == FLUID).sum())
-            t_est, res = best_of(lambda: mpsshear.wall_shear(ds), 2 if n_fluid < 5e5 else 1)
+            t_est, res = best_of(lambda: mpsshear.wall_shear(ds), 2)
             n_walls = res.sizes["wall"]
             t_tree = bare_tree(ds, res)
             rng = np.random.default_rng(0)
@@ -147,13 +168,18 @@ def speed(quick):
             agree = np.abs(slopes / res["shear_rate"].values[0][sample] - 1).max()
             t_loop_all = t_loop * n_walls / len(sample)
             t_read, how = read_time(ds, folder) if n_fluid >= 5e5 else (np.nan, "")
-            rows.append((n_fluid, n_walls, t_est, t_tree, t_loop_all, t_read))
+            few = sample[:: max(1, len(sample) // 20)]
+            t_brute = brute_loop(ds, res, few) * n_walls / len(few)
+            rows.append((n_fluid, n_walls, t_est, t_tree, t_loop_all, t_read, t_brute))
             print(f"{n_fluid:9d} {n_walls:7d} {t_est:10.3f} {1e6 * t_est / n_walls:8.1f} {t_est / t_tree:11.2f} "
-                  f"{t_loop_all / t_est:14.1f} {t_est / t_read if np.isfinite(t_read) else float('nan'):7.2f}"
+                  f"{t_loop_all / t_est:14.1f} {t_brute / t_est:14.0f} "
+                  f"{t_est / t_read if np.isfinite(t_read) else float('nan'):7.2f}"
                   f"   (loop on {len(sample)} walls, scaled; max |loop/ours - 1| = {agree:.1e}"
                   + (f"; read {t_read:.2f} s by {how}" if how else "") + ")")
-    print("x bare tree: estimator / (cKDTree build + query_ball_point at the wall points); "
-          "polyfit loop x: loop time / estimator; x read: estimator / reading the VTU (goal <= 0.25)")
+    print("x bare tree: estimator / (cKDTree build + query_ball_point at the wall points); tree loop x: "
+          "(per-wall Python loop, prebuilt cKDTree query + np.polyfit) / estimator; brute loop x: (per-wall loop, "
+          "distances to all fluid + np.polyfit) / estimator; loops timed on samples and scaled to all walls; "
+          "x read: estimator / reading the VTU (goal <= 0.25)")
     return rows
 
 
@@ -201,36 +227,52 @@ def error_vs_cost(quick):
 
 
 def plot(table):
+    """One panel per scene: rms error against time per wall particle, one labelled point per method."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     names = list(dict.fromkeys(k[0] for k in table))
-    markers = "osD^v"
     colors = dict(zip(METHODS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
-    fig, ax = plt.subplots(figsize=(8.5, 5.5))
-    floor = 1e-14
-    for i, name in enumerate(names):
+    floor = 1e-13
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
+    for ax, name in zip(axes.ravel(), names):
         for method in METHODS:
             rms, _, us = table[(name, method)]
-            if np.isfinite(rms):
-                ax.scatter(us, max(rms, floor), marker=markers[i], color=colors[method], s=45)
-    for method in METHODS:
-        ax.scatter([], [], color=colors[method], marker="s", label=method)
-    for i, name in enumerate(names):
-        ax.scatter([], [], color="grey", marker=markers[i], label=name)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("time per wall particle [us] (whole wall_shear call)")
-    ax.set_ylabel(f"rms relative error of the wall shear rate (floored at {floor:g})")
-    ax.set_title("mpsshear estimators: error against cost on exact fields")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+            if not np.isfinite(rms):
+                continue
+            y = max(rms, floor)
+            ax.scatter(us, y, color=colors[method], s=40, zorder=3)
+            ax.annotate(method, (us, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        ax.set_title(name, fontsize=8.5)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_xlabel("us per wall particle", fontsize=8)
+        ax.set_ylabel("rms relative error", fontsize=8)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(min(lo, 1e-4), max(hi, 1.0))
+    ax = axes.ravel()[-1]
+    ax.axis("off")
+    ax.text(0.0, 0.95, "Error against cost of every method on exact fields\n"
+            "(errors below 1e-13 are drawn at 1e-13: exact to round-off)\n\n"
+            "quadratic (default): free intercept, exact surface distance,\n"
+            "rigid wall motion, curvature-aware profile on cylinders\n"
+            "paper: the source paper's fit (rank-deficient fits flagged)\n"
+            "linear: nearest layer through the no-slip point\n"
+            "weighted: Wendland-weighted quadratic\n"
+            "lsq2d: quadratic in normal and tangential coordinates\n"
+            "wall_force: summed MPS viscous-Laplacian interactions\n\n"
+            "time: whole wall_shear call / facing wall particles\n"
+            "(small scenes: fixed costs dominate)", fontsize=8.5, va="top", family="monospace")
     fig.tight_layout()
     PNG.parent.mkdir(parents=True, exist_ok=True)
     tmp = PNG.with_name(PNG.name + f".tmp-{os.getpid()}.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=100)
     plt.close(fig)
     os.replace(tmp, PNG)
     print(f"   figure: {PNG.relative_to(ROOT)}")

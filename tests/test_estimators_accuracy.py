@@ -39,7 +39,7 @@ def test_startup_poiseuille_converges_at_second_order():
         ds = synthetic.poiseuille_channel(res, t=2.0, layout="jittered", jitter=0.2)
         errors.append(np.abs(rel_errors(ds, "bottom")[0]).max())
     print("start-up Poiseuille t = 2 s, max rel. error at 10/20/40:", errors)
-    assert errors[2] < 0.012  # measured 0.96e-2
+    assert errors[2] < 0.012  # measured 1.0e-2
     order = np.log(errors[0] / errors[2]) / np.log(4)
     assert order > 1.8
 
@@ -112,7 +112,7 @@ def test_taylor_couette_startup_convergence_order():
         order_fine = -np.polyfit(np.log(resolutions[1:]), np.log(e[1:]), 1)[0]
         print(f"Taylor-Couette start-up {wall}: errors {e}, order 10-80 {order_all:.2f}, 20-80 {order_fine:.2f}")
         assert e[2] < 0.01
-    # measured (radius 3.1 spacings): inner 2.37 (10-80); outer 1.64 (10-80), 1.81 (20-80), 1.88
+    # measured (radius 3.6 spacings): inner 2.37 (10-80); outer 1.64 (10-80), 1.81 (20-80), 1.88
     # (40-80): the outer wall's transient is still pre-asymptotic at resolution 10
     assert -np.polyfit(np.log(resolutions), np.log(errs["inner"]), 1)[0] > 1.8
     assert -np.polyfit(np.log(resolutions[1:]), np.log(errs["outer"][1:]), 1)[0] > 1.78

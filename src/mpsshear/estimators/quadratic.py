@@ -12,19 +12,19 @@ tangential variation is weak (otherwise ``lsq2d``). The free intercept makes the
 declared surface exact for any steady channel profile even when the solver's effective no-slip
 point is shifted (the stress is linear across a channel), while a no-slip intercept is biased by
 about shift / half-width; a singular or ill-conditioned fit falls back to a larger radius, then to
-the no-slip fit, and is flagged. Default radius 3.1 spacings, measured (benchmarks/bench_estimators.py):
-the smallest radius that sees three distinct normal distances on a lattice, so the truncation error
-of unsteady or curved profiles is smallest (going to 4.1 spacings multiplies it by 1.4 and pushed
-the reference solver's start-up channel past 5 % in the analyze tests); steady channel and
-Taylor-Couette profiles are exact at any radius. Its price is noise: under 1 % velocity noise the
-rms error is four times that at 4.1 spacings, so pass ``radius_spacings=4.1`` (or 5) for noisy
-data and read ``std_error``.
+the no-slip fit, and is flagged. Default radius 3.6 spacings, measured (benchmarks/bench_estimators.py,
+section 3b): on lattices and rings it sees the same three normal layers as 3.1 spacings, so the
+truncation error of unsteady or curved profiles is the same (4.1 spacings adds a fourth layer and
+multiplies it by 1.4, pushing the reference solver's start-up channel past 5 % in the analyze
+tests), while its wider tangential reach cuts the rms error under 1 % velocity noise 2.5-fold
+(24 % -> 10 % at resolution 20). Steady channel and Taylor-Couette profiles are exact at any radius.
+For noisy data pass ``radius_spacings=5`` or more and read ``std_error``.
 """
 
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators.profile import FitSpec, _constrained, basis_quadratic, run
 
-DEFAULT_RADIUS = 3.1  # spacings (not a lattice distance, where rounding would decide membership)
+DEFAULT_RADIUS = 3.6  # spacings (clear of lattice distances: sqrt(13) = 3.606, 3.5; rounding must not decide)
 DEFAULT_FALLBACK = ("radius", "constrained")
 SPEC = FitSpec(basis=basis_quadratic, slope_column=1, intercept=True)
 INTERCEPTS = ("free", "no_slip")
