@@ -11,7 +11,11 @@ When it fits: everywhere the flow is smooth over a few spacings normal to the wa
 tangential variation is weak (otherwise ``lsq2d``). The free intercept makes the slope at the
 declared surface exact for any steady channel profile even when the solver's effective no-slip
 point is shifted (the stress is linear across a channel), while a no-slip intercept is biased by
-about shift / half-width; a singular or ill-conditioned fit falls back to a larger radius, then to
+about shift / (distance of the first fluid layer), not shift / half-width: 17 % for a shift of 0.1
+spacing at resolutions 20 and 40 (measured, section 3a). On a declared cylinder the fit is made
+curvature-aware: ``R u / r`` against ``eta = (R / r)^2 - 1`` (steady flow there has ``r^2 tau``
+constant, so this profile is exact for it, as ``u(d)`` is for channels), and the shear rate is
+``side / R (Y(0) - 2 dY/deta)``. A singular or ill-conditioned fit falls back to a larger radius, then to
 the no-slip fit, and is flagged. Default radius 3.6 spacings, measured (benchmarks/bench_estimators.py,
 section 3b): on lattices and rings it sees the same three normal layers as 3.1 spacings, so the
 truncation error of unsteady or curved profiles is the same (4.1 spacings adds a fourth layer and
