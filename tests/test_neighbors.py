@@ -63,3 +63,15 @@ def test_near_mask_is_a_superset_and_selective():
 def test_nearest_distance_of_a_lattice():
     g = np.stack(np.meshgrid(np.arange(30), np.arange(20)), -1).reshape(-1, 2) * 0.01
     assert nearest_distance(g) == pytest.approx(0.01, rel=1e-12)
+
+
+def test_near_mask_with_points_outside_the_periodic_box():
+    rng = np.random.default_rng(6)
+    points = rng.uniform(0, 1, (3000, 2))
+    anchors = np.array([[0.01, 0.5], [0.99, 0.2]])
+    box = make_box({"x": [0.0, 1.0]}, 2)
+    inside = near_mask(points, anchors, 0.05, box=box)
+    shifted = near_mask(points + [3.0, 0.0], anchors - [2.0, 0.0], 0.05, box=box)
+    np.testing.assert_array_equal(inside, shifted)
+    truth = _brute(points, anchors, 0.05, 1.0).any(axis=0)
+    assert not (truth & ~inside).any() and inside.sum() < 0.1 * len(points)

@@ -163,19 +163,33 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
         c = np.floor((x - origin) / cell).astype(np.int64)
         return np.where(periodic, np.mod(c, np.maximum(ncell, 1)), c + 1)  # +1: open axes stay >= 0
 
-    pc, ac = cells(points), cells(anchors)
-    size = np.where(periodic, ncell, np.maximum(pc.max(axis=0), ac.max(axis=0)) + 2)
+    ac = cells(anchors)
+    pmin, pmax = points.min(axis=0), points.max(axis=0)
+    size = np.where(periodic, ncell, np.maximum(np.floor((pmax - origin) / cell).astype(np.int64) + 1,
+                                                ac.max(axis=0)) + 2)
     offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij"), -1).reshape(-1, dim)
     dilated = ac[:, None, :] + offsets[None, :, :]
     dilated = np.where(periodic, np.mod(dilated, np.maximum(size, 1)), dilated)
     strides = np.cumprod(np.concatenate([[1], size[:-1]]))
     keys = (dilated * strides).sum(axis=-1).ravel()
+    # the points' cell keys, one axis at a time (the hot part: N points, no (N, d) temporaries)
+    pkey = np.zeros(len(points), dtype=np.int64)
+    for k in range(dim):  # a loop over axes
+        ck = ((points[:, k] - origin[k]) * (1.0 / cell[k])).astype(np.int64)  # coordinates >= origin here
+        if periodic[k]:
+            if pmin[k] < origin[k] or pmax[k] >= origin[k] + box.length[k]:
+                ck = np.mod(np.floor((points[:, k] - origin[k]) / cell[k]).astype(np.int64), ncell[k])
+            else:
+                np.minimum(ck, ncell[k] - 1, out=ck)
+        else:
+            ck += 1
+        pkey += ck * strides[k]
     total = int(np.prod(size.astype(float)))
     if total <= 50_000_000:  # a dense occupancy grid: O(N) lookups, no sorting
         occupied = np.zeros(total, dtype=bool)
         occupied[keys] = True
-        return occupied[(pc * strides).sum(axis=-1)]
-    return np.isin((pc * strides).sum(axis=-1), np.unique(keys))
+        return occupied[pkey]
+    return np.isin(pkey, np.unique(keys))
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
