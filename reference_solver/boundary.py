@@ -133,18 +133,22 @@ def mls_values(
     linear fit is used, and the Shepard average where even that fails. Returns (m, k).
     """
     q = r / h
-    wt = np.where(q < 1.0, (1.0 - q) ** 4 * (1.0 + 4.0 * q), 0.0)
+    t = np.maximum(1.0 - q, 0.0)
+    wt = t * t
+    wt *= wt
+    wt *= 1.0 + 4.0 * q
     ex, ey = dx[:, 0] / scale, dx[:, 1] / scale
     basis = np.stack([np.ones_like(ex), ex, ey, ex * ex, ex * ey, ey * ey], axis=1)
-    nb = basis.shape[1]
-    k = values.shape[1]
-    # one sparse product sums every moment and right-hand-side entry per query point
+    nb, k = basis.shape[1], values.shape[1]
+    iu, ju = np.triu_indices(nb)
+    # one sparse product sums the 21 distinct moments and the right-hand sides per query point
     S = sp.csr_matrix((wt, (q_index, np.arange(len(wt)))), shape=(m, len(wt)))
-    terms = np.concatenate([(basis[:, :, None] * basis[:, None, :]).reshape(len(wt), nb * nb),
-                            (basis[:, :, None] * values[:, None, :]).reshape(len(wt), nb * k)], axis=1)
+    terms = np.concatenate([basis[:, iu] * basis[:, ju], (basis[:, :, None] * values[:, None, :]).reshape(len(wt), nb * k)], axis=1)
     sums = S @ terms
-    mom = sums[:, : nb * nb].reshape(m, nb, nb)
-    rhs = sums[:, nb * nb :].reshape(m, nb, k)
+    mom = np.empty((m, nb, nb))
+    mom[:, iu, ju] = sums[:, : len(iu)]
+    mom[:, ju, iu] = sums[:, : len(iu)]
+    rhs = sums[:, len(iu) :].reshape(m, nb, k)
     out = np.full((m, k), np.nan)
     count = np.bincount(q_index, wt > 0, minlength=m)
     for size in (6, 3):  # quadratic, then linear where it fails

@@ -44,8 +44,12 @@ class PairGeometry:
         return np.bincount(self.a, v, minlength=self.n) - np.bincount(self.b, v, minlength=self.n)
 
     def w_over_r2(self) -> np.ndarray:
-        """``w_ij / r_ij^2`` (P,) [1/m^2], 0 where w = 0."""
-        return np.divide(self.w, self.r**2, out=np.zeros_like(self.r), where=self.w > 0)
+        """``w_ij / r_ij^2`` (P,) [1/m^2], 0 where w = 0 (computed once per geometry)."""
+        cached = self.__dict__.get("_w_over_r2")
+        if cached is None:
+            cached = np.divide(self.w, self.r**2, out=np.zeros_like(self.r), where=self.w > 0)
+            self.__dict__["_w_over_r2"] = cached
+        return cached
 
 
 def number_density(g: PairGeometry) -> np.ndarray:

@@ -31,7 +31,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import SolverError
 
-AUTO_DIRECT_MAX = 3000
+AUTO_DIRECT_MAX = 500
 
 
 def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float,
@@ -60,7 +60,7 @@ def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: 
 class PressureSolver:
     """Solves ``A p = b`` step after step; keeps the AMG hierarchy and last solution between calls."""
 
-    def __init__(self, method: str = "auto", closure: str = "project", tol: float = 1e-6, amg_reuse: int = 10):
+    def __init__(self, method: str = "auto", closure: str = "project", tol: float = 1e-4, amg_reuse: int = 10):
         if method not in ("auto", "direct", "amg"):
             raise SolverError(f"pressure solver {method!r} is unknown: use --param pressure_solver=auto, direct or amg.")
         if closure not in ("compressibility", "project"):
