@@ -1,0 +1,48 @@
+"""Stability of the reference solver on the hard cases (issue 4, item 6), behind ``-m slow``.
+
+Poiseuille a = 10 m/s^2 at resolution 40 (about 10^4 steps, ~30 s) and Taylor-Couette
+omega = 50 rad/s at resolution 40 (about 6,700 steps of 13,000 particles, ~10 min on a
+shared 2-core machine), both to t = 1 s: no blow-up, a bounded particle disorder (the spread
+of the number density) and a velocity error against the start-up solution.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import reference_solver as rs
+
+mpsshear = pytest.importorskip("mpsshear")
+from mpsshear import analytic  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+
+def measures(out):
+    """(relative L2 velocity error, std of n/n0 over the fluid) of the last snapshot."""
+    ds = mpsshear.open_series(out)
+    case = json.loads(ds.attrs["case"])
+    k = ds.sizes["time"] - 1
+    fluid = ds.kind.values[k] == 0
+    x, v = ds.position.values[k][fluid], ds.velocity.values[k][fluid]
+    exact = analytic.velocity(case, x, float(ds.time.values[k]))
+    n = ds.number_density.values[k][fluid]
+    n_init = ds.number_density.values[0][fluid]
+    return float(ds.time.values[k]), float(np.linalg.norm(v - exact) / np.linalg.norm(exact)), float(np.std(n / n_init))
+
+
+def test_poiseuille_a10_resolution_40_is_stable_to_1s(tmp_path):
+    out = rs.run_scene("poiseuille", resolution=40, params={"accel": 10.0}, t_end=1.0, dt_out=0.5, out_dir=tmp_path / "p", progress=False)
+    t, error, disorder = measures(out)
+    assert t == pytest.approx(1.0)
+    assert error < 0.02
+    assert disorder < 0.02
+
+
+def test_taylor_couette_omega50_resolution_40_is_stable_to_1s(tmp_path):
+    out = rs.run_scene("taylor_couette", resolution=40, params={"omega": 50.0}, t_end=1.0, dt_out=0.5, out_dir=tmp_path / "tc", progress=False)
+    t, error, disorder = measures(out)
+    assert t == pytest.approx(1.0)
+    assert error < 0.05
+    assert disorder < 0.05
