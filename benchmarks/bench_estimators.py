@@ -232,7 +232,6 @@ def plot(table):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import FuncFormatter
 
     names = list(dict.fromkeys(k[0] for k in table))
     colors = dict(zip(METHODS, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
@@ -246,10 +245,8 @@ def plot(table):
             y = max(rms, floor)
             ax.scatter(us, y, color=colors[method], s=40, zorder=3)
             ax.annotate(method, (us, y), textcoords="offset points", xytext=(4, 3), fontsize=7)
-        ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.xaxis.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+        ax.set_xlim(left=0)
         ax.set_title(name, fontsize=8.5)
         ax.grid(True, which="both", alpha=0.3)
         ax.set_xlabel("us per wall particle", fontsize=8)

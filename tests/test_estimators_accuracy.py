@@ -177,3 +177,28 @@ def test_paper_method_matches_a_polyfit_loop_where_it_is_regular():
         u = (vel[fluid][near] - vel[i]) @ np.array([n[1], -n[0]])
         slope = np.polyfit(d, u, 2)[1]
         assert res["shear_rate"].values[0, k] == pytest.approx(slope, rel=1e-8)
+
+
+def test_lsq2d_handles_flow_varying_along_the_wall():
+    """u = (k x y, -k y^2 / 2): divergence free, no slip at y = 0, wall shear rate k x varies along the wall."""
+    import json
+
+    ds = synthetic.poiseuille_channel(20, layout="jittered", jitter=0.25, strip_length=0.4, seed=9)
+    case = case_of(ds)
+    case["periodic"] = {}
+    case["reference"] = None
+    ds.attrs["case"] = json.dumps(case)
+    k = 50.0
+    pos = ds["position"].values[0]
+    fluid = ds["kind"].values[0] == 0
+    ds["velocity"].values[0, fluid] = np.column_stack([k * pos[fluid, 0] * pos[fluid, 1], -k * pos[fluid, 1] ** 2 / 2])
+    errors = {}
+    for method in ("lsq2d", "quadratic"):
+        res = mpsshear.wall_shear(ds, method=method)
+        bottom = res["body"].values[0] == "bottom"
+        exact = k * res["position"].values[0][bottom][:, 0]
+        got = res["shear_rate"].values[0][bottom]
+        errors[method] = np.abs(got - exact).max() / np.abs(exact).max()
+    print("flow varying along the wall, max error / max shear:", errors)
+    assert errors["lsq2d"] < 1e-8
+    assert errors["quadratic"] > 1e-3  # the paper's du/dt << du/dn assumption, broken on purpose
