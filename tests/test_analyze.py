@@ -240,3 +240,13 @@ def test_3d_series_keeps_the_sign_convention_and_compares_per_unit_depth(tmp_pat
     summary = pd.read_csv(tmp_path / "out" / "summary.csv")
     np.testing.assert_allclose(summary["wall_shear_stress_magnitude_mean"], summary["wall_shear_stress_mean"].abs(),
                                rtol=1e-6)
+
+
+def test_package_level_analyze_is_callable_every_time(poiseuille_dir):
+    import mpsshear
+    import mpsshear.analyze  # noqa: F401 - the submodule now shadows the lazy attribute
+
+    first = mpsshear.analyze(poiseuille_dir, write=False)
+    second = mpsshear.analyze(poiseuille_dir, write=False)
+    np.testing.assert_array_equal(first["wall_shear_stress"].values, second["wall_shear_stress"].values)
+    assert first.sizes["time"] == len(POISEUILLE_TIMES)

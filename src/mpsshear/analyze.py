@@ -39,6 +39,7 @@ import math
 import os
 import sys
 import time as _time
+import types
 import warnings
 from datetime import datetime, timezone
 from pathlib import Path
@@ -679,3 +680,17 @@ def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict 
         if not ok or reason != "ok":
             notes.append(f"pyvista render skipped: {reason}")
     return {"figures": made, "notes": notes}
+
+
+# ----------------------------------------------------------------------------------------------
+# ``mpsshear.analyze(path, ...)``: once this submodule is imported, the package attribute
+# ``mpsshear.analyze`` is the module itself (the import system sets it), so the module is made
+# callable and calls :func:`analyze`; ``mpsshear.analyze(...)`` works either way.
+
+
+class _CallableModule(types.ModuleType):
+    def __call__(self, *args, **kwargs):
+        return analyze(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
