@@ -7,7 +7,6 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-import xarray as xr
 
 from mpsshear import analytic, synthetic
 from mpsshear.analyze import analyze

@@ -43,14 +43,13 @@ import types
 import warnings
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from mpsshear import case_flags, progress
-from mpsshear.errors import CaseError, EstimatorError, InputError, MpsshearError
+from mpsshear.errors import CaseError, InputError, MpsshearError
 
 DEFAULT_OUT_ROOT = "mpsshear-out"
 #: in the merged results, the per-wall-particle body name (``body(time, wall)`` of the wall-shear
