@@ -109,3 +109,13 @@ def test_quick_study_from_the_command_line(tmp_path):
     assert (table["quadratic_error"] < 0.1).all()
     record = json.loads(next((tmp_path / "work").glob("*/record.json")).read_text())
     assert record["complete"] and set(record["methods"]) >= {"paper", "quadratic"}
+
+
+def test_cases_on_two_dask_workers_give_the_serial_table(tmp_path):
+    timing = ["solver_s", "paper_s_per_snapshot", "quadratic_s_per_snapshot"]
+    serial = study.run_study(out=tmp_path / "a", work=tmp_path / "wa", methods=("paper", "quadratic"), cases=TINY,
+                             quiet=True)
+    parallel = study.run_study(out=tmp_path / "b", work=tmp_path / "wb", methods=("paper", "quadratic"), cases=TINY,
+                               quiet=True, jobs=2)
+    pd.testing.assert_frame_equal(parallel.drop(columns=timing), serial.drop(columns=timing))
+    assert all((tmp_path / "wb" / c.case_id / "record.json").is_file() for c in TINY)
