@@ -202,7 +202,7 @@ def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_
                bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
     try:
         while sim.t < t_end - eps:
-            next_out = min(k_out * dt_out, t_end)
+            next_out = min(float(f"{k_out * dt_out:.12g}"), t_end)  # 0.3, not 0.30000000000000004
             dt = min(sim.time_step(), next_out - sim.t)
             t_before = sim.t
             sim.step(dt)

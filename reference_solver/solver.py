@@ -106,17 +106,28 @@ class Simulation:
             partner[sel] = w_idx[j]
         return partner
 
-    def _mirrors(self, pos: np.ndarray) -> np.ndarray:
-        """Query points (M * len(factors), 2): mirror points of every dummy, per factor."""
+    def _mirrors(self, pos: np.ndarray, t: float | None = None) -> np.ndarray:
+        """Query points (M * len(factors), 2): mirror points of every dummy, per factor.
+
+        Dummies move rigidly with their walls, so with ``t`` [s] given the points are cached by time.
+        """
         if not self.mirror_factors:
             return np.empty((0, 2))
+        cache = self.__dict__.setdefault("_mirror_cache", {})
+        if t is not None and t in cache:
+            return cache[t]
         xd = pos[self.dummy_idx]
         wof = self.scene.wall_of[self.dummy_idx]
-        return np.concatenate([mirror_points(self.scene.walls, wof, xd, f) for f in self.mirror_factors])
+        pts = np.concatenate([mirror_points(self.scene.walls, wof, xd, f) for f in self.mirror_factors])
+        if t is not None:
+            if len(cache) > 2:
+                cache.clear()
+            cache[t] = pts
+        return pts
 
     def _pairs_at(self, pos: np.ndarray, t: float) -> None:
         """Build the Verlet lists: particle pairs, and (data particle, mirror point) pairs."""
-        mirrors = self._mirrors(pos)
+        mirrors = self._mirrors(pos, t)
         pts = np.concatenate([pos, mirrors])
         pairs = query_pairs(pts, self.r_e + self.skin, self.scene.box)
         a, b = pairs[:, 0], pairs[:, 1]
@@ -129,15 +140,17 @@ class Simulation:
         self.built_at = pts.copy()
         self.builds += 1
 
-    def _ensure_pairs(self, pos: np.ndarray) -> None:
-        pts = np.concatenate([pos, self._mirrors(pos)])
+    def _ensure_pairs(self, pos: np.ndarray, t: float) -> None:
+        """Rebuild the Verlet lists if a point moved more than skin/2 since the last build."""
+        pts = np.concatenate([pos, self._mirrors(pos, t)])
         d = self.scene.box.minimum_image(pts - self.built_at)
         if np.einsum("pk,pk->p", d, d).max(initial=0.0) > (0.5 * self.skin) ** 2:
-            self._pairs_at(pos, self.t)
+            self._pairs_at(pos, t)
 
     # ------------------------------------------------------------------ physics
-    def boundary_velocity(self, pos: np.ndarray, vel: np.ndarray) -> None:
-        """Set wall and dummy velocities in ``vel`` (N, 2) in place from the fluid at ``pos``."""
+    def boundary_velocity(self, pos: np.ndarray, vel: np.ndarray, t: float | None = None) -> None:
+        """Set wall and dummy velocities in ``vel`` (N, 2) in place from the fluid at ``pos``
+        (walls and dummies at time ``t`` [s], used to cache their mirror points)."""
         walls = self.scene.walls
         wof = self.scene.wall_of
         w = np.flatnonzero(self.wallp)
@@ -146,7 +159,7 @@ class Simulation:
         vd = wall_velocity(walls, wof[d], pos[d])
         if self.mirror_factors:
             m = len(d)
-            q_pts = self._mirrors(pos)
+            q_pts = self._mirrors(pos, t)
             dx = self.scene.box.minimum_image(pos[self.mls_data] - q_pts[self.mls_q])
             r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
             v_q = mls_values(self.mls_q, dx, r, vel[self.mls_data], len(q_pts), self.r_e, self.l0)
@@ -177,9 +190,9 @@ class Simulation:
         F = self.fluid
         rho = s.density
         pos, vel = self.pos, self.vel
-        self._ensure_pairs(pos)
+        self._ensure_pairs(pos, self.t)
         g = PairGeometry.at(self.I, self.J, pos, s.box, self.r_e)
-        self.boundary_velocity(pos, vel)
+        self.boundary_velocity(pos, vel, self.t)
         lap = laplacian(g, vel, self.n0, self.lam)
         u_star = vel.copy()
         u_star[F] += dt * (self.nu * lap[F] + s.accel)
@@ -194,7 +207,7 @@ class Simulation:
             sel = self.wall_of_boundary == k
             x_star[np.flatnonzero(self.boundary)[sel]] = wall.moved(self.x0_boundary[sel], t_new)
         x_star = s.box.wrap(x_star)
-        self._ensure_pairs(x_star)
+        self._ensure_pairs(x_star, t_new)
         gs = PairGeometry.at(self.I, self.J, x_star, s.box, self.r_e)
         n_star = number_density(gs)
         n0 = self.n0_ref
