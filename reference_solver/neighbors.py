@@ -71,7 +71,3 @@ def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
     np.minimum(shifted, np.nextafter(size, 0.0), out=shifted)
     return cKDTree(shifted, boxsize=size).query_pairs(r_cut, output_type="ndarray")
 
-
-def directed(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(I, J) index arrays holding each unordered pair in both directions."""
-    return np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1], pairs[:, 0]])

@@ -11,7 +11,6 @@ import json
 import math
 import os
 import sys
-import time as _time
 from pathlib import Path
 
 import numpy as np
@@ -176,8 +175,7 @@ def run_scene(
         sim.restore(last[0], pos, vel, pressure)
     else:
         _write(writer, sim)
-    count = [0]
-    _loop(sim, writer, scene, t_end, dt_out, out_dir, progress, count)
+    _loop(sim, writer, scene, t_end, dt_out, out_dir, progress)
     return out_dir
 
 
@@ -192,7 +190,8 @@ def _write(writer, sim: Simulation) -> Path:
     })
 
 
-def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_dir: Path, progress: bool, count: list) -> None:
+def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_dir: Path, progress: bool) -> None:
+    """Step to ``t_end`` [s], writing a snapshot every ``dt_out`` [s]; SolverError on a blow-up."""
     from tqdm import tqdm
 
     eps = 1e-9 * max(dt_out, 1e-300)

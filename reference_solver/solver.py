@@ -34,7 +34,6 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .boundary import mirror_points, mls_values, wall_velocity
-from .errors import SolverError
 from .kernel import lattice_constants
 from .neighbors import query_pairs
 from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density
