@@ -377,7 +377,8 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     else:
         for case in todo_cases:
             t0 = _time.perf_counter()
-            records[case.case_id] = run_case(case, work, methods, quiet=quiet)
+            # another run on the same work folder may have finished it meanwhile
+            records[case.case_id] = read_record(work, case) or run_case(case, work, methods, quiet=quiet)
             say(f"[study] {case.case_id}: solver {records[case.case_id]['solver_seconds']:.1f} s, total "
                 f"{_time.perf_counter() - t0:.1f} s")
     records = [records[c.case_id] for c in cases]
