@@ -41,7 +41,8 @@ def _plain_log(ax, x: bool = True, y: bool = True) -> None:
 
 def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("paper", "quadratic")) -> Figure:
     """Relative error against resolution, log-log: one panel per flow and method, one line per
-    parameter (and wall: solid the first wall, dashed the second), observed order p in the legend."""
+    parameter and wall (solid the first wall, dashed the second), the observed orders p of both
+    walls in the legend."""
     flows = [f for f in FLOW_TITLES if f in set(table["case"])]
     methods = [m for m in methods if f"{m}_error" in table]
     fig = Figure(figsize=(5.2 * max(1, len(methods)), 3.9 * max(1, len(flows))))
@@ -54,6 +55,7 @@ def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("pape
         for j, method in enumerate(methods):
             ax = axes[i, j]
             for value in params:
+                orders_text = []
                 for w, wall in enumerate(walls):
                     g = sub[(sub["param_value"] == value) & (sub["wall"] == wall)].sort_values("resolution")
                     err = g[f"{method}_error"].to_numpy(float)
@@ -62,11 +64,16 @@ def convergence_figure(table: pd.DataFrame, orders: pd.DataFrame, methods=("pape
                         continue
                     p = orders[(orders["case"] == flow) & (orders["wall"] == wall) & (orders["method"] == method)
                                & (orders["parameter"] == g["parameter"].iloc[0])]["observed_order"]
-                    label = f"{g['parameter'].iloc[0]}, {wall}"
                     if len(p) and np.isfinite(p.iloc[0]):
-                        label += f" (p = {p.iloc[0]:.2f})"
+                        orders_text.append(f"{p.iloc[0]:.2f}")
                     ax.plot(g["resolution"].to_numpy()[keep], 100 * err[keep], marker="o", ms=4,
-                            ls="-" if w == 0 else "--", color=colours[value], label=label)
+                            ls="-" if w == 0 else "--", color=colours[value])
+                label = str(sub[sub["param_value"] == value]["parameter"].iloc[0])
+                if orders_text:
+                    label += f" (p = {' / '.join(orders_text)})"
+                ax.plot([], [], "-o", ms=4, color=colours[value], label=label)
+            ax.text(0.02, 0.02, "solid: " + " / dashed: ".join(walls), transform=ax.transAxes, fontsize=7,
+                    color="0.3")
             ax.set_xscale("log")
             ax.set_yscale("log")
             _plain_log(ax)
