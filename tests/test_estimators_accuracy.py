@@ -202,3 +202,20 @@ def test_lsq2d_handles_flow_varying_along_the_wall():
     print("flow varying along the wall, max error / max shear:", errors)
     assert errors["lsq2d"] < 1e-8
     assert errors["quadratic"] > 1e-3  # the paper's du/dt << du/dn assumption, broken on purpose
+
+
+@pytest.mark.parametrize("layout", ["rings", "relaxed"])
+def test_taylor_couette_without_declared_surfaces_or_motion(layout):
+    """PCA normals, osculating circles through the wall rows and the rigid motion fitted from the wall
+    particles: exact on rings, as with declared cylinders (compared with the declared case's reference,
+    since an undeclared motion leaves the reference wall at rest)."""
+    declared = synthetic.taylor_couette_annulus(15, omega=5.0, layout=layout, seed=1)
+    bare = synthetic.taylor_couette_annulus(15, omega=5.0, layout=layout, seed=1, declare_surfaces=False,
+                                            declare_motion=False)
+    res = mpsshear.wall_shear(bare)
+    for wall in ("inner", "outer"):
+        sel = res["body"].values[0] == wall
+        exact = analytic.wall_shear_rate(case_of(declared), wall, np.inf)
+        err = np.abs(res["shear_rate"].values[0][sel] / exact - 1).max()
+        print(f"Taylor-Couette, {layout}, nothing declared, {wall}: {err:.2e}")
+        assert err < 1e-8  # the fluid layout does not matter: the profile is exact

@@ -30,6 +30,7 @@ __all__ = [
     "estimate_normals",
     "facing_mask",
     "surface_elements",
+    "local_curvature",
     "rigid_velocity",
     "rigid_gradient",
     "fit_rigid_motion",
@@ -219,6 +220,32 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
             mean = np.bincount(q[near], dist[near], len(idx)) / np.maximum(cnt, 1)
             elem = np.where(cnt > 0, mean**2, spacing**2)
         out[idx] = elem
+    return out
+
+
+def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray, body: np.ndarray,
+                    radius: float, *, box: Box | None = None) -> np.ndarray:
+    """Signed curvature (N,) [1/m] of a 2D wall row at each of its points, from its neighbours.
+
+    Fits the circle through the point, centred on its normal line, ``c (s^2 + z^2) = -2 z`` (z along
+    the normal into the fluid, s along the tangent; exact for points on a circle), over the same-body
+    points within ``radius`` [m]: ``c > 0`` where the wall is convex toward the fluid (the fluid
+    outside a cylinder), ``c < 0`` where concave, 0 on a straight row. Zero in 3D and where a point
+    has no neighbours.
+    """
+    n, dim = point.shape
+    out = np.zeros(n)
+    if dim != 2 or n < 3:
+        return out
+    pairs = pairs_within(point, point, radius, box=box)
+    keep = (pairs.index != pairs.query) & (body[pairs.index] == body[pairs.query])
+    q, disp = pairs.query[keep], pairs.displacement[keep]
+    z = np.einsum("pd,pd->p", disp, normal[q])
+    s = np.einsum("pd,pd->p", disp, tangents[q, 0])
+    rr = s * s + z * z
+    den = np.bincount(q, rr * rr, n)
+    num = np.bincount(q, z * rr, n)
+    np.divide(-2.0 * num, den, out=out, where=den > 0)
     return out
 
 

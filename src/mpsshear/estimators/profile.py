@@ -101,6 +101,10 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
                 cyl[mine] = True
                 radius_c[mine] = body.surface["radius"]
                 side[mine] = body.surface["side"]
+        circ = np.isfinite(scene.circle_radius[walls])  # estimated curved walls (osculating circles)
+        cyl[circ] = True
+        radius_c[circ] = scene.circle_radius[walls][circ]
+        side[circ] = scene.circle_side[walls][circ]
     scale = np.abs((radius_c / np.maximum(radius_c + side * radius, 1e-300 * radius_c)) ** 2 - 1.0)
     pc = cyl[g] & np.isfinite(rho_all)
     if pc.any():

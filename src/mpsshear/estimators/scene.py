@@ -61,6 +61,9 @@ class Scene:
     normal_quality: np.ndarray
     normal_estimated: np.ndarray
     bad: np.ndarray
+    circle_center: np.ndarray  # (M, d) [m] osculating circle of an estimated curved wall (NaN: flat/declared)
+    circle_radius: np.ndarray  # (M,) [m] its radius at the surface (NaN: flat or declared)
+    circle_side: np.ndarray  # (M,) +1 fluid outside the circle, -1 inside
     fluid_position: np.ndarray
     fluid_velocity: np.ndarray
     fluid_particle: np.ndarray
@@ -189,7 +192,9 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         else:
             # PCA over the body's wall-kind particles (MPS: the one wall row, so wall ends stay clean)
             solid_mine = (solid_body == b) & is_wall
-            pca_radius = max(search_radius, 3.0 * spacing)
+            # local (curved walls), wide enough for several SPH rows, and no lattice distance (5 is one:
+            # rounding would then decide which neighbours count, tilting normals)
+            pca_radius = 4.8 * spacing
             n_all, q_all, _ = geometry.estimate_normals(solid_pos[solid_mine], position[fluid_all], pca_radius,
                                                         box=box, orient_radius=2.5 * pca_radius)
             # rows of the solid subset that are wall particles, in the order of `mine`
@@ -211,6 +216,22 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         if mine.any():
             tangents[mine] = geometry.tangent_basis(normal[mine], body.surface)
     element = geometry.surface_elements(point, tangents, w_body, spacing, box=box)
+    # estimated curved walls (2D): an osculating circle through each wall particle's row, so that d is
+    # the distance to the circle and the tangent turns with it, as on a declared cylinder
+    circle_center = np.full((len(sel), dim), np.nan)
+    circle_radius = np.full(len(sel), np.nan)
+    circle_side = np.ones(len(sel))
+    if dim == 2 and estimated.any():
+        curv = geometry.local_curvature(w_pos, normal, tangents, np.where(estimated, w_body, -1), 3.1 * spacing,
+                                        box=box)
+        curved = estimated & (np.abs(curv) * search_radius > 1e-6) & (quality <= POOR_NORMAL_QUALITY)  # no corners
+        r_rows = 1.0 / np.abs(curv[curved])
+        side = np.sign(curv[curved])
+        circle_side[curved] = side
+        circle_center[curved] = w_pos[curved] - (side * r_rows)[:, None] * normal[curved]
+        circle_radius[curved] = r_rows + side * wall_offset
+        two_r = 2.0 * circle_radius[curved]
+        element[curved] = two_r * np.arcsin(np.clip(element[curved] / two_r, 0.0, 1.0))
     for b, body in enumerate(bodies):
         if body.surface is not None and body.surface["kind"] == "cylinder" and dim == 2:
             mine = w_body == b  # chords between foot points -> arcs of the circle
@@ -233,8 +254,12 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         quality = np.concatenate([quality, np.full(len(bad_walls), np.nan)])
         estimated = np.concatenate([estimated, np.zeros(len(bad_walls), bool)])
         bad = np.concatenate([bad, np.ones(len(bad_walls), bool)])
+        circle_center = np.concatenate([circle_center, nan])
+        circle_radius = np.concatenate([circle_radius, np.full(len(bad_walls), np.nan)])
+        circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
-                 quality, estimated, bad, position[fluid_idx], velocity[fluid_idx], fluid_idx,
+                 quality, estimated, bad, circle_center, circle_radius, circle_side,
+                 position[fluid_idx], velocity[fluid_idx], fluid_idx,
                  solid_pos, solid_vel, solid_body, solid_idx, neighbors)
 
 
@@ -312,6 +337,17 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
             if spec.surface["kind"] == "cylinder":
                 rho[mine] = spec.surface["radius"] + spec.surface["side"] * d[mine]
         else:
-            t_j = tang_i[mine]
+            t_j = tang_i[mine].copy()
+            wall_m = wall[mine]
+            circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))
+            if len(circ):  # estimated curved wall: distance to its osculating circle
+                w_c = wall_m[circ]
+                rel_c = x[mine][circ] - scene.circle_center[w_c]
+                rho_c = np.linalg.norm(rel_c, axis=1)
+                side = scene.circle_side[w_c]
+                d[mine[circ]] = side * (rho_c - scene.circle_radius[w_c])
+                n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
+                t_j[circ] = geometry.tangent_basis(n_j)
+                rho[mine[circ]] = rho_c
         u[mine] = np.einsum("pkd,pd->pk", t_j, rel)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
