@@ -66,10 +66,23 @@ def laplacian(g: PairGeometry, phi: np.ndarray, n0: float, lam: float, dimension
     return coef * np.stack([g.antisymmetric(d[:, c]) for c in range(phi.shape[1])], axis=1)
 
 
-def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2) -> np.ndarray:
-    """MPS divergence ``d/n0 sum_j (u_j - u_i).(x_j - x_i)/r^2 w_ij`` of ``u`` (N, d) -> (N,) [1/s]."""
-    s = np.einsum("pk,pk->p", u[g.b] - u[g.a], g.dx) * g.w_over_r2()
-    return dimension / n0 * g.symmetric(s)
+def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2, correction: np.ndarray | None = None) -> np.ndarray:
+    """MPS divergence ``d/n0 sum_j (u_j - u_i).(x_j - x_i)/r^2 w_ij`` of ``u`` (N, d) -> (N,) [1/s].
+
+    With ``correction`` (N, d, d) from :func:`corrective_matrix`, the velocity-gradient tensor
+    ``1/n0 sum_j (u_j - u_i) (x_j - x_i)^T w/r^2`` is multiplied by ``C_i`` before the trace,
+    which makes the divergence exact for linear fields (a shear flow has none) on disordered
+    neighbourhoods.
+    """
+    k = g.w_over_r2()
+    du = u[g.b] - u[g.a]
+    if correction is None:
+        s = np.einsum("pk,pk->p", du, g.dx) * k
+        return dimension / n0 * g.symmetric(s)
+    # G_i = 1/n0 sum_j du_ij dx_ij^T w/r^2 (symmetric in the pair), div = trace(G_i C_i)
+    d = g.dx.shape[1]
+    G = np.stack([g.symmetric(du[:, m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
+    return np.einsum("nmc,ncm->n", G, correction)
 
 
 def corrective_matrix(g: PairGeometry, n0: float) -> np.ndarray:

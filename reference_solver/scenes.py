@@ -38,9 +38,10 @@ SCHEME_DEFAULTS = {
     "courant": 0.2,  # dt <= courant * l0 / max|u|
     "diffusion": 0.2,  # dt <= diffusion * l0^2 / nu
     "source": "mixed",  # standard | mixed | divergence
-    "gamma": 0.01,  # weight of the number-density term in the mixed source
+    "gamma": 0.05,  # weight of the number-density term in the mixed source
     "gradient": "min",  # min | own
     "corrective": True,  # Khayyer & Gotoh corrective matrix on the pressure gradient
+    "corrective_divergence": False,  # the same matrix on the divergence of the mixed source
     "wall_velocity": "extrapolate",  # mirror | extrapolate | rigid
     "closure": "project",  # project | compressibility
     "compressibility": 1e-3,  # eps: diagonal shift relative to the Laplacian diagonal

@@ -197,7 +197,7 @@ class Simulation:
         u_star[F] += dt * (self.nu * lap[F] + s.accel)
         source = o["source"]
         if source in ("mixed", "divergence"):
-            div = divergence(g, u_star, self.n0)
+            div = divergence(g, u_star, self.n0, correction=corrective_matrix(g, self.n0) if o["corrective_divergence"] else None)
             n_k = number_density(g)
         x_star = pos.copy()
         x_star[F] += dt * u_star[F]

@@ -164,3 +164,15 @@ def test_pcg_matches_a_direct_solve():
     p, its, ok = pcg(A, b, np.zeros_like(b), lambda r: r / A.diagonal(), 1e-12, 500)
     assert ok and its > 1
     np.testing.assert_allclose(p, spla.spsolve(A.tocsc(), b), rtol=1e-9, atol=1e-12)
+
+
+def test_corrected_divergence_of_a_shear_flow_vanishes_on_a_disordered_cloud():
+    x = lattice(jitter=0.25)
+    g = geometry(x)
+    n0, _ = lattice_constants(L0, RE)
+    u = np.stack([5.0 * x[:, 1] + 2.0 * x[:, 0], -2.0 * x[:, 1] + 3.0 * x[:, 0]], 1)  # divergence-free
+    inner = interior(x)
+    fixed = divergence(g, u, n0, correction=corrective_matrix(g, n0))[inner]
+    plain = divergence(g, u, n0)[inner]
+    np.testing.assert_allclose(fixed, 0.0, atol=1e-9)
+    assert np.abs(plain).max() > 0.1
