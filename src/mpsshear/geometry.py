@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mpsshear.errors import CaseError
-from mpsshear.neighbors import Box, minimum_image, pairs_within
+from mpsshear.neighbors import Box, finite_rows, minimum_image, pairs_within
 
 __all__ = [
     "parse_surface",
@@ -301,7 +301,7 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     motion dict of :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit. A fitted rotation
     is dropped (translation only) unless it leaves a residual below 10 % of the velocity spread.
     """
-    good = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
+    good = finite_rows(position) & finite_rows(velocity)
     x, v = position[good], velocity[good]
     dim = position.shape[1]
     if len(x) == 0:

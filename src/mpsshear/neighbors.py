@@ -16,7 +16,28 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image"]
+__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
+           "finite_rows", "column_min", "column_max"]
+
+
+def finite_rows(a: np.ndarray) -> np.ndarray:
+    """(N,) bool: rows of an (N, d) array with every entry finite (column by column: reductions
+    along the short axis of a C-ordered (N, d) array are several times slower)."""
+    a = np.asarray(a)
+    out = np.isfinite(a[:, 0])
+    for k in range(1, a.shape[1]):
+        out &= np.isfinite(a[:, k])
+    return out
+
+
+def column_min(a: np.ndarray) -> np.ndarray:
+    """(d,) minimum of each column of an (N, d) array (see :func:`finite_rows`)."""
+    return np.array([a[:, k].min() for k in range(a.shape[1])])
+
+
+def column_max(a: np.ndarray) -> np.ndarray:
+    """(d,) maximum of each column of an (N, d) array."""
+    return np.array([a[:, k].max() for k in range(a.shape[1])])
 
 
 @dataclass(frozen=True)
@@ -66,9 +87,11 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
 
 
 def _frame(points: np.ndarray, queries: np.ndarray):
-    both = np.concatenate([points, queries]) if len(queries) else points
-    origin = both.min(axis=0) if len(both) else np.zeros(points.shape[1])
-    span = (both.max(axis=0) - origin) if len(both) else np.ones(points.shape[1])
+    if not len(points) and not len(queries):
+        return np.zeros(points.shape[1]), np.ones(points.shape[1]) + 1e-9
+    parts = [a for a in (points, queries) if len(a)]
+    origin = np.min([column_min(a) for a in parts], axis=0)
+    span = np.max([column_max(a) for a in parts], axis=0) - origin
     return origin, span + 1e-9
 
 
@@ -149,7 +172,8 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
         return np.zeros(len(points), dtype=bool)
     dim = points.shape[1]
     periodic = np.zeros(dim, bool) if box is None else box.periodic
-    origin = np.minimum(points.min(axis=0), anchors.min(axis=0))
+    pmin, pmax = column_min(points), column_max(points)
+    origin = np.minimum(pmin, column_min(anchors))
     cell = np.full(dim, float(radius))
     ncell = np.zeros(dim, dtype=np.int64)
     if periodic.any():
@@ -164,7 +188,6 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
         return np.where(periodic, np.mod(c, np.maximum(ncell, 1)), c + 1)  # +1: open axes stay >= 0
 
     ac = cells(anchors)
-    pmin, pmax = points.min(axis=0), points.max(axis=0)
     size = np.where(periodic, ncell, np.maximum(np.floor((pmax - origin) / cell).astype(np.int64) + 1,
                                                 ac.max(axis=0)) + 2)
     offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij"), -1).reshape(-1, dim)
@@ -195,7 +218,7 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
     """Median distance [m] from a point to its nearest other point (on a sample of at most ``sample`` points)."""
     points = np.asarray(points, dtype=float)
-    points = points[np.isfinite(points).all(axis=1)]
+    points = points[finite_rows(points)]
     if len(points) < 2:
         return float("nan")
     origin, span = _frame(points, points[:0])

@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import connected_components
 from mpsshear import geometry
 from mpsshear.datamodel import DUMMY, FLUID, WALL
 from mpsshear.errors import EstimatorError
-from mpsshear.neighbors import Box, near_mask, pairs_within
+from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within
 
 #: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
 POOR_NORMAL_QUALITY = 0.15
@@ -152,7 +152,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     walls without a declared surface from the particle centres toward the fluid.
     """
     dim = position.shape[1]
-    finite = np.isfinite(position).all(axis=1)
+    finite = finite_rows(position)
     fluid_all = np.flatnonzero((kind == FLUID) & finite)
     solid_idx = np.flatnonzero(((kind == WALL) | (kind == DUMMY)) & finite)
     bad_walls = np.flatnonzero((kind == WALL) & ~finite)
@@ -238,7 +238,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             two_r = 2.0 * body.surface["radius"]
             element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
     w_vel = velocity[w_part]
-    bad = ~np.isfinite(w_vel).all(axis=1)
+    bad = ~finite_rows(w_vel)
 
     keep = near_mask(position[fluid_all], point, search_radius, box=box) if len(point) else \
         np.zeros(len(fluid_all), bool)
@@ -308,7 +308,7 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     fluid = pairs.index
     disp = pairs.displacement
     vel = scene.fluid_velocity[fluid]
-    good = np.isfinite(vel).all(axis=1)
+    good = finite_rows(vel)
     if not good.all():
         wall, fluid, disp, vel = wall[good], fluid[good], disp[good], vel[good]
         dist = pairs.distance[good]

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 
 from mpsshear import geometry
 from mpsshear.estimators import status as st
+from mpsshear.neighbors import finite_rows
 
 DEFAULT_RADIUS = 2.1  # spacings
 DEFAULT_FALLBACK = ()
@@ -49,7 +50,7 @@ def estimate(scene, *, radius, fallback=(), intercept=None, max_condition=None):
         if mine.any():
             wall_v[mine] = geometry.rigid_velocity(spec.motion, scene.solid_position[mine])
     dv = scene.fluid_velocity[j] - wall_v[k]
-    good = np.isfinite(dv).all(axis=1)
+    good = finite_rows(dv)
     w = np.where(good, radius / np.maximum(pairs.distance, 1e-12 * l0) - 1.0, 0.0)
     dv = np.where(good[:, None], dv, 0.0)
     force_k = np.stack([np.bincount(k, w * dv[:, a], len(scene.solid_position)) for a in range(dim)], axis=1)
