@@ -151,7 +151,10 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     order = np.argsort(qi, kind="stable")
     qi, pj = qi[order], pj[order]
     disp = minimum_image(points[pj] - queries[qi], box)
-    dist = np.sqrt(np.einsum("ij,ij->i", disp, disp))
+    dist = disp[:, 0] * disp[:, 0]
+    for c in range(1, dim):
+        dist += disp[:, c] * disp[:, c]
+    np.sqrt(dist, out=dist)
     keep = dist < (radius[qi] if radius.ndim else radius)
     if not keep.all():
         qi, pj, disp, dist = qi[keep], pj[keep], disp[keep], dist[keep]

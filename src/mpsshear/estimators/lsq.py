@@ -58,18 +58,20 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
     n_pairs, p = design.shape
     k = rhs.shape[1]
     w = np.ones(n_pairs) if weight is None else np.asarray(weight, dtype=float)
+    design = np.ascontiguousarray(design.T)  # (p, P): contiguous columns for the passes below
+    rhs = np.ascontiguousarray(rhs.T)  # (k, P)
     A = np.empty((n_groups, p, p))
     B = np.empty((n_groups, p, p))
     for a in range(p):
         for b in range(a, p):
-            prod = design[:, a] * design[:, b]
+            prod = design[a] * design[b]
             A[:, a, b] = A[:, b, a] = np.bincount(group, w * prod, n_groups)
             B[:, a, b] = B[:, b, a] = np.bincount(group, w * w * prod, n_groups)
     R = np.empty((n_groups, p, k))
     for a in range(p):
-        wa = w * design[:, a]
+        wa = w * design[a]
         for c in range(k):
-            R[:, a, c] = np.bincount(group, wa * rhs[:, c], n_groups)
+            R[:, a, c] = np.bincount(group, wa * rhs[c], n_groups)
     count = np.bincount(group, (w > 0).astype(float), n_groups)
     wsum = np.bincount(group, w, n_groups)
 
@@ -80,8 +82,12 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
     A_inv = np.einsum("mij,mj,mkj->mik", evecs, inv, evecs)
     coef = A_inv @ R
 
-    resid = rhs - np.einsum("np,npk->nk", design, coef[group])
-    rss = np.stack([np.bincount(group, w * resid[:, c] ** 2, n_groups) for c in range(k)], axis=1)
+    rss = np.empty((n_groups, k))
+    for c in range(k):
+        resid = rhs[c].copy()
+        for a in range(p):
+            resid -= design[a] * coef[:, a, c][group]
+        rss[:, c] = np.bincount(group, w * resid**2, n_groups)
     cov_shape = np.einsum("mij,mjk,mkl->mil", A_inv, B, A_inv)
     trace = np.einsum("mij,mji->m", A_inv, B)
     dof = wsum - trace

@@ -288,6 +288,19 @@ class Samples:
     rho: np.ndarray
 
 
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot products (P,) of (P, d) arrays, column by column (faster than einsum for small d)."""
+    out = a[:, 0] * b[:, 0]
+    for c in range(1, a.shape[1]):
+        out += a[:, c] * b[:, c]
+    return out
+
+
+def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Components (P, k) of vectors v (P, d) along tangent bases t (P, k, d)."""
+    return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
+
+
 def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str = "surface") -> Samples:
     """Samples within ``radius`` [m] (scalar or per wall) of the given wall particles (default all).
 
@@ -316,13 +329,13 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         dist = pairs.distance
     normal_i = scene.normal[wall]
     tang_i = scene.tangents[wall]
-    s = np.einsum("pkd,pd->pk", tang_i, disp)
+    s = _along(tang_i, disp)
     if centre == "particle":
-        d = np.einsum("pd,pd->p", disp, normal_i)
-        u = np.einsum("pkd,pd->pk", tang_i, vel - scene.wall_velocity[wall])
+        d = _rowdot(disp, normal_i)
+        u = _along(tang_i, vel - scene.wall_velocity[wall])
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
     x = scene.point[wall] + disp
-    d = np.einsum("pd,pd->p", disp, normal_i)
+    d = _rowdot(disp, normal_i)
     u = np.empty_like(s)
     rho = np.full(len(d), np.nan)
     body = scene.body[wall]
@@ -349,5 +362,5 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
                 n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
                 t_j[circ] = geometry.tangent_basis(n_j)
                 rho[mine[circ]] = rho_c
-        u[mine] = np.einsum("pkd,pd->pk", t_j, rel)
+        u[mine] = _along(t_j, rel)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
