@@ -11,7 +11,7 @@ When it fits: everywhere the flow is smooth over a few spacings normal to the wa
 tangential variation is weak (otherwise ``lsq2d``). The free intercept makes the slope at the
 declared surface exact for any steady channel profile even when the solver's effective no-slip
 point is shifted (the stress is linear across a channel), while a no-slip intercept is biased by
-about shift / (distance of the first fluid layer), not shift / half-width: 17 % for a shift of 0.1
+about shift / (distance of the first fluid layer), not shift / half-width: 14-18 % for a shift of 0.1
 spacing at resolutions 20 and 40 (measured, section 3a). On a declared cylinder the fit is made
 curvature-aware: ``R u / r`` against ``eta = (R / r)^2 - 1`` (steady flow there has ``r^2 tau``
 constant, so this profile is exact for it, as ``u(d)`` is for channels), and the shear rate is
