@@ -7,7 +7,11 @@
    (a = 0.5 m/s^2, glycerin, H = 0.2 m), with an estimate for a weakly compressible SPH code
    at PySPH's 4.3 us per particle-step.
 
-Run: ``.venv/bin/python benchmarks/bench_solver.py [--skip-steady] [--sizes 1e3,1e4,1e5]``.
+With ``--matrix`` (not part of the default run, a few minutes): the solver's own velocity error
+over the paper's matrix at the cheap resolutions (Poiseuille res 20 and 40, a = 0.1 ... 10, to
+t = 1 s; Taylor-Couette res 15, omega = 5 ... 50, to t = 0.5 s), read back through mpsshear.
+
+Run: ``.venv/bin/python benchmarks/bench_solver.py [--skip-steady] [--sizes 1e3,1e4,1e5] [--matrix]``.
 """
 
 import os
@@ -89,11 +93,48 @@ def steady(resolution: int = 40) -> None:
           f"(dt = {dt_wc:.2e} s) = {wc_cost:.0f} s: ratio {wc_cost / cpu:.1f}x in our favour (estimate)")
 
 
+def matrix() -> None:
+    """Velocity error and disorder of the reference solver over the paper's matrix (cheap rows)."""
+    import json
+    import tempfile
+
+    import mpsshear
+    from mpsshear import analytic
+
+    import reference_solver
+
+    cases = [("poiseuille", res, {"accel": a}, 1.0) for res in (20, 40) for a in (0.1, 0.2, 0.5, 1, 2, 5, 10)]
+    cases += [("taylor_couette", 15, {"omega": w}, 0.5) for w in (5, 10, 20, 50)]
+    print("paper matrix, reference solver velocity error at t_end (relative L2 of the velocity vectors)")
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, (scene, res, params, t_end) in enumerate(cases):
+            c0 = time.process_time()
+            try:
+                out = reference_solver.run_scene(scene, resolution=res, params=params, t_end=t_end, dt_out=t_end,
+                                                 out_dir=f"{tmp}/{k}", progress=False)
+            except reference_solver.SolverError as error:
+                print(f"  {scene:15s} res {res:4g} {params}: FAILED {error}")
+                continue
+            ds = mpsshear.open_series(out)
+            case = json.loads(ds.attrs["case"])
+            fluid = ds.kind.values[-1] == 0
+            x, v = ds.position.values[-1][fluid], ds.velocity.values[-1][fluid]
+            exact = analytic.velocity(case, x, t_end)
+            err = np.linalg.norm(v - exact) / np.linalg.norm(exact)
+            spread = np.std(ds.number_density.values[-1][fluid] / ds.number_density.values[0][fluid])
+            print(f"  {scene:15s} res {res:4g} {json.dumps(params):16s}: error {100 * err:6.2f} %, "
+                  f"disorder {100 * spread:5.2f} %, {time.process_time() - c0:6.1f} s CPU")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="1e3,1e4,1e5")
     ap.add_argument("--skip-steady", action="store_true")
+    ap.add_argument("--matrix", action="store_true", help="only the paper-matrix velocity errors")
     args = ap.parse_args()
+    if args.matrix:
+        matrix()
+        return
     print("reference solver speed (CPU time of this process; wall time in brackets)")
     for target in [int(float(v)) for v in args.sizes.split(",")]:
         resolution = {1000: 20, 10000: 50, 100000: 100}.get(target, 40)
