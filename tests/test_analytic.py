@@ -170,3 +170,10 @@ def test_unknown_or_missing_reference_is_a_case_error():
         analytic.wall_shear_rate(bad, "bottom", 1.0)
     with pytest.raises(CaseError, match="no wall named"):
         analytic.wall_shear_rate(poiseuille_case(), "left", 1.0)
+
+
+def test_taylor_couette_wall_without_declared_motion_spins_with_the_reference():
+    case = taylor_couette_case(20.0)
+    expected = analytic.wall_shear_rate(case, "inner", np.inf)
+    case["walls"][0]["motion"] = None
+    assert analytic.wall_shear_rate(case, "inner", np.inf) == pytest.approx(expected, rel=1e-12)

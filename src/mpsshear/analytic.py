@@ -380,6 +380,8 @@ def reference_wall(case: dict, wall_name: str) -> ReferenceWall:
                             "to the inner or outer Taylor-Couette wall")
         inner = abs(float(declared) - r1) <= abs(float(declared) - r2)
         radius = r1 if inner else r2
+        if not wall.get("motion"):  # undeclared motion: the reference flow's own (the estimator fits it)
+            spin = float(ref["omega"]) if inner else 0.0
         normal = np.array([1.0, 0.0]) if inner else np.array([-1.0, 0.0])
         return ReferenceWall(wall_name, center + [radius, 0.0], normal, spin, "cylinder", radius, center)
     y0 = float(ref.get("y0", 0.0))
