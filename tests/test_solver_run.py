@@ -194,3 +194,24 @@ def test_paper_scheme_is_available_and_recorded(tmp_path):
     for key, value in rs.PAPER_SCHEME.items():
         assert settings["scheme"][key] == value
     assert relative_l2(mpsshear.open_series(out), 1) < 0.05
+
+
+def test_stokes_first_plate_slides_and_the_layer_matches_erfc(tmp_path):
+    speed, t_end = 0.5, 0.5
+    out = rs.run_scene("stokes_first", t_end=t_end, dt_out=0.25, out_dir=tmp_path / "s", progress=False)
+    ds = mpsshear.open_series(out)
+    case = mpsshear.case.load_case(out / "case.json")
+    assert [w["name"] for w in case["walls"]] == ["plate", "top"]
+    assert case["walls"][0]["motion"]["velocity"] == [speed, 0.0]
+    kind = ds.kind.values[0]
+    plate = (kind == 1) & (ds.position.values[0][:, 1] < 0.1)
+    length = case["periodic"]["x"][1]
+    shift = np.mod(ds.position.values[-1][plate, 0] - ds.position.values[0][plate, 0], length)
+    np.testing.assert_allclose(shift, np.mod(speed * t_end, length), atol=1e-12)
+    np.testing.assert_allclose(ds.velocity.values[-1][plate], [[speed, 0.0]] * plate.sum(), atol=1e-14)
+    assert relative_l2(ds, ds.sizes["time"] - 1) < 0.02
+
+
+def test_couette_linear_profile_develops(tmp_path):
+    out = rs.run_scene("couette", resolution=10, t_end=4.0, dt_out=2.0, out_dir=tmp_path / "c", progress=False)
+    assert relative_l2(mpsshear.open_series(out), 2) < 0.02
