@@ -143,3 +143,13 @@ def gradient(
     if correction is None:
         return dimension * s
     return np.einsum("nij,nj->ni", correction, s)
+
+
+def velocity_gradient(g: PairGeometry, u: np.ndarray, n0: float, correction: np.ndarray) -> np.ndarray:
+    """Corrected velocity-gradient tensor ``G_i = [1/n0 sum_j (u_j - u_i) dx^T w/r^2] C_i`` (N, d, d) [1/s],
+    ``G[i, m, c] = du_m/dx_c``; exact for linear fields where ``C_i`` is the corrective matrix."""
+    k = g.w_over_r2()
+    du = u[g.b] - u[g.a]
+    d = g.dx.shape[1]
+    raw = np.stack([g.symmetric(du[:, m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
+    return np.einsum("nmk,nkc->nmc", raw, correction)

@@ -80,7 +80,7 @@ def _coerce(scene: str, key: str, value, default):
         out = type(default)(value)
     except (TypeError, ValueError):
         raise SolverError(f"{scene}: parameter {key}={value!r} is not a number: give --param {key}=<number>.") from None
-    if not math.isfinite(out) or (out <= 0 and key not in ("compressibility", "gamma")) or out < 0:
+    if not math.isfinite(out) or (out <= 0 and key not in ("compressibility", "gamma", "shifting")) or out < 0:
         raise SolverError(f"{scene}: parameter {key}={value!r} is out of range: give a positive --param {key}.")
     return out
 

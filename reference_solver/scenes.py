@@ -42,6 +42,7 @@ SCHEME_DEFAULTS = {
     "gradient": "min",  # min | own
     "corrective": True,  # Khayyer & Gotoh corrective matrix on the pressure gradient
     "corrective_divergence": False,  # the same matrix on the divergence of the mixed source
+    "shifting": 0.0,  # A of the Fickian particle shifting (0: off; Lind et al. 2012 use 1-6)
     "wall_velocity": "extrapolate",  # mirror | extrapolate | rigid
     "closure": "project",  # project | compressibility
     "compressibility": 1e-3,  # eps: diagonal shift relative to the Laplacian diagonal

@@ -215,3 +215,15 @@ def test_stokes_first_plate_slides_and_the_layer_matches_erfc(tmp_path):
 def test_couette_linear_profile_develops(tmp_path):
     out = rs.run_scene("couette", resolution=10, t_end=4.0, dt_out=2.0, out_dir=tmp_path / "c", progress=False)
     assert relative_l2(mpsshear.open_series(out), 2) < 0.02
+
+
+def test_particle_shifting_lowers_the_disorder_and_keeps_the_accuracy(tmp_path):
+    spread, error = {}, {}
+    for a in (0.0, 2.0):
+        out = rs.run_scene("poiseuille", params={"shifting": a}, t_end=1.0, dt_out=1.0, out_dir=tmp_path / f"s{a}", progress=False)
+        ds = mpsshear.open_series(out)
+        fluid = ds.kind.values[-1] == 0
+        spread[a] = np.std(ds.number_density.values[-1][fluid] / ds.number_density.values[0][fluid])
+        error[a] = relative_l2(ds, 1)
+    assert spread[2.0] < 0.7 * spread[0.0]
+    assert error[2.0] < 0.02
