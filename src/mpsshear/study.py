@@ -360,6 +360,8 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
 
     out = Path(out) if out is not None else DEFAULT_OUT
     work = Path(work) if work is not None else DEFAULT_WORK
+    if cases is not None:
+        kind = "custom"
     cases = list(cases) if cases is not None else matrix(kind, t_end=t_end)
     methods = available_methods(methods)
     the_plan = plan(cases, work, len(methods))
@@ -415,8 +417,9 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
     from mpsshear.report.markdown import markdown_table
 
     t_ends = sorted({(c.flow, c.t_end) for c in cases})
+    made = f"`mpsshear study paper --{kind}`" if kind in ("quick", "full") else "`mpsshear.study.run_study(cases=...)`"
     lines = [f"# The paper's validation matrix ({kind})", "",
-             f"Made with `mpsshear study paper --{kind}`. Errors: relative error of each wall's mean wall "
+             f"Made with {made}. Errors: relative error of each wall's mean wall "
              "shear stress (trusted estimates: status ok or a fallback used; where a method trusts none, the number it gives anyway, see `<method>_failed`) at the last snapshot against the analytic start-up "
              "solution at that time; " + ", ".join(f"{f} to t = {t:g} s" for f, t in t_ends) + ".", ""]
     lines += ["## Headline", ""]
