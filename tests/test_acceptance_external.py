@@ -60,17 +60,27 @@ def _be(values, dtype: str) -> bytes:
     return np.ascontiguousarray(np.asarray(values).astype(np.dtype(dtype))).tobytes()
 
 
-def write_legacy_polydata(path: Path, points, scalars=(), vectors=(), title="DualSPHysics output") -> None:
-    """Legacy VTK 3.0 BINARY POLYDATA: points (N, 3), VERTICES, SCALARS then VECTORS (name, values, dtype)."""
+def write_legacy_polydata(path: Path, points, scalars=(), vectors=(), title="DualSPHysics output", *,
+                          vertices=True, ascii=False) -> None:
+    """Legacy VTK 3.0 POLYDATA, BINARY (big-endian) or ASCII: points (N, 3), VERTICES (optional), SCALARS
+    then VECTORS given as (name, values, dtype)."""
     n = len(points)
-    out = bytearray(f"# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET POLYDATA\nPOINTS {n} float\n".encode())
-    out += _be(points, ">f4") + b"\n"
-    out += f"VERTICES {n} {2 * n}\n".encode() + _be(np.column_stack([np.ones(n), np.arange(n)]), ">i4") + b"\n"
+
+    def block(values, dtype):
+        if not ascii:
+            return _be(values, dtype) + b"\n"
+        rows = np.asarray(values).astype(np.dtype(dtype).newbyteorder("=")).reshape(n, -1)
+        return ("\n".join(" ".join(f"{v:.9g}" for v in row) for row in rows) + "\n").encode()
+
+    out = bytearray(f"# vtk DataFile Version 3.0\n{title}\n{'ASCII' if ascii else 'BINARY'}\nDATASET POLYDATA\n".encode())
+    out += f"POINTS {n} float\n".encode() + block(points, ">f4")
+    if vertices:
+        out += f"VERTICES {n} {2 * n}\n".encode() + block(np.column_stack([np.ones(n), np.arange(n)]), ">i4")
     out += f"POINT_DATA {n}\n".encode()
     for name, values, dtype in scalars:
-        out += f"SCALARS {name} {_VTK_NAMES[dtype]}\nLOOKUP_TABLE default\n".encode() + _be(values, dtype) + b"\n"
+        out += f"SCALARS {name} {_VTK_NAMES[dtype]}\nLOOKUP_TABLE default\n".encode() + block(values, dtype)
     for name, values, dtype in vectors:
-        out += f"VECTORS {name} {_VTK_NAMES[dtype]}\n".encode() + _be(values, dtype) + b"\n"
+        out += f"VECTORS {name} {_VTK_NAMES[dtype]}\n".encode() + block(values, dtype)
     path.write_bytes(bytes(out))
 
 
@@ -172,16 +182,18 @@ def _xyz(a2, plane="xy"):
     return np.column_stack([a2[:, 0], zero, a2[:, 1]] if plane == "xz" else [a2[:, 0], a2[:, 1], zero])
 
 
-def dualsphysics(folder: Path, c: dict, n: int = 0, *, with_type=True) -> None:
+def dualsphysics(folder: Path, c: dict, n: int = 0, *, with_type=True, density="Rhop", type_dtype="u1",
+                 **style) -> None:
+    """PartFluid/PartBound pair; ``density`` "Rhop" (v5.0) or "Rho" (v5.2 on); ``style`` to the writer."""
     folder.mkdir(parents=True, exist_ok=True)
     for name, pos, vel, code in (("PartFluid", c["fpos"], c["fvel"], 3), ("PartBound", c["wpos"], c["wvel"], 0)):
         m = len(pos)
         scalars = [("Idp", np.arange(m) + (len(c["wpos"]) if code == 3 else 0), ">u4"),
-                   ("Rhop", np.full(m, RHO), ">f4"), ("Press", np.zeros(m), ">f4")]
+                   (density, np.full(m, RHO), ">f4"), ("Press", np.zeros(m), ">f4")]
         if with_type:
-            scalars += [("Type", np.full(m, code), "u1"), ("Mk", np.full(m, 1 if code == 3 else 0), "u1")]
+            scalars += [("Type", np.full(m, code), type_dtype), ("Mk", np.full(m, 1 if code == 3 else 0), "u1")]
         write_legacy_polydata(folder / f"{name}_{n:04d}.vtk", _xyz(pos, "xz"), scalars,
-                              [("Vel", _xyz(vel, "xz"), ">f4")])
+                              [("Vel", _xyz(vel, "xz"), ">f4")], **style)
 
 
 def pysph(folder: Path, c: dict, n: int = 0, *, case="poiseuille", vector=True) -> None:
@@ -322,6 +334,17 @@ def test_pysph_velocity_from_components_alone(tmp_path):
     np.testing.assert_allclose(np.sort(ds["velocity"].values[0][kind == 0, 0]), np.sort(c["fvel"][:, 0]), rtol=1e-12)
     assert "x" not in ds and "y" not in ds  # the position scalars are dropped
     check_channel(mpsshear.wall_shear(ds, case=case_dict(c, walls=False)), c, ds=ds)
+
+
+@pytest.mark.parametrize("variant", [{"ascii": True}, {"vertices": False, "density": "Rho", "type_dtype": ">i4"}],
+                         ids=["ascii", "no-vertices-Rho-int-Type"])
+def test_dualsphysics_writer_variants(tmp_path, variant):
+    c = channel(delta=0.1 * DX, noise=0.001, seed=6)
+    dualsphysics(tmp_path, c, **variant)
+    ds = mpsshear.open_series(str(tmp_path), case=case_dict(c))
+    assert ds.attrs["solver"] == "dualsphysics" and "density" in ds
+    assert np.bincount(ds["kind"].values[0], minlength=4).tolist() == [len(c["fpos"]), len(c["wpos"]), 0, 0]
+    check_channel(mpsshear.wall_shear(ds), c, ds=ds)
 
 
 def test_dualsphysics_without_type_array_takes_kinds_from_file_names(tmp_path):
@@ -595,3 +618,55 @@ def test_fluid_without_boundary_files_is_one_line(tmp_path, capsys):
     assert code != 0
     assert err.strip().count("\n") == 0 and err.strip()
     assert "wall" in err.lower()
+
+
+# ----------------------------------------------------------------------------------------------
+# noise honesty and a 3D run
+
+
+def test_reported_standard_error_matches_the_scatter_under_one_percent_noise(tmp_path):
+    """Additive noise of 1 % of the centre-line speed: the per-particle scatter is ~5 % of the shear rate
+    (so the 30-column strip's wall mean scatters ~2 % from seed to seed: no local fit can hold 1 % there);
+    the std_error each estimate reports must say so."""
+    c = channel(nx=120, noise=0.01, seed=300)
+    dualsphysics(tmp_path, c)
+    last = mpsshear.wall_shear(mpsshear.open_series(str(tmp_path), case=case_dict(c))).isel(time=-1)
+    true = TAU / MU
+    scatter = float(np.std(np.abs(last["shear_rate"].values) - true))
+    reported = float(np.median(last["std_error"].values))
+    assert 0.02 * true < scatter < 0.1 * true
+    assert reported == pytest.approx(scatter, rel=0.3)
+    bottom, top = by_side(per_wall(last.expand_dims("time")))
+    assert bottom["tau"] == pytest.approx(TAU, rel=3 * TOL) and top["tau"] == pytest.approx(-TAU, rel=3 * TOL)
+
+
+def test_dualsphysics_3d_channel(tmp_path):
+    """A 3D DualSPHysics run: walls normal to file z, periodic in x and y, the flow along x."""
+    nx, ny = 12, 6
+    xs, ys = (np.arange(nx) + 0.5) * DX, (np.arange(ny) + 0.5) * DX
+    rows = (np.arange(4) + 0.5) * DX
+
+    def grid(z):
+        return np.stack(np.meshgrid(xs, ys, z, indexing="ij"), axis=-1).reshape(-1, 3)
+
+    fpos, wpos = grid((np.arange(ROWS) + 0.5) * DX), grid(np.concatenate([-rows, H + rows]))
+    fvel = np.zeros_like(fpos)
+    fvel[:, 0] = ACCEL / (2 * NU) * (fpos[:, 2] - 0.1 * DX) * (H - 0.1 * DX - fpos[:, 2])
+    for name, pos, vel, code in (("PartFluid", fpos, fvel, 3), ("PartBound", wpos, np.zeros_like(wpos), 0)):
+        m = len(pos)
+        write_legacy_polydata(tmp_path / f"{name}_0000.vtk", pos, [("Idp", np.arange(m), ">u4"),
+                              ("Rhop", np.full(m, RHO), ">f4"), ("Type", np.full(m, code), "u1")], [("Vel", vel, ">f4")])
+    case = {"schema": "mpsshear-case/1", "dimension": 3, "fluid": {"density": RHO, "viscosity": MU}, "spacing": DX,
+            "periodic": {"x": [0.0, nx * DX], "y": [0.0, ny * DX]}}
+    ds = mpsshear.open_series(str(tmp_path), case=case)
+    assert ds.attrs["file_axes"] == "x y z" and int(ds.attrs["dimension"]) == 3
+    last = mpsshear.wall_shear(ds).isel(time=-1)
+    body = last["body"].values
+    heights = []
+    for name in np.unique(body):
+        m = body == name
+        assert m.sum() == nx * ny
+        heights.append(float(np.mean(last["position"].values[m, 2])))
+        np.testing.assert_allclose(np.mean(last["wall_shear_stress"].values[m], axis=0), [TAU, 0, 0], rtol=TOL,
+                                   atol=1e-3 * TAU)
+    np.testing.assert_allclose(sorted(heights), [0.0, H], atol=1e-3 * DX)
