@@ -347,6 +347,48 @@ def test_dualsphysics_writer_variants(tmp_path, variant):
     check_channel(mpsshear.wall_shear(ds), c, ds=ds)
 
 
+@pytest.mark.parametrize("names", [("Fluid", "Bound", True), ("PartFluid", "PartFixed", False), ("PartAll", None, True)],
+                         ids=["Fluid+Bound", "PartFluid+PartFixed-no-Type", "PartAll"])
+def test_dualsphysics_savevtk_names(tmp_path, names):
+    """``PartVTK -savevtk <prefix>`` names the files after whatever prefix the user chose; one file may hold all."""
+    fluid, bound, with_type = names
+    c = channel(noise=0.0)
+    if bound is None:
+        pos, vel = np.vstack([c["fpos"], c["wpos"]]), np.vstack([c["fvel"], c["wvel"]])
+        code = np.concatenate([np.full(len(c["fpos"]), 3), np.zeros(len(c["wpos"]))])
+        write_legacy_polydata(tmp_path / f"{fluid}_0000.vtk", _xyz(pos, "xz"), [("Type", code, "u1")],
+                              [("Vel", _xyz(vel, "xz"), ">f4")])
+    else:
+        for name, pos, vel, code in ((fluid, c["fpos"], c["fvel"], 3), (bound, c["wpos"], c["wvel"], 0)):
+            scalars = [("Rhop", np.full(len(pos), RHO), ">f4")] + ([("Type", np.full(len(pos), code), "u1")]
+                                                                    if with_type else [])
+            write_legacy_polydata(tmp_path / f"{name}_0000.vtk", _xyz(pos, "xz"), scalars,
+                                  [("Vel", _xyz(vel, "xz"), ">f4")])
+    ds = mpsshear.open_series(str(tmp_path))
+    assert ds.attrs["solver"] == "dualsphysics" and ds.attrs["file_axes"] == "x z"
+    assert np.bincount(ds["kind"].values[0], minlength=4).tolist() == [len(c["fpos"]), len(c["wpos"]), 0, 0]
+
+
+def test_dualsphysics_geometry_files_beside_the_particles_are_ignored(tmp_path):
+    c = channel(noise=0.0)
+    for n in range(2):
+        dualsphysics(tmp_path, c, n)
+    _geometry_files(tmp_path)
+    with pytest.warns(UserWarning, match="CfgInit_Domain.vtk"):
+        ds = mpsshear.open_series(str(tmp_path))
+    assert ds.sizes["time"] == 2 and ds.sizes["particle"] == len(c["fpos"]) + len(c["wpos"])
+
+
+def _geometry_files(folder: Path) -> None:
+    """What DualSPHysics/GenCase leave in a case's _out folder: a domain box, the case geometry, a CSV."""
+    box = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 1], [0, 0, 1]], float) * H
+    body = (b"BINARY\nDATASET POLYDATA\nPOINTS 4 float\n" + _be(box, ">f4") + b"\nPOLYGONS 1 5\n"
+            + _be([4, 0, 1, 2, 3], ">i4") + b"\n")
+    (folder / "CfgInit_Domain.vtk").write_bytes(b"# vtk DataFile Version 3.0\nDomain\n" + body)
+    (folder / "Poiseuille_Dp.vtk").write_bytes(b"# vtk DataFile Version 3.0\nGenCase\n" + body)
+    (folder / "Run.csv").write_text("Part;TimeSim\n0;0\n")
+
+
 def test_dualsphysics_without_type_array_takes_kinds_from_file_names(tmp_path):
     c = channel(noise=0.0)
     dualsphysics(tmp_path, c, with_type=False)
@@ -670,3 +712,18 @@ def test_dualsphysics_3d_channel(tmp_path):
         np.testing.assert_allclose(np.mean(last["wall_shear_stress"].values[m], axis=0), [TAU, 0, 0], rtol=TOL,
                                    atol=1e-3 * TAU)
     np.testing.assert_allclose(sorted(heights), [0.0, H], atol=1e-3 * DX)
+
+
+@pytest.mark.xfail(strict=True, reason="cli.py installs no warnings formatter and analyze.resolve lists the snapshots "
+                   "twice (analyze.py lines ~221 and ~230): `analyze --quiet` prints the 'files without a snapshot number "
+                   "ignored' warning twice, each with the Python source file, line and code line")
+def test_console_warning_about_ignored_files_is_one_line(tmp_path):
+    c = channel(noise=0.0)
+    dualsphysics(tmp_path / "run", c)
+    _geometry_files(tmp_path / "run")
+    exe = Path(sys.executable).with_name("mpsshear")
+    run = subprocess.run([str(exe), "analyze", str(tmp_path / "run"), "--out", str(tmp_path / "out"), "--no-figures",
+                          "--quiet", *_flags(c, walls=False, reference=False)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "CfgInit_Domain.vtk" in lines[0] and ".py:" not in lines[0]
