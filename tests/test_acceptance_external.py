@@ -409,11 +409,30 @@ def test_series_times_from_files_and_from_numbers(tmp_path):
     assert dsph.attrs["time_source"] == "file_number"
 
 
+def test_pysph_iteration_numbers_sort_as_numbers(tmp_path):
+    """PySPH numbers files by iteration without padding: 1000 must come after 200."""
+    c = channel(noise=0.0)
+    numbers = (0, 100, 200, 1000, 5000)
+    for n in numbers:
+        pysph(tmp_path, {**c, "fvel": c["fvel"] * (1 + n / 1000)}, n)
+    ds = mpsshear.open_series(str(tmp_path))
+    np.testing.assert_allclose(ds["time"].values, numbers)
+    fluid = ds["kind"].values[0] == 0
+    scale = ds["velocity"].values[:, fluid, 0].max(axis=1) / c["fvel"][:, 0].max()
+    np.testing.assert_allclose(scale, [1 + n / 1000 for n in numbers], rtol=1e-12)
+
+
+def _console() -> list[str]:
+    """The ``mpsshear`` console script beside this interpreter (else the same entry point through -c)."""
+    exe = Path(sys.executable).with_name("mpsshear")
+    return [str(exe)] if exe.exists() else [sys.executable, "-c", "import sys; from mpsshear.cli import main; "
+                                                                  "sys.exit(main())"]
+
+
 def test_info_on_the_console(tmp_path):
     c = channel(noise=0.0)
     dualsphysics(tmp_path, c)
-    exe = Path(sys.executable).with_name("mpsshear")
-    run = subprocess.run([str(exe), "info", str(tmp_path)], capture_output=True, text=True, timeout=60)
+    run = subprocess.run([*_console(), "info", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     text = run.stdout
     assert "dualsphysics" in text and "0.5 spacings" in text
@@ -436,7 +455,10 @@ def test_dualsphysics_channel_default_estimator_within_one_percent(tmp_path, gho
     result = mpsshear.wall_shear(ds)
     check_channel(result, c, ds=ds)
     assert per_wall(result)["bottom"]["status"] == [0]
-    force = mpsshear.drag(result)["drag_force"].isel(time=-1)
+    totals = mpsshear.drag(result)
+    force = totals["drag_force"].isel(time=-1)
+    np.testing.assert_array_equal(totals["coverage"].values, 1.0)
+    np.testing.assert_array_equal(totals["n_failed"].values, 0)
     for body in ("bottom", "top"):  # both walls are dragged downstream by tau_w L
         assert float(force.sel(body=body, axis="x")) == pytest.approx(TAU * c["L"], rel=TOL)
         assert abs(float(force.sel(body=body, axis="y"))) < 1e-3 * TAU * c["L"]
@@ -721,8 +743,7 @@ def test_console_warning_about_ignored_files_is_one_line(tmp_path):
     c = channel(noise=0.0)
     dualsphysics(tmp_path / "run", c)
     _geometry_files(tmp_path / "run")
-    exe = Path(sys.executable).with_name("mpsshear")
-    run = subprocess.run([str(exe), "analyze", str(tmp_path / "run"), "--out", str(tmp_path / "out"), "--no-figures",
+    run = subprocess.run([*_console(), "analyze", str(tmp_path / "run"), "--out", str(tmp_path / "out"), "--no-figures",
                           "--quiet", *_flags(c, walls=False, reference=False)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     lines = run.stderr.strip().splitlines()
