@@ -175,10 +175,30 @@ def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.nda
     more than half a spacing along its normal and less than 0.75 spacing off the normal line.
     """
     pairs = pairs_within(solid_position, position, 1.6 * spacing, box=box)
-    along = np.einsum("ij,ij->i", pairs.displacement, normal[pairs.query])
+    along = _rowdot_rows(pairs.displacement, normal, pairs.query)
     across = np.sqrt(np.maximum(pairs.distance**2 - along**2, 0.0))
     shadow = (along > 0.5 * spacing) & (across < 0.75 * spacing)
     return np.bincount(pairs.query[shadow], minlength=len(position)) == 0
+
+
+def _rowdot_rows(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """Row-wise dot products (P,) of v (P, d) with ``table[row]`` ((N, d) table), column by column
+    (no (P, d) gather of the table)."""
+    out = v[:, 0] * np.take(table[:, 0], row)
+    for c in range(1, v.shape[1]):
+        out += v[:, c] * np.take(table[:, c], row)
+    return out
+
+
+def _group_min(group: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """Minimum (n,) of ``values`` (P,) per ``group`` (P,) sorted ascending; inf for empty groups."""
+    out = np.full(n, np.inf)
+    if len(group):
+        counts = np.bincount(group, minlength=n)
+        start = np.cumsum(counts) - counts
+        has = counts > 0
+        out[has] = np.minimum.reduceat(values, start[has])
+    return out
 
 
 def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, spacing: float, *,
@@ -199,18 +219,17 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
         k = min(len(idx), 7 if dim == 2 else 5)
         pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
         keep = pairs.index != pairs.query
-        q, disp, dist = pairs.query[keep], pairs.displacement[keep], pairs.distance[keep]
         if dim == 2:
-            s = np.einsum("ij,ij->i", disp, tangents[idx][q, 0])
-            big = np.inf
-            plus = np.full(len(idx), big)
-            minus = np.full(len(idx), big)
-            np.minimum.at(plus, q[s > 0], dist[s > 0])
-            np.minimum.at(minus, q[s < 0], dist[s < 0])
+            q, dist = pairs.query[keep], pairs.distance[keep]  # sorted by query
+            s = _rowdot_rows(pairs.displacement, tangents[idx, 0], pairs.query)[keep]
+            pos, neg = s > 0, s < 0
+            plus = _group_min(q[pos], dist[pos], len(idx))
+            minus = _group_min(q[neg], dist[neg], len(idx))
             both = np.isfinite(plus) & np.isfinite(minus)
             one = np.where(np.isfinite(plus), plus, minus)
             elem = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, spacing))
         else:
+            q, dist = pairs.query[keep], pairs.distance[keep]
             order = np.lexsort((dist, q))
             q, dist = q[order], dist[order]
             start = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(idx)))])
@@ -239,9 +258,9 @@ def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray,
         return out
     pairs = pairs_within(point, point, radius, box=box)
     keep = (pairs.index != pairs.query) & (body[pairs.index] == body[pairs.query])
-    q, disp = pairs.query[keep], pairs.displacement[keep]
-    z = np.einsum("pd,pd->p", disp, normal[q])
-    s = np.einsum("pd,pd->p", disp, tangents[q, 0])
+    q = pairs.query[keep]
+    z = _rowdot_rows(pairs.displacement, normal, pairs.query)[keep]
+    s = _rowdot_rows(pairs.displacement, tangents[:, 0], pairs.query)[keep]
     rr = s * s + z * z
     den = np.bincount(q, rr * rr, n)
     num = np.bincount(q, z * rr, n)

@@ -14,10 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
-           "finite_rows", "column_min", "column_max"]
+           "finite_rows", "column_min", "column_max", "take_rows"]
 
 
 def finite_rows(a: np.ndarray) -> np.ndarray:
@@ -80,9 +81,16 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
         return points, None
     per = box.periodic
     size = np.where(per, box.length, 3.0 * span + 1.0)
-    shifted = np.where(per, np.mod(points - box.lower, np.where(per, box.length, 1.0)), points - origin + span)
-    # mod can return L itself by rounding; cKDTree requires [0, L)
-    shifted = np.where(shifted >= size, 0.0, shifted)
+    points = np.asarray(points, dtype=float)
+    shifted = np.empty(points.shape)
+    for k in range(points.shape[1]):  # a loop over axes: column by column, no (N, d) temporaries
+        col = shifted[:, k]
+        if per[k]:
+            np.mod(points[:, k] - box.lower[k], box.length[k], out=col)
+        else:
+            np.add(points[:, k] - origin[k], span[k], out=col)
+        # mod can return L itself by rounding; cKDTree requires [0, L)
+        col[col >= size[k]] = 0.0
     return shifted, size
 
 
@@ -126,11 +134,38 @@ class PairList:
         return PairList(q, self.index[mask], offset, self.displacement[mask], self.distance[mask])
 
 
+def take_rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Rows ``a[index]`` of an (N, d) array, column by column into an (n, d) Fortran-ordered array
+    (its columns are contiguous; fancy row indexing of a short-row array is an order of magnitude
+    slower). ``index`` is an int array (or a bool mask of length N)."""
+    a = np.asarray(a)
+    index = np.asarray(index)
+    if index.dtype == bool:
+        index = np.flatnonzero(index)
+    out = np.empty((a.shape[1], len(index)), dtype=a.dtype).T
+    for c in range(a.shape[1]):  # a loop over axes
+        np.take(a[:, c], index, out=out[:, c])
+    return out
+
+
+def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int):
+    """``(qi, pj, offset)`` with the pairs grouped by query, stable: a counting sort (CSR conversion, O(P))."""
+    coo = coo_matrix((pj, (qi, pj)), shape=(n_queries, int(pj.max()) + 1 if len(pj) else 1))
+    coo.has_canonical_format = True  # no duplicate pairs: keep the order within a row, no re-sorting
+    csr = coo.tocsr()
+    offset = csr.indptr.astype(np.intp, copy=False)
+    pj = csr.data.astype(np.intp, copy=False)
+    qi = np.repeat(np.arange(n_queries, dtype=np.intp), np.diff(offset))
+    return qi, pj, offset
+
+
 def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
     """All (query, point) pairs closer than ``radius`` [m] (a scalar or (n_queries,) per query).
 
     ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
     (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
+    The pair arrays are built column by column (``displacement`` is Fortran-ordered: contiguous
+    columns) and grouped by query with a counting sort.
     """
     points = np.asarray(points, dtype=float)
     queries = np.asarray(queries, dtype=float)
@@ -143,22 +178,27 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     origin, span = _frame(points, queries)
     p_tree, size = _tree_coordinates(points, box, origin, span)
     q_tree, _ = _tree_coordinates(queries, box, origin, span)
-    tp = cKDTree(p_tree, boxsize=size)
-    tq = cKDTree(q_tree, boxsize=size)
+    tp = cKDTree(p_tree, boxsize=size, balanced_tree=False)  # sliding midpoint: same pairs, faster build
+    tq = cKDTree(q_tree, boxsize=size, balanced_tree=False)
     coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
-    qi = coo["i"].astype(np.intp)
-    pj = coo["j"].astype(np.intp)
-    order = np.argsort(qi, kind="stable")
-    qi, pj = qi[order], pj[order]
-    disp = minimum_image(points[pj] - queries[qi], box)
+    qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries))
+    del coo
+    disp = np.empty((dim, len(qi))).T  # (P, d), contiguous columns
+    per = np.zeros(dim, bool) if box is None else box.periodic
+    for c in range(dim):  # a loop over axes
+        col = disp[:, c]
+        np.subtract(np.take(points[:, c], pj), np.take(queries[:, c], qi), out=col)
+        if per[c]:  # minimum image, as minimum_image()
+            length = box.length[c]
+            col -= length * np.round(col / length)
     dist = disp[:, 0] * disp[:, 0]
     for c in range(1, dim):
         dist += disp[:, c] * disp[:, c]
     np.sqrt(dist, out=dist)
-    keep = dist < (radius[qi] if radius.ndim else radius)
+    keep = dist < (np.take(radius, qi) if radius.ndim else radius)
     if not keep.all():
-        qi, pj, disp, dist = qi[keep], pj[keep], disp[keep], dist[keep]
-    offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=len(queries)))]).astype(np.intp)
+        qi, pj, disp, dist = qi[keep], pj[keep], take_rows(disp, keep), dist[keep]
+        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=len(queries)))]).astype(np.intp)
     return PairList(qi, pj, offset, disp, dist)
 
 

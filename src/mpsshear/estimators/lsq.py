@@ -43,57 +43,86 @@ class Fit:
         return value, np.sqrt(np.maximum(var, 0.0))
 
 
+def _columns(a: np.ndarray) -> list[np.ndarray]:
+    """The columns of a (P, n) array as contiguous (P,) arrays (views when it is Fortran-ordered)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 1:
+        return [np.ascontiguousarray(a)]
+    if not a.flags.f_contiguous:
+        a = np.asfortranarray(a)
+    return [a[:, c] for c in range(a.shape[1])]
+
+
 def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_groups: int, *,
-                  weight: np.ndarray | None = None, rcond: float = 1e-13) -> Fit:
+                  weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False) -> Fit:
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
 
-    ``group`` (P,) int in [0, n_groups); ``design`` (P, p); ``rhs`` (P, k); ``weight`` (P,) >= 0
-    (default 1). ``rcond`` cuts normal-matrix eigenvalues below ``rcond * largest`` (a minimum-norm
-    solution where the fit is singular: the caller flags it by ``condition``).
+    ``group`` (P,) int in [0, n_groups); ``design`` (P, p) (Fortran order avoids a copy); ``rhs``
+    (P, k); ``weight`` (P,) >= 0 (default 1). ``rcond`` cuts normal-matrix eigenvalues below
+    ``rcond * largest`` (a minimum-norm solution where the fit is singular: the caller flags it by
+    ``condition``). ``ones_column``: the caller promises that column 0 of ``design`` is all ones
+    (an intercept), so its products are not formed (the sums are the same numbers).
     """
-    design = np.asarray(design, dtype=float)
-    rhs = np.asarray(rhs, dtype=float)
-    if rhs.ndim == 1:
-        rhs = rhs[:, None]
-    n_pairs, p = design.shape
-    k = rhs.shape[1]
-    w = np.ones(n_pairs) if weight is None else np.asarray(weight, dtype=float)
-    design = np.ascontiguousarray(design.T)  # (p, P): contiguous columns for the passes below
-    rhs = np.ascontiguousarray(rhs.T)  # (k, P)
+    cols = _columns(design)
+    rhs_cols = _columns(rhs)
+    p, k = len(cols), len(rhs_cols)
+    group = np.asarray(group)
+    w = None if weight is None else np.asarray(weight, dtype=float)
+    w2 = None if w is None else w * w
+
+    def product(a, b):
+        """design[a] * design[b], skipping the exact ones of an intercept column."""
+        if ones_column and a == 0:
+            return cols[b] if b > 0 else None
+        return cols[a] * cols[b]
+
+    def wsum_of(values, weights):
+        if values is None:
+            return np.bincount(group, weights, n_groups) if weights is not None else \
+                np.bincount(group, minlength=n_groups).astype(float)
+        return np.bincount(group, values if weights is None else weights * values, n_groups)
+
     A = np.empty((n_groups, p, p))
-    B = np.empty((n_groups, p, p))
+    B = A if w is None else np.empty((n_groups, p, p))  # unweighted: w^2 = w = 1, B is A
     for a in range(p):
         for b in range(a, p):
-            prod = design[a] * design[b]
-            A[:, a, b] = A[:, b, a] = np.bincount(group, w * prod, n_groups)
-            B[:, a, b] = B[:, b, a] = np.bincount(group, w * w * prod, n_groups)
+            prod = product(a, b)
+            A[:, a, b] = A[:, b, a] = wsum_of(prod, w)
+            if w is not None:
+                B[:, a, b] = B[:, b, a] = wsum_of(prod, w2)
     R = np.empty((n_groups, p, k))
     for a in range(p):
-        wa = w * design[a]
+        wa = cols[a] if w is None else w * cols[a]
         for c in range(k):
-            R[:, a, c] = np.bincount(group, wa * rhs[c], n_groups)
-    count = np.bincount(group, (w > 0).astype(float), n_groups)
-    wsum = np.bincount(group, w, n_groups)
+            R[:, a, c] = np.bincount(group, rhs_cols[c] if (ones_column and a == 0 and w is None) else wa * rhs_cols[c],
+                                     n_groups)
+    if w is None:
+        wsum = A[:, 0, 0].copy() if ones_column else np.bincount(group, minlength=n_groups).astype(float)
+        count = wsum
+    else:
+        count = np.bincount(group, (w > 0).astype(float), n_groups)
+        wsum = np.bincount(group, w, n_groups)
 
     evals, evecs = np.linalg.eigh(A)
     top = evals[:, -1:]
     keep = evals > rcond * np.where(top > 0, top, 1.0)
     inv = np.where(keep, 1.0 / np.where(keep, evals, 1.0), 0.0)
-    A_inv = np.einsum("mij,mj,mkj->mik", evecs, inv, evecs)
+    A_inv = (evecs * inv[:, None, :]) @ evecs.transpose(0, 2, 1)
     coef = A_inv @ R
 
     rss = np.empty((n_groups, k))
     for c in range(k):
-        resid = rhs[c].copy()
+        resid = rhs_cols[c].copy()
         for a in range(p):
-            resid -= design[a] * coef[:, a, c][group]
-        rss[:, c] = np.bincount(group, w * resid**2, n_groups)
-    cov_shape = np.einsum("mij,mjk,mkl->mil", A_inv, B, A_inv)
-    trace = np.einsum("mij,mji->m", A_inv, B)
+            resid -= cols[a] * np.take(coef[:, a, c], group)
+        rss[:, c] = np.bincount(group, resid * resid if w is None else w * resid**2, n_groups)
+    AB = A_inv @ B
+    cov_shape = AB @ A_inv
+    trace = np.trace(AB, axis1=1, axis2=2)
     dof = wsum - trace
     with np.errstate(divide="ignore", invalid="ignore"):
         sigma2 = np.where(dof[:, None] > 1e-12 * np.maximum(wsum[:, None], 1e-300), rss / dof[:, None], np.nan)
-        var = np.einsum("mii->mi", cov_shape)[:, :, None] * sigma2[:, None, :]
+        var = np.diagonal(cov_shape, axis1=1, axis2=2)[:, :, None] * sigma2[:, None, :]
         std = np.sqrt(np.maximum(var, 0.0))
         lo = evals[:, 0]
         condition = np.where((lo > 0) & (top[:, 0] > 0), np.sqrt(top[:, 0] / np.where(lo > 0, lo, 1.0)), np.inf)

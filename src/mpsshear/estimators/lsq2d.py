@@ -14,7 +14,7 @@ from mpsshear.estimators.quadratic import spec_for
 
 DEFAULT_RADIUS = 4.0  # spacings
 DEFAULT_FALLBACK = ("radius", "constrained")
-SPEC = FitSpec(basis=basis_tangential, slope_column=1, intercept=True)
+SPEC = FitSpec(basis=basis_tangential, slope_column=1, intercept=True, tangential=True)
 
 
 def estimate(scene, *, radius, fallback, intercept=None, max_condition=None):

@@ -36,6 +36,7 @@ class FitSpec:
     ``intercept`` is True and the column of ``d_hat`` at ``slope_column``; ``weight(q) -> (P,)`` of
     q = distance / radius (None: unweighted); ``centre`` as in :func:`~mpsshear.estimators.scene.gather`;
     ``keep_singular``: return the number of a rank-deficient fit (flagged) instead of NaN.
+    With ``intercept`` the basis's column 0 must be all ones (the fit skips its products).
     """
 
     basis: Callable
@@ -48,6 +49,7 @@ class FitSpec:
     rcond: float = 1e-13
     select: Callable | None = None  # select(samples, scene, group, M) -> (P,) bool: samples that enter the fit
     curved: bool = True  # on declared cylinders, fit R u / r against (R / r)^2 - 1 (see fit_once)
+    tangential: bool = False  # the basis uses the tangential coordinates s (else it gets None)
 
 
 def parse_fallback(fallback) -> list[tuple[str, float]]:
@@ -79,13 +81,17 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     m = len(walls)
     local = np.full(scene.n_walls, -1)
     local[walls] = np.arange(m)
-    samples = gather(scene, radius, walls, centre=spec.centre)
-    g = local[samples.wall]
-    r_pair = radius[g]
+    samples = gather(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
+    g = np.take(local, samples.wall)
+    # one radius for all (the first pass): a scalar, no (P,) gather (the same quotients)
+    uniform = m > 0 and bool(np.all(radius == radius[0]))
+    r_pair = float(radius[0]) if uniform else np.take(radius, g)
     if spec.select is not None:
-        keep = spec.select(samples, scene, g, m)
-        g, r_pair = g[keep], r_pair[keep]
-        d, s, u, dist = samples.d[keep], samples.s[keep], samples.u[keep], samples.distance[keep]
+        keep = np.flatnonzero(spec.select(samples, scene, g, m))
+        g = g[keep]
+        r_pair = r_pair if uniform else r_pair[keep]
+        d, u, dist = samples.d[keep], np.take(samples.u, keep, axis=0), samples.distance[keep]
+        s = None if samples.s is None else np.take(samples.s, keep, axis=0)
         rho_all = samples.rho[keep]
     else:
         d, s, u, dist, rho_all = samples.d, samples.s, samples.u, samples.distance, samples.rho
@@ -106,8 +112,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
         radius_c[circ] = scene.circle_radius[walls][circ]
         side[circ] = scene.circle_side[walls][circ]
     scale = np.abs((radius_c / np.maximum(radius_c + side * radius, 1e-300 * radius_c)) ** 2 - 1.0)
-    pc = cyl[g] & np.isfinite(rho_all)
-    if pc.any():
+    pc = (np.take(cyl, g) & np.isfinite(rho_all)) if cyl.any() else None
+    if pc is not None and pc.any():
         # steady flow next to a cylinder has r^2 tau constant, so u/r is linear in eta = (R/r)^2 - 1:
         # fitting R u / r against eta makes the regression exact there, as u(d) is for channels
         rho = rho_all[pc]
@@ -116,9 +122,10 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
         y = y.copy()
         x[pc] = ((rc / rho) ** 2 - 1.0) / scale[g[pc]]
         y[pc] = y[pc] * (rc / rho)[:, None]
-    design = spec.basis(x, s / r_pair[:, None])
+    s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
+    design = spec.basis(x, s_hat)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
-    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond)
+    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
     p = design.shape[1]
     contrast = np.zeros((m, p))
     contrast[:, spec.slope_column] = np.where(cyl, -2.0 * side / (radius_c * scale), 1.0 / radius)
@@ -201,12 +208,20 @@ def run(scene: Scene, spec: FitSpec, radius: float, fallback) -> dict:
 # Bases in non-dimensional coordinates
 
 
-def basis_quadratic(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _design(cols: list[np.ndarray]) -> np.ndarray:
+    """(P, p) Fortran-ordered design from its columns (the fit reads columns)."""
+    out = np.empty((len(cols), len(cols[0]))).T
+    for c, col in enumerate(cols):
+        out[:, c] = col
+    return out
+
+
+def basis_quadratic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     """``[1, d, d^2]``: the source paper's profile."""
-    return np.column_stack([np.ones_like(d), d, d * d])
+    return _design([np.ones_like(d), d, d * d])
 
 
-def basis_linear(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+def basis_linear(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     """``[d]``: a line through the no-slip point."""
     return d[:, None]
 
@@ -219,7 +234,7 @@ def basis_tangential(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     cols += [s[:, i] for i in range(k)]
     cols += [s[:, i] * d for i in range(k)]
     cols += [s[:, i] * s[:, j] for i in range(k) for j in range(i, k)]
-    return np.column_stack(cols)
+    return _design(cols)
 
 
 def wendland(q: np.ndarray) -> np.ndarray:

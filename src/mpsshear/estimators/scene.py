@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import connected_components
 from mpsshear import geometry
 from mpsshear.datamodel import DUMMY, FLUID, WALL
 from mpsshear.errors import EstimatorError
-from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within
+from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
 
 #: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
 POOR_NORMAL_QUALITY = 0.15
@@ -301,61 +301,151 @@ def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
 
 
-def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str = "surface") -> Samples:
+def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows),
+    column by column without the (P, d) gather of the table."""
+    out = v[:, 0] * np.take(table[:, 0], row)
+    for c in range(1, v.shape[1]):
+        out += v[:, c] * np.take(table[:, c], row)
+    return out
+
+
+def _along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """Components (P, k) of v (P, d) along the tangent bases ``tangents[row]`` ((M, k, d) table)."""
+    k = tangents.shape[1]
+    out = np.empty((k, len(row))).T
+    for a in range(k):
+        out[:, a] = _rowdot_table(v, tangents[:, a], row)
+    return out
+
+
+def _flat_translation(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Per wall particle: whether its samples need no per-sample geometry (a declared plane or an
+    estimated wall without an osculating circle, on a body that does not rotate) (M,) bool, and
+    the body's translation velocity (M, d) [m/s] (NaN rows elsewhere)."""
+    m, dim = scene.n_walls, scene.dimension
+    simple_body = np.zeros(len(scene.bodies) + 1, bool)  # the last entry: walls without a body (bad rows)
+    velocity = np.full((len(scene.bodies) + 1, dim), np.nan)
+    plane_body = np.zeros(len(scene.bodies) + 1, bool)
+    for b, spec in enumerate(scene.bodies):
+        if np.any(spec.motion["angular_velocity"]):
+            continue
+        if spec.surface is None or spec.surface["kind"] == "plane":
+            simple_body[b] = True
+            plane_body[b] = spec.surface is not None
+            velocity[b] = spec.motion["velocity"]
+    body = np.where(scene.body >= 0, scene.body, len(scene.bodies))
+    simple = simple_body[body] & (plane_body[body] | ~np.isfinite(scene.circle_radius))
+    return simple, velocity[body]
+
+
+def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str = "surface",
+           tangential: bool = True) -> Samples:
     """Samples within ``radius`` [m] (scalar or per wall) of the given wall particles (default all).
 
     ``centre="surface"`` searches around the surface point and measures d to the declared surface
     (exact, curvature aware) or along the wall normal from the surface point, with velocities
     relative to the wall's rigid motion evaluated at each sample; ``centre="particle"`` is the
     source paper's choice: search around the wall particle, d along its normal from its centre,
-    velocity relative to the wall particle's own velocity.
+    velocity relative to the wall particle's own velocity. ``tangential=False`` skips ``s`` (then
+    None) for fits that do not use it.
+
+    The pair arrays are built column by column from per-wall tables (no (P, d) fancy gathers);
+    only samples of rotating bodies, cylinders and osculating circles go through the per-sample
+    geometry of their body.
     """
     walls = np.arange(scene.n_walls) if walls is None else np.asarray(walls)
     ok = ~scene.bad[walls]
     walls_ok = walls[ok]
-    centres = scene.point[walls_ok] if centre == "surface" else scene.wall_position[walls_ok]
+    centres = take_rows(scene.point if centre == "surface" else scene.wall_position, walls_ok)
     r = np.asarray(radius, dtype=float)
     r = r[ok] if r.ndim else r
     pairs = scene.neighbors(scene.fluid_position, centres, r, box=scene.box)
-    wall = walls_ok[pairs.query]
-    fluid = pairs.index
-    disp = pairs.displacement
-    vel = scene.fluid_velocity[fluid]
+    wall = np.take(walls_ok, pairs.query)
+    fluid = np.asarray(pairs.index)
+    disp = np.asarray(pairs.displacement)
+    dist = np.asarray(pairs.distance)
+    vel = take_rows(scene.fluid_velocity, fluid)
     good = finite_rows(vel)
     if not good.all():
-        wall, fluid, disp, vel = wall[good], fluid[good], disp[good], vel[good]
-        dist = pairs.distance[good]
-    else:
-        dist = pairs.distance
-    normal_i = scene.normal[wall]
-    tang_i = scene.tangents[wall]
-    s = _along(tang_i, disp)
+        keep = np.flatnonzero(good)
+        wall, fluid, disp, vel, dist = wall[keep], fluid[keep], take_rows(disp, keep), take_rows(vel, keep), dist[keep]
+    s = _along_table(scene.tangents, disp, wall) if tangential else None
+    d = _rowdot_table(disp, scene.normal, wall)
     if centre == "particle":
-        d = _rowdot(disp, normal_i)
-        u = _along(tang_i, vel - scene.wall_velocity[wall])
+        rel = np.empty_like(vel)
+        for c in range(vel.shape[1]):
+            rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
+        u = _along_table(scene.tangents, rel, wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
-    x = scene.point[wall] + disp
-    d = _rowdot(disp, normal_i)
-    u = np.empty_like(s)
+    k = scene.dimension - 1
+    u = np.empty((k, len(d))).T
     rho = np.full(len(d), np.nan)
-    body = scene.body[wall]
+    simple_w, velocity_w = _flat_translation(scene)
+    simple = np.take(simple_w, wall)
+    fast = np.flatnonzero(simple) if not simple.all() else None
+    # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
+    wf = wall if fast is None else wall[fast]
+    vf = vel if fast is None else take_rows(vel, fast)
+    rel = np.empty_like(vf)
+    for c in range(vf.shape[1]):
+        rel[:, c] = vf[:, c] - np.take(velocity_w[:, c], wf)
+    uf = _along_table(scene.tangents, rel, wf)
+    if fast is None:
+        u[:] = uf
+    else:
+        u[fast] = uf
+    planes = [b for b, spec in enumerate(scene.bodies) if spec.surface is not None and spec.surface["kind"] == "plane"
+              and not np.any(spec.motion["angular_velocity"])]
+    if planes:
+        # exact distance to the declared plane, (x - p) . n with x = point_i + disp
+        pts = np.zeros((len(scene.bodies), scene.dimension))
+        nrm = np.zeros((len(scene.bodies), scene.dimension))
+        for b in planes:
+            pts[b] = scene.bodies[b].surface["point"]
+            nrm[b] = scene.bodies[b].surface["normal"]
+        idx = np.flatnonzero(np.isin(np.take(scene.body, wall), planes))
+        wp = np.take(wall, idx)
+        body_p = np.take(scene.body, wp)
+        dp = np.zeros(len(idx))
+        for c in range(scene.dimension):
+            x_c = np.take(scene.point[:, c], wp) + np.take(disp[:, c], idx)
+            dp += (x_c - np.take(pts[:, c], body_p)) * np.take(nrm[:, c], body_p)
+        d[idx] = dp
+    if fast is not None:
+        rest = np.flatnonzero(~simple)
+        _curved_samples(scene, rest, wall, disp, vel, d, u, rho)
+    return Samples(wall, fluid, d, s, u, dist, disp, rho)
+
+
+def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
+                    d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+    """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays) from the
+    per-sample geometry of their body: rigid motion with rotation, declared cylinders (and planes
+    of rotating bodies), osculating circles of estimated curved walls."""
+    wall_r = wall[rest]
+    x = take_rows(scene.point, wall_r) + take_rows(disp, rest)
+    vel_r = take_rows(vel, rest)
+    body = np.take(scene.body, wall_r)
     for b, spec in enumerate(scene.bodies):
-        mine = np.flatnonzero(body == b)
-        if not len(mine):
+        sub = np.flatnonzero(body == b)
+        if not len(sub):
             continue
-        rel = vel[mine] - geometry.rigid_velocity(spec.motion, x[mine])
+        mine = rest[sub]
+        x_m = x[sub]
+        rel = vel_r[sub] - geometry.rigid_velocity(spec.motion, x_m)
+        wall_m = wall_r[sub]
         if spec.surface is not None:
-            d[mine], n_j = geometry.signed_distance(spec.surface, x[mine])
+            d[mine], n_j = geometry.signed_distance(spec.surface, x_m)
             t_j = geometry.tangent_basis(n_j, spec.surface)
             if spec.surface["kind"] == "cylinder":
                 rho[mine] = spec.surface["radius"] + spec.surface["side"] * d[mine]
         else:
-            t_j = tang_i[mine].copy()
-            wall_m = wall[mine]
+            t_j = scene.tangents[wall_m]
             circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))
             if len(circ):  # estimated curved wall: distance to its osculating circle
                 w_c = wall_m[circ]
-                rel_c = x[mine][circ] - scene.circle_center[w_c]
+                rel_c = x_m[circ] - scene.circle_center[w_c]
                 rho_c = np.linalg.norm(rel_c, axis=1)
                 side = scene.circle_side[w_c]
                 d[mine[circ]] = side * (rho_c - scene.circle_radius[w_c])
@@ -363,4 +453,3 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
                 t_j[circ] = geometry.tangent_basis(n_j)
                 rho[mine[circ]] = rho_c
         u[mine] = _along(t_j, rel)
-    return Samples(wall, fluid, d, s, u, dist, disp, rho)
