@@ -202,7 +202,10 @@ def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_
     try:
         while sim.t < t_end - eps:
             next_out = min(float(f"{k_out * dt_out:.12g}"), t_end)  # 0.3, not 0.30000000000000004
-            dt = min(sim.time_step(), next_out - sim.t)
+            # land on the output time in equal steps: a tiny last step would turn the PPE's
+            # rho/dt^2 density term into a velocity kick of order 1/dt
+            remaining = next_out - sim.t
+            dt = remaining / max(1, math.ceil(remaining / sim.time_step() - 1e-9))
             t_before = sim.t
             sim.step(dt)
             if next_out - sim.t < eps:
