@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from importlib import import_module
 
 #: subcommand -> (module, one-line help)
@@ -59,8 +60,14 @@ def _user_errors() -> tuple[type[Exception], ...]:
     return (MpsshearError, SolverError)
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """Warnings reach a command-line user as one line, without our source file and line."""
+    return f"mpsshear: warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    warnings.formatwarning = _one_line_warning
     parser = build_parser(_command_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
@@ -74,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"mpsshear {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader closed the pipe (`mpsshear info DIR | head`): not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit flush is silent
+        return 0
     except Exception as error:  # an internal bug: still one line unless asked for the traceback
         if os.environ.get("MPSSHEAR_DEBUG"):
             raise
