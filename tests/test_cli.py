@@ -34,8 +34,7 @@ def test_user_error_is_one_line_with_exit_2(tmp_path):
 def test_warnings_are_one_line(tmp_path, capsys, monkeypatch):
     import warnings
 
-    monkeypatch.setattr(cli, "SUBCOMMANDS", {"info": ("mpsshear.io.info", "describe")})
-    cli.main(["info", str(tmp_path / "missing")])
-    warnings.warn("files without a snapshot number ignored: geometry.vtk")
+    monkeypatch.setattr(warnings, "formatwarning", warnings.formatwarning)  # restored afterwards
+    assert cli.main(["info", str(tmp_path / "missing")]) == 2
     text = warnings.formatwarning("files ignored", UserWarning, "x.py", 3)
     assert text == "mpsshear: warning: files ignored\n"
