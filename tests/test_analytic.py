@@ -177,3 +177,14 @@ def test_taylor_couette_wall_without_declared_motion_spins_with_the_reference():
     expected = analytic.wall_shear_rate(case, "inner", np.inf)
     case["walls"][0]["motion"] = None
     assert analytic.wall_shear_rate(case, "inner", np.inf) == pytest.approx(expected, rel=1e-12)
+
+
+def test_walls_found_from_particles_are_matched_by_position():
+    case = poiseuille_case(0.5, 0.2)
+    case["walls"] = []  # nothing declared: walls named by the estimator, matched by where they are
+    assert analytic.wall_shear_rate(case, "wall1", np.inf, near=[0.3, 0.201]) == pytest.approx(
+        analytic.wall_shear_rate(poiseuille_case(0.5, 0.2), "top", np.inf), rel=1e-12)
+    tc = taylor_couette_case(10.0)
+    tc["walls"] = []
+    assert analytic.wall_shear_rate(tc, "wall0", np.inf, near=[0.0, -0.049]) == pytest.approx(
+        analytic.wall_shear_rate(taylor_couette_case(10.0), "inner", np.inf), rel=1e-12)

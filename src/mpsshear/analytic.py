@@ -355,17 +355,22 @@ class ReferenceWall:
     center: np.ndarray | None = None
 
 
-def reference_wall(case: dict, wall_name: str) -> ReferenceWall:
+def reference_wall(case: dict, wall_name: str, *, near=None) -> ReferenceWall:
     """The reference flow's own wall nearest to the case's wall `wall_name`.
 
     The analytic wall position (y0, y0 + H, R1, R2) is used, not the declared surface: a case may
     declare a surface where its solver puts it, but the exact solution lives on its own walls.
+    The case's wall is matched by its declared surface, else by `near` (a point (2,) [m] on or
+    by the wall, e.g. the mean position of its particles, for walls found from the particles),
+    else by its name (bottom/top/plate, inner/outer).
     """
     ref = _reference(case)
     wall = next((w for w in case.get("walls", []) if w.get("name") == wall_name), None)
-    if wall is None:
+    if wall is None and near is None:
         names = ", ".join(w.get("name", "?") for w in case.get("walls", [])) or "none"
         raise CaseError(f"the case has no wall named {wall_name!r} (walls: {names})")
+    wall = wall or {}
+    near = None if near is None else np.asarray(near, dtype=float)[:2]
     motion = wall.get("motion") or {}
     spin = float(np.atleast_1d(motion.get("angular_velocity", 0.0))[-1])
     surface = wall.get("surface") or {}
@@ -373,6 +378,8 @@ def reference_wall(case: dict, wall_name: str) -> ReferenceWall:
         r1, r2 = float(ref["inner_radius"]), float(ref["outer_radius"])
         center = _center(ref)
         declared = (surface.get("cylinder") or {}).get("radius")
+        if declared is None and near is not None:
+            declared = float(np.hypot(*(near - center)))
         if declared is None:
             declared = r1 if wall_name == "inner" else r2 if wall_name == "outer" else None
         if declared is None:
@@ -380,7 +387,7 @@ def reference_wall(case: dict, wall_name: str) -> ReferenceWall:
                             "to the inner or outer Taylor-Couette wall")
         inner = abs(float(declared) - r1) <= abs(float(declared) - r2)
         radius = r1 if inner else r2
-        if not wall.get("motion"):  # undeclared motion: the reference flow's own (the estimator fits it)
+        if not motion:  # undeclared motion: the reference flow's own (the estimator fits it)
             spin = float(ref["omega"]) if inner else 0.0
         normal = np.array([1.0, 0.0]) if inner else np.array([-1.0, 0.0])
         return ReferenceWall(wall_name, center + [radius, 0.0], normal, spin, "cylinder", radius, center)
@@ -389,6 +396,8 @@ def reference_wall(case: dict, wall_name: str) -> ReferenceWall:
     plane = surface.get("plane")
     if plane is not None:
         declared_y = float(plane["point"][1])
+    elif near is not None:
+        declared_y = float(near[1])
     elif wall_name in ("bottom", "plate"):
         declared_y = y0
     elif wall_name == "top" and len(walls_y) == 2:
@@ -405,18 +414,18 @@ def _tangent(normal: np.ndarray) -> np.ndarray:
     return np.array([normal[1], -normal[0]])
 
 
-def wall_shear_rate(case: dict, wall_name: str, t) -> float:
-    """Signed wall shear rate [1/s] of the reference flow on `wall_name` at time t [s]."""
-    wall = reference_wall(case, wall_name)
+def wall_shear_rate(case: dict, wall_name: str, t, *, near=None) -> float:
+    """Signed wall shear rate [1/s] of the reference flow on `wall_name` at time t [s] (`near`: see reference_wall)."""
+    wall = reference_wall(case, wall_name, near=near)
     grad = velocity_gradient(case, wall.point[None, :], t)[0, :2, :2]
     spin = wall.angular_velocity
     grad_wall = np.array([[0.0, -spin], [spin, 0.0]])
     return float(_tangent(wall.normal) @ (grad - grad_wall) @ wall.normal)
 
 
-def wall_shear_stress(case: dict, wall_name: str, t) -> float:
+def wall_shear_stress(case: dict, wall_name: str, t, *, near=None) -> float:
     """Signed wall shear stress [Pa] = mu * wall_shear_rate."""
-    return float(case["fluid"]["viscosity"]) * wall_shear_rate(case, wall_name, t)
+    return float(case["fluid"]["viscosity"]) * wall_shear_rate(case, wall_name, t, near=near)
 
 
 def _periodic_length(case: dict) -> tuple[float, float]:
@@ -426,22 +435,22 @@ def _periodic_length(case: dict) -> tuple[float, float]:
     return float(box[0]), float(box[1])
 
 
-def drag_per_length(case: dict, wall_name: str, t) -> np.ndarray:
+def drag_per_length(case: dict, wall_name: str, t, *, near=None) -> np.ndarray:
     """Viscous force (2,) [N/m] the fluid puts on `wall_name`, per unit depth, as the case models it.
 
     A plane wall spans the periodic box along x; a full cylinder feels no net viscous force.
     """
-    wall = reference_wall(case, wall_name)
+    wall = reference_wall(case, wall_name, near=near)
     if wall.kind == "cylinder":
         return np.zeros(2)
     lo, hi = _periodic_length(case)
-    return wall_shear_stress(case, wall_name, t) * _tangent(wall.normal) * (hi - lo)
+    return wall_shear_stress(case, wall_name, t, near=near) * _tangent(wall.normal) * (hi - lo)
 
 
-def torque_per_length(case: dict, wall_name: str, t) -> float:
+def torque_per_length(case: dict, wall_name: str, t, *, near=None) -> float:
     """Viscous torque [N m/m] on `wall_name` per unit depth, about the flow's centre (cylinders) or the origin."""
-    wall = reference_wall(case, wall_name)
-    tau = wall_shear_stress(case, wall_name, t)
+    wall = reference_wall(case, wall_name, near=near)
+    tau = wall_shear_stress(case, wall_name, t, near=near)
     tangent = _tangent(wall.normal)
     if wall.kind == "cylinder":
         arm = wall.point - wall.center
