@@ -119,3 +119,24 @@ def test_cases_on_two_dask_workers_give_the_serial_table(tmp_path):
                                quiet=True, jobs=2)
     pd.testing.assert_frame_equal(parallel.drop(columns=timing), serial.drop(columns=timing))
     assert all((tmp_path / "wb" / c.case_id / "record.json").is_file() for c in TINY)
+
+
+def test_a_refused_resume_starts_the_run_again(tmp_path, monkeypatch):
+    import reference_solver
+
+    calls = []
+    real = reference_solver.run_scene
+
+    def picky(*args, resume=False, **kwargs):
+        calls.append(resume)
+        if resume:
+            raise reference_solver.SolverError("cannot resume: settings changed")
+        return real(*args, resume=resume, **kwargs)
+
+    case = TINY[0]
+    (tmp_path / case.case_id / "run").mkdir(parents=True)  # an interrupted run left its folder
+    monkeypatch.setattr("reference_solver.run_scene", picky)
+    record = study.run_case(case, tmp_path, ("quadratic",), quiet=True)
+    assert calls == [True, False]
+    assert record["solver_error"] is None
+    assert record["methods"]["quadratic"]["bodies"]["bottom"]["time_last"] == pytest.approx(case.t_end)

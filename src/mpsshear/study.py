@@ -196,10 +196,33 @@ def available_methods(methods) -> list[str]:
     return [m for m in methods if m in known]
 
 
-def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> dict:
-    """Run the solver on ``case`` (resuming its snapshots), analyse with every method, write the record."""
+def _run_solver(case: StudyCase, run_dir: Path, *, resume: bool, quiet: bool) -> str | None:
+    """Run the reference solver for ``case`` into ``run_dir``; None, or the message of the
+    ``SolverError`` that stopped it (a blow-up keeps its snapshots, which are then analysed).
+
+    An interrupted run is resumed; if the solver refuses to resume it (its settings changed
+    since), the run is started again from scratch.
+    """
+    import shutil
+
     import reference_solver
 
+    try:
+        reference_solver.run_scene(case.flow, resolution=case.resolution, params=case.params(), t_end=case.t_end,
+                                   dt_out=case.dt_out, out_dir=run_dir, resume=resume,
+                                   progress=progress.enabled(True if quiet else None))
+    except Exception as error:  # noqa: BLE001 - the solver's own SolverError is not an mpsshear class
+        if type(error).__name__ != "SolverError":
+            raise
+        if resume:
+            shutil.rmtree(run_dir, ignore_errors=True)
+            return _run_solver(case, run_dir, resume=False, quiet=quiet)
+        return str(error)
+    return None
+
+
+def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> dict:
+    """Run the solver on ``case`` (resuming its snapshots), analyse with every method, write the record."""
     from mpsshear.analyze import analyze
     from mpsshear.report import atomic
 
@@ -215,15 +238,7 @@ def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> di
         solver = None
     if solver is None:  # run (or resume) the solver; its facts are kept so that a re-run does not redo it
         t0 = _time.perf_counter()
-        solver_error = None
-        try:
-            reference_solver.run_scene(case.flow, resolution=case.resolution, params=case.params(), t_end=case.t_end,
-                                       dt_out=case.dt_out, out_dir=run_dir, resume=True,
-                                       progress=progress.enabled(True if quiet else None))
-        except Exception as error:  # noqa: BLE001 - a blow-up keeps its snapshots; analyse them, say so
-            if type(error).__name__ != "SolverError":
-                raise
-            solver_error = str(error)
+        solver_error = _run_solver(case, run_dir, resume=run_dir.exists(), quiet=quiet)
         solver = {"case": asdict(case), "seconds": _time.perf_counter() - t0, "error": solver_error}
         atomic.write_json(solver_json, solver)
     solver_seconds, solver_error = solver["seconds"], solver["error"]
