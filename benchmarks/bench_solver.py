@@ -71,7 +71,8 @@ def steady(resolution: int = 40) -> None:
     c0, w0 = time.process_time(), time.perf_counter()
     t_check, hit = 0.25, None
     while sim.t < 40.0:
-        sim.step(min(sim.time_step(), t_check - sim.t))
+        remaining = t_check - sim.t  # equal steps onto the check time, as run_scene does
+        sim.step(remaining / max(1, int(np.ceil(remaining / sim.time_step() - 1e-9))))
         if sim.t >= t_check - 1e-12:
             t_check += 0.25
             if abs(wall_shear(sim) / tau_steady - 1.0) < 0.01:
@@ -82,6 +83,11 @@ def steady(resolution: int = 40) -> None:
         print("  steady wall shear not reached within 1 % by t = 40 s")
         return
     nu = s.viscosity / s.density
+    k = 2 * np.arange(2000) + 1  # start-up wall shear, PHYSICS.md section 3
+    rate = s.accel[0] * 0.2 / (2 * nu) - np.sum(4 * s.accel[0] * 0.2 / (nu * np.pi**2 * k**2) * np.exp(-(k**2) * np.pi**2 * nu * hit / 0.2**2))
+    print(f"  (at that time the start-up solution is {100 * (1 - s.viscosity * rate / tau_steady):.2f} % below steady and the "
+          f"fitted estimate {100 * (wall_shear(sim) / (s.viscosity * rate) - 1):+.2f} % off it; simulating to t = 16 s costs "
+          f"about {cpu * 16 / hit:.0f} s CPU)")
     u_max = s.accel[0] * 0.2**2 / (8 * nu)
     # weakly compressible SPH: c0 = 10 u_max, dt = min(0.25 h / c0, 0.125 h^2 / nu) with h = l0
     dt_wc = min(0.25 * sim.l0 / (10 * u_max), 0.125 * sim.l0**2 / nu)
