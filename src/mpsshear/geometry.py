@@ -95,13 +95,17 @@ def cylinder_side(surface: dict, fluid_position: np.ndarray, band: float) -> flo
     return 1.0 if np.median(gap) >= 0 else -1.0
 
 
-def signed_distance(surface: dict, x: np.ndarray):
+def signed_distance(surface: dict, x: np.ndarray, *, normals: bool = True):
     """Signed distance (N,) [m] of points (N, d) to a surface (positive in the fluid) and the unit
-    normal (N, d) at each point's foot on the surface (exact, curvature-aware for cylinders)."""
+    normal (N, d) at each point's foot on the surface (exact, curvature-aware for cylinders);
+    ``normals=False`` returns None for the normals of a plane (not formed)."""
     x = np.asarray(x, dtype=float)
     if surface["kind"] == "plane":
-        n = surface["normal"]
-        return (x - surface["point"]) @ n, np.broadcast_to(n, x.shape).copy()
+        n, p = surface["normal"], surface["point"]
+        dist = (x[:, 0] - p[0]) * n[0]
+        for c in range(1, x.shape[1]):  # column by column: (N, d) row operations are slow
+            dist += (x[:, c] - p[c]) * n[c]
+        return dist, (np.broadcast_to(n, x.shape).copy() if normals else None)
     rel, rho = _radial(surface, x)
     side = surface.get("side", 1.0)
     e_r = rel / np.where(rho > 0, rho, 1.0)[:, None]
@@ -321,11 +325,23 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     is dropped (translation only) unless it leaves a residual below 10 % of the velocity spread.
     """
     good = finite_rows(position) & finite_rows(velocity)
-    x, v = position[good], velocity[good]
     dim = position.shape[1]
-    if len(x) == 0:
+    if not good.any():
         return {"velocity": np.zeros(dim), "angular_velocity": 0.0 if dim == 2 else np.zeros(3),
                 "center": np.zeros(dim), "residual": float("nan")}
+    if not rotation:
+        # a translation: column by column, no (N, d) temporaries
+        keep = np.flatnonzero(good)
+        c = np.array([np.take(position[:, k], keep).mean() for k in range(dim)])
+        vel = np.empty(dim)
+        sq = np.zeros(len(keep))
+        for k in range(dim):
+            v_k = np.take(velocity[:, k], keep)
+            vel[k] = v_k.mean()
+            sq += (v_k - vel[k]) ** 2
+        return {"velocity": vel, "angular_velocity": 0.0 if dim == 2 else np.zeros(3), "center": c,
+                "residual": float(np.sqrt(np.mean(sq)))}
+    x, v = position[good], velocity[good]
     c = x.mean(axis=0)
     vel = v.mean(axis=0)
     r, dv = x - c, v - vel

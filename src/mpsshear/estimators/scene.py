@@ -106,9 +106,15 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
             s["side"] = geometry.cylinder_side(s, fluid_pos, 4 * spacing)
     body = np.full(len(solid_pos), -1, dtype=np.intp)
     if declared:
-        dist = np.stack([np.abs(geometry.signed_distance(surfaces[i], solid_pos)[0]) for i in declared], axis=1)
-        nearest = np.argmin(dist, axis=1)
-        close = dist[np.arange(len(solid_pos)), nearest] <= 4.0 * spacing if undeclared else np.ones(len(solid_pos), bool)
+        # the nearest declared surface (the first on ties, as argmin), one surface at a time
+        best = np.abs(geometry.signed_distance(surfaces[declared[0]], solid_pos, normals=False)[0])
+        nearest = np.zeros(len(solid_pos), dtype=np.intp)
+        for k, i in enumerate(declared[1:], start=1):
+            dist = np.abs(geometry.signed_distance(surfaces[i], solid_pos, normals=False)[0])
+            better = dist < best
+            nearest[better] = k
+            np.minimum(best, dist, out=best)
+        close = best <= 4.0 * spacing if undeclared else np.ones(len(solid_pos), bool)
         body[close] = np.asarray(declared)[nearest[close]]
     rest = np.flatnonzero(body < 0)
     if len(rest):
@@ -160,9 +166,10 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         raise EstimatorError(f"{source}: no wall particles (kind == wall) found: map the solver's wall type in the "
                              "case 'kinds' entry or the reader's alias table")
     walls_cfg = [dict(w) for w in (case.get("walls") or [])]
-    solid_pos = position[solid_idx]
-    solid_vel = velocity[solid_idx]
-    solid_body, surfaces = _assign(walls_cfg, solid_pos, position[fluid_all], spacing, box, dim, source)
+    solid_pos = take_rows(position, solid_idx)  # (column-wise gathers: fancy row indexing is slow)
+    solid_vel = take_rows(velocity, solid_idx)
+    fluid_pos_all = take_rows(position, fluid_all)
+    solid_body, surfaces = _assign(walls_cfg, solid_pos, fluid_pos_all, spacing, box, dim, source)
 
     bodies = []
     for b, cfg in enumerate(walls_cfg):
@@ -176,7 +183,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         bodies.append(Body(cfg.get("name", f"wall{b}"), surfaces[b], motion, fitted))
 
     is_wall = kind[solid_idx] == WALL
-    w_pos, w_body, w_part = solid_pos[is_wall], solid_body[is_wall], solid_idx[is_wall]
+    wall_rows = np.flatnonzero(is_wall)
+    w_pos, w_body, w_part = take_rows(solid_pos, wall_rows), solid_body[wall_rows], solid_idx[wall_rows]
     normal = np.zeros_like(w_pos)
     quality = np.zeros(len(w_pos))
     estimated = np.zeros(len(w_pos), bool)
@@ -195,7 +203,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             # local (curved walls), wide enough for several SPH rows, and no lattice distance (5 is one:
             # rounding would then decide which neighbours count, tilting normals)
             pca_radius = 4.8 * spacing
-            n_all, q_all, _ = geometry.estimate_normals(solid_pos[solid_mine], position[fluid_all], pca_radius,
+            n_all, q_all, _ = geometry.estimate_normals(take_rows(solid_pos, solid_mine), fluid_pos_all, pca_radius,
                                                         box=box, orient_radius=2.5 * pca_radius)
             # rows of the solid subset that are wall particles, in the order of `mine`
             lookup = np.full(len(solid_pos), -1)
@@ -208,8 +216,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
 
     facing = geometry.facing_mask(w_pos, normal, solid_pos, spacing, box=box)
     sel = np.flatnonzero(facing)
-    w_pos, w_body, w_part, normal, quality, estimated, point = (
-        a[sel] for a in (w_pos, w_body, w_part, normal, quality, estimated, point))
+    w_body, w_part, quality, estimated = (a[sel] for a in (w_body, w_part, quality, estimated))
+    w_pos, normal, point = (take_rows(a, sel) for a in (w_pos, normal, point))
     tangents = np.zeros((len(sel), dim - 1, dim))
     for b, body in enumerate(bodies):
         mine = w_body == b
@@ -237,10 +245,10 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             mine = w_body == b  # chords between foot points -> arcs of the circle
             two_r = 2.0 * body.surface["radius"]
             element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
-    w_vel = velocity[w_part]
+    w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
 
-    keep = near_mask(position[fluid_all], point, search_radius, box=box) if len(point) else \
+    keep = near_mask(fluid_pos_all, point, search_radius, box=box) if len(point) else \
         np.zeros(len(fluid_all), bool)
     fluid_idx = fluid_all[keep]
     if len(bad_walls):
@@ -259,7 +267,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
-                 position[fluid_idx], velocity[fluid_idx], fluid_idx,
+                 take_rows(position, fluid_idx), take_rows(velocity, fluid_idx), fluid_idx,
                  solid_pos, solid_vel, solid_body, solid_idx, neighbors)
 
 
