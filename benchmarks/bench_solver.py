@@ -85,7 +85,7 @@ def steady(resolution: int = 40) -> None:
     nu = s.viscosity / s.density
     k = 2 * np.arange(2000) + 1  # start-up wall shear, PHYSICS.md section 3
     rate = s.accel[0] * 0.2 / (2 * nu) - np.sum(4 * s.accel[0] * 0.2 / (nu * np.pi**2 * k**2) * np.exp(-(k**2) * np.pi**2 * nu * hit / 0.2**2))
-    print(f"  (at that time the start-up solution is {100 * (1 - s.viscosity * rate / tau_steady):.2f} % below steady and the "
+    note = (f"  (at that time the start-up solution is {100 * (1 - s.viscosity * rate / tau_steady):.2f} % below steady and the "
           f"fitted estimate {100 * (wall_shear(sim) / (s.viscosity * rate) - 1):+.2f} % off it; simulating to t = 16 s costs "
           f"about {cpu * 16 / hit:.0f} s CPU)")
     u_max = s.accel[0] * 0.2**2 / (8 * nu)
@@ -97,6 +97,7 @@ def steady(resolution: int = 40) -> None:
     print(f"  cost: {wall:.1f} s wall, {cpu:.1f} s CPU = {cpu / sim.steps / sim.N * 1e6:.2f} us per particle-step")
     print(f"  a weakly compressible SPH run at {PYSPH_US} us/particle-step would need {hit / dt_wc:.0f} steps "
           f"(dt = {dt_wc:.2e} s) = {wc_cost:.0f} s: ratio {wc_cost / cpu:.1f}x in our favour (estimate)")
+    print(note)
 
 
 def matrix() -> None:
