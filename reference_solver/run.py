@@ -50,6 +50,10 @@ def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
         else:
             known = ", ".join(sorted(set(scene_p) | set(scheme) | {"scheme"}))
             raise SolverError(f"{scene}: parameter {key!r} is unknown: use one of {known}.")
+    if scheme["closure"] == "compressibility" and scheme["compressibility"] <= 0:
+        raise SolverError(f"{scene}: closure=compressibility needs compressibility > 0 (the pure-Neumann pressure equation is singular otherwise): give --param compressibility=0.001 or closure=project.")
+    if scheme["re_factor"] <= 1.0:
+        raise SolverError(f"{scene}: parameter re_factor={scheme['re_factor']} must exceed 1 (r_e in units of l0; the paper uses 2.1): give --param re_factor=2.1.")
     return scene_p, scheme
 
 
