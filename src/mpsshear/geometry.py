@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mpsshear.errors import CaseError
-from mpsshear.neighbors import Box, finite_rows, minimum_image, pairs_within
+from mpsshear.neighbors import Box, displacements, finite_rows, minimum_image, pairs_within
 
 __all__ = [
     "parse_surface",
@@ -178,11 +178,20 @@ def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.nda
     A particle is a deeper row when some solid (wall or dummy) particle lies within 1.6 ``spacing``,
     more than half a spacing along its normal and less than 0.75 spacing off the normal line.
     """
-    pairs = pairs_within(solid_position, position, 1.6 * spacing, box=box)
-    along = _rowdot_rows(pairs.displacement, normal, pairs.query)
-    across = np.sqrt(np.maximum(pairs.distance**2 - along**2, 0.0))
-    shadow = (along > 0.5 * spacing) & (across < 0.75 * spacing)
-    return np.bincount(pairs.query[shadow], minlength=len(position)) == 0
+    # Every point of that region lies within 0.93 spacing of position + 1.05 spacing normal: search
+    # there with 0.95 spacing (about a fifth of the pairs of a 1.6-spacing search), then test the
+    # candidates with the displacements from the particle itself (the same numbers as a direct search)
+    position = np.asarray(position, dtype=float)
+    solid_position = np.asarray(solid_position, dtype=float)
+    centre = np.empty(position.shape)
+    for c in range(position.shape[1]):  # a loop over axes
+        centre[:, c] = position[:, c] + (1.05 * spacing) * normal[:, c]
+    cand = pairs_within(solid_position, centre, 0.95 * spacing, box=box)
+    disp, dist = displacements(solid_position, position, cand.index, cand.query, box=box)
+    along = _rowdot_rows(disp, normal, cand.query)
+    across = np.sqrt(np.maximum(dist**2 - along**2, 0.0))
+    shadow = (dist < 1.6 * spacing) & (along > 0.5 * spacing) & (across < 0.75 * spacing)
+    return np.bincount(cand.query[shadow], minlength=len(position)) == 0
 
 
 def _rowdot_rows(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
@@ -221,18 +230,20 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
             continue
         pts = point[idx]
         k = min(len(idx), 7 if dim == 2 else 5)
-        pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
-        keep = pairs.index != pairs.query
         if dim == 2:
-            q, dist = pairs.query[keep], pairs.distance[keep]  # sorted by query
-            s = _rowdot_rows(pairs.displacement, tangents[idx, 0], pairs.query)[keep]
-            pos, neg = s > 0, s < 0
-            plus = _group_min(q[pos], dist[pos], len(idx))
-            minus = _group_min(q[neg], dist[neg], len(idx))
+            # nearest on each side within 3 spacings: first within 1.6 (where a side has a point
+            # that close, its nearest is the same), then within 3 for the points still missing a side
+            tan = tangents[idx, 0]
+            plus, minus = _side_minima(pts, tan, 1.6 * spacing, box)
+            again = np.flatnonzero(~(np.isfinite(plus) & np.isfinite(minus)))
+            if len(again):
+                plus[again], minus[again] = _side_minima(pts, tan, 3.0 * spacing, box, again)
             both = np.isfinite(plus) & np.isfinite(minus)
             one = np.where(np.isfinite(plus), plus, minus)
             elem = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, spacing))
         else:
+            pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
+            keep = pairs.index != pairs.query
             q, dist = pairs.query[keep], pairs.distance[keep]
             order = np.lexsort((dist, q))
             q, dist = q[order], dist[order]
@@ -244,6 +255,19 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
             elem = np.where(cnt > 0, mean**2, spacing**2)
         out[idx] = elem
     return out
+
+
+def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subset=None):
+    """Distance (n,) [m] to the nearest other point within ``radius`` on the + and - side along
+    ``tangent`` (n, d) of each point of ``pts`` (n, d) (or of ``pts[subset]``); inf where none."""
+    rows = np.arange(len(pts)) if subset is None else np.asarray(subset)
+    pairs = pairs_within(pts, pts[rows], radius, box=box)
+    own = rows[pairs.query]
+    keep = pairs.index != own
+    q, dist = pairs.query[keep], pairs.distance[keep]  # sorted by query
+    s = _rowdot_rows(pairs.displacement, tangent, own)[keep]
+    pos, neg = s > 0, s < 0
+    return _group_min(q[pos], dist[pos], len(rows)), _group_min(q[neg], dist[neg], len(rows))
 
 
 def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray, body: np.ndarray,

@@ -18,7 +18,8 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
-           "finite_rows", "column_min", "column_max", "take_rows"]
+           "finite_rows", "column_min", "column_max", "take_rows",
+           "displacements"]
 
 
 def finite_rows(a: np.ndarray) -> np.ndarray:
@@ -135,17 +136,19 @@ class PairList:
 
 
 def take_rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
-    """Rows ``a[index]`` of an (N, d) array, column by column into an (n, d) Fortran-ordered array
-    (its columns are contiguous; fancy row indexing of a short-row array is an order of magnitude
-    slower). ``index`` is an int array (or a bool mask of length N)."""
+    """Rows ``a[index]`` (n, d) of an (N, d) array (``index`` int, or a bool mask of length N), in
+    the memory order of ``a``: ``np.take`` along axis 0 for C order, column by column for Fortran
+    order (fancy row indexing ``a[index]`` of short rows is an order of magnitude slower)."""
     a = np.asarray(a)
     index = np.asarray(index)
     if index.dtype == bool:
         index = np.flatnonzero(index)
-    out = np.empty((a.shape[1], len(index)), dtype=a.dtype).T
+    if a.ndim != 2 or not a.flags.f_contiguous or a.flags.c_contiguous:
+        return np.take(a, index, axis=0)
+    out = np.empty((a.shape[1], len(index)), dtype=a.dtype)
     for c in range(a.shape[1]):  # a loop over axes
-        np.take(a[:, c], index, out=out[:, c])
-    return out
+        out[c] = a[:, c][index]
+    return out.T
 
 
 def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int):
@@ -157,6 +160,27 @@ def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int):
     pj = csr.data.astype(np.intp, copy=False)
     qi = np.repeat(np.arange(n_queries, dtype=np.intp), np.diff(offset))
     return qi, pj, offset
+
+
+def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, query: np.ndarray, *,
+                  box: Box | None = None):
+    """Displacements ``points[index] - queries[query]`` (P, d) [m] (minimum image, Fortran order:
+    contiguous columns) and their lengths (P,) [m], column by column: the numbers of
+    :func:`pairs_within`, for pairs found otherwise."""
+    dim = points.shape[1]
+    disp = np.empty((dim, len(query))).T
+    per = np.zeros(dim, bool) if box is None else box.periodic
+    for c in range(dim):  # a loop over axes
+        col = disp[:, c]
+        np.subtract(np.take(points[:, c], index), np.take(queries[:, c], query), out=col)
+        if per[c]:  # minimum image, as minimum_image()
+            length = box.length[c]
+            col -= length * np.round(col / length)
+    dist = disp[:, 0] * disp[:, 0]
+    for c in range(1, dim):
+        dist += disp[:, c] * disp[:, c]
+    np.sqrt(dist, out=dist)
+    return disp, dist
 
 
 def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
@@ -184,18 +208,7 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
     qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries))
     del coo
-    disp = np.empty((dim, len(qi))).T  # (P, d), contiguous columns
-    per = np.zeros(dim, bool) if box is None else box.periodic
-    for c in range(dim):  # a loop over axes
-        col = disp[:, c]
-        np.subtract(np.take(points[:, c], pj), np.take(queries[:, c], qi), out=col)
-        if per[c]:  # minimum image, as minimum_image()
-            length = box.length[c]
-            col -= length * np.round(col / length)
-    dist = disp[:, 0] * disp[:, 0]
-    for c in range(1, dim):
-        dist += disp[:, c] * disp[:, c]
-    np.sqrt(dist, out=dist)
+    disp, dist = displacements(points, queries, pj, qi, box=box)
     keep = dist < (np.take(radius, qi) if radius.ndim else radius)
     if not keep.all():
         qi, pj, disp, dist = qi[keep], pj[keep], take_rows(disp, keep), dist[keep]

@@ -327,24 +327,31 @@ def _along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray) -> np.nda
     return out
 
 
-def _flat_translation(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """Per wall particle: whether its samples need no per-sample geometry (a declared plane or an
-    estimated wall without an osculating circle, on a body that does not rotate) (M,) bool, and
-    the body's translation velocity (M, d) [m/s] (NaN rows elsewhere)."""
-    m, dim = scene.n_walls, scene.dimension
-    simple_body = np.zeros(len(scene.bodies) + 1, bool)  # the last entry: walls without a body (bad rows)
-    velocity = np.full((len(scene.bodies) + 1, dim), np.nan)
-    plane_body = np.zeros(len(scene.bodies) + 1, bool)
+def _flat_translation(scene: Scene):
+    """Per wall particle (M,): whether its samples need no per-sample geometry (a declared plane or
+    an estimated wall without an osculating circle, on a body that does not rotate) (M,) bool; the
+    body's translation velocity (M, d) [m/s] (NaN rows elsewhere); whether it lies on a declared
+    plane of a non-rotating body (M,) bool, and that plane's point (M, d) [m] (its normal is the
+    wall particle's normal)."""
+    dim = scene.dimension
+    n_b = len(scene.bodies) + 1  # the last entry: walls without a body (bad rows)
+    simple_body = np.zeros(n_b, bool)
+    plane_body = np.zeros(n_b, bool)
+    velocity = np.full((n_b, dim), np.nan)
+    plane_point = np.zeros((n_b, dim))
     for b, spec in enumerate(scene.bodies):
         if np.any(spec.motion["angular_velocity"]):
             continue
         if spec.surface is None or spec.surface["kind"] == "plane":
             simple_body[b] = True
-            plane_body[b] = spec.surface is not None
             velocity[b] = spec.motion["velocity"]
-    body = np.where(scene.body >= 0, scene.body, len(scene.bodies))
-    simple = simple_body[body] & (plane_body[body] | ~np.isfinite(scene.circle_radius))
-    return simple, velocity[body]
+            if spec.surface is not None:
+                plane_body[b] = True
+                plane_point[b] = spec.surface["point"]
+    body = np.where(scene.body >= 0, scene.body, n_b - 1)
+    plane = plane_body[body]
+    simple = simple_body[body] & (plane | ~np.isfinite(scene.circle_radius))
+    return simple, np.take(velocity, body, axis=0), plane, np.take(plane_point, body, axis=0)
 
 
 def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str = "surface",
@@ -379,17 +386,30 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         keep = np.flatnonzero(good)
         wall, fluid, disp, vel, dist = wall[keep], fluid[keep], take_rows(disp, keep), take_rows(vel, keep), dist[keep]
     s = _along_table(scene.tangents, disp, wall) if tangential else None
-    d = _rowdot_table(disp, scene.normal, wall)
     if centre == "particle":
+        d = _rowdot_table(disp, scene.normal, wall)
         rel = np.empty_like(vel)
         for c in range(vel.shape[1]):
             rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
         u = _along_table(scene.tangents, rel, wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
-    k = scene.dimension - 1
-    u = np.empty((k, len(d))).T
-    rho = np.full(len(d), np.nan)
-    simple_w, velocity_w = _flat_translation(scene)
+    rho = np.full(len(dist), np.nan)
+    simple_w, velocity_w, plane_w, plane_point_w = _flat_translation(scene)
+    # d: the exact distance (x - p) . n to a declared plane (x = point_i + disp), else disp . n_i
+    plane = np.take(plane_w, wall)
+    all_planes = bool(plane.all())
+    d = None if all_planes else _rowdot_table(disp, scene.normal, wall)
+    if all_planes or plane.any():
+        idx = None if all_planes else np.flatnonzero(plane)
+        wp = wall if all_planes else np.take(wall, idx)
+        dp = np.zeros(len(wp))
+        for c in range(scene.dimension):
+            x_c = np.take(scene.point[:, c], wp) + (disp[:, c] if all_planes else np.take(disp[:, c], idx))
+            dp += (x_c - np.take(plane_point_w[:, c], wp)) * np.take(scene.normal[:, c], wp)
+        if all_planes:
+            d = dp
+        else:
+            d[idx] = dp
     simple = np.take(simple_w, wall)
     fast = np.flatnonzero(simple) if not simple.all() else None
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
@@ -400,26 +420,10 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         rel[:, c] = vf[:, c] - np.take(velocity_w[:, c], wf)
     uf = _along_table(scene.tangents, rel, wf)
     if fast is None:
-        u[:] = uf
+        u = uf
     else:
+        u = np.empty((scene.dimension - 1, len(dist))).T
         u[fast] = uf
-    planes = [b for b, spec in enumerate(scene.bodies) if spec.surface is not None and spec.surface["kind"] == "plane"
-              and not np.any(spec.motion["angular_velocity"])]
-    if planes:
-        # exact distance to the declared plane, (x - p) . n with x = point_i + disp
-        pts = np.zeros((len(scene.bodies), scene.dimension))
-        nrm = np.zeros((len(scene.bodies), scene.dimension))
-        for b in planes:
-            pts[b] = scene.bodies[b].surface["point"]
-            nrm[b] = scene.bodies[b].surface["normal"]
-        idx = np.flatnonzero(np.isin(np.take(scene.body, wall), planes))
-        wp = np.take(wall, idx)
-        body_p = np.take(scene.body, wp)
-        dp = np.zeros(len(idx))
-        for c in range(scene.dimension):
-            x_c = np.take(scene.point[:, c], wp) + np.take(disp[:, c], idx)
-            dp += (x_c - np.take(pts[:, c], body_p)) * np.take(nrm[:, c], body_p)
-        d[idx] = dp
     if fast is not None:
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho)
