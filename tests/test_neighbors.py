@@ -75,3 +75,56 @@ def test_near_mask_with_points_outside_the_periodic_box():
     np.testing.assert_array_equal(inside, shifted)
     truth = _brute(points, anchors, 0.05, 1.0).any(axis=0)
     assert not (truth & ~inside).any() and inside.sum() < 0.1 * len(points)
+
+
+def test_pair_grouping_without_the_c_routine_is_the_same(monkeypatch):
+    import mpsshear.neighbors as nb
+
+    rng = np.random.default_rng(7)
+    points = rng.uniform(0, 1, (2000, 2))
+    queries = rng.uniform(0, 1, (300, 2))
+    box = make_box({"x": [0.0, 1.0]}, 2)
+    fast = pairs_within(points, queries, 0.05, box=box)
+    monkeypatch.setattr(nb, "_coo_tocsr", None)
+    slow = pairs_within(points, queries, 0.05, box=box)
+    for name in ("query", "index", "offset", "displacement", "distance"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+    assert np.all(np.diff(fast.query) >= 0) and fast.offset[-1] == len(fast.index) > 0
+
+
+def test_facing_rows_and_elements_match_a_direct_search():
+    """facing_mask searches a shifted, smaller ball; surface_elements a smaller radius first: both
+    must decide exactly as the direct 1.6-spacing (3-spacing) searches do, on jittered rows."""
+    from mpsshear import geometry
+
+    rng = np.random.default_rng(8)
+    l0 = 0.01
+    x = np.arange(200) * l0
+    rows = [np.column_stack([x + 0.3 * l0 * rng.uniform(-1, 1, 200), np.full(200, -k * l0)
+                             + 0.3 * l0 * rng.uniform(-1, 1, 200)]) for k in range(3)]
+    solid = np.concatenate(rows)
+    walls = rows[0][::3][:50]  # a sparser row: some points miss a neighbour within 1.6 spacings
+    normal = np.tile([0.0, 1.0], (len(walls), 1))
+    box = make_box({"x": [0.0, 2.0]}, 2)
+    pairs = pairs_within(solid, solid, 1.6 * l0, box=box)
+    along = pairs.displacement @ np.array([0.0, 1.0])
+    across = np.sqrt(np.maximum(pairs.distance**2 - along**2, 0.0))
+    shadow = (along > 0.5 * l0) & (across < 0.75 * l0)
+    direct = np.bincount(pairs.query[shadow], minlength=len(solid)) == 0
+    got = geometry.facing_mask(solid, np.tile([0.0, 1.0], (len(solid), 1)), solid, l0, box=box)
+    np.testing.assert_array_equal(got, direct)
+    assert 0 < got.sum() < len(solid)
+    tangents = geometry.tangent_basis(normal)
+    elem = geometry.surface_elements(walls, tangents, np.zeros(len(walls), int), l0, box=box)
+    p = pairs_within(walls, walls, 3.0 * l0, box=box)
+    keep = p.index != p.query
+    s = p.displacement[:, 0]
+    plus = np.full(len(walls), np.inf)
+    minus = np.full(len(walls), np.inf)
+    np.minimum.at(plus, p.query[keep & (s > 0)], p.distance[keep & (s > 0)])
+    np.minimum.at(minus, p.query[keep & (s < 0)], p.distance[keep & (s < 0)])
+    both = np.isfinite(plus) & np.isfinite(minus)
+    one = np.where(np.isfinite(plus), plus, minus)
+    want = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, l0))
+    np.testing.assert_array_equal(elem, want)
+    assert np.ptp(elem) > 0.2 * l0  # the layout is irregular enough to exercise both stages

@@ -17,6 +17,11 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
+try:  # the C counting sort behind coo_matrix.tocsr (skips its index checks); the public path otherwise
+    from scipy.sparse._sparsetools import coo_tocsr as _coo_tocsr
+except ImportError:  # pragma: no cover
+    _coo_tocsr = None
+
 __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
            "finite_rows", "column_min", "column_max", "take_rows",
            "displacements"]
@@ -152,14 +157,23 @@ def take_rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
 
 
 def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int):
-    """``(qi, pj, offset)`` with the pairs grouped by query, stable: a counting sort (CSR conversion, O(P))."""
-    coo = coo_matrix((pj, (qi, pj)), shape=(n_queries, int(pj.max()) + 1 if len(pj) else 1))
-    coo.has_canonical_format = True  # no duplicate pairs: keep the order within a row, no re-sorting
-    csr = coo.tocsr()
-    offset = csr.indptr.astype(np.intp, copy=False)
-    pj = csr.data.astype(np.intp, copy=False)
+    """``(qi, pj, offset)`` with the pairs grouped by query, stable: a counting sort (the CSR
+    conversion of scipy.sparse, O(P); its C routine directly when available, else through coo_matrix)."""
+    qi = np.ascontiguousarray(qi, dtype=np.int64)
+    pj = np.ascontiguousarray(pj, dtype=np.int64)
+    n_points = int(pj.max()) + 1 if len(pj) else 1
+    if _coo_tocsr is not None:
+        offset = np.empty(n_queries + 1, dtype=np.int64)
+        sorted_pj = np.empty(len(pj), dtype=np.int64)
+        _coo_tocsr(n_queries, n_points, len(pj), qi, pj, pj, offset, np.empty(len(pj), dtype=np.int64), sorted_pj)
+    else:
+        coo = coo_matrix((pj, (qi, pj)), shape=(n_queries, n_points))
+        coo.has_canonical_format = True  # no duplicate pairs: keep the order within a row, no re-sorting
+        csr = coo.tocsr()
+        offset, sorted_pj = csr.indptr, csr.data
+    offset = offset.astype(np.intp, copy=False)
     qi = np.repeat(np.arange(n_queries, dtype=np.intp), np.diff(offset))
-    return qi, pj, offset
+    return qi, sorted_pj.astype(np.intp, copy=False), offset
 
 
 def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, query: np.ndarray, *,

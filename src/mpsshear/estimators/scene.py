@@ -375,6 +375,8 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     centres = take_rows(scene.point if centre == "surface" else scene.wall_position, walls_ok)
     r = np.asarray(radius, dtype=float)
     r = r[ok] if r.ndim else r
+    if r.ndim and len(r) and bool(np.all(r == r[0])):
+        r = r[0]  # one radius (the first pass): no per-pair trimming in the search
     pairs = scene.neighbors(scene.fluid_position, centres, r, box=scene.box)
     wall = np.take(walls_ok, pairs.query)
     fluid = np.asarray(pairs.index)
