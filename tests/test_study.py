@@ -86,6 +86,11 @@ def test_tiny_study_end_to_end_and_resumed(tmp_path, monkeypatch, capsys):
     again = study.run_study(out=out, work=work, methods=("paper", "quadratic"), cases=TINY)
     assert "2 cases (2 done)" in capsys.readouterr().out
     pd.testing.assert_frame_equal(again, table)
+    # tables of what is finished, the rest listed and not run
+    more = TINY + [study.StudyCase("poiseuille", 30.0, "accel", 0.5, 0.3, 0.1)]
+    partial = study.run_study(out=out, work=work, methods=("paper", "quadratic"), cases=more, run=False)
+    pd.testing.assert_frame_equal(partial, table)
+    assert "Not yet run: 1 of 3 cases** (poiseuille_r30_accel0p5)" in (out / "study.md").read_text()
 
 
 def test_plan_lists_the_cases_and_runs_nothing(tmp_path, capsys):

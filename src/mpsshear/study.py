@@ -364,12 +364,13 @@ def table_markdown(table: pd.DataFrame, methods) -> str:
 
 def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str | Path | None = None,
               methods=METHODS, t_end: dict | None = None, quiet: bool = False,
-              cases: list[StudyCase] | None = None, jobs: int | None = None) -> pd.DataFrame:
+              cases: list[StudyCase] | None = None, jobs: int | None = None, run: bool = True) -> pd.DataFrame:
     """Run (or resume) the study and write its tables and figures; return the error table.
 
     ``kind`` picks the matrix (``quick``/``full``) unless ``cases`` gives one; finished cases
     (complete record in ``work``) are not run again. ``jobs > 1`` runs the cases on that many
-    local dask worker processes (127.0.0.1), one case per task.
+    local dask worker processes (127.0.0.1), one case per task. ``run=False`` runs nothing and
+    writes the tables and figures of the cases finished so far (``study.md`` lists the others).
     """
     from mpsshear.report import atomic, study_figures
 
@@ -388,7 +389,7 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
         say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
     records = {case.case_id: read_record(work, case) for case in cases}
-    todo_cases = [c for c in cases if records[c.case_id] is None]
+    todo_cases = [c for c in cases if records[c.case_id] is None] if run else []
     if jobs and jobs > 1 and len(todo_cases) > 1:
         records.update(_run_cases_dask(todo_cases, work, methods, jobs, say))
     else:
@@ -398,7 +399,8 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
             records[case.case_id] = read_record(work, case) or run_case(case, work, methods, quiet=quiet)
             say(f"[study] {case.case_id}: solver {records[case.case_id]['solver_seconds']:.1f} s, total "
                 f"{_time.perf_counter() - t0:.1f} s")
-    records = [records[c.case_id] for c in cases]
+    missing = [c for c in cases if records[c.case_id] is None]
+    records = [records[c.case_id] for c in cases if records[c.case_id] is not None]
     table = study_table(records, methods)
     orders = observed_orders(table, methods)
     out.mkdir(parents=True, exist_ok=True)
@@ -406,7 +408,7 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     atomic.write_text(out / "study_table.md", table_markdown(table, methods) + "\n")
     atomic.write_csv(out / "convergence.csv", orders)
     figs = study_figures.write_all(out, table, orders, records, methods)
-    atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases))
+    atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing))
     say(f"study table: {out / 'study_table.md'}")
     return table
 
@@ -427,7 +429,7 @@ def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
 
 
 def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: list[tuple[str, str]],
-                   methods, cases: list[StudyCase]) -> str:
+                   methods, cases: list[StudyCase], missing: list[StudyCase] = ()) -> str:
     """``study.md``: how it was made, the headline numbers, the table and the figures."""
     from mpsshear.report.markdown import markdown_table
 
@@ -437,6 +439,9 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
              f"Made with {made}. Errors: relative error of each wall's mean wall "
              "shear stress (trusted estimates: status ok or a fallback used; where a method trusts none, the number it gives anyway, see `<method>_failed`) at the last snapshot against the analytic start-up "
              "solution at that time; " + ", ".join(f"{f} to t = {t:g} s" for f, t in t_ends) + ".", ""]
+    if missing:
+        lines += [f"**Not yet run: {len(missing)} of {len(cases)} cases** ({', '.join(c.case_id for c in missing)}); "
+                  "run the same command again to finish them (finished cases are kept).", ""]
     lines += ["## Headline", ""]
     head = []
     for method in methods:
@@ -472,6 +477,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"simulated time per flow, s (default {', '.join(f'{k}={v:g}' for k, v in T_END.items())})")
     parser.add_argument("--jobs", type=int, metavar="N", help="run N cases at a time on local dask workers")
     parser.add_argument("--plan", action="store_true", help="print the plan and predicted cost, run nothing")
+    parser.add_argument("--tables-only", action="store_true",
+                        help="run nothing: write the tables and figures of the cases finished so far")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
@@ -487,7 +494,8 @@ def main(args: argparse.Namespace) -> int:
         print(table.to_string(index=False))
         print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min on one worker")
         return 0
-    run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs)
+    run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs,
+              run=not args.tables_only)
     return 0
 
 
