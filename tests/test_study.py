@@ -138,10 +138,26 @@ def test_a_refused_resume_starts_the_run_again(tmp_path, monkeypatch):
             raise reference_solver.SolverError("cannot resume: settings changed")
         return real(*args, resume=resume, **kwargs)
 
+    from dataclasses import asdict
+
     case = TINY[0]
-    (tmp_path / case.case_id / "run").mkdir(parents=True)  # an interrupted run left its folder
+    (tmp_path / case.case_id / "run").mkdir(parents=True)  # an interrupted run of this code left its folder
+    (tmp_path / case.case_id / "solver.json").write_text(json.dumps(
+        {"case": asdict(case), "code": study.code_fingerprints()["solver"], "complete": False}))
     monkeypatch.setattr("reference_solver.run_scene", picky)
     record = study.run_case(case, tmp_path, ("quadratic",), quiet=True)
     assert calls == [True, False]
     assert record["solver_error"] is None
     assert record["methods"]["quadratic"]["bodies"]["bottom"]["time_last"] == pytest.approx(case.t_end)
+
+
+def test_records_of_other_code_are_redone_and_marked_stale(tmp_path, monkeypatch):
+    out, work = tmp_path / "out", tmp_path / "work"
+    case = TINY[0]
+    study.run_study(out=out, work=work, methods=("quadratic",), cases=[case], quiet=True)
+    assert study.read_record(work, case) is not None
+    monkeypatch.setattr(study, "code_fingerprints", lambda: {"solver": "changed", "analysis": "changed"})
+    assert study.read_record(work, case) is None
+    assert study.read_record(work, case, any_code=True) is not None
+    study.run_study(out=out, work=work, methods=("quadratic",), cases=[case], quiet=True, run=False)
+    assert "1 of 1 cases were computed with earlier solver or analysis code" in (out / "study.md").read_text()

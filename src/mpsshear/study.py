@@ -174,13 +174,46 @@ def _record_path(work: Path, case: StudyCase) -> Path:
     return Path(work) / case.case_id / "record.json"
 
 
-def read_record(work: Path, case: StudyCase) -> dict | None:
-    """The finished record of ``case`` under ``work``, or None."""
+#: the sources whose changes change the numbers: the solver's, and those of the analysis
+_SOLVER_SOURCES = ("reference_solver",)
+_ANALYSIS_EXCLUDED = {"study.py", "demo.py", "progress.py", "case_flags.py", "cli.py", "report"}
+
+
+def code_fingerprints() -> dict[str, str]:
+    """Short hashes of the solver's and the analysis's Python sources, stored in every record, so
+    that a study resumed after the code changed redoes what the change affects (the solver runs
+    when the solver changed, the analyses when the estimators, readers or analytic solutions did)."""
+    import hashlib
+
+    import mpsshear
+    import reference_solver
+
+    def digest(root: Path, skip=()) -> str:
+        h = hashlib.sha256()
+        for path in sorted(root.rglob("*.py")):
+            rel = path.relative_to(root)
+            if rel.parts[0] in skip or "__pycache__" in rel.parts:
+                continue
+            h.update(str(rel).encode())
+            h.update(path.read_bytes())
+        return h.hexdigest()[:16]
+
+    return {"solver": digest(Path(reference_solver.__file__).parent),
+            "analysis": digest(Path(mpsshear.__file__).parent, _ANALYSIS_EXCLUDED)}
+
+
+def read_record(work: Path, case: StudyCase, *, any_code: bool = False) -> dict | None:
+    """The finished record of ``case`` under ``work``, or None; a record made by other solver or
+    analysis code counts as unfinished unless ``any_code``."""
     try:
         record = json.loads(_record_path(work, case).read_text())
     except (FileNotFoundError, ValueError):
         return None
-    return record if record.get("complete") and record.get("case") == asdict(case) else None
+    if not (record.get("complete") and record.get("case") == asdict(case)):
+        return None
+    if not any_code and record.get("code") != code_fingerprints():
+        return None
+    return record
 
 
 def available_methods(methods) -> list[str]:
@@ -223,6 +256,8 @@ def _run_solver(case: StudyCase, run_dir: Path, *, resume: bool, quiet: bool) ->
 
 def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> dict:
     """Run the solver on ``case`` (resuming its snapshots), analyse with every method, write the record."""
+    import shutil
+
     from mpsshear.analyze import analyze
     from mpsshear.report import atomic
 
@@ -230,16 +265,21 @@ def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> di
     run_dir = folder / "run"
     particles, steps = case_size(case)
     solver_json = folder / "solver.json"
+    code = code_fingerprints()["solver"]
     try:
         solver = json.loads(solver_json.read_text())
-        if solver.get("case") != asdict(case):
-            solver = None
     except (FileNotFoundError, ValueError):
         solver = None
-    if solver is None:  # run (or resume) the solver; its facts are kept so that a re-run does not redo it
+    same = solver is not None and solver.get("case") == asdict(case) and solver.get("code") == code
+    if not (same and solver.get("complete")):
+        # run the solver; resume only a run this very code started (else start again from scratch)
+        if not same:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        atomic.write_json(solver_json, {"case": asdict(case), "code": code, "complete": False})
         t0 = _time.perf_counter()
         solver_error = _run_solver(case, run_dir, resume=run_dir.exists(), quiet=quiet)
-        solver = {"case": asdict(case), "seconds": _time.perf_counter() - t0, "error": solver_error}
+        solver = {"case": asdict(case), "seconds": _time.perf_counter() - t0, "error": solver_error,
+                  "code": code, "complete": True}
         atomic.write_json(solver_json, solver)
     solver_seconds, solver_error = solver["seconds"], solver["error"]
     record = {"case": asdict(case), "case_id": case.case_id, "particles": particles, "steps": steps,
@@ -251,6 +291,7 @@ def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> di
             record["methods"][method] = {"error_message": str(error)}
             continue
         record["methods"][method] = method_record(result, folder / method)
+    record["code"] = code_fingerprints()
     record["complete"] = True
     atomic.write_json(_record_path(work, case), record)
     return record
@@ -388,7 +429,7 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     for row in the_plan.itertuples(index=False):
         say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
-    records = {case.case_id: read_record(work, case) for case in cases}
+    records = {case.case_id: read_record(work, case, any_code=not run) for case in cases}
     todo_cases = [c for c in cases if records[c.case_id] is None] if run else []
     if jobs and jobs > 1 and len(todo_cases) > 1:
         records.update(_run_cases_dask(todo_cases, work, methods, jobs, say))
@@ -408,7 +449,9 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     atomic.write_text(out / "study_table.md", table_markdown(table, methods) + "\n")
     atomic.write_csv(out / "convergence.csv", orders)
     figs = study_figures.write_all(out, table, orders, records, methods)
-    atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing))
+    current = code_fingerprints()
+    stale = [r["case_id"] for r in records if r.get("code") != current]
+    atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing, stale))
     say(f"study table: {out / 'study_table.md'}")
     return table
 
@@ -429,7 +472,7 @@ def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
 
 
 def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: list[tuple[str, str]],
-                   methods, cases: list[StudyCase], missing: list[StudyCase] = ()) -> str:
+                   methods, cases: list[StudyCase], missing: list[StudyCase] = (), stale=()) -> str:
     """``study.md``: how it was made, the headline numbers, the table and the figures."""
     from mpsshear.report.markdown import markdown_table
 
@@ -442,6 +485,9 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
     if missing:
         lines += [f"**Not yet run: {len(missing)} of {len(cases)} cases** ({', '.join(c.case_id for c in missing)}); "
                   "run the same command again to finish them (finished cases are kept).", ""]
+    if stale:
+        lines += [f"**{len(stale)} of {len(cases)} cases were computed with earlier solver or analysis code** "
+                  f"({', '.join(stale)}); `mpsshear study paper --{kind}` recomputes them.", ""]
     lines += ["## Headline", ""]
     head = []
     for method in methods:
