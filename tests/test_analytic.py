@@ -188,3 +188,15 @@ def test_walls_found_from_particles_are_matched_by_position():
     tc["walls"] = []
     assert analytic.wall_shear_rate(tc, "wall0", np.inf, near=[0.0, -0.049]) == pytest.approx(
         analytic.wall_shear_rate(taylor_couette_case(10.0), "inner", np.inf), rel=1e-12)
+
+
+def test_stokes_first_far_wall_is_evaluated_where_it_is():
+    case = {"fluid": {"density": RHO, "viscosity": MU},
+            "walls": [{"name": "plate", "surface": {"plane": {"point": [0, 0], "normal": [0, 1]}},
+                       "motion": {"velocity": [0.5, 0]}},
+                      {"name": "top", "surface": {"plane": {"point": [0, 0.2], "normal": [0, -1]}}}],
+            "reference": {"flow": "stokes_first", "speed": 0.5, "y0": 0.0}}
+    plate = analytic.wall_shear_rate(case, "plate", 0.5)
+    assert plate == pytest.approx(-0.5 / np.sqrt(np.pi * NU * 0.5), rel=1e-12)
+    # the far wall sees the tail of the erfc layer, not the plate's shear
+    assert abs(analytic.wall_shear_rate(case, "top", 0.5)) < 1e-6 * abs(plate)

@@ -405,6 +405,10 @@ def reference_wall(case: dict, wall_name: str, *, near=None) -> ReferenceWall:
     else:
         raise CaseError(f"wall {wall_name!r} declares no plane surface, so it cannot be matched to a "
                         "wall of the reference flow")
+    if ref["flow"] == "stokes_first" and plane is not None and float(plane["normal"][1]) < 0:
+        # a wall facing down on the plate's fluid: the far wall that closes a modelled domain; the
+        # semi-infinite solution there is (nearly) at rest, and is evaluated where the wall is
+        return ReferenceWall(wall_name, np.array([0.0, declared_y]), np.array([0.0, -1.0]), spin, "plane")
     y_wall = min(walls_y, key=lambda y: abs(y - declared_y))
     normal = np.array([0.0, 1.0]) if y_wall == y0 else np.array([0.0, -1.0])
     return ReferenceWall(wall_name, np.array([0.0, y_wall]), normal, spin, "plane")

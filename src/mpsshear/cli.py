@@ -11,6 +11,10 @@ import argparse
 import os
 import sys
 import warnings
+
+# Our batched linear algebra is on small matrices, where BLAS threads only contend with dask
+# workers and the solver (measured 2-3x slower steps); set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from importlib import import_module
 
 #: subcommand -> (module, one-line help)
