@@ -128,3 +128,16 @@ def test_facing_rows_and_elements_match_a_direct_search():
     want = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, l0))
     np.testing.assert_array_equal(elem, want)
     assert np.ptp(elem) > 0.2 * l0  # the layout is irregular enough to exercise both stages
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_near_mask_refined_is_a_tighter_superset(periodic):
+    rng = np.random.default_rng(9)
+    points = rng.uniform(0, 1, (6000, 2))
+    anchors = rng.uniform(0, 1, (6, 2))
+    box = make_box({"x": [0.0, 1.0]} if periodic else {}, 2)
+    truth = _brute(points, anchors, 0.08, 1.0 if periodic else None).any(axis=0)
+    coarse = near_mask(points, anchors, 0.08, box=box)
+    fine = near_mask(points, anchors, 0.08, box=box, refine=2)
+    assert not (truth & ~fine).any()  # no near point is dropped
+    assert not (fine & ~coarse).any() and fine.sum() < 0.8 * coarse.sum()  # and fewer far ones kept

@@ -230,12 +230,14 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     return PairList(qi, pj, offset, disp, dist)
 
 
-def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Box | None = None) -> np.ndarray:
+def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Box | None = None,
+              refine: int = 1) -> np.ndarray:
     """(N,) bool: which ``points`` may lie within ``radius`` [m] of some anchor (a cheap superset).
 
-    Bins the anchors into cells of size ``radius`` and keeps the points whose cell or a neighbouring
-    cell holds an anchor: O(N log M) sorting, no tree over all points. Used to send only the fluid
-    near walls into the neighbour search.
+    Bins the anchors into cells of size ``radius / refine`` and keeps the points whose cell is
+    within ``refine`` cells (on every axis) of an anchor's: no tree over all points. The superset
+    reaches at most ``radius (1 + 1 / refine)`` per axis; ``refine=2`` keeps fewer far points at
+    (5/3)^d times the anchor keys. Used to send only the fluid near walls into the neighbour search.
     """
     points = np.asarray(points, dtype=float)
     anchors = np.asarray(anchors, dtype=float)
@@ -245,23 +247,27 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
     periodic = np.zeros(dim, bool) if box is None else box.periodic
     pmin, pmax = column_min(points), column_max(points)
     origin = np.minimum(pmin, column_min(anchors))
-    cell = np.full(dim, float(radius))
+    refine = max(int(refine), 1)
+    # finer cells get a relative margin of 1e-9, so that rounding never narrows the reach below radius
+    cell = np.full(dim, float(radius) if refine == 1 else float(radius) * (1.0 + 1e-9) / refine)
     ncell = np.zeros(dim, dtype=np.int64)
     if periodic.any():
         length = box.length[periodic]
         origin[periodic] = box.lower[periodic]
-        counts = np.maximum(np.floor(length / radius), 1).astype(np.int64)
-        cell[periodic] = length / counts  # whole cells per period, each at least `radius` wide
+        counts = np.maximum(np.floor(length / cell[periodic]), 1).astype(np.int64)
+        cell[periodic] = length / counts  # whole cells per period, each at least `radius / refine` wide
         ncell[periodic] = counts
 
     # the anchors' cells dilated by one cell on every side, as flat keys, one axis at a time
     ac = []
     for k in range(dim):  # a loop over axes
         c = np.floor((anchors[:, k] - origin[k]) / cell[k]).astype(np.int64)
-        ac.append(np.mod(c, max(ncell[k], 1)) if periodic[k] else c + 1)  # +1: open axes stay >= 0
-    size = np.array([ncell[k] if periodic[k] else max(int(np.floor((pmax[k] - origin[k]) / cell[k])) + 1,
-                                                      int(ac[k].max())) + 2 for k in range(dim)], dtype=np.int64)
-    offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * dim, indexing="ij"), -1).reshape(-1, dim)
+        ac.append(np.mod(c, max(ncell[k], 1)) if periodic[k] else c + refine)  # + refine: open axes stay >= 0
+    size = np.array([ncell[k] if periodic[k] else max(int(np.floor((pmax[k] - origin[k]) / cell[k])) + refine,
+                                                      int(ac[k].max())) + 1 + refine for k in range(dim)],
+                    dtype=np.int64)
+    steps = list(range(-refine, refine + 1))
+    offsets = np.stack(np.meshgrid(*[steps] * dim, indexing="ij"), -1).reshape(-1, dim)
     strides = np.cumprod(np.concatenate([[1], size[:-1]]))
     keys = np.zeros((len(anchors), len(offsets)), dtype=np.int64)
     for k in range(dim):
@@ -280,7 +286,7 @@ def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Bo
             else:
                 np.minimum(ck, ncell[k] - 1, out=ck)
         else:
-            ck += 1
+            ck += refine
         pkey += ck * strides[k]
     total = int(np.prod(size.astype(float)))
     if total <= 50_000_000:  # a dense occupancy grid: O(N) lookups, no sorting

@@ -377,9 +377,15 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     r = r[ok] if r.ndim else r
     if r.ndim and len(r) and bool(np.all(r == r[0])):
         r = r[0]  # one radius (the first pass): no per-pair trimming in the search
-    pairs = scene.neighbors(scene.fluid_position, centres, r, box=scene.box)
+    # only the fluid within reach of these centres enters the search (finer cells than the scene's cut)
+    r_max = float(np.max(r)) if np.size(r) else 0.0
+    near = np.flatnonzero(near_mask(scene.fluid_position, centres, r_max, box=scene.box, refine=2)) \
+        if len(centres) and r_max > 0 else np.zeros(0, dtype=np.intp)
+    all_fluid = len(near) == len(scene.fluid_position)
+    points = scene.fluid_position if all_fluid else take_rows(scene.fluid_position, near)
+    pairs = scene.neighbors(points, centres, r, box=scene.box)
     wall = np.take(walls_ok, pairs.query)
-    fluid = np.asarray(pairs.index)
+    fluid = np.asarray(pairs.index) if all_fluid else np.take(near, pairs.index)
     disp = np.asarray(pairs.displacement)
     dist = np.asarray(pairs.distance)
     vel = take_rows(scene.fluid_velocity, fluid)
