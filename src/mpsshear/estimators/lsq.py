@@ -114,7 +114,10 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
     for c in range(k):
         resid = rhs_cols[c].copy()
         for a in range(p):
-            resid -= cols[a] * np.take(coef[:, a, c], group)
+            fitted = np.take(coef[:, a, c], group)
+            if not (ones_column and a == 0):  # times the exact ones of an intercept: the same numbers
+                fitted *= cols[a]
+            resid -= fitted
         rss[:, c] = np.bincount(group, resid * resid if w is None else w * resid**2, n_groups)
     AB = A_inv @ B
     cov_shape = AB @ A_inv

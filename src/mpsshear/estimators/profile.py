@@ -138,7 +138,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     status[fit.condition > spec.max_condition] = st.RANK_DEFICIENT
     status[n < p] = st.TOO_FEW
     status[n == 0] = st.NO_FLUID
-    behind = np.bincount(g, (d < -1e-6 * scene.spacing).astype(float), m) > 0
+    behind = np.bincount(g[d < -1e-6 * scene.spacing], minlength=m) > 0
     return {"shear_rate": slope, "std_error": std, "condition": fit.condition, "n_neighbors": n,
             "status": status, "behind": behind}
 

@@ -250,7 +250,9 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
 
     keep = near_mask(fluid_pos_all, point, search_radius, box=box) if len(point) else \
         np.zeros(len(fluid_all), bool)
-    fluid_idx = fluid_all[keep]
+    kept = np.flatnonzero(keep)
+    fluid_idx = fluid_all[kept]
+    fluid_pos = fluid_pos_all if len(kept) == len(fluid_all) else take_rows(fluid_pos_all, kept)
     if len(bad_walls):
         # padded or damaged wall particles: reported as bad_input rows
         w_part = np.concatenate([w_part, bad_walls])
@@ -267,7 +269,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
-                 take_rows(position, fluid_idx), take_rows(velocity, fluid_idx), fluid_idx,
+                 fluid_pos, take_rows(velocity, fluid_idx), fluid_idx,
                  solid_pos, solid_vel, solid_body, solid_idx, neighbors)
 
 
