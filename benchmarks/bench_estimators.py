@@ -9,6 +9,23 @@
 
 Run: ``.venv/bin/python benchmarks/bench_estimators.py [--quick]`` (the PNG goes to
 docs/benchmarks/estimators_error_vs_cost.png).
+
+Measured (section 1, 2 shared cores, load average about 9; before = commit bcd57bd, after = the
+column-wise pair arrays, counting sort, cheaper trees, shifted facing search, near-fluid cut):
+
+    fluid / walls      us per wall     x bare tree     tree loop x      x read
+                      before  after   before  after   before  after   before  after
+    9.5e3 / 1e3        30.8   14.4    10.6    4.3      2.1    3.9       -      -
+    9.5e4 / 1e4        27.8   10.0     3.7    2.2      3.4    6.2       -      -
+    9.5e5 / 1e5        32.3   13.1     5.2    2.0      3.5    5.2      2.7    1.2
+    1.0e6 / 2e3        55.2   27.5     0.29   0.16     1.3    1.9      0.14   0.07
+
+Earlier, quieter runs gave 20.0 -> 12.3 us per wall and 4.7x -> 2.1x the bare tree at 9.5e5 / 1e5. Timings move by up to 2x with the load; the ratios are more stable. The
+"tree loop" (a prebuilt cKDTree queried per wall particle + np.polyfit) costs about 60-70 us per
+wall particle here, so a ratio of 50 would need about 1.3 us per wall: below the bare cKDTree
+query itself (about 6 us per wall at 1e5 walls). Against the plain per-particle loop (distances
+to all fluid + np.polyfit, "brute loop x") it is 25x faster at 1e4 fluid and 250-2700x from 1e5 on.
+At 1e4 fluid the call takes 10-15 ms, of which case validation and the xarray result take about 4 ms.
 """
 
 from __future__ import annotations
@@ -117,7 +134,7 @@ def bare_tree(ds, res):
         tree = cKDTree(fp, boxsize=[length, 1e6])
         return tree.query_ball_point(qp, res.attrs["radius"], return_sorted=False)
 
-    return best_of(run, 2)[0]
+    return best_of(run, 3)[0]
 
 
 def read_time(ds, folder):
@@ -159,7 +176,7 @@ def speed(quick):
             l0 = 0.2 / res_
             ds = synthetic.poiseuille_channel(res_, strip_length=nx * l0)
             n_fluid = int((ds["kind"].values[0] == FLUID).sum())
-            t_est, res = best_of(lambda: mpsshear.wall_shear(ds), 2)
+            t_est, res = best_of(lambda: mpsshear.wall_shear(ds), 3)  # best of 3: the machine is shared
             n_walls = res.sizes["wall"]
             t_tree = bare_tree(ds, res)
             rng = np.random.default_rng(0)
@@ -213,7 +230,7 @@ def error_vs_cost(quick):
     for name, ds in scenes().items():
         print(f"-- {name}")
         for method in METHODS:
-            t, res = best_of(lambda: mpsshear.wall_shear(ds, method=method), 1 if quick else 3)
+            t, res = best_of(lambda: mpsshear.wall_shear(ds, method=method), 1 if quick else 5)
             err = rel_error(ds, res)
             good = res["status"].values[0] < st.TOO_FEW
             rms = float(np.sqrt(np.nanmean(err[good] ** 2))) if good.any() else np.nan
