@@ -537,9 +537,6 @@ def test_mps_basic_layout_surface_at_the_wall_row(tmp_path):
 # known shortfalls (each an xfail that must start passing once fixed)
 
 
-@pytest.mark.xfail(strict=True, reason="estimators/scene.py build_scene: the PCA normal over 4.8 spacings of a "
-                   "multi-row SPH wall has quality (smallest/largest eigenvalue) above POOR_NORMAL_QUALITY=0.15, "
-                   "so every wall particle of a flat, periodic wall is flagged poor_normal")
 def test_flat_multirow_wall_without_declared_surface_is_status_ok(tmp_path):
     c = channel(noise=0.0)
     dualsphysics(tmp_path, c)
@@ -547,9 +544,6 @@ def test_flat_multirow_wall_without_declared_surface_is_status_ok(tmp_path):
     assert {s for w in per_wall(result).values() for s in w["status"]} == {0}
 
 
-@pytest.mark.xfail(strict=True, reason="estimators/scene.py build_scene + geometry.estimate_normals: at the open "
-                   "ends of a 4-row wall the PCA neighbourhood is lopsided, normals tilt by up to 13 degrees and the "
-                   "end estimates are 19 % low (3 rows: exact)")
 def test_open_channel_wall_ends_keep_their_normal(tmp_path):
     c = channel(nx=40, noise=0.0)
     dualsphysics(tmp_path, c)

@@ -84,3 +84,44 @@ def test_rigid_motion_fit_recovers_translation_and_rotation(dim):
     assert fit["residual"] < 1e-12
     grad = geometry.rigid_gradient(motion, dim)
     np.testing.assert_allclose(grad @ (x[1] - x[0]), v[1] - v[0], atol=1e-12)
+
+
+def test_refined_normals_from_the_facing_row_of_multirow_walls():
+    """Four SPH rows (2D) and four layers (3D) with open ends: the facing row alone gives exact normals
+    and quality 0 at the ends too, where the PCA over all rows tilts and scores poorly."""
+    s = 0.01
+    xs = (np.arange(12) + 0.5) * s
+    solid = np.column_stack([np.repeat(xs, 4), np.tile(-(np.arange(4) + 0.5) * s, 12)])
+    fluid = np.column_stack([np.repeat(xs, 5), np.tile((np.arange(5) + 0.5) * s, 12)])
+    rough, rough_q, _ = geometry.estimate_normals(solid, fluid, 4.8 * s, orient_radius=12 * s)
+    assert rough_q.max() > 0.15 and np.abs(rough[:, 0]).max() > np.sin(np.radians(5))  # the old shortfall
+    facing = geometry.facing_mask(solid, rough, solid, s)
+    assert facing.sum() == 12 and np.allclose(solid[facing, 1], -0.5 * s)
+    n, q = geometry.refine_normals(solid[facing], rough[facing], 3.5 * s)
+    np.testing.assert_allclose(n, np.tile([0.0, 1.0], (12, 1)), atol=1e-12)
+    assert q.max() < 1e-12
+    g = (np.arange(8) + 0.5) * s
+    gx, gy = np.meshgrid(g, g)
+    top = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, -0.5 * s)])
+    n3, q3 = geometry.refine_normals(top, np.tile([0.3, -0.2, 0.9], (len(top), 1)), 3.5 * s)
+    np.testing.assert_allclose(n3, np.tile([0.0, 0.0, 1.0], (len(top), 1)), atol=1e-12)
+    assert q3.max() < 1e-12
+
+
+def test_refined_normals_flag_corners_and_keep_the_faces_of_a_thin_plate_apart():
+    s = 0.01
+    arm = np.arange(1, 15) * s
+    corner = np.concatenate([[[0.0, 0.0]], np.column_stack([arm, 0 * arm]), np.column_stack([0 * arm, arm])])
+    rough = geometry._unit(np.where(corner[:, :1] > corner[:, 1:], [0.0, 1.0], [1.0, 0.0]) + 1e-3)
+    _, q = geometry.refine_normals(corner, rough, 3.5 * s)
+    dist = np.linalg.norm(corner, axis=1)
+    assert (q[dist < 2.5 * s] > 0.15).all()  # within reach of the other arm: poor_normal
+    assert (q[dist > 4 * s] < 1e-12).all()  # beyond it: a clean straight row
+    # a plate one spacing thick, fluid on both sides: each face keeps its own normal
+    xs = np.arange(20) * s
+    plate = np.concatenate([np.column_stack([xs, 0 * xs]), np.column_stack([xs, 0 * xs + s])])
+    rough = np.concatenate([np.tile([0.1, -1.0], (20, 1)), np.tile([-0.1, 1.0], (20, 1))])
+    n, q = geometry.refine_normals(plate, rough, 3.5 * s)
+    np.testing.assert_allclose(n, np.concatenate([np.tile([0.0, -1.0], (20, 1)), np.tile([0.0, 1.0], (20, 1))]),
+                               atol=1e-12)
+    assert q.max() < 1e-12

@@ -28,6 +28,7 @@ __all__ = [
     "tangent_basis",
     "assign_bodies",
     "estimate_normals",
+    "refine_normals",
     "facing_mask",
     "surface_elements",
     "local_curvature",
@@ -169,6 +170,79 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
     return _unit(normal), quality, oriented
+
+
+def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
+    """Covariance eigen-decomposition per query point of the displacements (P, d) of its pairs:
+    ``(evals (n, d) ascending, evecs (n, d, d) columns)``."""
+    dim = disp.shape[1]
+    count = np.maximum(np.bincount(query, minlength=n), 1)
+    mean = np.stack([np.bincount(query, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
+    cov = np.zeros((n, dim, dim))
+    for a in range(dim):
+        for b in range(a, dim):
+            cov[:, a, b] = cov[:, b, a] = (np.bincount(query, disp[:, a] * disp[:, b], n) / count
+                                           - mean[:, a] * mean[:, b])
+    return np.linalg.eigh(cov)
+
+
+def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
+    """Normals (N, d) re-estimated from the facing row itself, with a quality that ignores deeper rows.
+
+    ``position`` (N, d) [m] are the wall particles that face the fluid (one row of a multi-row wall,
+    a curve in 2D, a surface in 3D) and ``normal`` (N, d) their first, rough normals into the fluid.
+    The new normal is the least-variance covariance eigenvector of the facing particles within
+    ``radius`` [m] whose rough normals do not oppose the particle's own (``n_i . n_j > 0``: the two
+    faces of a thin plate stay apart), signed like the rough normal. A straight row gives an exact
+    normal even where its neighbourhood is one-sided (an open wall end). Returns ``(normal,
+    quality)``: ``quality`` (N,) = smallest / middle eigenvalue (0 on a flat row, near 1 at a corner;
+    1 where fewer than two neighbours span the row).
+    """
+    position = np.asarray(position, dtype=float)
+    n, dim = position.shape
+    pairs = pairs_within(position, position, radius, box=box)
+    agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
+    q = pairs.query[agree]
+    evals, evecs = _pca_lines(q, pairs.displacement[agree], n)
+    out = evecs[:, :, 0]
+    spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
+    quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
+    sign = np.where(np.einsum("ij,ij->i", out, normal) < 0, -1.0, 1.0)
+    out = _unit(out * sign[:, None])
+    resid = _quadric_residual(q, pairs.displacement[agree], out, n)
+    return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
+
+
+#: a facing row whose RMS offset from its local quadric (arc) exceeds this fraction of the PCA radius,
+#: times sqrt(0.15) (scene.POOR_NORMAL_QUALITY), is no smooth curve: a corner or clutter
+RESIDUAL_SCALE = 0.05
+
+
+def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int) -> np.ndarray:
+    """RMS residual (n,) [m] of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the
+    normal, s along the tangents) through each point's neighbours (displacements (P, d), sorted by
+    ``query``): 0 on a straight row, a circle's arc to fourth order, a sphere or cylinder patch."""
+    dim = disp.shape[1]
+    tang = tangent_basis(normal)
+    z = _rowdot_rows(disp, normal, query)
+    s = [_rowdot_rows(disp, tang[:, k], query) for k in range(dim - 1)]
+    if dim == 2:
+        basis = [np.ones_like(z), s[0], s[0] ** 2]
+    else:
+        basis = [np.ones_like(z), s[0], s[1], s[0] ** 2, s[0] * s[1], s[1] ** 2]
+    p = len(basis)
+    gram = np.empty((n, p, p))
+    rhs = np.empty((n, p))
+    for a in range(p):
+        rhs[:, a] = np.bincount(query, basis[a] * z, n)
+        for b in range(a, p):
+            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
+    count = np.maximum(np.bincount(query, minlength=n), 1)
+    zz = np.bincount(query, z * z, n)
+    ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)
+    coef = np.linalg.solve(gram + ridge, rhs[:, :, None])[:, :, 0]
+    fitted = np.einsum("ij,ij->i", coef, rhs)
+    return np.sqrt(np.maximum(zz - fitted, 0.0) / count)
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,

@@ -22,6 +22,9 @@ from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_r
 
 #: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
 POOR_NORMAL_QUALITY = 0.15
+#: [spacings] neighbourhood of the PCA over the facing row of a wall without a declared surface (local
+#: enough for curved walls, several neighbours each side, and no lattice distance: 3 and sqrt(10) are)
+FACING_PCA_RADIUS = 3.5
 
 
 @dataclass
@@ -215,6 +218,18 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             point[mine] = w_pos[mine] + wall_offset * normal[mine]
 
     facing = geometry.facing_mask(w_pos, normal, solid_pos, spacing, box=box)
+    if estimated.any():
+        # the rough normals above see every row of a multi-row wall (poor quality, tilted at open ends):
+        # estimate again from the facing row alone, then keep the particles still facing with those
+        for b, body in enumerate(bodies):
+            rows = np.flatnonzero(facing & estimated & (w_body == b))
+            if len(rows):
+                normal[rows], quality[rows] = geometry.refine_normals(
+                    take_rows(w_pos, rows), take_rows(normal, rows), FACING_PCA_RADIUS * spacing, box=box)
+                point[rows] = w_pos[rows] + wall_offset * normal[rows]
+        again = np.flatnonzero(facing & estimated)
+        facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
+                                             spacing, box=box)
     sel = np.flatnonzero(facing)
     w_body, w_part, quality, estimated = (a[sel] for a in (w_body, w_part, quality, estimated))
     w_pos, normal, point = (take_rows(a, sel) for a in (w_pos, normal, point))
