@@ -125,3 +125,24 @@ def test_refined_normals_flag_corners_and_keep_the_faces_of_a_thin_plate_apart()
     np.testing.assert_allclose(n, np.concatenate([np.tile([0.0, -1.0], (20, 1)), np.tile([0.0, 1.0], (20, 1))]),
                                atol=1e-12)
     assert q.max() < 1e-12
+
+
+def test_curvature_of_a_jittered_straight_row_is_not_significant_but_a_circle_is():
+    s = 0.01
+    rng = np.random.default_rng(4)
+    xs = np.arange(40) * s
+    row = np.column_stack([xs, rng.uniform(-0.1, 0.1, 40) * s])
+    normal = np.tile([0.0, 1.0], (40, 1))
+    tangents = geometry.tangent_basis(normal)
+    body = np.zeros(40, dtype=np.intp)
+    raw = geometry.local_curvature(row, normal, tangents, body, 3.1 * s)
+    assert (np.abs(raw) > 0.5).mean() > 0.5  # the through-the-point fit reads the jitter as curvature
+    kept = geometry.local_curvature(row, normal, tangents, body, 3.1 * s, min_t=4.0)
+    assert (kept == 0).mean() > 0.9
+    radius = 15 * s
+    angle = np.arange(0, 2 * np.pi, s / radius)
+    ring = radius * np.column_stack([np.cos(angle), np.sin(angle)])
+    n_ring = ring / radius  # fluid outside: convex, c = 1/R
+    curv = geometry.local_curvature(ring, n_ring, geometry.tangent_basis(n_ring), np.zeros(len(ring), np.intp),
+                                    3.1 * s, min_t=4.0)
+    np.testing.assert_allclose(curv, 1.0 / radius, rtol=1e-10)

@@ -345,14 +345,15 @@ def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subse
 
 
 def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray, body: np.ndarray,
-                    radius: float, *, box: Box | None = None) -> np.ndarray:
+                    radius: float, *, box: Box | None = None, min_t: float | None = None) -> np.ndarray:
     """Signed curvature (N,) [1/m] of a 2D wall row at each of its points, from its neighbours.
 
     Fits the circle through the point, centred on its normal line, ``c (s^2 + z^2) = -2 z`` (z along
     the normal into the fluid, s along the tangent; exact for points on a circle), over the same-body
     points within ``radius`` [m]: ``c > 0`` where the wall is convex toward the fluid (the fluid
     outside a cylinder), ``c < 0`` where concave, 0 on a straight row. Zero in 3D and where a point
-    has no neighbours.
+    has no neighbours. ``min_t``: also zero where the fitted curvature is not that many standard
+    errors from 0 (a straight row whose particles are jittered: the fit's residual explains ``c``).
     """
     n, dim = point.shape
     out = np.zeros(n)
@@ -367,7 +368,34 @@ def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray,
     den = np.bincount(q, rr * rr, n)
     num = np.bincount(q, z * rr, n)
     np.divide(-2.0 * num, den, out=out, where=den > 0)
+    if min_t is not None:
+        out[~(np.abs(_parabola_t(q, s / radius, z / radius, n)) > min_t)] = 0.0  # (t is scale-free)
     return out
+
+
+def _parabola_t(query: np.ndarray, s: np.ndarray, z: np.ndarray, n: int) -> np.ndarray:
+    """t statistic (n,) of the curvature term k of ``z = a + b s + k s^2`` fitted to each point's
+    neighbours (offsets ``s``, ``z`` (P,) along its tangent and normal, of order 1: scaled by the
+    search radius; sorted by ``query``) and the point itself. The offset ``a`` is free, so a particle jittered off a straight row does not
+    read as curvature; 0 where fewer than four points."""
+    basis = [np.ones_like(s), s, s * s]
+    gram = np.empty((n, 3, 3))
+    rhs = np.empty((n, 3))
+    for i in range(3):
+        rhs[:, i] = np.bincount(query, basis[i] * z, n)
+        for j in range(i, 3):
+            gram[:, i, j] = gram[:, j, i] = np.bincount(query, basis[i] * basis[j], n)
+    gram[:, 0, 0] += 1.0  # the point itself: s = z = 0
+    dof = np.bincount(query, minlength=n) + 1 - 3
+    ok = (dof > 0) & (np.linalg.det(gram) > 1e-12 * np.einsum("ijj->i", gram) ** 3)
+    t = np.zeros(n)
+    if ok.any():
+        inv = np.linalg.inv(gram[ok])
+        coef = np.einsum("ijk,ik->ij", inv, rhs[ok])
+        sq = np.maximum(np.bincount(query, z * z, n)[ok] - np.einsum("ij,ij->i", coef, rhs[ok]), 0.0)
+        stderr = np.sqrt(sq / dof[ok] * inv[:, 2, 2])
+        t[ok] = np.divide(coef[:, 2], stderr, out=np.full(ok.sum(), np.inf), where=stderr > 0)
+    return t
 
 
 # ----------------------------------------------------------------------------------------------

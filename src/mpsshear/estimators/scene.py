@@ -25,6 +25,9 @@ POOR_NORMAL_QUALITY = 0.15
 #: [spacings] neighbourhood of the PCA over the facing row of a wall without a declared surface (local
 #: enough for curved walls, several neighbours each side, and no lattice distance: 3 and sqrt(10) are)
 FACING_PCA_RADIUS = 3.5
+#: an estimated 2D wall row gets an osculating circle only where its fitted curvature is this many
+#: standard errors from zero (jittered straight rows stay straight)
+CURVATURE_MIN_T = 4.0
 
 
 @dataclass
@@ -246,7 +249,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     circle_side = np.ones(len(sel))
     if dim == 2 and estimated.any():
         curv = geometry.local_curvature(w_pos, normal, tangents, np.where(estimated, w_body, -1), 3.1 * spacing,
-                                        box=box)
+                                        box=box, min_t=CURVATURE_MIN_T)
         curved = estimated & (np.abs(curv) * search_radius > 1e-6) & (quality <= POOR_NORMAL_QUALITY)  # no corners
         r_rows = 1.0 / np.abs(curv[curved])
         side = np.sign(curv[curved])
