@@ -484,10 +484,11 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
              "solution at that time; " + ", ".join(f"{f} to t = {t:g} s" for f, t in t_ends) + ".", ""]
     if missing:
         lines += [f"**Not yet run: {len(missing)} of {len(cases)} cases** ({', '.join(c.case_id for c in missing)}); "
-                  "run the same command again to finish them (finished cases are kept).", ""]
+                  f"`mpsshear study paper --{kind}` runs them (finished cases are kept).", ""]
     if stale:
+        which = ", ".join(stale) if len(stale) <= 6 else "their records carry the code fingerprints"
         lines += [f"**{len(stale)} of {len(cases)} cases were computed with earlier solver or analysis code** "
-                  f"({', '.join(stale)}); `mpsshear study paper --{kind}` recomputes them.", ""]
+                  f"({which}); `mpsshear study paper --{kind}` recomputes them.", ""]
     lines += ["## Headline", ""]
     head = []
     for method in methods:
