@@ -20,7 +20,9 @@ from mpsshear.datamodel import DUMMY, FLUID, WALL
 from mpsshear.errors import EstimatorError
 from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
 
-#: estimated normals with quality (smallest/middle covariance eigenvalue) above this are flagged
+#: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
+#: row's smallest/middle covariance eigenvalue, or its RMS offset from a local quadric over 0.05 PCA radii,
+#: squared, whichever is larger)
 POOR_NORMAL_QUALITY = 0.15
 #: [spacings] neighbourhood of the PCA over the facing row of a wall without a declared surface (local
 #: enough for curved walls, several neighbours each side, and no lattice distance: 3 and sqrt(10) are)
@@ -204,7 +206,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             normal[mine] = n
             point[mine] = w_pos[mine] - dist[:, None] * n
         else:
-            # PCA over the body's wall-kind particles (MPS: the one wall row, so wall ends stay clean)
+            # rough normals (refined below from the facing row alone): PCA over the body's wall-kind
+            # particles (MPS: the one wall row; SPH: all rows, which tilts them at open ends)
             solid_mine = (solid_body == b) & is_wall
             # local (curved walls), wide enough for several SPH rows, and no lattice distance (5 is one:
             # rounding would then decide which neighbours count, tilting normals)
