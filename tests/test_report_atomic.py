@@ -78,6 +78,7 @@ def test_netcdf_round_trip_with_awkward_attrs(tmp_path):
     ds.attrs.update(case={"fluid": {"viscosity": 1.0}}, skipped=["f.vtu: damaged"], nothing=None, radius=0.1,
                     values=[1, 2, 3])
     atomic.write_netcdf(tmp_path / "r.nc", ds)
+    assert (tmp_path / "r.nc").read_bytes()[:4] == b"\x89HDF"  # NetCDF-4 (HDF5), through h5netcdf
     back = atomic.read_netcdf(tmp_path / "r.nc")
     np.testing.assert_array_equal(back["tau"].values, ds["tau"].values)
     assert back["body"].values.tolist() == [["a", "b", ""], ["a", "b", "c"]]

@@ -65,36 +65,20 @@ def write_csv(path: str | os.PathLike, frame) -> Path:
     return Path(path)
 
 
-def netcdf_engine() -> str:
-    """``"h5netcdf"`` (NetCDF-4) when its h5py backend imports, else ``"scipy"`` (NetCDF-3 classic).
-
-    h5netcdf writes through h5py; on a machine without h5py the file is still written, as
-    NetCDF-3, and its ``netcdf_engine`` attribute says so.
-    """
-    try:
-        import h5netcdf  # noqa: F401
-        import h5py  # noqa: F401
-    except ImportError:
-        return "scipy"
-    return "h5netcdf"
-
-
 def write_netcdf(path: str | os.PathLike, ds) -> Path:
-    """Write an xarray Dataset to ``path`` atomically through h5netcdf (attrs made netCDF-safe;
-    see :func:`netcdf_engine` for the fallback)."""
-    engine = netcdf_engine()
+    """Write an xarray Dataset to ``path`` atomically as NetCDF-4 through h5netcdf (attrs made
+    netCDF-safe, see :func:`netcdf_safe`)."""
     ds = netcdf_safe(ds)
-    ds.attrs["netcdf_engine"] = engine
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine=engine)
+        ds.to_netcdf(tmp, engine="h5netcdf")
     return Path(path)
 
 
 def read_netcdf(path: str | os.PathLike):
-    """Load a file :func:`write_netcdf` wrote (either engine)."""
+    """Load a file :func:`write_netcdf` wrote."""
     import xarray as xr
 
-    return xr.load_dataset(path, engine=netcdf_engine() if netcdf_engine() == "h5netcdf" else None)
+    return xr.load_dataset(path, engine="h5netcdf")
 
 
 def save_figure(path: str | os.PathLike, fig, *, dpi: int = 120) -> Path:
