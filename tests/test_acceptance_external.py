@@ -623,10 +623,6 @@ def test_analyze_flags_with_a_start_before_the_data_on_dualsphysics(tmp_path):
     assert len(tau) == 4 and (tau["relative_error"] < TOL).all()
 
 
-@pytest.mark.xfail(strict=True, reason="DualSPHysics PartVTK files hold no time: io/series.py uses the file number "
-                   "(0, 1, 2 s) and analyze.error_table compares with the start-up solution at those times "
-                   "(reported errors 100 %, 343 %, 213 % on steady data) without a word; it should compare with the "
-                   "steady state or refuse with one line asking for the times")
 def test_analyze_steady_dualsphysics_output_with_the_flags_of_the_help(tmp_path):
     c = channel(delta=0.1 * DX, noise=0.001, seed=24)
     for n in range(3):
@@ -637,9 +633,6 @@ def test_analyze_steady_dualsphysics_output_with_the_flags_of_the_help(tmp_path)
     assert len(tau) == 6 and (tau["relative_error"] < TOL).all()
 
 
-@pytest.mark.xfail(strict=True, reason="analyze.error_table skips every wall whose name analytic.reference_wall cannot "
-                   "match (CaseError caught and `continue`): walls found from the particles are named wall0/wall1, so "
-                   "`--reference poiseuille:...` without --wall-plane writes a header-only errors.csv, exit 0, silently")
 def test_analyze_reference_without_wall_flags_compares_the_walls_found(tmp_path):
     c = channel(delta=0.1 * DX, noise=0.001, seed=25)
     sphinxsys(tmp_path / "run", c, 0, time=STEADY_TIME)
@@ -730,9 +723,6 @@ def test_dualsphysics_3d_channel(tmp_path):
     np.testing.assert_allclose(sorted(heights), [0.0, H], atol=1e-3 * DX)
 
 
-@pytest.mark.xfail(strict=True, reason="cli.py installs no warnings formatter and analyze.resolve lists the snapshots "
-                   "twice (analyze.py lines ~221 and ~230): `analyze --quiet` prints the 'files without a snapshot number "
-                   "ignored' warning twice, each with the Python source file, line and code line")
 def test_console_warning_about_ignored_files_is_one_line(tmp_path):
     c = channel(noise=0.0)
     dualsphysics(tmp_path / "run", c)

@@ -18,8 +18,10 @@ Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
   trusted estimates (status ok or a fallback used), drag force [N m-1], torque [N], the counts of
   wall, ok, flagged and failed particles (see :func:`summary_table`);
 - ``errors.csv`` (when the case names a reference flow): per time, body and quantity (wall shear
-  stress, and torque or drag), the analytic start-up value at that snapshot's time, the estimate,
-  the error and the relative error;
+  stress, and torque or drag), the analytic start-up value at that snapshot's time (the steady
+  value when the times are file numbers, with a warning; column ``analytic_time``), the estimate,
+  the error and the relative error; walls found from the particles are matched to the reference
+  flow's nearest wall, and a wall that cannot be matched is named in a warning and report.md;
 - PNG figures and ``report.md``; ``mpsshear-run.json`` is written last and marks the run complete.
 
 Re-runs overwrite cleanly: the new outputs are staged in a hidden folder and moved into place
@@ -177,6 +179,8 @@ def analyze(
         raise InputError(f"{path}: no snapshot could be analysed ({first}); check the files or the case")
     result = combine([o.result for o in good])
     result = _finish_attrs(result, path, case_dict, options, skipped)
+    sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
+    result.attrs["time_source"] = "+".join(sources) if sources else "file"
     result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
     if not write:
         return result
@@ -186,6 +190,9 @@ def analyze(
 
     summary = summary_table(result)
     errors = error_table(result, case_dict) if (case_dict or {}).get("reference") else None
+    error_notes = list(errors.attrs.get("notes", [])) if errors is not None else []
+    for note in error_notes:
+        warnings.warn(note, stacklevel=2)
     with atomic.RunFolder(out_dir) as run:
         atomic.write_netcdf(run.path("shear.nc"), result)
         atomic.write_csv(run.path("summary.csv"), summary)
@@ -211,39 +218,42 @@ def analyze(
 
 
 def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
-    """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over)."""
-    from mpsshear import io
-    from mpsshear.case import load_case
+    """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over).
 
-    base = None
-    if case is not None:
-        base = load_case(case)
-    refs = io.list_snapshots(path, case=base, schema=schema)
-    if not refs:
-        raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
-    found = base if base is not None else next((r.case for r in refs if r.case), None)
+    The snapshots are listed once, with the final case (its ``kinds`` choose the solver table),
+    so the reader's warnings about the folder are given once.
+    """
+    from mpsshear import io
+    from mpsshear.case import load_case, resolve_case
+
+    found = resolve_case(case, path)  # the case given, else the case.json beside the data
     if case_overrides:
         merged = case_flags.merge_case(found, case_overrides)
         if "dimension" not in merged:
-            merged["dimension"] = _data_dimension(refs)
+            merged["dimension"] = _data_dimension(path, found, schema)
         found = load_case(merged)
-        refs = io.list_snapshots(path, case=found, schema=schema)
-    elif found is not None and base is None:
-        refs = [r if r.case else dataclasses.replace(r, case=found) for r in refs]
+    refs = io.list_snapshots(path, case=found, schema=schema)
+    if not refs:
+        raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
     return refs, found
 
 
-def _data_dimension(refs) -> int:
-    """The dimension of the data (2 or 3), from the first readable snapshot (for flag-only cases)."""
+def _data_dimension(path: Path, case: dict | None, schema: str | None) -> int:
+    """The dimension of the data (2 or 3), from the first readable snapshot (for flag-only cases);
+    a quiet look (the listing that follows gives the reader's warnings), 2 when nothing reads."""
     from mpsshear import io
 
-    for ref in refs[:3]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return int(io.read_snapshot(ref, check=False).attrs.get("dimension", 2))
+            refs = io.list_snapshots(path, case=case, schema=schema)
         except (MpsshearError, OSError, ValueError):
-            continue
+            return 2
+        for ref in refs[:3]:
+            try:
+                return int(io.read_snapshot(ref, check=False).attrs.get("dimension", 2))
+            except (MpsshearError, OSError, ValueError):
+                continue
     return 2
 
 
@@ -271,6 +281,7 @@ class Outcome:
     result: xr.Dataset | None
     skip: str | None
     seconds: float
+    time_source: str | None = None  # the reader's ``time_source`` (file, pvd, file_number, none)
 
 
 def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> Outcome:
@@ -294,7 +305,7 @@ def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> O
     totals = drag(shear, case)
     merged = merge_totals(shear, totals).load()
     seconds = _time.perf_counter() - t0
-    return Outcome(index, float(merged["time"].values[0]), merged, None, seconds)
+    return Outcome(index, float(merged["time"].values[0]), merged, None, seconds, ds.attrs.get("time_source"))
 
 
 def run_snapshots(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
@@ -575,42 +586,91 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
     return table
 
 
-def error_table(result: xr.Dataset, case: dict) -> pd.DataFrame:
+#: ``time_source`` values of snapshots whose time is not physical (the file number, or nothing)
+UNPHYSICAL_TIME_SOURCES = ("file_number", "none")
+STEADY_NOTE = ("times come from file numbers: compared with the steady state; give a .pvd or times "
+               "for start-up comparisons")
+
+
+def times_are_physical(result: xr.Dataset) -> bool:
+    """False when any snapshot's time is its file number or missing (``attrs['time_source']``,
+    sources joined by ``+``); a result without the attribute is taken as physical."""
+    sources = str(result.attrs.get("time_source", "file")).split("+")
+    return not any(s in UNPHYSICAL_TIME_SOURCES for s in sources)
+
+
+def _wall_centres(result: xr.Dataset) -> dict:
+    """``{(time, body): mean position (dim,) [m]}`` of each body's wall particles at each time."""
+    body = result[WALL_BODY].values.astype(str)
+    pos = result["position"].transpose("time", "wall", "axis").values
+    times = result["time"].values
+    centres = {}
+    for name in np.unique(body):  # loop over bodies (a handful), not particles
+        if name in ("", "nan"):
+            continue
+        mask = (body == name)[..., None]
+        with np.errstate(invalid="ignore"):
+            mean = np.where(mask, pos, 0.0).sum(axis=1) / mask.sum(axis=1)
+        centres.update({(float(t), name): mean[i] for i, t in enumerate(times)})
+    return centres
+
+
+def error_table(result: xr.Dataset, case: dict, *, steady: bool | None = None) -> pd.DataFrame:
     """Estimate against the analytic start-up solution at each snapshot's time, per time and body.
 
     Rows: quantity ``wall_shear_stress`` [Pa] (mean over the trusted estimates), and ``torque`` [N]
     for cylinder walls or ``drag_force_x`` [N m-1] for plane walls, per unit depth (3D totals are
     divided by the periodic z length; without one they are left out). ``relative_error`` =
     |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
+
+    ``steady``: compare with the steady state (``t = inf``) instead; default: when the snapshot
+    times are not physical (see :func:`times_are_physical`). The ``time`` column keeps the
+    snapshot times; ``analytic_time`` [s] is the time the analytic value is taken at (``inf``).
+    Bodies the case does not declare (walls found from the particles) are matched to the
+    reference flow's nearest wall by the mean position of their particles. ``table.attrs["notes"]``
+    lists the steady-state comparison and the bodies that could not be matched (left out).
     """
     from mpsshear import analytic
 
+    if steady is None:
+        steady = not times_are_physical(result)
     summary = summary_table(result)
     depth = 1.0
     if int(result.attrs.get("dimension", result.sizes.get("axis", 2))) == 3:
         z = (case.get("periodic") or {}).get("z")
         depth = float(z[1] - z[0]) if z else None
     surfaces = {w["name"]: w.get("surface") or {} for w in case.get("walls") or []}
-    rows = []
+    centres = _wall_centres(result)
+    rows, unmatched = [], {}
     for (t, body), group in summary.groupby(["time", "body"], sort=True):  # per (time, body), not per particle
         row = group.iloc[0]
+        at = math.inf if steady else float(t)
+        near = None if body in surfaces else centres.get((float(t), body))
         try:
-            exact_tau = analytic.wall_shear_stress(case, body, float(t))
-        except CaseError:
+            exact_tau = analytic.wall_shear_stress(case, body, at, near=near)
+        except CaseError as error:
+            unmatched.setdefault(body, str(error))
             continue
-        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan)))
+        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan), at))
         if depth is None:
             continue
-        if "cylinder" in surfaces.get(body, {}) and "torque" in row:
-            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, float(t)), row["torque"] / depth))
-        elif "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
-            rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, float(t))[0]),
-                         row["drag_force_x"] / depth))
-    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate"])
+        kind = analytic.reference_wall(case, body, near=near).kind
+        if kind == "cylinder" and "torque" in row:
+            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, at, near=near),
+                         row["torque"] / depth, at))
+        elif kind == "plane" and "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
+            rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, at, near=near)[0]),
+                         row["drag_force_x"] / depth, at))
+    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate", "analytic_time"])
     table["error"] = table["estimate"] - table["analytic"]
     scale = table["analytic"].abs()
     table["relative_error"] = np.where(scale > 0, table["error"].abs() / scale.where(scale > 0, 1.0), np.nan)
-    return table[["time", "body", "quantity", "units", "analytic", "estimate", "error", "relative_error"]]
+    table = table[["time", "body", "quantity", "units", "analytic", "estimate", "error", "relative_error",
+                   "analytic_time"]].copy()
+    notes = [STEADY_NOTE] if steady else []
+    notes += [f"body {body!r} not compared with the reference flow: {reason}" for body, reason in unmatched.items()]
+    table.attrs["notes"] = notes
+    return table
 
 
 # ----------------------------------------------------------------------------------------------
@@ -636,8 +696,13 @@ def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict 
 
     made, notes = [], []
     summary = summary_table(result)
-    atomic.save_figure(run.path("shear_vs_time.png"), figures.shear_history_figure(summary, case))
-    made.append(("shear_vs_time.png", "Wall shear stress against time, with the analytic start-up curve"))
+    steady = not times_are_physical(result)
+    declared = {w.get("name") for w in (case or {}).get("walls") or []}
+    last_t = float(result["time"].values[-1])
+    near = {b: p for (t, b), p in _wall_centres(result).items() if t == last_t and b not in declared}
+    atomic.save_figure(run.path("shear_vs_time.png"), figures.shear_history_figure(summary, case, steady=steady, near=near))
+    made.append(("shear_vs_time.png", "Wall shear stress against time, with the analytic "
+                 + ("steady value (times are file numbers)" if steady else "start-up curve")))
 
     picks = _times_for_profiles(result["time"].values, chosen=times)
     snapshots = {}
@@ -650,7 +715,7 @@ def make_figures(run, result: xr.Dataset, refs, good: list[Outcome], case: dict 
                 notes.append(f"profile snapshot {i} could not be re-read: {error}")
     if snapshots:
         atomic.save_figure(run.path("velocity_profile.png"),
-                           figures.velocity_profile_figure(list(snapshots.values()), case))
+                           figures.velocity_profile_figure(list(snapshots.values()), case, steady=steady))
         made.append(("velocity_profile.png", "Velocity profile against the analytic one at chosen times"))
     last = picks[-1]
     last_result = result.isel(time=[last])

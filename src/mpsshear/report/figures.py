@@ -14,6 +14,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from mpsshear.datamodel import FLUID, WALL
+from mpsshear.errors import CaseError
 
 #: at most this many particles are scattered per snapshot in a profile plot
 MAX_SCATTER = 6000
@@ -72,11 +73,12 @@ def _snapshot_arrays(ds: xr.Dataset):
     return float(np.atleast_1d(ds["time"].values)[0]), snap["position"].values, snap["velocity"].values, kind
 
 
-def velocity_profile_figure(snapshots: list[xr.Dataset], case: dict | None) -> Figure:
+def velocity_profile_figure(snapshots: list[xr.Dataset], case: dict | None, *, steady: bool = False) -> Figure:
     """Fluid velocity against the wall-normal coordinate at each snapshot's time, with the analytic profile.
 
     ``snapshots``: one-time Datasets of the data model. Dots: particles (a subsample); circles: means in
-    bins one spacing wide; lines: the analytic start-up profile at the same time.
+    bins one spacing wide; lines: the analytic start-up profile at the same time (``steady``: the
+    steady profile, for snapshots whose times are file numbers).
     """
     fig = Figure(figsize=(7.5, 4.8))
     ax = fig.add_subplot()
@@ -96,9 +98,10 @@ def velocity_profile_figure(snapshots: list[xr.Dataset], case: dict | None) -> F
         ax.plot(centres, means, "o", ms=3.5, mfc="none", color=colour, label=f"particles, t = {t:.3g} s")
         if _reference(case):
             grid = np.linspace(coord.min(), coord.max(), 200)
-            exact = _analytic_profile(case, grid, t)
+            exact = _analytic_profile(case, grid, np.inf if steady else t)
             if exact is not None:
-                ax.plot(grid, exact, "-", lw=1.2, color=colour, label=f"analytic, t = {t:.3g} s")
+                ax.plot(grid, exact, "-", lw=1.2, color=colour,
+                        label="analytic, steady" if steady else f"analytic, t = {t:.3g} s")
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.set_title("Velocity profile" + (f" ({_reference(case)['flow']})" if _reference(case) else ""))
@@ -128,23 +131,29 @@ def _colours(n: int):
     return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
 
 
-def analytic_stress_curve(case: dict, body: str, times: np.ndarray) -> np.ndarray:
-    """The analytic wall shear stress [Pa] of ``body`` at ``times`` [s] (NaN where it is undefined)."""
+def analytic_stress_curve(case: dict, body: str, times: np.ndarray, *, near=None) -> np.ndarray:
+    """The analytic wall shear stress [Pa] of ``body`` at ``times`` [s] (NaN where it is undefined,
+    or where ``body`` cannot be matched to a wall of the reference flow). ``near``: a point (dim,)
+    [m] by the wall, for bodies the case does not declare (see :func:`mpsshear.analytic.reference_wall`)."""
     from mpsshear import analytic
 
     out = np.full(len(times), np.nan)
     for i, t in enumerate(times):  # a handful of times, not particles
         try:
-            out[i] = analytic.wall_shear_stress(case, body, float(t))
+            out[i] = analytic.wall_shear_stress(case, body, float(t), near=near)
+        except CaseError:
+            break
         except (ValueError, ZeroDivisionError, FloatingPointError):
             pass
     return out
 
 
-def shear_history_figure(summary, case: dict | None) -> Figure:
+def shear_history_figure(summary, case: dict | None, *, steady: bool = False, near: dict | None = None) -> Figure:
     """Mean wall shear stress of each body against time (band: min to max over ok particles), with the
-    analytic start-up curve. ``summary``: the summary table (pandas, columns ``time``, ``body``,
-    ``wall_shear_stress_mean``/``_min``/``_max``)."""
+    analytic start-up curve (``steady``: the steady value, for times that are file numbers).
+    ``summary``: the summary table (pandas, columns ``time``, ``body``,
+    ``wall_shear_stress_mean``/``_min``/``_max``); ``near``: ``{body: point (dim,) [m]}`` for bodies
+    the case does not declare."""
     fig = Figure(figsize=(7.5, 4.5))
     ax = fig.add_subplot()
     bodies = list(dict.fromkeys(summary["body"]))
@@ -157,10 +166,16 @@ def shear_history_figure(summary, case: dict | None) -> Figure:
         ax.fill_between(t, rows["wall_shear_stress_min"], rows["wall_shear_stress_max"], color=colour, alpha=0.15, lw=0)
         ax.plot(t, rows["wall_shear_stress_mean"], "o", ms=3.5, color=colour, label=f"{body}: estimate (mean, min-max)")
         if has_ref:
-            grid = np.linspace(0.0, max(t_max, 1e-9), 300)[1:]
-            curve = analytic_stress_curve(case, body, grid)
+            point = (near or {}).get(body)
+            if steady:
+                grid = np.array([t.min(), t.max()]) if len(t) else np.zeros(2)
+                curve = np.repeat(analytic_stress_curve(case, body, np.array([np.inf]), near=point), 2)
+            else:
+                grid = np.linspace(0.0, max(t_max, 1e-9), 300)[1:]
+                curve = analytic_stress_curve(case, body, grid, near=point)
             if np.isfinite(curve).any():
-                ax.plot(grid, curve, "-", lw=1.2, color=colour, label=f"{body}: analytic start-up")
+                ax.plot(grid, curve, "-", lw=1.2, color=colour,
+                        label=f"{body}: analytic {'steady' if steady else 'start-up'}")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("wall shear stress [Pa]")

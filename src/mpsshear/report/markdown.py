@@ -66,6 +66,8 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
                     figures: list[tuple[str, str]], notes: list[str], case: dict | None) -> str:
     """The Markdown of ``report.md`` for one ``analyze`` run."""
     ref = (case or {}).get("reference")
+    error_notes = list(errors.attrs.get("notes", [])) if errors is not None else []
+    steady = errors is not None and "analytic_time" in errors and bool(np.isinf(errors["analytic_time"]).any())
     fluid = (case or {}).get("fluid") or {}
     lines = [
         "# mpsshear analysis report",
@@ -79,7 +81,8 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
         f"- wall-clock: {_fmt(facts.get('seconds'), 3)} s, finished {facts.get('finished')}",
         "",
         "Files: `shear.nc` (all results, NetCDF), `summary.csv` (per time and body)"
-        + (", `errors.csv` (estimate against the analytic start-up solution)." if errors is not None else "."),
+        + ((", `errors.csv` (estimate against the analytic "
+            + ("steady-state" if steady else "start-up") + " solution).") if errors is not None else "."),
         "",
     ]
     skipped = facts.get("skipped") or []
@@ -90,6 +93,8 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
     cols = [c for c in ("body", "n_wall", "n_flagged", "n_failed", "wall_shear_stress_mean", "wall_shear_stress_min",
                         "wall_shear_stress_max", "drag_force_x", "drag_force_y", "torque") if c in last]
     lines += [f"## Last snapshot (t = {_fmt(last_t)} s)", "", markdown_table(last[cols]), ""]
+    if errors is not None and error_notes:
+        lines += ["## Comparison with the reference flow", ""] + [f"- {n}" for n in error_notes] + [""]
     if errors is not None and len(errors):
         lines += ["## Error against the analytic solution", "",
                   "Relative error of the mean wall shear stress over the trusted estimates (status ok or a "
