@@ -14,7 +14,7 @@ import numpy as np
 
 from mpsshear.errors import InputError
 from mpsshear.io import _scan
-from mpsshear.io.raw import RawSnapshot
+from mpsshear.io.raw import RawSnapshot, from_meshio, require_nonempty
 
 NAME = "vtk-legacy"
 EXTENSIONS = (".vtk",)
@@ -34,14 +34,7 @@ def _meshio(path: str) -> RawSnapshot:
     # meshio's format reader itself: it raises ReadError where meshio.read would print and sys.exit
     from meshio import vtk as meshio_vtk
 
-    mesh = meshio_vtk.read(path)
-    return RawSnapshot(
-        path=path,
-        format=NAME,
-        points=np.asarray(mesh.points),
-        arrays={k: np.asarray(v) for k, v in mesh.point_data.items()},
-        field_data={k: np.atleast_1d(np.asarray(v)) for k, v in mesh.field_data.items()},
-    )
+    return from_meshio(meshio_vtk.read(path), path, NAME)
 
 
 def _vtk(path: str) -> RawSnapshot:
@@ -73,8 +66,7 @@ def _check_points_complete(path: str, head: bytes, encoding: str) -> None:
 
 def read(path: str) -> RawSnapshot:
     """Read one legacy ``.vtk`` file: points, point arrays and dataset FIELD data."""
-    if Path(path).stat().st_size == 0:
-        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+    require_nonempty(path)
     encoding, dataset = _scan.legacy_header(path)
     if not encoding:
         raise InputError(f"{path}: no '# vtk DataFile' header, so this is not a legacy VTK file; re-export it")

@@ -8,8 +8,11 @@ conventions is what lets one alias table serve several file formats.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+
+from mpsshear.errors import InputError
 
 
 def _native(value) -> np.ndarray:
@@ -52,3 +55,20 @@ class RawSnapshot:
         return ", ".join(
             f"{name}({1 if a.ndim == 1 else a.shape[1]})" for name, a in self.arrays.items()
         )
+
+
+def require_nonempty(path: str) -> None:
+    """Raise InputError for a zero-byte file (every reader's first check)."""
+    if Path(path).stat().st_size == 0:
+        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+
+
+def from_meshio(mesh, path: str, format: str) -> RawSnapshot:
+    """A RawSnapshot from a ``meshio.Mesh`` (points, point data and field data as stored)."""
+    return RawSnapshot(
+        path=path,
+        format=format,
+        points=np.asarray(mesh.points),
+        arrays={k: np.asarray(v) for k, v in mesh.point_data.items()},
+        field_data={k: np.atleast_1d(np.asarray(v)) for k, v in mesh.field_data.items()},
+    )

@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from mpsshear.errors import InputError
 from mpsshear.io import _scan
-from mpsshear.io.raw import RawSnapshot
+from mpsshear.io.raw import RawSnapshot, require_nonempty
 
 NAME = "vtp"
 EXTENSIONS = (".vtp",)
@@ -25,8 +22,7 @@ def array_names(path: str) -> list[str]:
 
 def read(path: str) -> RawSnapshot:
     """Read one ``.vtp`` file: points, point arrays and FieldData."""
-    if Path(path).stat().st_size == 0:
-        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+    require_nonempty(path)
     from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
 
     from mpsshear.io._vtk import read_with

@@ -7,13 +7,8 @@ damaged files. Those go to ``vtkXMLUnstructuredGridReader``, whose failure is ou
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
-
-from mpsshear.errors import InputError
 from mpsshear.io import _scan
-from mpsshear.io.raw import RawSnapshot
+from mpsshear.io.raw import RawSnapshot, from_meshio, require_nonempty
 
 NAME = "vtu"
 EXTENSIONS = (".vtu",)
@@ -34,20 +29,12 @@ def _meshio(path: str) -> RawSnapshot:
     # meshio's format reader itself: it raises ReadError where meshio.read would print and sys.exit
     from meshio import vtu as meshio_vtu
 
-    mesh = meshio_vtu.read(path)
-    return RawSnapshot(
-        path=path,
-        format=NAME,
-        points=np.asarray(mesh.points),
-        arrays=dict(mesh.point_data),
-        field_data={k: np.atleast_1d(np.asarray(v)) for k, v in mesh.field_data.items()},
-    )
+    return from_meshio(meshio_vtu.read(path), path, NAME)
 
 
 def read(path: str) -> RawSnapshot:
     """Read one ``.vtu`` file: points, point arrays and FieldData."""
-    if Path(path).stat().st_size == 0:
-        raise InputError(f"{path}: the file is empty; re-export the snapshot")
+    require_nonempty(path)
     try:
         return _meshio(path)
     except (SystemExit, Exception):  # meshio calls sys.exit on some damaged files
