@@ -35,14 +35,19 @@ VARIABLE_META = {
 }
 
 
+def flag_attrs(codes: Mapping[str, int], long_name: str) -> dict:
+    """CF ``flag_values``/``flag_meanings`` attributes of a variable holding the int8 ``codes``."""
+    return {
+        "flag_values": np.array(list(codes.values()), dtype=np.int8),
+        "flag_meanings": " ".join(codes),
+        "units": "1",
+        "long_name": long_name,
+    }
+
+
 def kind_attrs() -> dict:
     """CF flag attributes of the ``kind`` variable."""
-    return {
-        "flag_values": np.array(list(KIND_CODES.values()), dtype=np.int8),
-        "flag_meanings": " ".join(KIND_CODES),
-        "units": "1",
-        "long_name": "particle kind",
-    }
+    return flag_attrs(KIND_CODES, "particle kind")
 
 
 def snapshot_dataset(

@@ -156,6 +156,16 @@ def channel_layout(spacing: float, length: float, y_walls, *, fluid_top: bool = 
     return np.concatenate(parts), np.concatenate(kinds).astype(np.int8), np.concatenate(bodies)
 
 
+def _strip(height, resolution, strip_length, **layout):
+    """(spacing, periodic length, positions, kinds, bodies) of a periodic strip between walls at y = 0 and H.
+
+    The length defaults to 16 spacings and is rounded to whole columns, as the layout is."""
+    spacing = height / float(resolution)
+    length = strip_length if strip_length is not None else 16 * spacing
+    pos, kind, body = channel_layout(spacing, length, [0.0, height], **layout)
+    return spacing, max(int(round(length / spacing)), 1) * spacing, pos, kind, body
+
+
 def annulus_layout(spacing: float, inner_radius: float, outer_radius: float, *, layout="rings", jitter=0.0,
                    wall_style="mps", seed=0):
     """Particles of an annulus centred at the origin (2D): concentric rings of near-uniform arc spacing.
@@ -280,11 +290,8 @@ def poiseuille_channel(resolution: float = 20, *, accel: float = 0.5, t: float =
     strip along z (``depth_layers`` layers, periodic).
     """
     fluid = fluid or GLYCERIN
-    spacing = height / float(resolution)
-    length = strip_length if strip_length is not None else 16 * spacing
-    pos, kind, body = channel_layout(spacing, length, [0.0, height], layout=layout, jitter=jitter,
-                                     wall_style=wall_style, seed=seed)
-    length = max(int(round(length / spacing)), 1) * spacing
+    spacing, length, pos, kind, body = _strip(height, resolution, strip_length, layout=layout, jitter=jitter,
+                                        wall_style=wall_style, seed=seed)
     reference = {"flow": "poiseuille", "accel": float(accel), "height": float(height), "y0": 0.0, "start": 0.0}
     walls = [{"name": "bottom", "surface": _plane(0.0, 1.0, declare_surfaces), "motion": None},
              {"name": "top", "surface": _plane(height, -1.0, declare_surfaces), "motion": None}]
@@ -302,11 +309,8 @@ def couette_channel(resolution: float = 20, *, speed: float = 0.1, t: float = np
                     depth_layers: int | None = None) -> xr.Dataset:
     """Plane Couette flow: bottom wall fixed at y = 0, top wall at y = H moving at ``speed`` [m/s] along x."""
     fluid = fluid or GLYCERIN
-    spacing = height / float(resolution)
-    length = strip_length if strip_length is not None else 16 * spacing
-    pos, kind, body = channel_layout(spacing, length, [0.0, height], layout=layout, jitter=jitter,
-                                     wall_style=wall_style, seed=seed)
-    length = max(int(round(length / spacing)), 1) * spacing
+    spacing, length, pos, kind, body = _strip(height, resolution, strip_length, layout=layout, jitter=jitter,
+                                        wall_style=wall_style, seed=seed)
     reference = {"flow": "couette", "speed": float(speed), "height": float(height), "y0": 0.0, "start": 0.0}
     walls = [{"name": "bottom", "surface": _plane(0.0, 1.0, declare_surfaces),
               "motion": {"velocity": [0.0, 0.0], "angular_velocity": 0.0, "center": [0.0, 0.0]}
@@ -330,11 +334,8 @@ def stokes_first_plate(resolution: float = 40, *, speed: float = 0.1, t: float =
     ``resolution`` = height / l0. The boundary layer is ~ 2 sqrt(nu t) thick: thin at small ``t`` [s].
     """
     fluid = fluid or GLYCERIN
-    spacing = height / float(resolution)
-    length = strip_length if strip_length is not None else 16 * spacing
-    pos, kind, body = channel_layout(spacing, length, [0.0, height], fluid_top=False, layout=layout,
-                                     jitter=jitter, wall_style=wall_style, seed=seed)
-    length = max(int(round(length / spacing)), 1) * spacing
+    spacing, length, pos, kind, body = _strip(height, resolution, strip_length, fluid_top=False, layout=layout,
+                                        jitter=jitter, wall_style=wall_style, seed=seed)
     reference = {"flow": "stokes_first", "speed": float(speed), "y0": 0.0, "start": 0.0}
     walls = [{"name": "plate", "surface": _plane(0.0, 1.0, declare_surfaces),
               "motion": {"velocity": [float(speed), 0.0], "angular_velocity": 0.0, "center": [0.0, 0.0]}}]

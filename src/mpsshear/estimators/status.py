@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mpsshear.datamodel import flag_attrs
+
 #: name -> value, in order of increasing seriousness
 FLAGS = {
     "ok": 0,                    # fit as requested, well conditioned
@@ -29,12 +31,7 @@ FAILED = TOO_FEW
 
 def status_attrs() -> dict:
     """CF attributes of the ``status`` variable."""
-    return {
-        "flag_values": np.array(list(FLAGS.values()), dtype=np.int8),
-        "flag_meanings": " ".join(FLAGS),
-        "long_name": "wall-shear estimate status",
-        "units": "1",
-    }
+    return flag_attrs(FLAGS, "wall-shear estimate status")
 
 
 def worst(*flags: np.ndarray) -> np.ndarray:
