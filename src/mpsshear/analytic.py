@@ -63,6 +63,19 @@ def _elapsed(t, start: float) -> float:
     return t
 
 
+def _plane_modes(eta, t, *, height, nu, odd, term):
+    """sum over k of term(eta, k) exp(-pi^2 nu k^2 t / H^2), k = 1, 3, 5... (odd) or 1, 2, 3...
+
+    The decaying series of the plane start-up flows at elapsed time t > 0; terms below
+    exp(-_DECAY_CUTOFF) are dropped (none are left once t is infinite)."""
+    rate = np.pi**2 * nu / height**2
+    n = _n_terms(rate, t)
+    if n == 0:
+        return 0.0
+    k = 2 * np.arange(n) + 1.0 if odd else np.arange(1, n + 1, dtype=float)
+    return _series(eta, k, lambda e, k: term(e, k) * np.exp(-rate * k**2 * t))
+
+
 # ----------------------------------------------------------------------------------------------
 # Plane Poiseuille: body force `accel` along x between walls at y0 and y0 + height
 
@@ -71,36 +84,22 @@ def poiseuille_velocity(y, t, *, accel, height, nu, y0=0.0, start=0.0):
     """u_x(y, t) [m/s] of start-up plane Poiseuille flow (Morris, Fox & Zhu 1997)."""
     eta = np.asarray(y, dtype=float) - y0
     t = _elapsed(t, start)
-    steady = accel / (2 * nu) * eta * (height - eta)
     if t == 0:
         return np.zeros_like(eta)
-    rate = np.pi**2 * nu / height**2
-    n = _n_terms(rate, t)
-    if n == 0:
-        return steady
-    k = 2 * np.arange(n) + 1.0
     coeff = 4 * accel * height**2 / (nu * np.pi**3)
-    return steady - _series(
-        eta, k, lambda e, k: coeff / k**3 * np.sin(k * np.pi * e / height) * np.exp(-rate * k**2 * t)
-    )
+    return accel / (2 * nu) * eta * (height - eta) - _plane_modes(
+        eta, t, height=height, nu=nu, odd=True, term=lambda e, k: coeff / k**3 * np.sin(k * np.pi * e / height))
 
 
 def poiseuille_velocity_dy(y, t, *, accel, height, nu, y0=0.0, start=0.0):
     """du_x/dy(y, t) [1/s] of start-up plane Poiseuille flow."""
     eta = np.asarray(y, dtype=float) - y0
     t = _elapsed(t, start)
-    steady = accel / (2 * nu) * (height - 2 * eta)
     if t == 0:
         return np.zeros_like(eta)
-    rate = np.pi**2 * nu / height**2
-    n = _n_terms(rate, t)
-    if n == 0:
-        return steady
-    k = 2 * np.arange(n) + 1.0
     coeff = 4 * accel * height / (nu * np.pi**2)
-    return steady - _series(
-        eta, k, lambda e, k: coeff / k**2 * np.cos(k * np.pi * e / height) * np.exp(-rate * k**2 * t)
-    )
+    return accel / (2 * nu) * (height - 2 * eta) - _plane_modes(
+        eta, t, height=height, nu=nu, odd=True, term=lambda e, k: coeff / k**2 * np.cos(k * np.pi * e / height))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -113,17 +112,9 @@ def couette_velocity(y, t, *, speed, height, nu, y0=0.0, start=0.0):
     t = _elapsed(t, start)
     if t == 0:
         return np.where(np.isclose(eta, height), float(speed), 0.0) * np.ones_like(eta)
-    rate = np.pi**2 * nu / height**2
-    steady = speed * eta / height
-    n = _n_terms(rate, t)
-    if n == 0:
-        return steady
-    k = np.arange(1, n + 1, dtype=float)
-    return steady + _series(
-        eta,
-        k,
-        lambda e, k: 2 * speed * (-1.0) ** k / (k * np.pi) * np.sin(k * np.pi * e / height) * np.exp(-rate * k**2 * t),
-    )
+    return speed * eta / height + _plane_modes(
+        eta, t, height=height, nu=nu, odd=False,
+        term=lambda e, k: 2 * speed * (-1.0) ** k / (k * np.pi) * np.sin(k * np.pi * e / height))
 
 
 def couette_velocity_dy(y, t, *, speed, height, nu, y0=0.0, start=0.0):
@@ -132,15 +123,9 @@ def couette_velocity_dy(y, t, *, speed, height, nu, y0=0.0, start=0.0):
     t = _elapsed(t, start)
     if t == 0:
         return np.zeros_like(eta)
-    rate = np.pi**2 * nu / height**2
-    n = _n_terms(rate, t)
-    steady = np.full_like(eta, speed / height)
-    if n == 0:
-        return steady
-    k = np.arange(1, n + 1, dtype=float)
-    return steady + _series(
-        eta, k, lambda e, k: 2 * speed / height * (-1.0) ** k * np.cos(k * np.pi * e / height) * np.exp(-rate * k**2 * t)
-    )
+    return np.full_like(eta, speed / height) + _plane_modes(
+        eta, t, height=height, nu=nu, odd=False,
+        term=lambda e, k: 2 * speed / height * (-1.0) ** k * np.cos(k * np.pi * e / height))
 
 
 # ----------------------------------------------------------------------------------------------
