@@ -53,6 +53,104 @@ def _columns(a: np.ndarray) -> list[np.ndarray]:
     return [a[:, c] for c in range(a.shape[1])]
 
 
+class _GroupSums:
+    """Per-group sums (n_groups,) over the pairs of ``group`` (P,) by ``np.bincount`` (which adds in
+    pair order, so the sums depend only on the values summed, not on how they were formed), with
+    scratch buffers (P,) for the products: no fresh (P,) temporary per sum."""
+
+    def __init__(self, group: np.ndarray, n_groups: int):
+        self.group = np.asarray(group, dtype=np.intp)
+        self.n = n_groups
+        self.scratch = np.empty(len(self.group))
+        self._second = None
+
+    def count(self) -> np.ndarray:
+        """Pairs per group (n_groups,) int."""
+        return np.bincount(self.group, minlength=self.n)
+
+    def of(self, values: np.ndarray) -> np.ndarray:
+        """Sums of ``values`` (P,)."""
+        return np.bincount(self.group, values, self.n)
+
+    def of_product(self, a: np.ndarray, b: np.ndarray, *, second: bool = False) -> np.ndarray:
+        """Sums of ``a * b`` (P,), formed in a scratch buffer (``second``: the other one, when ``a`` or
+        ``b`` is the first)."""
+        return self.of(np.multiply(a, b, out=self.buffer(second)))
+
+    def buffer(self, second: bool = False) -> np.ndarray:
+        """A (P,) scratch buffer (two of them)."""
+        if not second:
+            return self.scratch
+        if self._second is None:
+            self._second = np.empty(len(self.group))
+        return self._second
+
+    def spread(self, per_group: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``per_group[group]`` (P,) into ``out`` (the indices are in range by construction)."""
+        return np.take(per_group, self.group, out=out, mode="clip")
+
+
+def _normal_matrices(sums: _GroupSums, cols: list[np.ndarray], w: np.ndarray | None, ones_column: bool,
+                     count: np.ndarray | None):
+    """``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p); ``B`` is ``A`` when
+    unweighted. ``count`` (n_groups,) int: pairs per group (unweighted only: the intercept's sums)."""
+    p = len(cols)
+    A = np.empty((sums.n, p, p))
+    B = A if w is None else np.empty((sums.n, p, p))
+    w2 = None if w is None else w * w
+    for a in range(p):
+        for b in range(a, p):
+            if ones_column and a == 0:  # the exact ones of an intercept column: no product formed
+                prod = cols[b] if b > 0 else None
+            else:
+                prod = np.multiply(cols[a], cols[b], out=sums.buffer())
+            if w is None:
+                A[:, a, b] = A[:, b, a] = count.astype(float) if prod is None else sums.of(prod)
+            elif prod is None:
+                A[:, a, b] = A[:, b, a] = sums.of(w)
+                B[:, a, b] = B[:, b, a] = sums.of(w2)
+            else:
+                A[:, a, b] = A[:, b, a] = sums.of_product(w, prod, second=True)
+                B[:, a, b] = B[:, b, a] = sums.of_product(w2, prod, second=True)
+    return A, B
+
+
+def _moments(sums: _GroupSums, cols: list[np.ndarray], rhs_cols: list[np.ndarray], w: np.ndarray | None,
+             ones_column: bool) -> np.ndarray:
+    """``R = sum w phi u^T`` (n_groups, p, k)."""
+    p, k = len(cols), len(rhs_cols)
+    R = np.empty((sums.n, p, k))
+    for a in range(p):
+        wa = cols[a] if w is None else np.multiply(w, cols[a], out=sums.buffer(second=True))
+        for c in range(k):
+            if ones_column and a == 0 and w is None:
+                R[:, a, c] = sums.of(rhs_cols[c])
+            else:
+                R[:, a, c] = sums.of_product(wa, rhs_cols[c])
+    return R
+
+
+def _residual_sums(sums: _GroupSums, cols: list[np.ndarray], rhs_cols: list[np.ndarray], coef: np.ndarray,
+                   w: np.ndarray | None, ones_column: bool) -> np.ndarray:
+    """Weighted residual sums of squares (n_groups, k): ``u - sum_a coef_a phi_a`` formed term by term
+    in two (P,) buffers."""
+    p, k = len(cols), len(rhs_cols)
+    rss = np.empty((sums.n, k))
+    resid = np.empty(len(sums.group))
+    fitted = sums.buffer(second=True)
+    for c in range(k):
+        for a in range(p):
+            sums.spread(coef[:, a, c], fitted)
+            if not (ones_column and a == 0):  # times the exact ones of an intercept: the same numbers
+                fitted *= cols[a]
+            if a == 0:
+                np.subtract(rhs_cols[c], fitted, out=resid)
+            else:
+                resid -= fitted
+        rss[:, c] = sums.of_product(resid, resid) if w is None else sums.of(w * resid**2)
+    return rss
+
+
 def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_groups: int, *,
                   weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False) -> Fit:
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
@@ -65,60 +163,26 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
     """
     cols = _columns(design)
     rhs_cols = _columns(rhs)
-    p, k = len(cols), len(rhs_cols)
-    group = np.asarray(group)
     w = None if weight is None else np.asarray(weight, dtype=float)
-    w2 = None if w is None else w * w
-
-    def product(a, b):
-        """design[a] * design[b], skipping the exact ones of an intercept column."""
-        if ones_column and a == 0:
-            return cols[b] if b > 0 else None
-        return cols[a] * cols[b]
-
-    def wsum_of(values, weights):
-        if values is None:
-            return np.bincount(group, weights, n_groups) if weights is not None else \
-                np.bincount(group, minlength=n_groups).astype(float)
-        return np.bincount(group, values if weights is None else weights * values, n_groups)
-
-    A = np.empty((n_groups, p, p))
-    B = A if w is None else np.empty((n_groups, p, p))  # unweighted: w^2 = w = 1, B is A
-    for a in range(p):
-        for b in range(a, p):
-            prod = product(a, b)
-            A[:, a, b] = A[:, b, a] = wsum_of(prod, w)
-            if w is not None:
-                B[:, a, b] = B[:, b, a] = wsum_of(prod, w2)
-    R = np.empty((n_groups, p, k))
-    for a in range(p):
-        wa = cols[a] if w is None else w * cols[a]
-        for c in range(k):
-            R[:, a, c] = np.bincount(group, rhs_cols[c] if (ones_column and a == 0 and w is None) else wa * rhs_cols[c],
-                                     n_groups)
+    sums = _GroupSums(group, n_groups)
     if w is None:
-        wsum = A[:, 0, 0].copy() if ones_column else np.bincount(group, minlength=n_groups).astype(float)
-        count = wsum
+        count = sums.count()
+        wsum = count.astype(float)
     else:
-        count = np.bincount(group, (w > 0).astype(float), n_groups)
-        wsum = np.bincount(group, w, n_groups)
+        count = sums.of((w > 0).astype(float))
+        wsum = sums.of(w)
+    A, B = _normal_matrices(sums, cols, w, ones_column, count if w is None else None)
+    R = _moments(sums, cols, rhs_cols, w, ones_column)
 
     evals, evecs = np.linalg.eigh(A)
     top = evals[:, -1:]
     keep = evals > rcond * np.where(top > 0, top, 1.0)
     inv = np.where(keep, 1.0 / np.where(keep, evals, 1.0), 0.0)
-    A_inv = (evecs * inv[:, None, :]) @ evecs.transpose(0, 2, 1)
+    # a contiguous transpose: the same products, twice as fast as the strided one
+    A_inv = (evecs * inv[:, None, :]) @ np.ascontiguousarray(evecs.transpose(0, 2, 1))
     coef = A_inv @ R
 
-    rss = np.empty((n_groups, k))
-    for c in range(k):
-        resid = rhs_cols[c].copy()
-        for a in range(p):
-            fitted = np.take(coef[:, a, c], group)
-            if not (ones_column and a == 0):  # times the exact ones of an intercept: the same numbers
-                fitted *= cols[a]
-            resid -= fitted
-        rss[:, c] = np.bincount(group, resid * resid if w is None else w * resid**2, n_groups)
+    rss = _residual_sums(sums, cols, rhs_cols, coef, w, ones_column)
     AB = A_inv @ B
     cov_shape = AB @ A_inv
     trace = np.trace(AB, axis1=1, axis2=2)
