@@ -406,15 +406,17 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         if len(centres) and r_max > 0 else np.zeros(0, dtype=np.intp)
     all_fluid = len(near) == len(scene.fluid_position)
     points = scene.fluid_position if all_fluid else take_rows(scene.fluid_position, near)
+    # velocities of the searched fluid, Fortran-ordered: the pairs' velocities are column gathers from it
+    near_vel = np.asfortranarray(scene.fluid_velocity if all_fluid else take_rows(scene.fluid_velocity, near))
+    finite_vel = finite_rows(near_vel)
     pairs = scene.neighbors(points, centres, r, box=scene.box)
     wall = np.take(walls_ok, pairs.query)
     fluid = np.asarray(pairs.index) if all_fluid else np.take(near, pairs.index)
     disp = np.asarray(pairs.displacement)
     dist = np.asarray(pairs.distance)
-    vel = take_rows(scene.fluid_velocity, fluid)
-    good = finite_rows(vel)
-    if not good.all():
-        keep = np.flatnonzero(good)
+    vel = take_rows(near_vel, pairs.index)
+    if not finite_vel.all():
+        keep = np.flatnonzero(np.take(finite_vel, pairs.index))
         wall, fluid, disp, vel, dist = wall[keep], fluid[keep], take_rows(disp, keep), take_rows(vel, keep), dist[keep]
     s = _along_table(scene.tangents, disp, wall) if tangential else None
     if centre == "particle":
@@ -427,22 +429,21 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     rho = np.full(len(dist), np.nan)
     simple_w, velocity_w, plane_w, plane_point_w = _flat_translation(scene)
     # d: the exact distance (x - p) . n to a declared plane (x = point_i + disp), else disp . n_i
-    plane = np.take(plane_w, wall)
-    all_planes = bool(plane.all())
+    # (whether every pair is on a plane, or every pair simple, is decided on the wall particles)
+    all_planes = bool(plane_w[walls_ok].all())
+    plane = None if all_planes else np.take(plane_w, wall)
     d = None if all_planes else _rowdot_table(disp, scene.normal, wall)
     if all_planes or plane.any():
         idx = None if all_planes else np.flatnonzero(plane)
         wp = wall if all_planes else np.take(wall, idx)
-        dp = np.zeros(len(wp))
-        for c in range(scene.dimension):
-            x_c = np.take(scene.point[:, c], wp) + (disp[:, c] if all_planes else np.take(disp[:, c], idx))
-            dp += (x_c - np.take(plane_point_w[:, c], wp)) * np.take(scene.normal[:, c], wp)
+        dp = _plane_distance(scene, plane_point_w, walls_ok[plane_w[walls_ok]], wp,
+                             disp if all_planes else take_rows(disp, idx))
         if all_planes:
             d = dp
         else:
             d[idx] = dp
-    simple = np.take(simple_w, wall)
-    fast = np.flatnonzero(simple) if not simple.all() else None
+    simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
+    fast = None if simple is None else np.flatnonzero(simple)
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
     wf = wall if fast is None else wall[fast]
     vf = vel if fast is None else take_rows(vel, fast)
@@ -455,10 +456,28 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     else:
         u = np.empty((scene.dimension - 1, len(dist))).T
         u[fast] = uf
-    if fast is not None:
+    if simple is not None:
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
+
+
+def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.ndarray, wall: np.ndarray,
+                    disp: np.ndarray) -> np.ndarray:
+    """Distances (P,) [m] ``(point_i + disp - p) . n_i`` of samples to the declared planes of their wall
+    particles ``wall`` (P,), summed axis by axis from zero. Axes on which the normal of every wall
+    particle in ``plane_walls`` is exactly 0 are skipped: their terms are signed zeros, which leave
+    the sum unchanged (0 + (+-0) = +0)."""
+    dp = np.zeros(len(wall))
+    for c in range(scene.dimension):
+        if not np.any(scene.normal[plane_walls, c]):
+            continue
+        x_c = np.take(scene.point[:, c], wall)
+        x_c += disp[:, c]
+        x_c -= np.take(plane_point_w[:, c], wall)
+        x_c *= np.take(scene.normal[:, c], wall)
+        dp += x_c
+    return dp
 
 
 def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
