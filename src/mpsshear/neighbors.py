@@ -96,7 +96,9 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
         else:
             np.add(points[:, k] - origin[k], span[k], out=col)
         # mod can return L itself by rounding; cKDTree requires [0, L)
-        col[col >= size[k]] = 0.0
+        over = col >= size[k]
+        if over.any():
+            col[over] = 0.0
     return shifted, size
 
 
@@ -156,12 +158,15 @@ def take_rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
     return out.T
 
 
-def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int):
+def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int, n_points: int | None = None):
     """``(qi, pj, offset)`` with the pairs grouped by query, stable: a counting sort (the CSR
-    conversion of scipy.sparse, O(P); its C routine directly when available, else through coo_matrix)."""
+    conversion of scipy.sparse, O(P); its C routine directly when available, else through coo_matrix).
+    ``n_points``: more than the largest point index (default: found from ``pj``)."""
     qi = np.ascontiguousarray(qi, dtype=np.int64)
     pj = np.ascontiguousarray(pj, dtype=np.int64)
-    n_points = int(pj.max()) + 1 if len(pj) else 1
+    if n_points is None:
+        n_points = int(pj.max()) + 1 if len(pj) else 1
+    n_points = max(int(n_points), 1)
     if _coo_tocsr is not None:
         offset = np.empty(n_queries + 1, dtype=np.int64)
         sorted_pj = np.empty(len(pj), dtype=np.int64)
@@ -183,16 +188,20 @@ def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, qu
     :func:`pairs_within`, for pairs found otherwise."""
     dim = points.shape[1]
     disp = np.empty((dim, len(query))).T
+    scratch = np.empty(len(query))
     per = np.zeros(dim, bool) if box is None else box.periodic
     for c in range(dim):  # a loop over axes
         col = disp[:, c]
         np.subtract(np.take(points[:, c], index), np.take(queries[:, c], query), out=col)
-        if per[c]:  # minimum image, as minimum_image()
+        if per[c]:  # minimum image, as minimum_image(): col -= length * round(col / length)
             length = box.length[c]
-            col -= length * np.round(col / length)
-    dist = disp[:, 0] * disp[:, 0]
+            np.divide(col, length, out=scratch)
+            np.round(scratch, out=scratch)
+            scratch *= length
+            col -= scratch
+    dist = np.multiply(disp[:, 0], disp[:, 0])
     for c in range(1, dim):
-        dist += disp[:, c] * disp[:, c]
+        dist += np.multiply(disp[:, c], disp[:, c], out=scratch)
     np.sqrt(dist, out=dist)
     return disp, dist
 
@@ -220,7 +229,7 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     tp = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
     tq = cKDTree(q_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
     coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
-    qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries))
+    qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries), len(points))
     del coo
     disp, dist = displacements(points, queries, pj, qi, box=box)
     keep = dist < (np.take(radius, qi) if radius.ndim else radius)

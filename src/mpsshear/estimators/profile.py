@@ -217,8 +217,12 @@ def _design(cols: list[np.ndarray]) -> np.ndarray:
 
 
 def basis_quadratic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
-    """``[1, d, d^2]``: the source paper's profile."""
-    return _design([np.ones_like(d), d, d * d])
+    """``[1, d, d^2]``: the source paper's profile, (P, 3) Fortran-ordered, formed in place."""
+    out = np.empty((3, len(d))).T
+    out[:, 0] = 1.0
+    out[:, 1] = d
+    np.multiply(d, d, out=out[:, 2])
+    return out
 
 
 def basis_linear(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
