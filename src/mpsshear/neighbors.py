@@ -89,17 +89,30 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
     size = np.where(per, box.length, 3.0 * span + 1.0)
     points = np.asarray(points, dtype=float)
     shifted = np.empty(points.shape)
+    scratch = np.empty(len(points))
     for k in range(points.shape[1]):  # a loop over axes: column by column, no (N, d) temporaries
         col = shifted[:, k]
         if per[k]:
-            np.mod(points[:, k] - box.lower[k], box.length[k], out=col)
+            np.subtract(points[:, k], box.lower[k], out=scratch)
+            _wrap(scratch, box.length[k])
         else:
-            np.add(points[:, k] - origin[k], span[k], out=col)
+            np.subtract(points[:, k], origin[k], out=scratch)
+            scratch += span[k]
+        col[:] = scratch
         # mod can return L itself by rounding; cKDTree requires [0, L)
         over = col >= size[k]
         if over.any():
             col[over] = 0.0
     return shifted, size
+
+
+def _wrap(values: np.ndarray, length: float) -> None:
+    """``np.mod(values, length)`` in place; where every value is already in [0, length) that is the
+    value itself (with -0 as +0, which adding 0.0 gives), found without the division."""
+    if len(values) and values.min() >= 0.0 and values.max() < length:
+        values += 0.0
+    else:
+        np.mod(values, length, out=values)
 
 
 def _frame(points: np.ndarray, queries: np.ndarray):
@@ -170,7 +183,8 @@ def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int, n_points: int
     if _coo_tocsr is not None:
         offset = np.empty(n_queries + 1, dtype=np.int64)
         sorted_pj = np.empty(len(pj), dtype=np.int64)
-        _coo_tocsr(n_queries, n_points, len(pj), qi, pj, pj, offset, np.empty(len(pj), dtype=np.int64), sorted_pj)
+        # the data are the column indices themselves: one output array serves as both (the same values)
+        _coo_tocsr(n_queries, n_points, len(pj), qi, pj, pj, offset, sorted_pj, sorted_pj)
     else:
         coo = coo_matrix((pj, (qi, pj)), shape=(n_queries, n_points))
         coo.has_canonical_format = True  # no duplicate pairs: keep the order within a row, no re-sorting

@@ -125,6 +125,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
     design = spec.basis(x, s_hat)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
+    # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
+    del samples, s, s_hat, x, dist, rho_all
     fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
     p = design.shape[1]
     contrast = np.zeros((m, p))
