@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 
 @dataclass
@@ -141,17 +140,17 @@ def mls_values(
     wt *= wt
     wt *= 1.0 + 4.0 * q
     ex, ey = dx[:, 0] / scale, dx[:, 1] / scale
-    basis = np.stack([np.ones_like(ex), ex, ey, ex * ex, ex * ey, ey * ey], axis=1)
-    nb, k = basis.shape[1], values.shape[1]
-    iu, ju = np.triu_indices(nb)
-    # one sparse product sums the 21 distinct moments and the right-hand sides per query point
-    S = sp.csr_matrix((wt, (q_index, np.arange(len(wt)))), shape=(m, len(wt)))
-    terms = np.concatenate([basis[:, iu] * basis[:, ju], (basis[:, :, None] * values[:, None, :]).reshape(len(wt), nb * k)], axis=1)
-    sums = S @ terms
+    basis = [np.ones_like(ex), ex, ey, ex * ex, ex * ey, ey * ey]
+    nb, k = len(basis), values.shape[1]
+    weighted = [wt * c for c in basis]
     mom = np.empty((m, nb, nb))
-    mom[:, iu, ju] = sums[:, : len(iu)]
-    mom[:, ju, iu] = sums[:, : len(iu)]
-    rhs = sums[:, len(iu) :].reshape(m, nb, k)
+    for i in range(nb):  # the 21 distinct moments and 6 k right-hand sides, one bincount each
+        for j in range(i, nb):
+            mom[:, i, j] = mom[:, j, i] = np.bincount(q_index, weighted[i] * basis[j], minlength=m)
+    rhs = np.empty((m, nb, k))
+    for i in range(nb):
+        for c in range(k):
+            rhs[:, i, c] = np.bincount(q_index, weighted[i] * values[:, c], minlength=m)
     out = np.full((m, k), np.nan)
     count = np.bincount(q_index, wt > 0, minlength=m)
     for size in (6, 3):  # quadratic, then linear where it fails

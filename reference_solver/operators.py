@@ -1,8 +1,8 @@
 """MPS operators over an unordered pair list (PHYSICS.md section 1), all by ``np.bincount``.
 
-A :class:`PairGeometry` holds, for P unordered pairs (a < b), the arrays ``a``, ``b`` (P,),
-``dx = x_b - x_a`` (P, d) [m] (minimum image), ``r`` (P,) [m] and ``w`` (P,) (the MPS weight,
-0 beyond ``r_e``). Each pair is evaluated once and scattered to both particles: symmetric
+A :class:`PairGeometry` holds, for the P unordered pairs (a < b) that interact (w > 0), the
+arrays ``a``, ``b`` (P,), ``dx = x_b - x_a`` (P, d) [m] (minimum image), ``r`` (P,) [m] and
+``w`` (P,) (the MPS weight). Each pair is evaluated once and scattered to both particles: symmetric
 quantities (``w``, ``dx dx^T``) with the same sign, antisymmetric ones with opposite signs.
 Particle fields are (N,) or (N, k) arrays. No loop over particles or pairs.
 """
@@ -19,7 +19,10 @@ from .neighbors import Box
 
 @dataclass
 class PairGeometry:
-    """Unordered pairs at one configuration: a, b (P,), dx = x_b - x_a (P, d) [m], r, w (P,), n particles."""
+    """The interacting pairs (w > 0) of a pair list at one configuration: ``a``, ``b`` (P,),
+    ``dx = x_b - x_a`` (P, d) [m] (minimum image, Fortran order: each column contiguous), ``r``,
+    ``w`` (P,), ``n`` particles, and ``keep`` (P,): the position of each pair in the list given to
+    :meth:`at` (pairs of the Verlet skin, where w = 0, are dropped: they add nothing to any sum)."""
 
     a: np.ndarray
     b: np.ndarray
@@ -27,13 +30,37 @@ class PairGeometry:
     r: np.ndarray
     w: np.ndarray
     n: int
+    keep: np.ndarray
 
     @classmethod
     def at(cls, a: np.ndarray, b: np.ndarray, pos: np.ndarray, box: Box, r_e: float) -> "PairGeometry":
-        """Evaluate separations and weights of the pairs (a, b) at positions ``pos`` (N, d)."""
-        dx = box.minimum_image(pos[b] - pos[a])
-        r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
-        return cls(a, b, dx, r, weight(r, r_e), len(pos))
+        """Evaluate separations and weights of the pairs (a, b) at positions ``pos`` (N, d).
+
+        Column by column (gathers of 1-D columns are several times faster than of (N, d) rows).
+        """
+        dim = pos.shape[1]
+        dx = np.empty((dim, len(a))).T
+        for c in range(dim):  # a loop over axes
+            col = np.ascontiguousarray(pos[:, c])
+            np.subtract(np.take(col, b), np.take(col, a), out=dx[:, c])
+            if box.periodic[c]:
+                dx[:, c] -= box.length[c] * np.round(dx[:, c] / box.length[c])
+        r2 = dx[:, 0] * dx[:, 0]
+        for c in range(1, dim):
+            r2 += dx[:, c] * dx[:, c]
+        r = np.sqrt(r2)
+        w = weight(r, r_e)
+        keep = np.flatnonzero(w > 0)
+        dx_kept = np.empty((dim, len(keep))).T
+        for c in range(dim):
+            np.take(dx[:, c], keep, out=dx_kept[:, c])
+        return cls(np.take(a, keep), np.take(b, keep), dx_kept, np.take(r, keep), np.take(w, keep), len(pos), keep)
+
+    def pair_values(self, v: np.ndarray, n_pairs: int) -> np.ndarray:
+        """A pair quantity ``v`` (P,) scattered back onto the full pair list (n_pairs,), 0 elsewhere."""
+        out = np.zeros(n_pairs)
+        out[self.keep] = v
+        return out
 
     def symmetric(self, v: np.ndarray) -> np.ndarray:
         """``sum_j v_ij`` (N,) for a pair quantity with ``v_ji = v_ij``, ``v`` (P,)."""
@@ -43,11 +70,16 @@ class PairGeometry:
         """``sum_j v_ij`` (N,) for a pair quantity with ``v_ji = -v_ij``, ``v`` (P,) given for (a, b)."""
         return np.bincount(self.a, v, minlength=self.n) - np.bincount(self.b, v, minlength=self.n)
 
+    def difference(self, phi: np.ndarray) -> np.ndarray:
+        """``phi_b - phi_a`` (P,) of a particle field ``phi`` (N,)."""
+        phi = np.ascontiguousarray(phi)
+        return np.take(phi, self.b) - np.take(phi, self.a)
+
     def w_over_r2(self) -> np.ndarray:
-        """``w_ij / r_ij^2`` (P,) [1/m^2], 0 where w = 0 (computed once per geometry)."""
+        """``w_ij / r_ij^2`` (P,) [1/m^2] (computed once per geometry)."""
         cached = self.__dict__.get("_w_over_r2")
         if cached is None:
-            cached = np.divide(self.w, self.r**2, out=np.zeros_like(self.r), where=self.w > 0)
+            cached = self.w / (self.r * self.r)
             self.__dict__["_w_over_r2"] = cached
         return cached
 
@@ -61,9 +93,8 @@ def laplacian(g: PairGeometry, phi: np.ndarray, n0: float, lam: float, dimension
     """MPS Laplacian ``2d/(lam n0) sum_j (phi_j - phi_i) w_ij`` of ``phi`` (N,) or (N, k) [phi/m^2]."""
     coef = 2.0 * dimension / (lam * n0)
     if phi.ndim == 1:
-        return coef * g.antisymmetric((phi[g.b] - phi[g.a]) * g.w)
-    d = (phi[g.b] - phi[g.a]) * g.w[:, None]
-    return coef * np.stack([g.antisymmetric(d[:, c]) for c in range(phi.shape[1])], axis=1)
+        return coef * g.antisymmetric(g.difference(phi) * g.w)
+    return coef * np.stack([g.antisymmetric(g.difference(phi[:, c]) * g.w) for c in range(phi.shape[1])], axis=1)
 
 
 def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2, correction: np.ndarray | None = None) -> np.ndarray:
@@ -75,13 +106,15 @@ def divergence(g: PairGeometry, u: np.ndarray, n0: float, dimension: int = 2, co
     neighbourhoods.
     """
     k = g.w_over_r2()
-    du = u[g.b] - u[g.a]
-    if correction is None:
-        s = np.einsum("pk,pk->p", du, g.dx) * k
-        return dimension / n0 * g.symmetric(s)
-    # G_i = 1/n0 sum_j du_ij dx_ij^T w/r^2 (symmetric in the pair), div = trace(G_i C_i)
     d = g.dx.shape[1]
-    G = np.stack([g.symmetric(du[:, m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
+    du = [g.difference(u[:, m]) for m in range(d)]
+    if correction is None:
+        s = du[0] * g.dx[:, 0]
+        for m in range(1, d):
+            s += du[m] * g.dx[:, m]
+        return dimension / n0 * g.symmetric(s * k)
+    # G_i = 1/n0 sum_j du_ij dx_ij^T w/r^2 (symmetric in the pair), div = trace(G_i C_i)
+    G = np.stack([g.symmetric(du[m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
     return np.einsum("nmc,ncm->n", G, correction)
 
 
@@ -117,7 +150,6 @@ def gradient(
     *,
     base: str = "min",
     correction: np.ndarray | None = None,
-    rows: np.ndarray | None = None,
 ) -> np.ndarray:
     """MPS pressure gradient (N, d) [p/m] of ``p`` (N,).
 
@@ -126,18 +158,19 @@ def gradient(
     ``base="own"``: ``phat_i = p_i`` (first-order consistent, not repulsive).
     ``correction`` (N, d, d), e.g. from :func:`corrective_matrix`, replaces the factor ``d``.
     """
+    p = np.ascontiguousarray(p)
+    p_a, p_b = np.take(p, g.a), np.take(p, g.b)
     if base == "min":
         phat = p.copy()
-        near = g.w > 0
-        np.minimum.at(phat, g.a[near], p[g.b[near]])
-        np.minimum.at(phat, g.b[near], p[g.a[near]])
+        np.minimum.at(phat, g.a, p_b)
+        np.minimum.at(phat, g.b, p_a)
     elif base == "own":
         phat = p
     else:
         raise ValueError(f"unknown gradient base {base!r}")
     k = g.w_over_r2()
-    fa = (p[g.b] - phat[g.a]) * k  # contribution to a, times dx
-    fb = (p[g.a] - phat[g.b]) * k  # contribution to b, times -dx
+    fa = (p_b - np.take(phat, g.a)) * k  # contribution to a, times dx
+    fb = (p_a - np.take(phat, g.b)) * k  # contribution to b, times -dx
     s = np.stack([np.bincount(g.a, fa * g.dx[:, c], minlength=g.n) - np.bincount(g.b, fb * g.dx[:, c], minlength=g.n)
                   for c in range(g.dx.shape[1])], axis=1) / n0
     if correction is None:
@@ -149,7 +182,7 @@ def velocity_gradient(g: PairGeometry, u: np.ndarray, n0: float, correction: np.
     """Corrected velocity-gradient tensor ``G_i = [1/n0 sum_j (u_j - u_i) dx^T w/r^2] C_i`` (N, d, d) [1/s],
     ``G[i, m, c] = du_m/dx_c``; exact for linear fields where ``C_i`` is the corrective matrix."""
     k = g.w_over_r2()
-    du = u[g.b] - u[g.a]
     d = g.dx.shape[1]
-    raw = np.stack([g.symmetric(du[:, m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
+    du = [g.difference(u[:, m]) for m in range(d)]
+    raw = np.stack([g.symmetric(du[m] * g.dx[:, c] * k) for m in range(d) for c in range(d)], axis=1).reshape(g.n, d, d) / n0
     return np.einsum("nmk,nkc->nmc", raw, correction)

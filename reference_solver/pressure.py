@@ -18,9 +18,10 @@ constants as null space. Two sound closures, switchable:
   condition of the Neumann problem), one pressure is pinned to make the matrix definite, and
   the solution is shifted to zero mean (a null-space projection).
 
-Solvers: ``"direct"`` (SuperLU), ``"amg"`` (CG preconditioned by a pyamg smoothed-aggregation
-hierarchy, rebuilt every few steps and reused between, warm-started), ``"auto"`` (direct below
-``AUTO_DIRECT_MAX`` unknowns, measured faster there, amg above).
+Solvers: ``"direct"`` (SuperLU), ``"amg"`` (CG preconditioned by a pyamg classical AMG
+hierarchy, rebuilt every few steps and reused between, warm-started), ``"auto"`` (direct up to
+``AUTO_DIRECT_MAX`` unknowns, amg above: on Poiseuille strips of 168 to 100,000 unknowns the
+AMG-preconditioned CG was faster at every size, 10-40 % at 168-672 unknowns, 3x at 9,000).
 """
 
 from __future__ import annotations
@@ -31,30 +32,51 @@ import scipy.sparse.linalg as spla
 
 from .errors import SolverError
 
-AUTO_DIRECT_MAX = 500
+AUTO_DIRECT_MAX = 100
+
+
+class PPEPattern:
+    """The sparsity pattern of ``A`` over a fixed pair list (the Verlet list), built once per
+    neighbour build; :meth:`matrix` fills it with one configuration's weights, with no sorting.
+
+    ``I``, ``J`` (P,) are the unordered pairs (each once), ``index`` (N,) maps particles to
+    unknowns or -1, ``m`` is the number of unknowns. ``pin=True`` replaces row and column 0 by
+    those of the identity (the ``"project"`` closure), which keeps A symmetric and makes it
+    definite. Pairs of the Verlet skin (w = 0) stay in the pattern as explicit zeros.
+    """
+
+    def __init__(self, I: np.ndarray, J: np.ndarray, index: np.ndarray, m: int, pin: bool = False):
+        a, b = index[I], index[J]
+        self.pairs = np.flatnonzero((a >= 0) & (b >= 0))  # positions in the pair list
+        self.a, self.b = a[self.pairs], b[self.pairs]
+        self.m, self.pin = m, pin
+        self.off = np.flatnonzero((self.a != 0) & (self.b != 0)) if pin else np.arange(len(self.a))
+        ao, bo, diag = self.a[self.off], self.b[self.off], np.arange(m)
+        # the CSR order of [off-diagonal (a, b), its transpose, the diagonal], through scipy's own
+        # COO -> CSR conversion (a counting sort by row): entry k carries k + 1 and ends up in place.
+        # The entries are distinct, so the duplicate summing (and its column sort) is skipped.
+        coo = sp.coo_matrix((np.arange(1.0, 2 * len(ao) + m + 1), (np.concatenate([ao, bo, diag]), np.concatenate([bo, ao, diag]))),
+                            shape=(m, m))
+        coo.has_canonical_format = True
+        order = coo.tocsr()
+        self.indptr, self.indices = order.indptr, order.indices
+        self.perm = order.data.astype(np.intp) - 1
+
+    def matrix(self, w: np.ndarray, coef: float, shift: float) -> sp.csr_matrix:
+        """``A`` (m, m) for the weights ``w`` (P,) of the pair list (0 where pairs do not interact)."""
+        wk = w[self.pairs]
+        diag = coef * (np.bincount(self.a, wk, minlength=self.m) + np.bincount(self.b, wk, minlength=self.m)) + shift
+        if self.pin:
+            diag[0] = 1.0
+        off = -coef * wk[self.off]
+        vals = np.concatenate([off, off, diag])[self.perm]
+        return sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.m, self.m))
 
 
 def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float,
              pin: bool = False) -> sp.csr_matrix:
-    """``A`` (m, m) from unordered pairs (I, J, w) (P,), each pair once; ``index`` (N,) maps
-    particles to unknowns or -1.
-
-    ``pin=True`` replaces row and column 0 by those of the identity (the ``"project"`` closure),
-    which keeps A symmetric and makes it definite.
-    """
-    a, b = index[I], index[J]
-    keep = (a >= 0) & (b >= 0) & (w > 0)
-    a, b, wk = a[keep], b[keep], w[keep]
-    diag = coef * (np.bincount(a, wk, minlength=m) + np.bincount(b, wk, minlength=m)) + shift
-    if pin:
-        off = (a != 0) & (b != 0)
-        a, b, wk = a[off], b[off], wk[off]
-        diag[0] = 1.0
-    rows = np.concatenate([a, b, np.arange(m)])
-    cols = np.concatenate([b, a, np.arange(m)])
-    off = -coef * wk
-    vals = np.concatenate([off, off, diag])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(m, m))
+    """``A`` (m, m) from unordered pairs (I, J, w) (P,), each pair once, in one call (see :class:`PPEPattern`)."""
+    return PPEPattern(I, J, index, m, pin).matrix(w, coef, shift)
 
 
 class PressureSolver:
@@ -102,10 +124,8 @@ class PressureSolver:
         return p
 
     def _amg_cg(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        import pyamg
-
         if self._ml is None or self._age >= self.amg_reuse or self._ml.levels[0].A.shape != A.shape:
-            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
+            self._ml = _hierarchy(A)
             self._age = 0
         self._age += 1
         x0 = self._last if self._last is not None and len(self._last) == len(b) else np.zeros_like(b)
@@ -113,7 +133,7 @@ class PressureSolver:
             x0 = x0 - x0[0]  # the pinned unknown is 0
         p, its, ok = pcg(A, b, x0, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 200)
         if not ok:  # the reused hierarchy may be stale: rebuild once and retry
-            self._ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
+            self._ml = _hierarchy(A)
             self._age = 1
             p, more, ok = pcg(A, b, p, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 1000)
             its += more
@@ -121,6 +141,25 @@ class PressureSolver:
                 raise SolverError("the pressure equation did not converge in 1200 CG iterations: lower the time step (--param courant=...) or use --param pressure_solver=direct.")
         self.iterations = its
         return p
+
+
+def _hierarchy(A: sp.csr_matrix):
+    """A pyamg classical (Ruge-Stueben) hierarchy for ``A``, with a forward Gauss-Seidel sweep
+    before and a backward one after each coarse correction (a symmetric V-cycle, as CG needs).
+
+    Measured on the 1e5-particle strip of benchmarks/bench_solver.py: 4-5 CG iterations and half
+    the setup time of smoothed aggregation (8-11 iterations); the PPE is an M-matrix, the case
+    classical AMG was made for. The coarsest level is factorised once (SuperLU; the default
+    pseudo-inverse by SVD cost more than the cycles on small systems). Built on a copy without explicit zeros (the skin pairs of the
+    pattern would otherwise count as connections).
+    """
+    import pyamg
+
+    A = A.copy()
+    A.eliminate_zeros()
+    A.sort_indices()
+    return pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu", presmoother=("gauss_seidel", {"sweep": "forward"}),
+                                    postsmoother=("gauss_seidel", {"sweep": "backward"}))
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:

@@ -1,7 +1,8 @@
 """One semi-implicit MPS time step (PHYSICS.md section 1) and its stability checks, 2D.
 
-Per step, with one neighbour search (a Verlet list of cut-off ``r_e + skin``, rebuilt when a
-point has moved more than ``skin/2`` since the last build, normally once per step, at ``x*``):
+Per step, at most one neighbour search (a Verlet list of cut-off ``r_e + skin``, rebuilt when
+some point has moved more than ``skin/2`` relative to the common drift since the last build,
+typically every one to three steps, at ``x*``):
 
 1. wall particles get their wall's rigid-body velocity; dummies the no-slip velocity of
    ``wall_velocity`` (boundary.py);
@@ -35,9 +36,9 @@ from scipy.spatial import cKDTree
 
 from .boundary import mirror_points, mls_values, wall_velocity
 from .kernel import lattice_constants
-from .neighbors import query_pairs
+from .neighbors import grouped_by_first, query_pairs
 from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, velocity_gradient
-from .pressure import PressureSolver, assemble
+from .pressure import PPEPattern, PressureSolver
 
 SKIN = 0.3  # Verlet skin, in units of l0
 
@@ -131,19 +132,27 @@ class Simulation:
         pairs = query_pairs(pts, self.r_e + self.skin, self.scene.box)
         a, b = pairs[:, 0], pairs[:, 1]
         both = b < self.N  # a < b always
-        self.I, self.J = pairs[both, 0], pairs[both, 1]  # unordered, each pair once
+        self.I, self.J = grouped_by_first(a[both], b[both], self.N)  # unordered, each pair once
         cross = (a < self.N) & (b >= self.N)
         data, q = a[cross], b[cross] - self.N
         keep = ~self.dummy[data]
         self.mls_data, self.mls_q = data[keep], q[keep]
+        self.ppe_pattern = PPEPattern(self.I, self.J, self.ppe_index, int(self.ppe.sum()), pin=self.solver.pin)
         self.built_at = pts.copy()
         self.builds += 1
 
     def _ensure_pairs(self, pos: np.ndarray, t: float) -> None:
-        """Rebuild the Verlet lists if a point moved more than skin/2 since the last build."""
+        """Rebuild the Verlet lists unless every point's displacement since the last build lies
+        within skin/2 of a common displacement ``c``: then no separation changed by more than
+        the skin (``|d_j - d_i| <= |d_j - c| + |d_i - c|``), and a flow that carries everything
+        along (a moving wall, a bulk stream) does not force rebuilds. ``c`` is the per-axis
+        midrange of the displacements."""
         pts = np.concatenate([pos, self._mirrors(pos, t)])
         d = self.scene.box.minimum_image(pts - self.built_at)
-        if np.einsum("pk,pk->p", d, d).max(initial=0.0) > (0.5 * self.skin) ** 2:
+        if not len(d):
+            return
+        d -= 0.5 * (d.min(axis=0) + d.max(axis=0))
+        if np.einsum("pk,pk->p", d, d).max() > (0.5 * self.skin) ** 2:
             self._pairs_at(pos, t)
 
     # ------------------------------------------------------------------ physics
@@ -216,7 +225,7 @@ class Simulation:
             b = -rho / dt * div + o["gamma"] * rho / dt**2 * (n_k - n0) / n0
         else:
             b = -rho / dt * div
-        A = assemble(gs.a, gs.b, gs.w, self.ppe_index, int(self.ppe.sum()), self.coef, self.shift, pin=self.solver.pin)
+        A = self.ppe_pattern.matrix(gs.pair_values(gs.w, len(self.I)), self.coef, self.shift)
         p = np.zeros(self.N)
         p[self.ppe] = self.solver.solve(A, b[self.ppe])
         p[self.dummy_idx] = p[self.dummy_partner]
