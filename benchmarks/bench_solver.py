@@ -1,7 +1,8 @@
 """Speed of the reference MPS solver (issue 4, item 7). Prints figures; asserts nothing about time.
 
-1. microseconds per particle-step at about 10^3, 10^4 and 10^5 particles (Poiseuille strips),
-   CPU time of this process (robust on a shared machine) and wall time;
+1. microseconds per particle-step at about 10^3, 1,680 (the size of PySPH's example), 10^4 and
+   10^5 particles (Poiseuille strips), CPU time of this process (robust on a shared machine) and
+   wall time;
 2. the ratio of a whole step to the neighbour search alone (goal: at most 8x);
 3. the wall time to reach the steady Poiseuille wall shear within 1 % at resolution 40
    (a = 0.5 m/s^2, glycerin, H = 0.2 m), with an estimate for a weakly compressible SPH code
@@ -135,7 +136,7 @@ def matrix() -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", default="1e3,1e4,1e5")
+    ap.add_argument("--sizes", default="1e3,1680,1e4,1e5", help="particle counts (1680: the size of PySPH's example)")
     ap.add_argument("--skip-steady", action="store_true")
     ap.add_argument("--matrix", action="store_true", help="only the paper-matrix velocity errors")
     args = ap.parse_args()
@@ -144,7 +145,7 @@ def main() -> None:
         return
     print("reference solver speed (CPU time of this process; wall time in brackets)")
     for target in [int(float(v)) for v in args.sizes.split(",")]:
-        resolution = {1000: 20, 10000: 50, 100000: 100}.get(target, 40)
+        resolution = {1000: 20, 1680: 20, 10000: 50, 100000: 100}.get(target, 40)
         sim = strip(resolution, target)
         steps = max(3, min(60, int(3e5 // sim.N)))
         cpu, wall, search = per_step(sim, steps)

@@ -15,6 +15,11 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 
+#: sliding-midpoint trees without node shrinking: the same pairs, a 20-30 % faster build and query
+#: on particle lattices (measured at 2e3 to 1e5 points)
+TREE_OPTIONS = {"balanced_tree": False, "compact_nodes": False}
+
+
 @dataclass(frozen=True)
 class Box:
     """Periodicity of the domain: ``lo`` (d,) [m] and ``length`` (d,) [m], ``inf`` where not periodic."""
@@ -57,7 +62,7 @@ def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
     """
     points = np.asarray(points, dtype=float)
     if not box.periodic.any():
-        return cKDTree(points).query_pairs(r_cut, output_type="ndarray")
+        return cKDTree(points, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
     shifted = np.empty_like(points)
     size = np.empty(points.shape[1])
     for k in range(points.shape[1]):
@@ -70,7 +75,7 @@ def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
             size[k] = shifted[:, k].max() + 2.0 * r_cut + 1e-12
     # mod can return exactly L for tiny negative inputs; cKDTree wants [0, L)
     np.minimum(shifted, np.nextafter(size, 0.0), out=shifted)
-    return cKDTree(shifted, boxsize=size).query_pairs(r_cut, output_type="ndarray")
+    return cKDTree(shifted, boxsize=size, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
 
 
 
