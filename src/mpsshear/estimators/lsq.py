@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 
 
 @dataclass(frozen=True)
@@ -54,22 +55,35 @@ def _columns(a: np.ndarray) -> list[np.ndarray]:
 
 
 class _GroupSums:
-    """Per-group sums (n_groups,) over the pairs of ``group`` (P,) by ``np.bincount`` (which adds in
-    pair order, so the sums depend only on the values summed, not on how they were formed), with
-    scratch buffers (P,) for the products: no fresh (P,) temporary per sum."""
+    """Per-group sums (n_groups,) over the pairs of ``group`` (P,), with scratch buffers (P,) for the
+    products: no fresh (P,) temporary per sum.
+
+    The sums add in pair order from 0, as ``np.bincount`` does, so they depend only on the values
+    summed. Where the pairs are sorted by group (as the estimators give them) they are the product
+    of a CSR matrix of ones (n_groups, P) with the values: the same additions in the same order
+    (``1.0 * v`` is exact), in a loop twice as fast as bincount's."""
 
     def __init__(self, group: np.ndarray, n_groups: int):
         self.group = np.asarray(group, dtype=np.intp)
         self.n = n_groups
         self.scratch = np.empty(len(self.group))
         self._second = None
+        self._counts = np.bincount(self.group, minlength=n_groups)
+        p = len(self.group)
+        self._ones = None
+        if 0 < p < np.iinfo(np.int32).max and bool(np.all(self.group[1:] >= self.group[:-1])):
+            offset = np.zeros(n_groups + 1, dtype=np.int32)
+            np.cumsum(self._counts, out=offset[1:])
+            self._ones = csr_matrix((np.ones(p), np.arange(p, dtype=np.int32), offset), shape=(n_groups, p))
 
     def count(self) -> np.ndarray:
         """Pairs per group (n_groups,) int."""
-        return np.bincount(self.group, minlength=self.n)
+        return self._counts
 
     def of(self, values: np.ndarray) -> np.ndarray:
         """Sums of ``values`` (P,)."""
+        if self._ones is not None:
+            return self._ones @ np.asarray(values, dtype=float)
         return np.bincount(self.group, values, self.n)
 
     def of_product(self, a: np.ndarray, b: np.ndarray, *, second: bool = False) -> np.ndarray:
