@@ -196,17 +196,20 @@ def _sort_by_query(qi: np.ndarray, pj: np.ndarray, n_queries: int, n_points: int
 
 
 def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, query: np.ndarray, *,
-                  box: Box | None = None):
+                  box: Box | None = None, offset: np.ndarray | None = None):
     """Displacements ``points[index] - queries[query]`` (P, d) [m] (minimum image, Fortran order:
     contiguous columns) and their lengths (P,) [m], column by column: the numbers of
-    :func:`pairs_within`, for pairs found otherwise."""
+    :func:`pairs_within`, for pairs found otherwise. ``offset`` (n_queries + 1,): the pairs are
+    grouped by query as in a :class:`PairList` (the query coordinates are then repeated, not gathered)."""
     dim = points.shape[1]
     disp = np.empty((dim, len(query))).T
     scratch = np.empty(len(query))
     per = np.zeros(dim, bool) if box is None else box.periodic
+    counts = None if offset is None else np.diff(offset)
     for c in range(dim):  # a loop over axes
         col = disp[:, c]
-        np.subtract(np.take(points[:, c], index), np.take(queries[:, c], query), out=col)
+        at_query = np.take(queries[:, c], query) if counts is None else np.repeat(queries[:, c], counts)
+        np.subtract(np.take(points[:, c], index), at_query, out=col)
         if per[c]:  # minimum image, as minimum_image(): col -= length * round(col / length)
             length = box.length[c]
             np.divide(col, length, out=scratch)
@@ -245,7 +248,7 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
     qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries), len(points))
     del coo
-    disp, dist = displacements(points, queries, pj, qi, box=box)
+    disp, dist = displacements(points, queries, pj, qi, box=box, offset=offset)
     keep = dist < (np.take(radius, qi) if radius.ndim else radius)
     if not keep.all():
         qi, pj, disp, dist = qi[keep], pj[keep], take_rows(disp, keep), dist[keep]
