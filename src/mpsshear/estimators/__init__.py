@@ -165,6 +165,23 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     return _result(ds, per_time, mu, dim, method, radius, case)
 
 
+def _body_names(per_time, nt: int, nw: int) -> np.ndarray:
+    """Body name (nt, nw) of every wall particle ("" for padding and bad rows), as a str array as wide
+    as the longest name present (at least 1 character, as numpy gives for Python strings)."""
+    tables = []
+    width = 1
+    for scene, _ in per_time:
+        names = np.array([b.name for b in scene.bodies] + [""])  # index -1 (no body) -> ""
+        present = np.zeros(len(names), bool)
+        present[scene.body] = True
+        width = max([width] + [len(n) for n in names[present]])
+        tables.append(names)
+    body = np.full((nt, nw), "", dtype=f"<U{width}")
+    for it, ((scene, _), names) in enumerate(zip(per_time, tables)):
+        body[it, :scene.n_walls] = names[scene.body]
+    return body
+
+
 def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
     """Pad the per-snapshot arrays to one ``wall`` dim and build the result Dataset."""
     nt = len(per_time)
@@ -177,7 +194,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
     rate = full((dim,), np.nan) if dim == 3 else full((), np.nan)
     std = full((), np.nan)
     normal, tangent, position = full((dim,), np.nan), full((dim,), np.nan), full((dim,), np.nan)
-    body = full((), "", dtype=object)
+    body = _body_names(per_time, nt, nw)
     particle = full((), -1, dtype=np.int64)
     element, cond, radius_used = full((), np.nan), full((), np.nan), full((), np.nan)
     count = full((), 0, dtype=np.int64)
@@ -198,8 +215,6 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
             std[it, :m] = np.sqrt(np.sum(out["std_error"] ** 2, axis=1))
         normal[it, :m] = scene.normal
         position[it, :m] = scene.point
-        names = np.array([b.name for b in scene.bodies] + [""], dtype=object)
-        body[it, :m] = names[scene.body]
         particle[it, :m] = scene.particle
         element[it, :m] = scene.element
         cond[it, :m] = out["condition"]
@@ -218,7 +233,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
             "tangent": (vec_dims, tangent, {"units": "1", "long_name": "unit wall tangent (n_y, -n_x) in 2D; "
                                                                            "shear direction in 3D"}),
             "position": (vec_dims, position, {"units": "m", "long_name": "point of the wall surface estimated"}),
-            "body": (sc_dims, body.astype(str), {"long_name": "wall (body) name from the case"}),
+            "body": (sc_dims, body, {"long_name": "wall (body) name from the case"}),
             "particle": (sc_dims, particle, {"units": "1", "long_name": "index into the snapshot's particle dim"}),
             "surface_element": (sc_dims, element, {"units": "m" if dim == 2 else "m2",
                                                    "long_name": "wall length (2D) or area (3D) per wall particle"}),

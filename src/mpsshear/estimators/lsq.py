@@ -2,9 +2,10 @@
 
 Every pair (wall particle m, fluid neighbour j) contributes one row ``phi_j`` (p,) of a design
 matrix, a weight ``w_j`` and a right-hand side ``u_j`` (k,). Per group the normal matrix
-``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are accumulated with
-``np.bincount`` (p(p+1)/2 + p k passes over the pairs, no Python loop over groups), then all groups are
-solved at once through a batched symmetric eigendecomposition (a pseudo-inverse that cuts
+``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are accumulated in pair
+order (p(p+1)/2 + p k passes over the pairs, no Python loop over groups: a CSR matrix of ones times
+the products where the pairs are sorted by group, ``np.bincount`` otherwise, the same additions),
+then all groups are solved at once through a batched symmetric eigendecomposition (a pseudo-inverse that cuts
 eigenvalues below ``rcond * max``).
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
