@@ -131,7 +131,7 @@ def mls_values(
     the basis. Where the quadratic moment matrix is ill-conditioned (or has too few points) the
     linear fit is used, and the Shepard average where even that fails. Returns (m, k).
     """
-    near = r < h  # the Verlet list also holds skin pairs, where the weight is 0
+    near = r < h  # pairs at or beyond the support add nothing
     if not near.all():
         q_index, dx, r, values = q_index[near], dx[near], r[near], values[near]
     q = r / h

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 
@@ -78,12 +77,3 @@ def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
     return cKDTree(shifted, boxsize=size, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
 
 
-
-def grouped_by_first(i: np.ndarray, j: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs (i, j) (P,) reordered by ``i`` (stable), with ``0 <= i, j < n``: a counting sort
-    (scipy's COO -> CSR conversion). Grouped pairs make the gathers and scatters of the operators
-    walk memory in order."""
-    coo = sp.coo_matrix((np.arange(1.0, len(i) + 1), (i, j)), shape=(n, n))
-    coo.has_canonical_format = True  # distinct pairs: no duplicate summing, no column sort
-    order = coo.tocsr().data.astype(np.intp) - 1
-    return np.take(i, order), np.take(j, order)

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from .boundary import mirror_points, mls_values, wall_velocity
 from .kernel import lattice_constants
-from .neighbors import grouped_by_first, query_pairs
+from .neighbors import query_pairs
 from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, velocity_gradient
 from .pressure import PPEPattern, PressureSolver
 
@@ -132,7 +132,7 @@ class Simulation:
         pairs = query_pairs(pts, self.r_e + self.skin, self.scene.box)
         a, b = pairs[:, 0], pairs[:, 1]
         both = b < self.N  # a < b always
-        self.I, self.J = grouped_by_first(a[both], b[both], self.N)  # unordered, each pair once
+        self.I, self.J = a[both], b[both]  # unordered, each pair once
         cross = (a < self.N) & (b >= self.N)
         data, q = a[cross], b[cross] - self.N
         keep = ~self.dummy[data]
@@ -148,11 +148,15 @@ class Simulation:
         along (a moving wall, a bulk stream) does not force rebuilds. ``c`` is the per-axis
         midrange of the displacements."""
         pts = np.concatenate([pos, self._mirrors(pos, t)])
-        d = self.scene.box.minimum_image(pts - self.built_at)
-        if not len(d):
-            return
-        d -= 0.5 * (d.min(axis=0) + d.max(axis=0))
-        if np.einsum("pk,pk->p", d, d).max() > (0.5 * self.skin) ** 2:
+        half_skin = 0.5 * self.skin
+        moved = 0.0
+        for c in range(pts.shape[1]):  # a loop over axes: per axis, the spread about the midrange
+            d = pts[:, c] - self.built_at[:, c]
+            if self.scene.box.periodic[c]:
+                d -= self.scene.box.length[c] * np.round(d / self.scene.box.length[c])
+            d -= 0.5 * (d.min() + d.max())
+            moved += (d * d).max()  # sum over axes of the largest squares: a bound on max |d - c|^2
+        if moved > half_skin * half_skin:
             self._pairs_at(pos, t)
 
     # ------------------------------------------------------------------ physics
@@ -168,9 +172,8 @@ class Simulation:
         if self.mirror_factors:
             m = len(d)
             q_pts = self._mirrors(pos, t)
-            dx = self.scene.box.minimum_image(pos[self.mls_data] - q_pts[self.mls_q])
-            r = np.sqrt(np.einsum("pk,pk->p", dx, dx))
-            v_q = mls_values(self.mls_q, dx, r, vel[self.mls_data], len(q_pts), self.r_e, self.l0)
+            q, data, dx, r = self._mls_pairs(pos, q_pts)
+            v_q = mls_values(q, dx, r, vel[data], len(q_pts), self.r_e, self.l0)
             rel = v_q - wall_velocity(walls, np.tile(wof[d], len(self.mirror_factors)), q_pts)
             bad = ~np.isfinite(rel).all(axis=1)
             rel[bad] = 0.0
@@ -179,6 +182,21 @@ class Simulation:
             else:
                 vd = vd - 3.0 * rel[:m] + rel[m:]
         vel[d] = vd
+
+    def _mls_pairs(self, pos: np.ndarray, q_pts: np.ndarray):
+        """The (mirror point, data particle) pairs of the Verlet list closer than r_e (a data
+        particle may sit exactly on a mirror point): ``q``, ``data`` (P,), ``dx`` = x_data - x_q
+        (P, 2) [m] (minimum image) and ``r`` (P,) [m], built column by column."""
+        box = self.scene.box
+        dx = np.empty((2, len(self.mls_q))).T
+        for c in range(2):  # a loop over axes
+            np.subtract(np.take(np.ascontiguousarray(pos[:, c]), self.mls_data),
+                        np.take(np.ascontiguousarray(q_pts[:, c]), self.mls_q), out=dx[:, c])
+            if box.periodic[c]:
+                dx[:, c] -= box.length[c] * np.round(dx[:, c] / box.length[c])
+        r = np.sqrt(dx[:, 0] * dx[:, 0] + dx[:, 1] * dx[:, 1])
+        near = np.flatnonzero(r < self.r_e)
+        return np.take(self.mls_q, near), np.take(self.mls_data, near), np.take(dx, near, axis=0), np.take(r, near)
 
     def time_step(self) -> float:
         """The stable step [s] for the current state (Courant, diffusion and body-force limits)."""
