@@ -176,3 +176,34 @@ def test_corrected_divergence_of_a_shear_flow_vanishes_on_a_disordered_cloud():
     plain = divergence(g, u, n0)[inner]
     np.testing.assert_allclose(fixed, 0.0, atol=1e-9)
     assert np.abs(plain).max() > 0.1
+
+
+@pytest.mark.parametrize("scene,resolution", [("couette", 10), ("taylor_couette", 8)])
+def test_verlet_list_holds_every_interacting_pair_and_ignores_a_common_drift(scene, resolution):
+    """After every step the Verlet list holds exactly the pairs a fresh search finds within r_e
+    (no pair is missed however the list was kept), and a displacement shared by every point
+    triggers no rebuild while the fluid sliding past the walls by more than the skin does."""
+    from reference_solver.scenes import BUILDERS, SCENES, SCHEME_DEFAULTS
+    from reference_solver.solver import Simulation
+
+    params = dict(SCENES[scene]["params"])
+    params.update({"speed": 5.0} if scene == "couette" else {"omega": 50.0})  # fast: pairs change every few steps
+    sim = Simulation(BUILDERS[scene](resolution, params, 2.1), dict(SCHEME_DEFAULTS))
+    for _ in range(40):
+        sim.step(sim.time_step())
+        sim._ensure_pairs(sim.pos, sim.t)
+        listed = PairGeometry.at(sim.I, sim.J, sim.pos, sim.scene.box, sim.r_e)
+        fresh = query_pairs(sim.pos, sim.r_e, sim.scene.box)
+        assert set(zip(listed.a.tolist(), listed.b.tolist())) == set(map(tuple, fresh.tolist()))
+    assert sim.builds > 1
+    if scene == "couette":  # a periodic strip: shift everything along the walls by 0.7 l0
+        builds = sim.builds
+        sim._ensure_pairs(sim.pos + [0.7 * sim.l0, 0.0], None)
+        assert sim.builds == builds
+        moved = sim.pos.copy()
+        moved[sim.fluid, 0] += 0.2 * sim.l0  # the fluid slides past the walls by 0.2 l0 < skin: still valid
+        sim._ensure_pairs(moved, None)
+        assert sim.builds == builds
+        moved[sim.fluid, 0] += 0.15 * sim.l0  # 0.35 l0 > skin = 0.3 l0: rebuilt
+        sim._ensure_pairs(moved, None)
+        assert sim.builds == builds + 1
