@@ -10,22 +10,33 @@
 Run: ``.venv/bin/python benchmarks/bench_estimators.py [--quick]`` (the PNG goes to
 docs/benchmarks/estimators_error_vs_cost.png).
 
-Measured (section 1, 2 shared cores, load average about 9; before = commit bcd57bd, after = the
-column-wise pair arrays, counting sort, cheaper trees, shifted facing search, near-fluid cut):
+Measured (section 1, 2 cores; before = commit 3947828, after = this pass: the same numbers bit for
+bit, with fewer passes and temporaries: near_mask by grid dilation, CSR-of-ones sums and reused
+buffers in the fit, per-wall decisions and zero-axis skips in gather, leaner pair post-processing).
+"before, quiet" is one run at load average 0.9; "before / after, loaded": of four runs each,
+alternated while another engineer's solver benchmark kept the load average at 2-3.5, the run with
+the smallest time (its ratios beside it):
 
-    fluid / walls      us per wall     x bare tree     tree loop x      x read
-                      before  after   before  after   before  after   before  after
-    9.5e3 / 1e3        30.8   14.4    10.6    4.3      2.1    3.9       -      -
-    9.5e4 / 1e4        27.8   10.0     3.7    2.2      3.4    6.2       -      -
-    9.5e5 / 1e5        32.3   13.1     5.2    2.0      3.5    5.2      2.7    1.2
-    1.0e6 / 2e3        55.2   27.5     0.29   0.16     1.3    1.9      0.14   0.07
+    fluid / walls      us per wall              x bare tree              tree loop x        x read
+                   before  before  after     before  before  after    before  before after  before  after
+                   quiet   loaded  loaded    quiet   loaded  loaded   quiet   loaded loaded loaded  loaded
+    9.5e3 / 1e3      9.9     8.8    8.1       3.31    2.85    2.61     4.0     4.4   5.0      -      -
+    9.5e4 / 1e4      7.2     6.9    6.1       2.22    2.09    1.87     5.6     5.9   6.4      -      -
+    9.5e5 / 1e5      7.7     7.4    6.6       2.02    1.94    1.57     5.9     5.7   7.7     0.96   0.83
+    1.0e6 / 2e3     19.4    18.1   17.1       0.17    0.16    0.15     2.0     2.4   2.2     0.05   0.06
 
-Earlier, quieter runs gave 20.0 -> 12.3 us per wall and 4.7x -> 2.1x the bare tree at 9.5e5 / 1e5. Timings move by up to 2x with the load; the ratios are more stable. The
-"tree loop" (a prebuilt cKDTree queried per wall particle + np.polyfit) costs about 60-70 us per
-wall particle here, so a ratio of 50 would need about 1.3 us per wall: below the bare cKDTree
-query itself (about 6 us per wall at 1e5 walls). Against the plain per-particle loop (distances
-to all fluid + np.polyfit, "brute loop x") it is 25x faster at 1e4 fluid and 250-2700x from 1e5 on.
-At 1e4 fluid the call takes 10-15 ms, of which case validation and the xarray result take about 4 ms.
+At 9.5e5 / 1e5 the call now takes (cProfile, loaded, 660 ms in all): gather 267 ms (its pair search
+196, of which the cKDTree builds and dual-tree search 124: their pair order fixes the order of every
+sum, so they stay; near-fluid cut 20; the samples 51), the batched fit 167 ms (np.linalg.eigh of the
+1e5 3x3 normal matrices 84, the sums 40, the solve and covariances 40), the rest of fit_once 19 ms,
+the scene 192 ms (facing-row and surface-element searches 93, near-fluid cut 18, geometry 81) and
+the result Dataset 6 ms. Before: near_mask 90 ms (now 38), gather's own passes 28 ms self (now 1),
+the fit without eigh 116 ms (now 83), the result 12 ms (now 6).
+Timings move by up to 2x with the load; the ratios are more stable. The "tree loop" (a prebuilt
+cKDTree queried per wall particle + np.polyfit) costs about 40-50 us per wall particle here. Against
+the plain per-particle loop (distances to all fluid + np.polyfit, "brute loop x") it is 20x faster
+at 1e4 fluid and 250-4000x from 1e5 on. At 1e4 fluid the call takes about 9 ms, of which case
+validation and the xarray result took about 4 ms when last measured (not re-measured in this pass).
 """
 
 from __future__ import annotations
