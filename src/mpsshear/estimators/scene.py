@@ -184,10 +184,13 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         motion = geometry.parse_motion(cfg.get("motion"), dim)
         fitted = motion is None
         if fitted:
-            mine = solid_body == b
-            motion = geometry.fit_rigid_motion(solid_pos[mine], solid_vel[mine],
-                                               rotation=_may_rotate(surfaces[b], solid_pos[mine], box)) \
-                if mine.any() else geometry.parse_motion({}, dim)
+            mine = np.flatnonzero(solid_body == b)
+            if len(mine):  # row gathers (bool-mask row indexing is an order of magnitude slower)
+                pos_b = take_rows(solid_pos, mine)
+                motion = geometry.fit_rigid_motion(pos_b, take_rows(solid_vel, mine),
+                                                   rotation=_may_rotate(surfaces[b], pos_b, box))
+            else:
+                motion = geometry.parse_motion({}, dim)
         bodies.append(Body(cfg.get("name", f"wall{b}"), surfaces[b], motion, fitted))
 
     is_wall = kind[solid_idx] == WALL
