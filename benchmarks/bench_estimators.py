@@ -14,24 +14,24 @@ Measured (section 1, 2 cores; before = commit 3947828, after = this pass: the sa
 bit, with fewer passes and temporaries: near_mask by grid dilation, CSR-of-ones sums and reused
 buffers in the fit, per-wall decisions and zero-axis skips in gather, leaner pair post-processing).
 "before, quiet" is one run at load average 0.9; "before / after, loaded": of four runs each,
-alternated while another engineer's solver benchmark kept the load average at 2-3.5, the run with
+alternated while another engineer's solver benchmark kept the load average at 2.5-3.5, the run with
 the smallest time (its ratios beside it):
 
     fluid / walls      us per wall              x bare tree              tree loop x        x read
                    before  before  after     before  before  after    before  before after  before  after
                    quiet   loaded  loaded    quiet   loaded  loaded   quiet   loaded loaded loaded  loaded
-    9.5e3 / 1e3      9.9     8.8    8.1       3.31    2.85    2.61     4.0     4.4   5.0      -      -
-    9.5e4 / 1e4      7.2     6.9    6.1       2.22    2.09    1.87     5.6     5.9   6.4      -      -
-    9.5e5 / 1e5      7.7     7.4    6.6       2.02    1.94    1.57     5.9     5.7   7.7     0.96   0.83
-    1.0e6 / 2e3     19.4    18.1   17.1       0.17    0.16    0.15     2.0     2.4   2.2     0.05   0.06
+    9.5e3 / 1e3      9.9     8.8    8.7       3.31    2.98    2.83     4.0     4.8   4.7      -      -
+    9.5e4 / 1e4      7.2     6.8    5.8       2.22    2.14    1.80     5.6     6.1   7.2      -      -
+    9.5e5 / 1e5      7.7     7.5    5.9       2.02    1.80    1.54     5.9     5.5   6.9     0.97   0.77
+    1.0e6 / 2e3     19.4    17.6   15.9       0.17    0.16    0.14     2.0     2.3   2.4     0.07   0.06
 
-At 9.5e5 / 1e5 the call now takes (cProfile, loaded, 660 ms in all): gather 267 ms (its pair search
-196, of which the cKDTree builds and dual-tree search 124: their pair order fixes the order of every
-sum, so they stay; near-fluid cut 20; the samples 51), the batched fit 167 ms (np.linalg.eigh of the
-1e5 3x3 normal matrices 84, the sums 40, the solve and covariances 40), the rest of fit_once 19 ms,
-the scene 192 ms (facing-row and surface-element searches 93, near-fluid cut 18, geometry 81) and
-the result Dataset 6 ms. Before: near_mask 90 ms (now 38), gather's own passes 28 ms self (now 1),
-the fit without eigh 116 ms (now 83), the result 12 ms (now 6).
+At 9.5e5 / 1e5 the call now takes (cProfile, loaded, 635 ms in all; before 799 ms): gather 265 ms
+(before 344: its pair search 197, of which the cKDTree builds and dual-tree search 125 (their pair
+order fixes the order of every sum, so they stay), the near-fluid cut 18, the samples 49), the
+batched fit 172 ms (before 200: np.linalg.eigh of the 1e5 3x3 normal matrices 87, the sums, solve
+and covariances 85), the rest of fit_once 20 ms, the scene 163 ms (before 210: the facing-row and
+surface-element searches 89, the near-fluid cut 15, geometry and the rest 59) and the result
+Dataset 6 ms (before 12). near_mask was 90 ms of the before (now 33).
 Timings move by up to 2x with the load; the ratios are more stable. The "tree loop" (a prebuilt
 cKDTree queried per wall particle + np.polyfit) costs about 40-50 us per wall particle here. Against
 the plain per-particle loop (distances to all fluid + np.polyfit, "brute loop x") it is 20x faster
