@@ -35,7 +35,7 @@ Dataset 6 ms (before 12). near_mask was 90 ms of the before (now 33).
 Timings move by up to 2x with the load; the ratios are more stable. The "tree loop" (a prebuilt
 cKDTree queried per wall particle + np.polyfit) costs about 40-50 us per wall particle here. Against
 the plain per-particle loop (distances to all fluid + np.polyfit, "brute loop x") it is 20x faster
-at 1e4 fluid and 250-4000x from 1e5 on. At 1e4 fluid the call takes about 9 ms, of which case
+at 1e4 fluid and 250-4700x from 1e5 on. At 1e4 fluid the call takes about 9 ms, of which case
 validation and the xarray result took about 4 ms when last measured (not re-measured in this pass).
 """
 
