@@ -18,10 +18,12 @@ constants as null space. Two sound closures, switchable:
   condition of the Neumann problem), one pressure is pinned to make the matrix definite, and
   the solution is shifted to zero mean (a null-space projection).
 
-Solvers: ``"direct"`` (SuperLU), ``"amg"`` (CG preconditioned by a pyamg classical AMG
-hierarchy, rebuilt every few steps and reused between, warm-started), ``"auto"`` (direct up to
-``AUTO_DIRECT_MAX`` unknowns, amg above: on Poiseuille strips of 168 to 100,000 unknowns the
-AMG-preconditioned CG was faster at every size, 10-40 % at 168-672 unknowns, 3x at 9,000).
+Solvers: ``"direct"`` (SuperLU every step), ``"amg"`` (CG preconditioned by a pyamg classical
+AMG hierarchy, rebuilt every few steps and reused between, warm-started), ``"auto"``: direct up
+to ``AUTO_DIRECT_MAX`` unknowns, then up to ``AUTO_LU_MAX`` CG preconditioned by the SuperLU
+factors of a matrix a few steps old (2 iterations; 4-8 % faster per step than AMG there), amg
+above. On Poiseuille strips of 168 to 100,000 unknowns preconditioned CG beat a fresh
+factorisation at every size (10-40 % at 168-672 unknowns, 3x at 9,000).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ import scipy.sparse.linalg as spla
 from .errors import SolverError
 
 AUTO_DIRECT_MAX = 100
+AUTO_LU_MAX = 2500
 
 
 class PPEPattern:
@@ -80,7 +83,7 @@ def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: 
 
 
 class PressureSolver:
-    """Solves ``A p = b`` step after step; keeps the AMG hierarchy and last solution between calls."""
+    """Solves ``A p = b`` step after step; keeps the CG preconditioner and last solution between calls."""
 
     def __init__(self, method: str = "auto", closure: str = "project", tol: float = 1e-4, amg_reuse: int = 10):
         if method not in ("auto", "direct", "amg"):
@@ -88,7 +91,8 @@ class PressureSolver:
         if closure not in ("compressibility", "project"):
             raise SolverError(f"closure {closure!r} is unknown: use --param closure=compressibility or project.")
         self.method, self.closure, self.tol, self.amg_reuse = method, closure, tol, amg_reuse
-        self._ml = None
+        self._precondition = None  # M^-1 (a callable) and the shape and age of the matrix it was made from
+        self._shape = None
         self._age = 0
         self._last = None
         self.iterations = 0
@@ -107,35 +111,30 @@ class PressureSolver:
         if self.closure == "project":
             b = b - b.mean()  # the compatibility condition of the Neumann problem
             b[0] = 0.0  # the pinned unknown
-        method = self.method
-        if method == "auto":
-            method = "direct" if m <= AUTO_DIRECT_MAX else "amg"
-        if method == "direct":
-            # symmetric mode with a minimum-degree ordering of A + A^T: measured 2-3x faster than
-            # spsolve's default COLAMD on these matrices
-            lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
-            p = lu.solve(b)
+        if self.method == "direct" or (self.method == "auto" and m <= AUTO_DIRECT_MAX):
+            p = _factorised(A)(b)
             self.iterations = 0
         else:
-            p = self._amg_cg(A, b)
+            p = self._cg(A, b, amg=self.method == "amg" or m > AUTO_LU_MAX)
         if self.closure == "project":
             p = p - p.mean()
         self._last = p
         return p
 
-    def _amg_cg(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
-        if self._ml is None or self._age >= self.amg_reuse or self._ml.levels[0].A.shape != A.shape:
-            self._ml = _hierarchy(A)
-            self._age = 0
+    def _cg(self, A: sp.csr_matrix, b: np.ndarray, amg: bool) -> np.ndarray:
+        """CG preconditioned by the AMG V-cycle or the SuperLU factors of an earlier step's
+        matrix, rebuilt every ``amg_reuse`` steps (and once more if CG stalls), warm-started."""
+        make = _hierarchy if amg else _factorised
+        if self._precondition is None or self._age >= self.amg_reuse or self._shape != A.shape:
+            self._precondition, self._shape, self._age = make(A), A.shape, 0
         self._age += 1
         x0 = self._last if self._last is not None and len(self._last) == len(b) else np.zeros_like(b)
         if self.closure == "project":
             x0 = x0 - x0[0]  # the pinned unknown is 0
-        p, its, ok = pcg(A, b, x0, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 200)
-        if not ok:  # the reused hierarchy may be stale: rebuild once and retry
-            self._ml = _hierarchy(A)
-            self._age = 1
-            p, more, ok = pcg(A, b, p, lambda r: self._ml.solve(r, maxiter=1, cycle="V", tol=1e-30), self.tol, 1000)
+        p, its, ok = pcg(A, b, x0, self._precondition, self.tol, 200)
+        if not ok:  # the reused preconditioner may be stale: rebuild once and retry
+            self._precondition, self._age = make(A), 1
+            p, more, ok = pcg(A, b, p, self._precondition, self.tol, 1000)
             its += more
             if not ok:
                 raise SolverError("the pressure equation did not converge in 1200 CG iterations: lower the time step (--param courant=...) or use --param pressure_solver=direct.")
@@ -143,23 +142,31 @@ class PressureSolver:
         return p
 
 
+def _factorised(A: sp.csr_matrix):
+    """``r -> A^-1 r`` by SuperLU, symmetric mode with a minimum-degree ordering of A + A^T
+    (measured 2-3x faster than the default COLAMD on these matrices)."""
+    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}).solve
+
+
 def _hierarchy(A: sp.csr_matrix):
-    """A pyamg classical (Ruge-Stueben) hierarchy for ``A``, with a forward Gauss-Seidel sweep
-    before and a backward one after each coarse correction (a symmetric V-cycle, as CG needs).
+    """``r -> one V-cycle`` of a pyamg classical (Ruge-Stueben) hierarchy for ``A``, with a
+    forward Gauss-Seidel sweep before and a backward one after each coarse correction (a
+    symmetric V-cycle, as CG needs).
 
     Measured on the 1e5-particle strip of benchmarks/bench_solver.py: 4-5 CG iterations and half
     the setup time of smoothed aggregation (8-11 iterations); the PPE is an M-matrix, the case
     classical AMG was made for. The coarsest level is factorised once (SuperLU; the default
-    pseudo-inverse by SVD cost more than the cycles on small systems). Built on a copy without explicit zeros (the skin pairs of the
-    pattern would otherwise count as connections).
+    pseudo-inverse by SVD cost more than the cycles on small systems). Built on a copy without
+    explicit zeros (the skin pairs of the pattern would otherwise count as connections).
     """
     import pyamg
 
     A = A.copy()
     A.eliminate_zeros()
     A.sort_indices()
-    return pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu", presmoother=("gauss_seidel", {"sweep": "forward"}),
-                                    postsmoother=("gauss_seidel", {"sweep": "backward"}))
+    ml = pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu", presmoother=("gauss_seidel", {"sweep": "forward"}),
+                                  postsmoother=("gauss_seidel", {"sweep": "backward"}))
+    return lambda r: ml.solve(r, maxiter=1, cycle="V", tol=1e-30)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
