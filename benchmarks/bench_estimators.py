@@ -25,6 +25,10 @@ the smallest time (its ratios beside it):
     9.5e5 / 1e5      7.7     7.5    5.9       2.02    1.80    1.54     5.9     5.5   6.9     0.97   0.77
     1.0e6 / 2e3     19.4    17.6   15.9       0.17    0.16    0.14     2.0     2.3   2.4     0.07   0.06
 
+After, quiet (2026-12-15, load average 0.6, one run): 9.0 / 6.0 / 6.1 / 18.8 us per wall; 3.02 /
+1.84 / 1.55 / 0.16 x bare tree; tree loop 4.5 / 6.7 / 7.3 / 2.1 x; brute loop 21 / 292 / 4,917 /
+1,244 x; x read 0.79 (9.5e5 / 1e5) and 0.08 (1e6 / 2e3, a 1000 x 1000 channel).
+
 At 9.5e5 / 1e5 the call now takes (cProfile, loaded, 635 ms in all; before 799 ms): gather 265 ms
 (before 344: its pair search 197, of which the cKDTree builds and dual-tree search 125 (their pair
 order fixes the order of every sum, so they stay), the near-fluid cut 18, the samples 49), the
