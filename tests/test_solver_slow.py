@@ -1,11 +1,11 @@
 """Stability of the reference solver on the hard cases (issue 4, item 6), behind ``-m slow``.
 
-Poiseuille a = 10 m/s^2 at resolution 40 (about 10^4 steps, ~30 s) and Taylor-Couette
-omega = 50 rad/s at resolution 40 (about 6,700 steps of 13,194 particles, ~16 min on a
-shared 2-core machine), both to t = 1 s: no blow-up, a bounded particle disorder (the spread
-of the number density) and a velocity error against the start-up solution. Measured:
-Poiseuille error 0.34 %, disorder 0.35 %; Taylor-Couette error 7.1 % (4.0 % at t = 0.5 s),
-disorder 1.5 % (the azimuthal velocity runs 6-8 % low mid-gap, see reference_solver/README.md).
+Poiseuille a = 10 m/s^2 at resolution 40 (about 10^4 steps, ~10 s) and Taylor-Couette
+omega = 50 rad/s at resolution 40 (about 6,700 steps of 13,194 particles, ~6 min on a quiet
+2-core machine), both to t = 1 s: no blow-up, a bounded particle disorder (the spread of the
+number density) and a velocity error against the start-up solution. Measured (2026-12-15):
+Poiseuille error 0.34 %, disorder 0.34 %; Taylor-Couette error 5.9 % (3.8 % at t = 0.5 s),
+disorder 1.1 % (the azimuthal velocity runs low mid-gap, see reference_solver/README.md).
 """
 
 import json
@@ -46,5 +46,5 @@ def test_taylor_couette_omega50_resolution_40_is_stable_to_1s(tmp_path):
     out = rs.run_scene("taylor_couette", resolution=40, params={"omega": 50.0}, t_end=1.0, dt_out=0.5, out_dir=tmp_path / "tc", progress=False)
     t, error, disorder = measures(out)
     assert t == pytest.approx(1.0)
-    assert error < 0.10  # a hard case: bounded, not accurate (measured 7.1 %)
+    assert error < 0.10  # a hard case: bounded, not accurate (measured 5.9 %; 7.1 % before the PPE change)
     assert disorder < 0.03
