@@ -57,7 +57,9 @@ class PPEPattern:
         ao, bo, diag = self.a[self.off], self.b[self.off], np.arange(m)
         # the CSR order of [off-diagonal (a, b), its transpose, the diagonal], through scipy's own
         # COO -> CSR conversion (a counting sort by row): entry k carries k + 1 and ends up in place.
-        # The entries are distinct, so the duplicate summing (and its column sort) is skipped.
+        # The entries are distinct, so the duplicate summing and its column sort are skipped
+        # (measured: sorting the columns once per build costs 5-10 % of a step); only the arrays
+        # of `order` are used, never its flags.
         coo = sp.coo_matrix((np.arange(1.0, 2 * len(ao) + m + 1), (np.concatenate([ao, bo, diag]), np.concatenate([bo, ao, diag]))),
                             shape=(m, m))
         coo.has_canonical_format = True
@@ -73,7 +75,9 @@ class PPEPattern:
             diag[0] = 1.0
         off = -coef * wk[self.off]
         vals = np.concatenate([off, off, diag])[self.perm]
-        return sp.csr_matrix((vals, self.indices, self.indptr), shape=(self.m, self.m))
+        # own copies of the pattern: an in-place operation on one matrix (sort, eliminate_zeros,
+        # spsolve's canonicalisation) must not reach the next
+        return sp.csr_matrix((vals, self.indices.copy(), self.indptr.copy()), shape=(self.m, self.m))
 
 
 def assemble(I: np.ndarray, J: np.ndarray, w: np.ndarray, index: np.ndarray, m: int, coef: float, shift: float,

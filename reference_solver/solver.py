@@ -12,7 +12,7 @@ typically every one to three steps, at ``x*``):
    - ``"standard"`` (Koshizuka & Oka 1996, the paper): ``-<lap p> = rho/dt^2 (n* - n0)/n0``;
    - ``"mixed"`` (Tanaka & Masunaga 2010, J. Comput. Phys. 229): ``-<lap p> = -rho/dt <div u*>
      + gamma rho/dt^2 (n^k - n0)/n0``, a velocity-divergence source with a small number-density
-     term that keeps the density from drifting (``gamma`` = 0.01 by default);
+     term that keeps the density from drifting (``gamma`` = 0.05 by default);
    - ``"divergence"``: the mixed source with ``gamma = 0``.
    ``n0`` is each particle's own initial number density (``n0_reference="initial"``; equal to
    the lattice n0 in the channels, it removes the ring-to-ring variation of the annulus) or the

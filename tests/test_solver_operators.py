@@ -207,3 +207,28 @@ def test_verlet_list_holds_every_interacting_pair_and_ignores_a_common_drift(sce
         moved[sim.fluid, 0] += 0.15 * sim.l0  # 0.35 l0 > skin = 0.3 l0: rebuilt
         sim._ensure_pairs(moved, None)
         assert sim.builds == builds + 1
+
+
+def test_ppe_matrices_of_one_pattern_are_independent_and_canonical():
+    """Matrices filled from one pattern equal a direct assembly, and an in-place operation on one
+    (as spsolve's canonicalisation or eliminate_zeros do) leaves the next intact."""
+    from reference_solver.pressure import PPEPattern
+
+    x = lattice(14, jitter=0.2)
+    pairs = query_pairs(x, 1.2 * RE, Box.make(2))  # a Verlet list: skin pairs carry w = 0
+    pattern = PPEPattern(pairs[:, 0], pairs[:, 1], np.arange(len(x)), len(x), pin=True)
+    g = PairGeometry.at(pairs[:, 0], pairs[:, 1], x, Box.make(2), RE)
+    w = g.pair_values(g.w, len(pairs))
+    first = pattern.matrix(w, 2.0, 0.0)
+    first.sort_indices()
+    first.eliminate_zeros()
+    first.data[:] = 0.0
+    second = pattern.matrix(w, 2.0, 0.0)
+    W = np.zeros((len(x), len(x)))
+    np.add.at(W, (g.a, g.b), g.w)
+    W += W.T
+    expected = 2.0 * (np.diag(W.sum(axis=1)) - W)  # coef (diag(n) - W), then the pinned unknown 0
+    expected[0, :] = expected[:, 0] = 0.0
+    expected[0, 0] = 1.0
+    np.testing.assert_allclose(second.toarray(), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(second.toarray(), second.toarray().T, rtol=0, atol=0)
