@@ -17,6 +17,22 @@ from .kernel import weight
 from .neighbors import Box
 
 
+def separations(pos_a: np.ndarray, a: np.ndarray, pos_b: np.ndarray, b: np.ndarray, box: Box):
+    """``dx = pos_b[b] - pos_a[a]`` (P, d) [m] (minimum image, Fortran order: each column
+    contiguous) and ``r = |dx|`` (P,) [m], column by column (gathers of 1-D columns are several
+    times faster than of (N, d) rows)."""
+    dim = pos_a.shape[1]
+    dx = np.empty((dim, len(a))).T
+    for c in range(dim):  # a loop over axes
+        np.subtract(np.take(np.ascontiguousarray(pos_b[:, c]), b), np.take(np.ascontiguousarray(pos_a[:, c]), a),
+                    out=dx[:, c])
+    box.minimum_image(dx)
+    r2 = dx[:, 0] * dx[:, 0]
+    for c in range(1, dim):
+        r2 += dx[:, c] * dx[:, c]
+    return dx, np.sqrt(r2)
+
+
 @dataclass
 class PairGeometry:
     """The interacting pairs (w > 0) of a pair list at one configuration: ``a``, ``b`` (P,),
@@ -34,21 +50,9 @@ class PairGeometry:
 
     @classmethod
     def at(cls, a: np.ndarray, b: np.ndarray, pos: np.ndarray, box: Box, r_e: float) -> "PairGeometry":
-        """Evaluate separations and weights of the pairs (a, b) at positions ``pos`` (N, d).
-
-        Column by column (gathers of 1-D columns are several times faster than of (N, d) rows).
-        """
+        """Evaluate separations and weights of the pairs (a, b) at positions ``pos`` (N, d)."""
         dim = pos.shape[1]
-        dx = np.empty((dim, len(a))).T
-        for c in range(dim):  # a loop over axes
-            col = np.ascontiguousarray(pos[:, c])
-            np.subtract(np.take(col, b), np.take(col, a), out=dx[:, c])
-            if box.periodic[c]:
-                dx[:, c] -= box.length[c] * np.round(dx[:, c] / box.length[c])
-        r2 = dx[:, 0] * dx[:, 0]
-        for c in range(1, dim):
-            r2 += dx[:, c] * dx[:, c]
-        r = np.sqrt(r2)
+        dx, r = separations(pos, a, pos, b, box)
         w = weight(r, r_e)
         keep = np.flatnonzero(w > 0)
         dx_kept = np.empty((dim, len(keep))).T

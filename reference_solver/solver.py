@@ -37,7 +37,7 @@ from scipy.spatial import cKDTree
 from .boundary import mirror_points, mls_values, wall_velocity
 from .kernel import lattice_constants
 from .neighbors import query_pairs
-from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, velocity_gradient
+from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, separations, velocity_gradient
 from .pressure import PPEPattern, PressureSolver
 
 SKIN = 0.3  # Verlet skin, in units of l0
@@ -148,15 +148,10 @@ class Simulation:
         along (a moving wall, a bulk stream) does not force rebuilds. ``c`` is the per-axis
         midrange of the displacements."""
         pts = np.concatenate([pos, self._mirrors(pos, t)])
-        half_skin = 0.5 * self.skin
-        moved = 0.0
-        for c in range(pts.shape[1]):  # a loop over axes: per axis, the spread about the midrange
-            d = pts[:, c] - self.built_at[:, c]
-            if self.scene.box.periodic[c]:
-                d -= self.scene.box.length[c] * np.round(d / self.scene.box.length[c])
-            d -= 0.5 * (d.min() + d.max())
-            moved += (d * d).max()  # sum over axes of the largest squares: a bound on max |d - c|^2
-        if moved > half_skin * half_skin:
+        d = self.scene.box.minimum_image(pts - self.built_at)
+        d -= 0.5 * (d.min(axis=0) + d.max(axis=0))
+        # the sum over axes of the largest squares bounds max |d - c|^2
+        if (d * d).max(axis=0).sum() > (0.5 * self.skin) ** 2:
             self._pairs_at(pos, t)
 
     # ------------------------------------------------------------------ physics
@@ -186,15 +181,8 @@ class Simulation:
     def _mls_pairs(self, pos: np.ndarray, q_pts: np.ndarray):
         """The (mirror point, data particle) pairs of the Verlet list closer than r_e (a data
         particle may sit exactly on a mirror point): ``q``, ``data`` (P,), ``dx`` = x_data - x_q
-        (P, 2) [m] (minimum image) and ``r`` (P,) [m], built column by column."""
-        box = self.scene.box
-        dx = np.empty((2, len(self.mls_q))).T
-        for c in range(2):  # a loop over axes
-            np.subtract(np.take(np.ascontiguousarray(pos[:, c]), self.mls_data),
-                        np.take(np.ascontiguousarray(q_pts[:, c]), self.mls_q), out=dx[:, c])
-            if box.periodic[c]:
-                dx[:, c] -= box.length[c] * np.round(dx[:, c] / box.length[c])
-        r = np.sqrt(dx[:, 0] * dx[:, 0] + dx[:, 1] * dx[:, 1])
+        (P, 2) [m] (minimum image) and ``r`` (P,) [m]."""
+        dx, r = separations(q_pts, self.mls_q, pos, self.mls_data, self.scene.box)
         near = np.flatnonzero(r < self.r_e)
         return np.take(self.mls_q, near), np.take(self.mls_data, near), np.take(dx, near, axis=0), np.take(r, near)
 
