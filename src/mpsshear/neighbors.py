@@ -94,7 +94,7 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
         col = shifted[:, k]
         if per[k]:
             np.subtract(points[:, k], box.lower[k], out=scratch)
-            _wrap(scratch, box.length[k])
+            np.mod(scratch, box.length[k], out=scratch)
         else:
             np.subtract(points[:, k], origin[k], out=scratch)
             scratch += span[k]
@@ -104,15 +104,6 @@ def _tree_coordinates(points: np.ndarray, box: Box | None, origin: np.ndarray, s
         if over.any():
             col[over] = 0.0
     return shifted, size
-
-
-def _wrap(values: np.ndarray, length: float) -> None:
-    """``np.mod(values, length)`` in place; where every value is already in [0, length) that is the
-    value itself (with -0 as +0, which adding 0.0 gives), found without the division."""
-    if len(values) and values.min() >= 0.0 and values.max() < length:
-        values += 0.0
-    else:
-        np.mod(values, length, out=values)
 
 
 def _frame(points: np.ndarray, queries: np.ndarray):

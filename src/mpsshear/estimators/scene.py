@@ -450,7 +450,10 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
     wf = wall if fast is None else wall[fast]
     vf = vel if fast is None else take_rows(vel, fast)
-    uf = _relative_along(scene.tangents, vf, velocity_w, wf, walls_ok[simple_w[walls_ok]])
+    rel = np.empty_like(vf)
+    for c in range(vf.shape[1]):
+        rel[:, c] = vf[:, c] - np.take(velocity_w[:, c], wf)
+    uf = _along_table(scene.tangents, rel, wf)
     if fast is None:
         u = uf
     else:
@@ -460,28 +463,6 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
-
-
-def _relative_along(tangents: np.ndarray, vel: np.ndarray, wall_velocity: np.ndarray, wall: np.ndarray,
-                    used: np.ndarray) -> np.ndarray:
-    """Components (P, k) of ``vel - wall_velocity[wall]`` ((P, d) and an (M, d) table) along the
-    tangent bases ``tangents[wall]`` ((M, k, d) table), column by column as :func:`_along_table`.
-    Axes along which the tangent of every wall particle in ``used`` is exactly 0 are skipped: their
-    terms are signed zeros, so the components are the same numbers (up to the sign of an exact zero,
-    which no sum, product or square of the fits can tell)."""
-    k, dim = tangents.shape[1], tangents.shape[2]
-    needed = [[bool(np.any(tangents[used, a, c])) for c in range(dim)] for a in range(k)]
-    rel = [vel[:, c] - np.take(wall_velocity[:, c], wall) if any(n[c] for n in needed) else None
-           for c in range(dim)]
-    out = np.zeros((k, len(wall))).T
-    for a in range(k):
-        axes = [c for c in range(dim) if needed[a][c]]
-        for i, c in enumerate(axes):
-            if i == 0:
-                np.multiply(rel[c], np.take(tangents[:, a, c], wall), out=out[:, a])
-            else:
-                out[:, a] += rel[c] * np.take(tangents[:, a, c], wall)
-    return out
 
 
 def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.ndarray, wall: np.ndarray,
