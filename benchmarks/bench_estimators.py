@@ -27,7 +27,10 @@ the smallest time (its ratios beside it):
 
 After, quiet (2026-12-15, load average 0.6, one run): 9.0 / 6.0 / 6.1 / 18.8 us per wall; 3.02 /
 1.84 / 1.55 / 0.16 x bare tree; tree loop 4.5 / 6.7 / 7.3 / 2.1 x; brute loop 21 / 292 / 4,917 /
-1,244 x; x read 0.79 (9.5e5 / 1e5) and 0.08 (1e6 / 2e3, a 1000 x 1000 channel).
+1,244 x; x read 0.79 (9.5e5 / 1e5) and 0.08 (1e6 / 2e3, a 1000 x 1000 channel). Two special cases
+of the pass were then dropped for simpler code (a fused relative-velocity projection with zero-axis
+skips, and np.mod skipped for in-range coordinates): quiet, 9.5 / 6.4 / 6.6 / 18.6 us per wall,
+1.64 x bare tree, tree loop 6.2 x and x read 0.83 at 9.5e5 / 1e5, 0.07 at 1e6 / 2e3.
 
 At 9.5e5 / 1e5 the call now takes (cProfile, loaded, 635 ms in all; before 799 ms): gather 265 ms
 (before 344: its pair search 197, of which the cKDTree builds and dual-tree search 125 (their pair
