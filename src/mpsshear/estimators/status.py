@@ -1,8 +1,8 @@
 """Per-wall-particle status flags of a wall-shear result (CF ``flag_values`` / ``flag_meanings``).
 
-One value per wall particle, the most serious that applies. Values up to ``behind_wall`` keep
-their estimate; ``too_few_neighbors`` and above carry NaN (except the ``paper`` method, which keeps
-its number as the source paper did, but flagged).
+One value per wall particle, the most serious that applies. Values below ``too_few_neighbors``
+(``FAILED``) are soft: they keep their estimate. ``too_few_neighbors`` and above carry NaN, for
+every method (a flagged fit's number depends on units and must not be read).
 """
 
 from __future__ import annotations
@@ -18,13 +18,17 @@ FLAGS = {
     "poor_normal": 2,           # estimated normal of low quality (corner, clutter); estimate kept
     "fallback_radius": 3,       # the first fit failed; a larger radius was used
     "fallback_constrained": 4,  # a no-slip-constrained intercept was used (after the larger radius failed)
-    "too_few_neighbors": 5,     # fewer fluid neighbours than fit parameters
-    "rank_deficient": 6,        # the fit is singular or ill conditioned (condition above max_condition)
-    "no_fluid": 7,              # no fluid particle within the search radius
-    "bad_input": 8,             # the wall particle's own data is not finite, or padding
+    "balance_unknown": 5,       # `compatible`: a term of the wall momentum balance is unknown; quadratic used
+    "no_curvature": 6,          # curved wall estimated without a curvature correction; estimate kept
+    "too_few_neighbors": 7,     # fewer fluid neighbours than fit parameters
+    "rank_deficient": 8,        # the fit is singular or ill conditioned (scale-invariant condition test)
+    "assumption_violated": 9,   # the data contradict the method's assumption (e.g. no-slip at the surface)
+    "no_fluid": 10,             # no fluid particle within reach on the wall's fluid side
+    "off_surface": 11,          # wall particle far from every declared surface (named, not projected)
+    "bad_input": 12,            # the wall particle's own data is not finite, or padding
 }
-OK, BEHIND_WALL, POOR_NORMAL, FALLBACK_RADIUS, FALLBACK_CONSTRAINED, TOO_FEW, RANK_DEFICIENT, NO_FLUID, BAD_INPUT = (
-    FLAGS[k] for k in FLAGS)
+(OK, BEHIND_WALL, POOR_NORMAL, FALLBACK_RADIUS, FALLBACK_CONSTRAINED, BALANCE_UNKNOWN, NO_CURVATURE, TOO_FEW,
+ RANK_DEFICIENT, ASSUMPTION_VIOLATED, NO_FLUID, OFF_SURFACE, BAD_INPUT) = (FLAGS[k] for k in FLAGS)
 #: flags from which on the estimate is not trusted
 FAILED = TOO_FEW
 
