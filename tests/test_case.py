@@ -118,6 +118,12 @@ def test_case_json_beside_snapshots_is_picked_up_and_kinds_apply(tmp_path):
 def test_load_case_is_idempotent():
     once = load_case(DESIGN_EXAMPLE)
     assert load_case(once) == once
-    three = load_case({"dimension": 3, "walls": [{"name": "c", "surface": {"cylinder": {"center": [0, 0, 0], "radius": 1}},
+    three = load_case({"dimension": 3, "walls": [{"name": "c", "surface": {"cylinder": {"center": [0, 0, 0], "radius": 1,
+                                                                                       "axis": [0, 0, 3]}},
                                                   "motion": {"angular_velocity": [0, 0, 1]}}]})
     assert load_case(three) == three and three["walls"][0]["surface"]["cylinder"]["axis"] == [0.0, 0.0, 1.0]
+
+
+def test_3d_cylinder_without_axis_is_refused():
+    with pytest.raises(CaseError, match=r"key 'walls\[0\]\.surface\.cylinder\.axis' is missing; a 3D cylinder needs"):
+        load_case({"dimension": 3, "walls": [{"name": "c", "surface": {"cylinder": {"center": [0, 0, 0], "radius": 1}}}]})

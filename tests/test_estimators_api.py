@@ -87,14 +87,14 @@ def test_series_with_changing_counts_is_padded():
     kind = np.stack([np.concatenate([a["kind"].values[0], np.full(pad, 3)]), b["kind"].values[0]]).astype(np.int8)
     both = xr.Dataset({"position": (("time", "particle", "axis"), pos), "velocity": (("time", "particle", "axis"), vel),
                        "kind": (("time", "particle"), kind)}, coords={"time": [0.0, 1.0], "axis": ["x", "y"]},
-                      attrs={"case": b.attrs["case"], "dimension": 2})
-    both["time"] = [np.inf, np.inf]
+                      attrs={"case": json.dumps(dict(case_of(b), periodic={})), "dimension": 2})
+    both["time"] = [np.inf, np.inf]  # (no periodic box: b's box would be a's with a gap, which is refused)
     res = mpsshear.wall_shear(both)
     assert res.sizes["wall"] == 40
     assert (res["status"].values[0, 32:] == st.BAD_INPUT).all()
     assert (res["particle"].values[0, 32:] == -1).all()
     assert (res["status"].values[1] == st.OK).all()
-    alone = mpsshear.wall_shear(a)
+    alone = mpsshear.wall_shear(a, case=dict(case_of(a), periodic={}))
     np.testing.assert_allclose(res["shear_rate"].values[0, :32], alone["shear_rate"].values[0], rtol=1e-12)
     np.testing.assert_array_equal(res["particle"].values[0, :32], alone["particle"].values[0])
 

@@ -215,7 +215,9 @@ def test_sph_walls_with_mirrored_ghost_velocities_and_no_box():
     y = pos[wall, 1]
     mirrored = np.column_stack([pos[wall, 0], np.where(y < 0.1, -y, 0.4 - y)])
     ds["velocity"].values[0, wall, 0] = -analytic.velocity(case, mirrored, np.inf)[:, 0]
-    bare = dict(case, periodic={}, spacing=None)
+    # the spacing is given: found from this relaxed fluid (median nearest neighbour, neighbors.fluid_spacing)
+    # it is 0.937 l0, which moves the SPH surface (half a spacing beyond the rows) by 0.03 l0: 0.2 % here
+    bare = dict(case, periodic={}, spacing=l0)
     res = mpsshear.wall_shear(ds, case=bare)
     for name in ("bottom", "top"):
         sel = res["body"].values[0] == name

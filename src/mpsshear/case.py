@@ -116,7 +116,10 @@ def _normalise_walls(case: dict, source: str) -> None:
             cyl["center"] = [float(c) for c in cyl["center"]]
             cyl["radius"] = float(cyl["radius"])
             if dim == 3:
-                axis = cyl.setdefault("axis", [0.0, 0.0, 1.0])
+                if cyl.get("axis") is None:
+                    _fail(source, f"key '{key}.surface.cylinder.axis' is missing; a 3D cylinder needs its axis "
+                                  "direction, e.g. \"axis\": [0, 0, 1]")
+                axis = cyl["axis"]
                 _check_vector(source, axis, 3, f"{key}.surface.cylinder.axis")
                 norm = math.sqrt(sum(c * c for c in axis))
                 if norm == 0:

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mpsshear.errors import CaseError
-from mpsshear.neighbors import Box, displacements, finite_rows, minimum_image, pairs_within
+from mpsshear.neighbors import Box, displacements, finite_rows, minimum_image, nearest_k, pairs_within
 
 __all__ = [
     "parse_surface",
@@ -74,7 +74,14 @@ def parse_surface(surface: dict | None, dimension: int, wall_name: str = "?") ->
             raise CaseError(f"case walls[{wall_name}].surface.cylinder.radius must be positive")
         axis = None
         if dimension == 3:
-            axis = _unit(np.asarray(cyl.get("axis", [0.0, 0.0, 1.0]), dtype=float))
+            if cyl.get("axis") is None:
+                raise CaseError(f"case walls[{wall_name}].surface.cylinder has no 'axis': a 3D cylinder needs its "
+                                "axis direction, e.g. \"axis\": [0, 0, 1]")
+            axis = np.asarray(cyl["axis"], dtype=float)
+            if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 0:
+                raise CaseError(f"case walls[{wall_name}].surface.cylinder.axis {cyl['axis']!r} is not a non-zero "
+                                "3-vector: give the axis direction, e.g. [0, 0, 1]")
+            axis = _unit(axis)
         return {"kind": "cylinder", "center": center, "radius": radius, "axis": axis, "side": 1.0}
     raise CaseError(f"case walls[{wall_name}].surface has no 'plane' or 'cylinder' entry: declare one or drop it")
 
@@ -141,6 +148,10 @@ def assign_bodies(position: np.ndarray, surfaces: list[dict]) -> np.ndarray:
 # Estimated normals, facing rows, surface elements
 
 
+#: fluid particles whose mean displacement orients an estimated normal (nearest first)
+ORIENT_NEIGHBORS = 16
+
+
 def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radius: float, *,
                      box: Box | None = None, orient_radius: float | None = None):
     """Normals (N, d) at wall particles from PCA of the wall neighbourhood, oriented toward the fluid.
@@ -149,7 +160,9 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     ``radius`` [m]; its sign is that of the mean displacement to the fluid within ``orient_radius``
     (default ``2 radius``). Returns ``(normal, quality, oriented)``: ``quality`` (N,) = smallest /
     middle covariance eigenvalue (0 on a flat wall, near 1 at corners and in clutter) and
-    ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign.
+    ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign. The sign is that
+    of the summed displacement to the :data:`ORIENT_NEIGHBORS` nearest fluid particles within
+    ``orient_radius`` (bounded memory at any particle count).
     """
     n, dim = wall_position.shape
     pairs = pairs_within(wall_position, wall_position, radius, box=box)
@@ -164,8 +177,11 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     normal = evecs[:, :, 0]
     quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
     quality = np.where(evals[:, 1] > 0, quality, 1.0)
-    fpairs = pairs_within(fluid_position, wall_position, orient_radius or 2 * radius, box=box)
-    toward = np.stack([np.bincount(fpairs.query, fpairs.displacement[:, k], n) for k in range(dim)], axis=1)
+    # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
+    # memory O(N k); a fixed-radius search of 12 spacings made 1e8-1e9 pairs at 1e5-1e6 particles)
+    _, fdisp, ffound = nearest_k(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
+                                 box=box)
+    toward = fdisp.sum(axis=1)
     dot = np.einsum("ij,ij->i", toward, normal)
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
@@ -441,7 +457,8 @@ def rigid_gradient(motion: dict, dimension: int) -> np.ndarray:
     return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
 
 
-def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bool = True) -> dict:
+def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bool = True,
+                     axis: np.ndarray | None = None) -> dict:
     """Least-squares rigid motion (translation + rotation about the centroid) of wall particles.
 
     ``position``/``velocity`` (N, d); non-finite rows are ignored. ``rotation=False`` fits a
@@ -449,6 +466,8 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     non-rigid wall velocities, such as mirrored ghost values, would bias every slope). Returns the
     motion dict of :func:`parse_motion` plus ``residual`` [m/s], the RMS misfit. A fitted rotation
     is dropped (translation only) unless it leaves a residual below 10 % of the velocity spread.
+    ``axis`` (3,) (3D): the rotation is about that direction only (a cylinder spanning a periodic
+    box along its axis: the coordinate along the axis, meaningless across the period, does not enter).
     """
     good = finite_rows(position) & finite_rows(velocity)
     dim = position.shape[1]
@@ -473,6 +492,11 @@ def fit_rigid_motion(position: np.ndarray, velocity: np.ndarray, *, rotation: bo
     r, dv = x - c, v - vel
     if not rotation:
         spin = 0.0 if dim == 2 else np.zeros(3)
+    elif axis is not None and dim == 3:
+        a = _unit(np.asarray(axis, dtype=float))
+        arm = np.cross(a, r)  # d(velocity)/d(omega) for a spin omega about a
+        denom = float(np.sum(arm * arm))
+        spin = a * (float(np.sum(arm * dv)) / denom if denom > 0 else 0.0)
     elif dim == 2:
         denom = float(np.sum(r * r))
         spin = float(np.sum(r[:, 0] * dv[:, 1] - r[:, 1] * dv[:, 0]) / denom) if denom > 0 else 0.0

@@ -17,6 +17,9 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
+from mpsshear.datamodel import FLUID, case_of
+from mpsshear.errors import EstimatorError
+
 try:  # the C counting sort behind coo_matrix.tocsr (skips its index checks); the public path otherwise
     from scipy.sparse._sparsetools import coo_tocsr as _coo_tocsr
 except ImportError:  # pragma: no cover
@@ -24,7 +27,7 @@ except ImportError:  # pragma: no cover
 
 __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
            "finite_rows", "column_min", "column_max", "take_rows",
-           "displacements"]
+           "displacements", "fluid_spacing", "nearest_k"]
 
 
 def finite_rows(a: np.ndarray) -> np.ndarray:
@@ -377,3 +380,63 @@ def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int 
         coords = coords[pick]
     dist, _ = tree.query(coords, k=2)
     return float(np.median(dist[:, 1]))
+
+
+def nearest_k(points: np.ndarray, queries: np.ndarray, k: int, radius: float, *, box: Box | None = None,
+              chunk: int = 200_000):
+    """The ``k`` nearest points within ``radius`` [m] of each query: ``(index (M, k), displacement
+    (M, k, d) [m], found (M, k) bool)``; rows padded where fewer than ``k`` are in reach (index 0,
+    displacement 0, found False). Memory is O(M k): queries go to the tree in chunks of ``chunk``.
+    ``points`` (N, d), ``queries`` (M, d) [m]; displacements are point - query, minimum image.
+    """
+    points = np.asarray(points, dtype=float)
+    queries = np.asarray(queries, dtype=float)
+    m, dim = len(queries), queries.shape[1]
+    index = np.zeros((m, k), dtype=np.intp)
+    found = np.zeros((m, k), bool)
+    disp = np.zeros((m, k, dim))
+    if not len(points) or not m:
+        return index, disp, found
+    k_eff = min(k, len(points))
+    origin, span = _frame(points, queries)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    q_tree, _ = _tree_coordinates(queries, box, origin, span)
+    tree = cKDTree(p_tree, boxsize=size)
+    for start in range(0, m, chunk):  # a loop over chunks of queries, not particles
+        stop = min(start + chunk, m)
+        dist, idx = tree.query(q_tree[start:stop], k=k_eff, distance_upper_bound=radius)
+        dist, idx = dist.reshape(stop - start, k_eff), idx.reshape(stop - start, k_eff)
+        hit = np.isfinite(dist)
+        idx = np.where(hit, idx, 0)
+        index[start:stop, :k_eff] = idx
+        found[start:stop, :k_eff] = hit
+        rows = np.repeat(np.arange(start, stop), k_eff)
+        d, _ = displacements(points, queries, idx.ravel(), rows, box=box)
+        disp[start:stop, :k_eff] = np.where(hit[:, :, None], d.reshape(stop - start, k_eff, dim), 0.0)
+    return index, disp, found
+
+
+def fluid_spacing(data, box: Box | None = None) -> float:
+    """The particle spacing l0 [m] as the median nearest-neighbour distance of the FLUID particles.
+
+    ``data`` is a snapshot Dataset of the data model (its first snapshot's ``kind == fluid``
+    particles; ``box`` from its case's ``periodic`` entry when not given) or an (N, d) array of fluid
+    positions [m]. Wall rows are not used: a solver's boundary particles may be packed closer or
+    wider than the fluid (SPlisHSPlasH's lie 1.75 particle radii apart), and a spacing from them
+    sizes every fit radius wrongly. Raises :class:`~mpsshear.errors.EstimatorError` when fewer than
+    two finite fluid particles exist or the distance is not positive.
+    """
+    if hasattr(data, "data_vars"):
+        if box is None:
+            case = case_of(data) or {}
+            box = make_box(case.get("periodic"), int(data.sizes["axis"]))
+        kind = np.asarray(data["kind"].isel(time=0).values)
+        points = np.asarray(data["position"].isel(time=0).values)[kind == FLUID]
+    else:
+        points = np.asarray(data, dtype=float)
+    points = points[finite_rows(points)] if len(points) else points
+    spacing = nearest_distance(points, box=box) if len(points) > 1 else float("nan")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise EstimatorError(f"the particle spacing cannot be found from the fluid particles ({len(points)} with "
+                             "finite positions): set 'spacing' (m) in the case or pass --spacing")
+    return spacing

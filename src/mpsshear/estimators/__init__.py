@@ -26,8 +26,8 @@ import xarray as xr
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
-from mpsshear.estimators.scene import build_scene
-from mpsshear.neighbors import make_box, nearest_distance, pairs_within
+from mpsshear.estimators.scene import apply_scene_flags, build_scene, check_radius
+from mpsshear.neighbors import fluid_spacing, make_box, pairs_within
 
 __all__ = ["wall_shear", "METHODS", "method_module", "DEFAULT_METHOD"]
 
@@ -84,16 +84,8 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
     spacing = case.get("spacing")
     if spacing:
         return float(spacing)
-    kind = ds["kind"].isel(time=0).values
-    pos = ds["position"].isel(time=0).values
-    # wall rows are usually regular even where the fluid is not: their spacing first
-    for mask in (kind == 1, kind == 0, np.ones(len(kind), bool)):
-        if mask.sum() > 1:
-            spacing = nearest_distance(pos[mask], box=box)
-            break
-    if not np.isfinite(spacing) or spacing <= 0:
-        raise EstimatorError("the particle spacing cannot be found from the particles: set 'spacing' (m) in the case")
-    return spacing
+    # from the fluid (neighbors.fluid_spacing): boundary rows may be packed differently
+    return fluid_spacing(ds, box)
 
 
 def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
@@ -119,7 +111,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     max_condition : fits with a larger condition number are rank deficient (default 1e4).
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
     spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
-        of the wall particles, else of the fluid).
+        of the fluid particles, :func:`mpsshear.neighbors.fluid_spacing`).
 
     Returns
     -------
@@ -144,6 +136,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     radius = float(radius)
     if not radius > 0:
         raise EstimatorError(f"wall_shear radius {radius!r} must be a positive length in m")
+    check_radius(radius, spacing)
     if wall_offset is None:
         wall_offset = float(ds.attrs.get("wall_surface_offset_spacings", 0.0)) * spacing
     fallback = module.DEFAULT_FALLBACK if fallback is _DEFAULT else (fallback or ())
@@ -159,8 +152,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
         scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
                             spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
                             source=str(source), neighbors=neighbors or pairs_within)
-        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                              max_condition=max_condition)
+        out = apply_scene_flags(scene, module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
+                                                       max_condition=max_condition))
         per_time.append((scene, out))
     return _result(ds, per_time, mu, dim, method, radius, case)
 

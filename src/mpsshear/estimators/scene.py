@@ -9,6 +9,7 @@ samples every estimator fits: normal distance ``d`` to the wall surface, tangent
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,7 @@ from scipy.sparse.csgraph import connected_components
 from mpsshear import geometry
 from mpsshear.datamodel import DUMMY, FLUID, WALL
 from mpsshear.errors import EstimatorError
+from mpsshear.estimators import status as st
 from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
 
 #: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
@@ -30,6 +32,13 @@ FACING_PCA_RADIUS = 3.5
 #: an estimated 2D wall row gets an osculating circle only where its fitted curvature is this many
 #: standard errors from zero (jittered straight rows stay straight)
 CURVATURE_MIN_T = 4.0
+#: [spacings] a facing wall particle farther than this (plus the solver's wall offset) from its declared
+#: surface is off_surface: not projected onto it (a block of extra wall particles, the back face of a thin plate)
+OFF_SURFACE_SPACINGS = 1.5
+#: [degrees] a declared plane whose facing wall particles lie along a plane this much tilted from it is refused
+PLANE_ANGLE_DEGREES = 2.0
+#: [spacings] fit radii accepted by :func:`check_radius`
+RADIUS_BOUNDS = (1.0, 30.0)
 
 
 @dataclass
@@ -80,6 +89,12 @@ class Scene:
     solid_body: np.ndarray
     solid_particle: np.ndarray
     neighbors: object = field(default=pairs_within)
+    #: (M,) int8 hard status set by the scene itself (``off_surface``, ``bad_input``), 0 elsewhere; those
+    #: rows are also ``bad`` (no estimator fits them); :func:`apply_scene_flags` writes them into a result
+    flag: np.ndarray | None = None
+    #: body indices of declared walls with no wall particle on their surface but fluid within reach of
+    #: it: not estimated here (the surface sample points of mpsshear.surfaces estimate there)
+    geometry_walls: list = field(default_factory=list)
 
     @property
     def n_walls(self) -> int:
@@ -144,16 +159,135 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
     return body, surfaces
 
 
-def _may_rotate(surface: dict | None, position: np.ndarray, box: Box) -> bool:
-    """Whether a wall's fitted motion may include a rotation: not for planes, nor for walls that
-    span a periodic box (rotating them is meaningless, and fitting one to non-rigid wall velocities
-    would bias the slopes)."""
+def _may_rotate(surface: dict | None, position: np.ndarray, box: Box):
+    """Which rotation a wall's fitted motion may include: ``(rotation, axis)``. None for planes; for
+    a wall that spans one periodic axis (in 3D) only the rotation about that axis (the coordinate
+    along it, meaningless across the period, does not enter ``omega x r``); none for a wall spanning
+    a periodic axis in 2D or two of them (rotating those is meaningless, and fitting one to non-rigid
+    wall velocities would bias the slopes); else a free rotation."""
     if surface is not None and surface["kind"] == "plane":
-        return False
+        return False, None
+    spans = [k for k in np.flatnonzero(box.periodic) if np.ptp(position[:, k]) > 0.8 * box.length[k]]
+    if not spans:
+        return True, None
+    if position.shape[1] == 3 and len(spans) == 1:
+        return True, np.eye(3)[spans[0]]
+    return False, None
+
+
+def check_radius(radius: float, spacing: float, source: str = "wall_shear") -> None:
+    """Refuse a fit radius [m] outside :data:`RADIUS_BOUNDS` spacings: below one spacing it cannot reach
+    the fluid rows a fit needs (every particle would be no_fluid or too_few), above 30 it averages
+    over the flow rather than measuring its gradient at the wall."""
+    lo, hi = RADIUS_BOUNDS
+    if not (np.isfinite(radius) and lo * spacing <= radius <= hi * spacing):
+        raise EstimatorError(f"{source}: fit radius {radius:.6g} m is {radius / spacing:.3g} spacings (spacing "
+                             f"{spacing:.6g} m): use {lo:g} to {hi:g} spacings (--radius / radius_spacings), or "
+                             "correct the spacing")
+
+
+def check_periodic(position: np.ndarray, box: Box, spacing: float, source: str) -> None:
+    """Refuse a periodic box that does not fit the particles (``position`` (N, d) finite, [m]): a
+    particle outside ``[lo, hi]`` by more than a spacing, or a period longer than the particles'
+    extent plus two and a half spacings (a gap that periodicity would close). Half the real period
+    kept the mean and halved the drag, silently."""
+    if not len(position):
+        return
     for k in np.flatnonzero(box.periodic):
-        if np.ptp(position[:, k]) > 0.8 * box.length[k]:
-            return False
-    return True
+        name = "xyz"[k]
+        lo, length = float(box.lower[k]), float(box.length[k])
+        col = position[:, k]
+        low, high = float(col.min()), float(col.max())
+        where = f"{source}: case periodic.{name} = [{lo:.6g}, {lo + length:.6g}]"
+        if low < lo - spacing or high > lo + length + spacing:
+            raise EstimatorError(f"{where} but the particles span {name} = {low:.6g} to {high:.6g}: set "
+                                 f"periodic.{name} to the period of the data (about [{low - 0.5 * spacing:.6g}, "
+                                 f"{high + 0.5 * spacing:.6g}] on a lattice of spacing {spacing:.6g} m)")
+        if length > (high - low) + 2.5 * spacing:
+            raise EstimatorError(f"{where} is longer than the particles' extent along {name} ({high - low:.6g} m "
+                                 f"+ one spacing {spacing:.6g} m): set periodic.{name} to the period of the data, or "
+                                 "remove it if the flow is not periodic")
+
+
+def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray, reach: float, spacing: float,
+                   source: str) -> None:
+    """Make every declared plane's normal point into the fluid within ``reach`` [m] of it: flipped
+    with a warning when that fluid lies entirely on the other side, refused when it lies on both."""
+    if not len(fluid_pos):
+        return
+    for i, surface in enumerate(surfaces):
+        if surface is None or surface["kind"] != "plane":
+            continue
+        dist, _ = geometry.signed_distance(surface, fluid_pos, normals=False)
+        near = np.abs(dist) <= reach
+        front = int(np.count_nonzero(near & (dist > spacing)))
+        back = int(np.count_nonzero(near & (dist < -spacing)))
+        name = walls_cfg[i].get("name", f"wall{i}")
+        where = f"{source}: case walls[{name}].surface.plane.normal {np.round(surface['normal'], 6).tolist()}"
+        if back == 0:
+            continue
+        if front == 0:
+            surface["normal"] = -surface["normal"]
+            warnings.warn(f"{where} points away from the fluid ({back} fluid particles within {reach:.3g} m, all "
+                          "behind it): flipped; give the normal into the fluid", stacklevel=4)
+        elif min(front, back) > 0.05 * (front + back):
+            raise EstimatorError(f"{where}: the fluid within {reach:.3g} m of the plane lies on both sides ({front} in "
+                                 f"front, {back} behind): declare the plane where the fluid is on one side, with the "
+                                 "normal into it")
+
+
+def _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source) -> None:
+    """One warning line per wall whose facing particles lie off its declared surface: how many, how
+    far and where."""
+    for b in np.unique(w_body[off]):
+        mine = off & (w_body == b)
+        pts = w_pos[mine]
+        lo, hi = np.abs(w_dist[mine]).min(), np.abs(w_dist[mine]).max()
+        box_lo = np.round(pts.min(axis=0), 4).tolist()
+        box_hi = np.round(pts.max(axis=0), 4).tolist()
+        warnings.warn(f"{source}: {int(mine.sum())} wall particles lie {lo:.3g} to {hi:.3g} m from the declared "
+                      f"surface of wall '{bodies[b].name}', beyond {band:.3g} m (between {box_lo} and {box_hi}): "
+                      "flagged off_surface, not projected; declare their wall or correct the surface", stacklevel=4)
+
+
+def _check_declared(bodies, w_body, w_pos, off, fluid_pos, reach, spacing, source) -> list:
+    """Every declared wall against the particles: its facing wall particles on a plane must lie along
+    it (refused when they lie along a plane tilted by more than :data:`PLANE_ANGLE_DEGREES`); a
+    wall with none on its surface is refused when no fluid is within ``reach`` [m] of the surface
+    either, and otherwise returned (body index) for the surface sample points, with a warning."""
+    geometry_walls = []
+    dim = w_pos.shape[1]
+    for b, body in enumerate(bodies):
+        if body.surface is None:
+            continue
+        on = np.flatnonzero((w_body == b) & ~off)
+        where = f"{source}: case walls[{body.name}].surface"
+        if len(on) == 0:
+            near = np.abs(geometry.signed_distance(body.surface, fluid_pos, normals=False)[0]) <= reach \
+                if len(fluid_pos) else np.zeros(0, bool)
+            if not near.any():
+                gap = np.abs(geometry.signed_distance(body.surface, np.concatenate([fluid_pos, w_pos]),
+                                                      normals=False)[0]).min() if len(fluid_pos) + len(w_pos) else np.inf
+                raise EstimatorError(f"{where}: no wall particle and no fluid within {reach:.3g} m of it (the nearest "
+                                     f"particle is {gap:.3g} m away): correct its position or remove the wall")
+            geometry_walls.append(b)
+            warnings.warn(f"{where}: no wall particles on it, {int(near.sum())} fluid particles near it: not estimated "
+                          "from wall particles (surface sample points)", stacklevel=4)
+            continue
+        if body.surface["kind"] != "plane" or len(on) < 2 * dim:
+            continue
+        pts = w_pos[on] - w_pos[on].mean(axis=0)
+        evals, evecs = np.linalg.eigh(pts.T @ pts / len(on))
+        if not evals[0] < 0.01 * evals[1]:
+            continue  # the particles do not lie along one plane (a short wall, clutter): nothing to compare
+        cos = abs(float(evecs[:, 0] @ body.surface["normal"]))
+        angle = np.degrees(np.arccos(min(cos, 1.0)))
+        if angle > PLANE_ANGLE_DEGREES:
+            fitted = np.round(evecs[:, 0] * np.sign(evecs[:, 0] @ body.surface["normal"]), 4).tolist()
+            raise EstimatorError(f"{where}.plane.normal {np.round(body.surface['normal'], 4).tolist()} disagrees with "
+                                 f"its wall particles, which lie along a plane of normal {fitted} ({angle:.3g} degrees "
+                                 "apart): correct the declared normal")
+    return geometry_walls
 
 
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
@@ -177,7 +311,9 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     solid_pos = take_rows(position, solid_idx)  # (column-wise gathers: fancy row indexing is slow)
     solid_vel = take_rows(velocity, solid_idx)
     fluid_pos_all = take_rows(position, fluid_all)
+    check_periodic(np.concatenate([fluid_pos_all, solid_pos]), box, spacing, source)
     solid_body, surfaces = _assign(walls_cfg, solid_pos, fluid_pos_all, spacing, box, dim, source)
+    _orient_planes(walls_cfg, surfaces, fluid_pos_all, search_radius, spacing, source)
 
     bodies = []
     for b, cfg in enumerate(walls_cfg):
@@ -187,8 +323,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             mine = np.flatnonzero(solid_body == b)
             if len(mine):  # row gathers (bool-mask row indexing is an order of magnitude slower)
                 pos_b = take_rows(solid_pos, mine)
-                motion = geometry.fit_rigid_motion(pos_b, take_rows(solid_vel, mine),
-                                                   rotation=_may_rotate(surfaces[b], pos_b, box))
+                rotation, axis = _may_rotate(surfaces[b], pos_b, box)
+                motion = geometry.fit_rigid_motion(pos_b, take_rows(solid_vel, mine), rotation=rotation, axis=axis)
             else:
                 motion = geometry.parse_motion({}, dim)
         bodies.append(Body(cfg.get("name", f"wall{b}"), surfaces[b], motion, fitted))
@@ -200,12 +336,14 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     quality = np.zeros(len(w_pos))
     estimated = np.zeros(len(w_pos), bool)
     point = w_pos.copy()
+    w_dist = np.full(len(w_pos), np.nan)  # signed distance to the declared surface (NaN: estimated)
     for b, body in enumerate(bodies):
         mine = np.flatnonzero(w_body == b)
         if not len(mine):
             continue
         if body.surface is not None:
             dist, n = geometry.signed_distance(body.surface, w_pos[mine])
+            w_dist[mine] = dist
             normal[mine] = n
             point[mine] = w_pos[mine] - dist[:, None] * n
         else:
@@ -240,7 +378,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
                                              spacing, box=box)
     sel = np.flatnonzero(facing)
-    w_body, w_part, quality, estimated = (a[sel] for a in (w_body, w_part, quality, estimated))
+    w_body, w_part, quality, estimated, w_dist = (a[sel] for a in (w_body, w_part, quality, estimated, w_dist))
     w_pos, normal, point = (take_rows(a, sel) for a in (w_pos, normal, point))
     tangents = np.zeros((len(sel), dim - 1, dim))
     for b, body in enumerate(bodies):
@@ -271,6 +409,20 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
+    flag = np.zeros(len(sel), np.int8)
+    band = OFF_SURFACE_SPACINGS * spacing + abs(wall_offset)
+    off = np.abs(w_dist) > band  # NaN (estimated walls) compares False
+    if off.any():
+        flag[off] = st.OFF_SURFACE
+        _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source)
+    geometry_walls = _check_declared(bodies, w_body, w_pos, off, fluid_pos_all, search_radius, spacing, source)
+    fluid_vel_all = take_rows(velocity, fluid_all)
+    finite_fluid = finite_rows(fluid_vel_all)
+    if len(fluid_all) and not finite_fluid.any():
+        warnings.warn(f"{source}: every fluid velocity is NaN or infinite ({len(fluid_all)} particles): all wall "
+                      "estimates flagged bad_input; check the velocity array of the file", stacklevel=3)
+        flag[~bad] = st.BAD_INPUT
+    bad = bad | (flag > 0)
 
     keep = near_mask(fluid_pos_all, point, search_radius, box=box) if len(point) else \
         np.zeros(len(fluid_all), bool)
@@ -288,13 +440,27 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         quality = np.concatenate([quality, np.full(len(bad_walls), np.nan)])
         estimated = np.concatenate([estimated, np.zeros(len(bad_walls), bool)])
         bad = np.concatenate([bad, np.ones(len(bad_walls), bool)])
+        flag = np.concatenate([flag, np.zeros(len(bad_walls), np.int8)])
         circle_center = np.concatenate([circle_center, nan])
         circle_radius = np.concatenate([circle_radius, np.full(len(bad_walls), np.nan)])
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
                  fluid_pos, take_rows(velocity, fluid_idx), fluid_idx,
-                 solid_pos, solid_vel, solid_body, solid_idx, neighbors)
+                 solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls)
+
+
+def apply_scene_flags(scene: Scene, out: dict) -> dict:
+    """Write the scene's own hard flags (``scene.flag``: off_surface, bad_input) into an estimator's
+    per-wall output (``status`` (M,), ``shear_rate``/``std_error`` (M, d-1) set to NaN there)."""
+    if scene.flag is None or not scene.flag.any():
+        return out
+    mine = scene.flag > 0
+    out["status"] = np.where(mine, scene.flag, out["status"]).astype(np.int8)
+    for key in ("shear_rate", "std_error"):
+        out[key] = np.array(out[key], dtype=float, copy=True)
+        out[key][mine] = np.nan
+    return out
 
 
 # ----------------------------------------------------------------------------------------------
