@@ -32,6 +32,7 @@ __all__ = [
     "facing_mask",
     "surface_elements",
     "local_curvature",
+    "quadric_curvature",
     "rigid_velocity",
     "rigid_gradient",
     "fit_rigid_motion",
@@ -238,6 +239,30 @@ def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n
     """RMS residual (n,) [m] of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the
     normal, s along the tangents) through each point's neighbours (displacements (P, d), sorted by
     ``query``): 0 on a straight row, a circle's arc to fourth order, a sphere or cylinder patch."""
+    return _quadric_fit(query, disp, normal, n)[1]
+
+
+def quadric_curvature(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
+    """Largest principal curvature magnitude (N,) [1/m] of a facing wall row (3D surface or 2D curve)
+    at each point, from the least-squares quadric ``z = a + b.s + s^T C s`` over the row's points
+    within ``radius`` [m] whose normals (N, d) do not oppose the point's own: ``2 max |eig C|``
+    (0 on a flat row, ``1 / R`` on a cylinder of radius R, to the quadric's order)."""
+    position = np.asarray(position, dtype=float)
+    n, dim = position.shape
+    pairs = pairs_within(position, position, radius, box=box)
+    agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
+    coef, _ = _quadric_fit(pairs.query[agree], pairs.displacement[agree], normal, n)
+    if dim == 2:
+        return 2.0 * np.abs(coef[:, 2])
+    c11, c12, c22 = coef[:, 3], coef[:, 4], coef[:, 5]
+    half_gap = np.sqrt(0.25 * (c11 - c22) ** 2 + 0.25 * c12**2)
+    mid = 0.5 * (c11 + c22)
+    return 2.0 * np.maximum(np.abs(mid + half_gap), np.abs(mid - half_gap))
+
+
+def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
+    """Coefficients (n, p) of the quadric of :func:`_quadric_residual` (2D ``[a, b, c]``, 3D
+    ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]."""
     dim = disp.shape[1]
     tang = tangent_basis(normal)
     z = _rowdot_rows(disp, normal, query)
@@ -258,7 +283,7 @@ def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n
     ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)
     coef = np.linalg.solve(gram + ridge, rhs[:, :, None])[:, :, 0]
     fitted = np.einsum("ij,ij->i", coef, rhs)
-    return np.sqrt(np.maximum(zz - fitted, 0.0) / count)
+    return coef, np.sqrt(np.maximum(zz - fitted, 0.0) / count)
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,

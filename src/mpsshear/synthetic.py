@@ -48,6 +48,7 @@ __all__ = [
     "couette_channel",
     "stokes_first_plate",
     "taylor_couette_annulus",
+    "pipe_flow",
     "channel_layout",
     "annulus_layout",
     "transform_scene",
@@ -379,6 +380,62 @@ def taylor_couette_annulus(resolution: float = 15, *, omega: float = 5.0, t: flo
     vel[kind != FLUID] = 0.0
     vel[inner] = omega * np.column_stack([-pos[inner, 1], pos[inner, 0]])
     return _finish(pos, vel, kind, t, case, wall_style, dimension=dimension, depth_layers=depth_layers)
+
+
+def pipe_flow(resolution: float = 10, *, accel: float = 0.5, radius: float = 0.1, axis: str = "z",
+              layout: str = "rings", jitter: float = 0.0, seed: int = 0, wall_style: str = "mps",
+              declare_surfaces: bool = True, fluid: dict | None = None, depth_layers: int = 6) -> xr.Dataset:
+    """Steady Hagen-Poiseuille flow in a 3D pipe of ``radius`` R [m] along ``axis`` ("x", "y" or "z"),
+    driven by a body force ``accel`` [m/s^2] along the axis, periodic over ``depth_layers`` spacings.
+
+    ``resolution`` = R / l0. The cross-section is concentric rings (as :func:`annulus_layout`'s) down
+    to the axis; the pipe wall is body ``pipe`` (rows outward, as ``wall_style``). The axial velocity
+    is ``u = accel / (4 nu) (R^2 - r^2)``, so the wall shear stress is ``rho accel R / 2`` along the
+    axis everywhere. The case has no reference flow (the analytic module has no pipe); compare with
+    that expression.
+    """
+    fluid = fluid or GLYCERIN
+    _check("rings" if layout == "lattice" else layout, wall_style, jitter)
+    spacing = radius / float(resolution)
+    rng = np.random.default_rng(seed)
+    offset = WALL_STYLES[wall_style] * spacing
+
+    def ring(r, shift):
+        n = max(int(round(2 * np.pi * r / spacing)), 1)
+        theta = (np.arange(n) + 0.5 * shift) * 2 * np.pi / n
+        return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+    radii = radius - (spacing - offset) - spacing * np.arange(int(np.ceil(resolution)) + 1)
+    radii = radii[radii > 0.25 * spacing]
+    fluid_xy = np.concatenate([ring(r, k % 2) for k, r in enumerate(radii)] + [np.zeros((1, 2))])
+    fluid_xy = _jitter(fluid_xy, jitter, spacing, rng)
+    parts, kinds = [fluid_xy], [np.full(len(fluid_xy), FLUID)]
+    for row in range(3):
+        pts = ring(radius + offset + row * spacing, row % 2)
+        parts.append(pts)
+        kinds.append(np.full(len(pts), WALL if (row == 0 or wall_style == "sph") else DUMMY))
+    xy, kind = np.concatenate(parts), np.concatenate(kinds).astype(np.int8)
+    k = "xyz".index(axis)
+    across = [c for c in range(3) if c != k]
+    along = (np.arange(depth_layers) + 0.5) * spacing
+    n = len(xy)
+    pos = np.zeros((n * depth_layers, 3))
+    pos[:, across[0]] = np.tile(xy[:, 0], depth_layers)
+    pos[:, across[1]] = np.tile(xy[:, 1], depth_layers)
+    pos[:, k] = np.repeat(along, n)
+    kind = np.tile(kind, depth_layers)
+    nu = fluid["viscosity"] / fluid["density"]
+    r2 = pos[:, across[0]] ** 2 + pos[:, across[1]] ** 2
+    vel = np.zeros_like(pos)
+    vel[:, k] = np.where(kind == FLUID, accel / (4 * nu) * (radius**2 - r2), 0.0)
+    e = [0.0, 0.0, 0.0]
+    e[k] = 1.0
+    walls = [{"name": "pipe", "surface": {"cylinder": {"center": [0.0, 0.0, 0.0], "radius": float(radius), "axis": e}}
+              if declare_surfaces else None, "motion": None}]
+    case = _case(3, fluid, spacing, {axis: [0.0, depth_layers * spacing]}, walls, None)
+    attrs = {"source_format": "synthetic", "solver": "mpsshear-synthetic", "time_source": "file", "skipped": [],
+             "files": [], "wall_surface_offset_spacings": WALL_STYLES[wall_style], "pipe_accel": float(accel)}
+    return snapshot_dataset(pos, vel, kind, np.inf, attrs=attrs, case=case)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -146,6 +146,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
+    spec = getattr(module, "SPEC", None)  # a particle-centred fit (paper) ignores the wall's curvature
+    aware = spec is None or (spec.centre == "surface" and spec.curved)
     per_time = []
     for it in range(ds.sizes["time"]):
         snap = ds.isel(time=it)
@@ -153,7 +155,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
                             spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
                             source=str(source), neighbors=neighbors or pairs_within)
         out = apply_scene_flags(scene, module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                                                       max_condition=max_condition))
+                                                       max_condition=max_condition), curvature_aware=aware)
         per_time.append((scene, out))
     return _result(ds, per_time, mu, dim, method, radius, case)
 

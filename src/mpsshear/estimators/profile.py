@@ -76,6 +76,21 @@ def _constrained(spec: FitSpec) -> FitSpec:
     return replace(spec, basis=lambda d, s: basis(d, s)[:, 1:], slope_column=spec.slope_column - 1, intercept=False)
 
 
+def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, slope, std):
+    """3D cylinders: the curvature-aware profile (``R u / r`` against ``(R / r)^2 - 1``) is exact for
+    the swirl (tangent 1 = axis x n) only; the axial component (tangent 2) is the plane profile in
+    the wall distance (exact for Hagen-Poiseuille flow, ``u = A (2 R d - d^2)``). Re-fits that column
+    of ``u`` (P, 2) against ``d_hat`` (P,) and returns ``slope``/``std`` (M, 2) with it on cylinders."""
+    design = spec.basis(d_hat, s_hat)
+    fit = batched_lstsq(g, design, u[:, 1:], m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
+    contrast = np.zeros((m, design.shape[1]))
+    contrast[:, spec.slope_column] = 1.0 / radius
+    axial, axial_std = fit.contrast(contrast)
+    slope, std = slope.copy(), std.copy()
+    slope[cyl, 1], std[cyl, 1] = axial[cyl, 0], axial_std[cyl, 0]
+    return slope, std
+
+
 def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray) -> dict:
     """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m]."""
     m = len(walls)
@@ -127,7 +142,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     design = spec.basis(x, s_hat)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
-    del samples, s, s_hat, x, dist, rho_all
+    del samples, s, x, dist, rho_all
     fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
     p = design.shape[1]
     contrast = np.zeros((m, p))
@@ -136,6 +151,9 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
         # d(u)/dd at the wall = side / R * (Y(0) - 2 dY/d eta) with Y = R u / r
         contrast[:, 0] += np.where(cyl, side / radius_c, 0.0)
     slope, std = fit.contrast(contrast)
+    if scene.dimension == 3 and pc is not None and pc.any():
+        slope, std = _axial_plane_fit(spec, g, d / r_pair, s_hat, u, m, weight, radius, cyl, slope, std)
+    del s_hat
     n = fit.count
     status = np.zeros(m, dtype=np.int8)
     status[fit.condition > spec.max_condition] = st.RANK_DEFICIENT

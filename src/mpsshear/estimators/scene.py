@@ -37,6 +37,9 @@ CURVATURE_MIN_T = 4.0
 OFF_SURFACE_SPACINGS = 1.5
 #: [degrees] a declared plane whose facing wall particles lie along a plane this much tilted from it is refused
 PLANE_ANGLE_DEGREES = 2.0
+#: an estimated 3D wall whose facing row curves by more than this over the search radius (largest
+#: principal curvature x radius) is flagged no_curvature: 3D estimated walls get no curvature correction
+NO_CURVATURE_MIN = 0.01
 #: [spacings] fit radii accepted by :func:`check_radius`
 RADIUS_BOUNDS = (1.0, 30.0)
 
@@ -95,6 +98,8 @@ class Scene:
     #: body indices of declared walls with no wall particle on their surface but fluid within reach of
     #: it: not estimated here (the surface sample points of mpsshear.surfaces estimate there)
     geometry_walls: list = field(default_factory=list)
+    #: (M,) bool: estimated 3D walls that curve (:data:`NO_CURVATURE_MIN`) but get no curvature correction
+    curvature_uncorrected: np.ndarray | None = None
 
     @property
     def n_walls(self) -> int:
@@ -407,15 +412,21 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             mine = w_body == b  # chords between foot points -> arcs of the circle
             two_r = 2.0 * body.surface["radius"]
             element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
+    uncorrected = np.zeros(len(sel), bool)
+    if dim == 3 and estimated.any():
+        est = np.flatnonzero(estimated)
+        kappa = geometry.quadric_curvature(take_rows(w_pos, est), take_rows(normal, est), FACING_PCA_RADIUS * spacing,
+                                           box=box)
+        uncorrected[est] = kappa * search_radius > NO_CURVATURE_MIN
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
     flag = np.zeros(len(sel), np.int8)
     band = OFF_SURFACE_SPACINGS * spacing + abs(wall_offset)
     off = np.abs(w_dist) > band  # NaN (estimated walls) compares False
+    geometry_walls = _check_declared(bodies, w_body, w_pos, off, fluid_pos_all, search_radius, spacing, source)
     if off.any():
         flag[off] = st.OFF_SURFACE
         _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source)
-    geometry_walls = _check_declared(bodies, w_body, w_pos, off, fluid_pos_all, search_radius, spacing, source)
     fluid_vel_all = take_rows(velocity, fluid_all)
     finite_fluid = finite_rows(fluid_vel_all)
     if len(fluid_all) and not finite_fluid.any():
@@ -441,18 +452,39 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         estimated = np.concatenate([estimated, np.zeros(len(bad_walls), bool)])
         bad = np.concatenate([bad, np.ones(len(bad_walls), bool)])
         flag = np.concatenate([flag, np.zeros(len(bad_walls), np.int8)])
+        uncorrected = np.concatenate([uncorrected, np.zeros(len(bad_walls), bool)])
         circle_center = np.concatenate([circle_center, nan])
         circle_radius = np.concatenate([circle_radius, np.full(len(bad_walls), np.nan)])
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
                  fluid_pos, take_rows(velocity, fluid_idx), fluid_idx,
-                 solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls)
+                 solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls, uncorrected)
 
 
-def apply_scene_flags(scene: Scene, out: dict) -> dict:
-    """Write the scene's own hard flags (``scene.flag``: off_surface, bad_input) into an estimator's
-    per-wall output (``status`` (M,), ``shear_rate``/``std_error`` (M, d-1) set to NaN there)."""
+def curved_walls(scene: Scene) -> np.ndarray:
+    """(M,) bool: wall particles on a curved wall (a declared cylinder, an estimated row with an
+    osculating circle, an estimated 3D wall that curves)."""
+    out = np.isfinite(scene.circle_radius)
+    for b, body in enumerate(scene.bodies):
+        if body.surface is not None and body.surface["kind"] == "cylinder":
+            out |= scene.body == b
+    if scene.curvature_uncorrected is not None:
+        out |= scene.curvature_uncorrected
+    return out
+
+
+def apply_scene_flags(scene: Scene, out: dict, *, curvature_aware: bool = True) -> dict:
+    """Write the scene's own flags into an estimator's per-wall output (``status`` (M,),
+    ``shear_rate``/``std_error`` (M, d-1)): the hard ones of ``scene.flag`` (off_surface, bad_input;
+    NaN there) and the soft ``no_curvature`` where the wall curves and nothing corrects for it (an
+    estimated 3D wall; every curved wall when the method is not ``curvature_aware``, as ``paper``'s
+    particle-centred fit)."""
+    status = np.asarray(out["status"])
+    blind = curved_walls(scene) if not curvature_aware else scene.curvature_uncorrected
+    if blind is not None and blind.any():
+        soft = blind & (status < st.FAILED)
+        out["status"] = status = np.where(soft, np.maximum(status, st.NO_CURVATURE), status).astype(np.int8)
     if scene.flag is None or not scene.flag.any():
         return out
     mine = scene.flag > 0
