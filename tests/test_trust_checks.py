@@ -202,3 +202,39 @@ def test_no_warning_on_a_clean_scene():
             warnings.simplefilter("error")
             res = mpsshear.wall_shear(ds)
         assert (res["status"].values < st.FAILED).all()
+
+
+def test_linear_is_flagged_where_the_no_slip_point_is_shifted():
+    """SPH output whose effective no-slip point is 0.57 spacing beyond the declared surface: linear forced
+    the velocity to zero there (+120-136 % with every particle ok); now assumption_violated, NaN."""
+    l0 = 0.01
+    ds = synthetic.poiseuille_channel(20, wall_style="sph", layout="relaxed", slip_shift=0.57 * l0)
+    with pytest.warns(UserWarning, match=r"32 of 32 wall particles: the velocity at the declared wall surface is "
+                                         r"not the wall's .*flagged assumption_violated"):
+        res = mpsshear.wall_shear(ds, method="linear")
+    assert (res["status"].values[0] == st.ASSUMPTION_VIOLATED).all()
+    assert np.isnan(res["wall_shear_stress"].values[0]).all()
+    # the default method's free intercept is right there, unflagged
+    ok = mpsshear.wall_shear(ds)
+    assert (ok["status"].values[0] == st.OK).all()
+
+
+@pytest.mark.parametrize("make", [
+    lambda: synthetic.poiseuille_channel(20),
+    lambda: synthetic.poiseuille_channel(20, wall_style="sph", layout="relaxed"),
+    lambda: synthetic.couette_channel(20, layout="jittered", jitter=0.2),
+    lambda: synthetic.stokes_first_plate(40, t=0.05),
+    lambda: synthetic.taylor_couette_annulus(15),
+    lambda: synthetic.pipe_flow(10),
+])
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_linear_has_no_false_alarm_where_no_slip_holds(make, noise):
+    ds = make().copy(deep=True)
+    if noise:
+        fluid = ds["kind"].values[0] == FLUID
+        vel = ds["velocity"].values[0]
+        vel[fluid] += noise * np.abs(vel[fluid]).max() * np.random.default_rng(1).standard_normal(vel[fluid].shape)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = mpsshear.wall_shear(ds, method="linear")
+    assert not (res["status"].values[0] == st.ASSUMPTION_VIOLATED).any()

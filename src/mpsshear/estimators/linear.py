@@ -5,12 +5,15 @@ the smallest positive d around the wall particle); fit the line through the no-s
 ``u = b d`` (``b = sum u d / sum d^2``); the shear rate is ``b``. Default radius 2.1 spacings.
 
 When it fits: as a cheap baseline. Its error is first order (about ``d1 / (2 h)`` relative on a
-channel of half-width h), and it is biased wherever the no-slip point is not the surface.
+channel of half-width h), and it is biased wherever the no-slip point is not the surface: there
+the wall particles are flagged ``assumption_violated`` (the free intercept of a quadratic fit at
+the same wall particles is many standard errors from zero, :func:`~mpsshear.estimators.scene.no_slip_test`).
 """
 
 import numpy as np
 
 from mpsshear.estimators.profile import FitSpec, basis_linear, run
+from mpsshear.estimators.scene import flag_no_slip
 
 DEFAULT_RADIUS = 2.1  # spacings
 DEFAULT_FALLBACK = ("radius",)
@@ -28,4 +31,5 @@ SPEC = FitSpec(basis=basis_linear, slope_column=0, intercept=False, select=_near
 
 
 def estimate(scene, *, radius, fallback, intercept=None, max_condition=None):
-    return run(scene, SPEC, radius, fallback)
+    # the line through the no-slip point: flagged where the data contradict it (scene.no_slip_test)
+    return flag_no_slip(scene, run(scene, SPEC, radius, fallback), radius)
