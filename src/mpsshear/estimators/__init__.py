@@ -146,17 +146,20 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
-    spec = getattr(module, "SPEC", None)  # a particle-centred fit (paper) ignores the wall's curvature
-    aware = spec is None or (spec.centre == "surface" and spec.curved)
     per_time = []
     for it in range(ds.sizes["time"]):
         snap = ds.isel(time=it)
         scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
                             spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
                             source=str(source), neighbors=neighbors or pairs_within)
-        out = apply_scene_flags(scene, module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                                                       max_condition=max_condition), curvature_aware=aware)
+        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
+                              max_condition=max_condition)
         per_time.append((scene, out))
+    # the scene's own flags (off_surface, bad_input; no_curvature where nothing corrects a curved wall:
+    # a particle-centred fit, as paper's, ignores the wall's curvature)
+    spec = getattr(module, "SPEC", None)
+    aware = spec is None or (spec.centre == "surface" and spec.curved)
+    per_time = [(scene, apply_scene_flags(scene, out, curvature_aware=aware)) for scene, out in per_time]
     return _result(ds, per_time, mu, dim, method, radius, case)
 
 

@@ -198,18 +198,18 @@ def check_radius(radius: float, spacing: float, source: str = "wall_shear") -> N
                              "correct the spacing")
 
 
-def check_periodic(position: np.ndarray, box: Box, spacing: float, source: str) -> None:
-    """Refuse a periodic box that does not fit the particles (``position`` (N, d) finite, [m]): a
+def check_periodic(positions: list, box: Box, spacing: float, source: str) -> None:
+    """Refuse a periodic box that does not fit the particles (``positions``: (N, d) arrays, finite, [m]): a
     particle outside ``[lo, hi]`` by more than a spacing, or a period longer than the particles'
     extent plus two and a half spacings (a gap that periodicity would close). Half the real period
     kept the mean and halved the drag, silently."""
-    if not len(position):
+    positions = [p for p in positions if len(p)]
+    if not positions:
         return
     for k in np.flatnonzero(box.periodic):
         name = "xyz"[k]
         lo, length = float(box.lower[k]), float(box.length[k])
-        col = position[:, k]
-        low, high = float(col.min()), float(col.max())
+        low, high = min(float(p[:, k].min()) for p in positions), max(float(p[:, k].max()) for p in positions)
         where = f"{source}: case periodic.{name} = [{lo:.6g}, {lo + length:.6g}]"
         if low < lo - spacing or high > lo + length + spacing:
             raise EstimatorError(f"{where} but the particles span {name} = {low:.6g} to {high:.6g}: set "
@@ -323,7 +323,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     solid_pos = take_rows(position, solid_idx)  # (column-wise gathers: fancy row indexing is slow)
     solid_vel = take_rows(velocity, solid_idx)
     fluid_pos_all = take_rows(position, fluid_all)
-    check_periodic(np.concatenate([fluid_pos_all, solid_pos]), box, spacing, source)
+    check_periodic([fluid_pos_all, solid_pos], box, spacing, source)
     solid_body, surfaces = _assign(walls_cfg, solid_pos, fluid_pos_all, spacing, box, dim, source)
     _orient_planes(walls_cfg, surfaces, fluid_pos_all, search_radius, spacing, source)
 
