@@ -110,6 +110,9 @@ def _normalise_walls(case: dict, source: str) -> None:
                 _fail(source, f"key '{key}.surface.plane.normal' is the zero vector; give the unit normal pointing into the fluid")
             plane["normal"] = [c / norm for c in plane["normal"]]
             plane["point"] = [float(c) for c in plane["point"]]
+            for j, (lo, hi) in enumerate(plane.get("extent") or []):  # surface sample points' extent (surfaces.py)
+                if not lo < hi:
+                    _fail(source, f"key '{key}.surface.plane.extent[{j}]' must be [low, high] with low < high; fix the interval")
         elif surface and "cylinder" in surface:
             cyl = surface["cylinder"]
             _check_vector(source, cyl["center"], dim, f"{key}.surface.cylinder.center")
@@ -124,6 +127,8 @@ def _normalise_walls(case: dict, source: str) -> None:
                 cyl["axis"] = [c / norm for c in axis]
             elif "axis" in cyl:
                 _fail(source, f"key '{key}.surface.cylinder.axis' is only meaningful in 3D; remove it for dimension 2")
+        elif surface and "mesh" in surface and source != "case" and not Path(surface["mesh"]).is_absolute():
+            surface["mesh"] = str(Path(source).parent / surface["mesh"])  # relative to the case file
         motion = wall.setdefault("motion", None)
         if motion is not None:
             velocity = motion.setdefault("velocity", [0.0] * dim)

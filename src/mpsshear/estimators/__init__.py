@@ -154,13 +154,26 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
     per_time = []
+    # --- surfaces hook (mpsshear.surfaces): walls given as geometry (no wall particles, or a mesh) are
+    # estimated at surface sample points; wall particles go through build_scene as before
+    from mpsshear import surfaces
+
+    files = ds.attrs.get("files")
+    files = json.loads(files) if isinstance(files, str) and files.startswith("[") else files
+    said: set = set()  # each geometry-wall warning once per call
     for it in range(ds.sizes["time"]):
         snap = ds.isel(time=it)
-        scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
-                            spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
-                            source=str(source), neighbors=neighbors or pairs_within)
-        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                              max_condition=max_condition)
+        scene, out = surfaces.estimate_snapshot(
+            snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
+            build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
+                                                 wall_offset=float(wall_offset), source=str(source),
+                                                 neighbors=neighbors or pairs_within),
+            estimate=lambda sc: module.estimate(sc, radius=radius, fallback=fallback, intercept=intercept,
+                                                max_condition=max_condition),
+            method=method, spacing=spacing, box=box, radius=radius, search_radius=reach + spacing,
+            neighbors=neighbors or pairs_within, said=said,
+            frame_file=str(files[it]).split(" + ")[0] if isinstance(files, list) and it < len(files) else None)
+        # --- end of the surfaces hook
         per_time.append((scene, out))
     return _result(ds, per_time, mu, dim, method, radius, case)
 
