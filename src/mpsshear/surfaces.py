@@ -66,9 +66,20 @@ class SurfaceSamples:
     point: np.ndarray
     normal: np.ndarray
     element: np.ndarray
+    circle_center: np.ndarray | None = None  # (K, d) [m] osculating circle of a curved 2D mesh (NaN: flat)
+    circle_radius: np.ndarray | None = None  # (K,) [m]
+    circle_side: np.ndarray | None = None  # (K,) +1 fluid outside the circle, -1 inside
+
+    def __post_init__(self):
+        k, dim = self.point.shape
+        if self.circle_radius is None:
+            self.circle_center = np.full((k, dim), np.nan)
+            self.circle_radius = np.full(k, np.nan)
+            self.circle_side = np.ones(k)
 
     def take(self, keep: np.ndarray) -> "SurfaceSamples":
-        return SurfaceSamples(take_rows(self.point, keep), take_rows(self.normal, keep), self.element[keep])
+        return SurfaceSamples(take_rows(self.point, keep), take_rows(self.normal, keep), self.element[keep],
+                              take_rows(self.circle_center, keep), self.circle_radius[keep], self.circle_side[keep])
 
 
 # ----------------------------------------------------------------------------------------------
@@ -194,10 +205,10 @@ def surface_scene(body: Body, samples: SurfaceSamples, fluid_position: np.ndarra
     tangents = geometry.tangent_basis(samples.normal, body.surface) if k else np.zeros((0, dim - 1, dim))
     wall_velocity = np.array(geometry.rigid_velocity(body.motion, samples.point, box), dtype=float)
     empty = np.zeros((0, dim))
-    nan = np.full((k, dim), np.nan)
     return Scene(dim, spacing, box, [body], np.full(k, -1, dtype=np.int64), samples.point, wall_velocity,
                  samples.point, samples.normal, tangents, np.zeros(k, dtype=np.intp), samples.element,
-                 np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), nan, np.full(k, np.nan), np.ones(k),
+                 np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), samples.circle_center, samples.circle_radius,
+                 samples.circle_side,
                  take_rows(fluid_position, keep), take_rows(fluid_velocity, keep), fluid_particle[keep],
                  empty, empty, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), neighbors)
 
@@ -253,9 +264,9 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     if mesh:
         from mpsshear import surfaces_mesh
 
-        near = near_mask(fluid_pos, surface["bounds_points"], search_radius + surface["reach"], box=box)
+        near = np.flatnonzero(near_mask(fluid_pos, surface["samples"].point, search_radius, box=box))
         dist, _ = surfaces_mesh.signed_distance(surface, take_rows(fluid_pos, near), box=box, normals=False)
-        side = np.flatnonzero(near)[dist > -BEHIND_TOLERANCE * spacing]
+        side = near[dist > -BEHIND_TOLERANCE * spacing]
         dist = dist[dist > -BEHIND_TOLERANCE * spacing]
     else:
         if surface["kind"] == "cylinder":

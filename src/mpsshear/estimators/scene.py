@@ -461,7 +461,7 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
         u[fast] = uf
     if simple is not None:
         rest = np.flatnonzero(~simple)
-        _curved_samples(scene, rest, wall, disp, vel, d, u, rho)
+        _curved_samples(scene, rest, wall, disp, vel, d, u, rho, fluid)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
 
 
@@ -484,7 +484,7 @@ def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.nda
 
 
 def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
-                    d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+                    d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None) -> None:
     """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays) from the
     per-sample geometry of their body: rigid motion with rotation, declared cylinders (and planes
     of rotating bodies), osculating circles of estimated curved walls."""
@@ -500,7 +500,14 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
         x_m = x[sub]
         rel = vel_r[sub] - geometry.rigid_velocity(spec.motion, x_m)
         wall_m = wall_r[sub]
-        if spec.surface is not None:
+        if spec.surface is not None and "fluid_distance" in spec.surface:
+            # --- surfaces hook (mpsshear.surfaces_mesh): a wall mesh's VTK distances and foot normals,
+            # measured once per fluid particle of the scene
+            d[mine] = np.take(spec.surface["fluid_distance"], fluid[mine])
+            t_j = geometry.tangent_basis(take_rows(spec.surface["fluid_normal"], fluid[mine]), spec.surface)
+            circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))  # a curved 2D mesh's osculating circles
+            rho[mine[circ]] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d[mine[circ]]
+        elif spec.surface is not None:
             d[mine], n_j = geometry.signed_distance(spec.surface, x_m)
             t_j = geometry.tangent_basis(n_j, spec.surface)
             if spec.surface["kind"] == "cylinder":

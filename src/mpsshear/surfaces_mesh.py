@@ -1,0 +1,338 @@
+"""Wall meshes: reading, orientation, area-uniform sample points, exact distances (pyvista/VTK).
+
+A wall named by ``"surface": {"mesh": PATH}`` (VTK/VTP/STL/OBJ, anything :func:`pyvista.read`
+reads) is a triangle mesh in 3D, a line mesh in 2D (a 3D triangle mesh in a 2D case is sliced at
+z = 0, as solvers export their 2D rigid bodies as extruded solids). Per frame: a ``{frame}`` in
+the path is replaced by the snapshot's file number, and a path named like a solver's per-frame
+file (``rb_data_0_12.vtk``: a stem ending in ``_<digits>``) is swapped for the sibling with the
+snapshot's number when that file exists.
+
+- Normals: the faces' own (pyvista cell normals; segment normals in 2D), made consistent over
+  each connected piece and turned into the fluid (the side where the fluid within 3 spacings of
+  the piece's samples lies); a one-sided wall per piece.
+- Sample points: 3D, every triangle of area A is cut into ``m^2`` similar triangles with
+  ``m = max(1, round(sqrt(A) / h))`` (h the spacing), one sample at each one's centroid with
+  weight ``A / m^2``; 2D, every polyline of length L into ``max(1, round(L / h))`` equal arcs,
+  each with an osculating circle (through the polyline an arc of 2 h either side; none where the
+  polyline is straight or turns by more than 45 degrees), so that a curved line mesh gets the
+  estimators' curved fit, as a declared cylinder does.
+  The weights sum to the mesh's area (length) exactly; meshes much finer than h keep one sample
+  per face (more samples than area / h^2, each with its own weight).
+- Distances: :class:`vtk.vtkDistancePolyDataFilter` (signed, with the direction to the closest
+  point) against the oriented triangles; a 2D line mesh is extruded along z into a ribbon, whose
+  distance from points at z = 0 is the distance to the lines. Positive in the fluid. The foot
+  normal of a point is along the direction to its closest point (the gradient of the distance).
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from mpsshear.errors import InputError
+from mpsshear.neighbors import Box, pairs_within
+
+__all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", "attach_fluid_distances",
+           "frame_mesh", "ORIENT_BAND"]
+
+#: [spacings] the fluid within this distance of a piece's samples decides which side is wet
+ORIENT_BAND = 3.0
+_FRAME = re.compile(r"^(.*_)(\d+)$")
+
+
+def _frame_number(frame_file: str | None) -> int | None:
+    if not frame_file:
+        return None
+    m = re.search(r"(\d+)$", Path(frame_file).stem)
+    return int(m.group(1)) if m else None
+
+
+def frame_mesh(path: str, frame_file: str | None) -> str:
+    """The mesh file of the snapshot ``frame_file`` (see the module doc for the per-frame rules)."""
+    number = _frame_number(frame_file)
+    if "{frame}" in path:
+        if number is None:
+            raise InputError(f"wall mesh {path}: '{{frame}}' needs the snapshot's file number, but "
+                             f"{frame_file or 'the snapshot'} has none; name the mesh file directly")
+        return path.replace("{frame}", str(number))
+    p = Path(path)
+    m = _FRAME.match(p.stem)
+    if m and number is not None:
+        sibling = p.with_name(f"{m.group(1)}{number}{p.suffix}")
+        if sibling.is_file():
+            return str(sibling)
+    return path
+
+
+@lru_cache(maxsize=16)
+def _read(path: str, mtime: float, dimension: int):
+    import pyvista as pv
+
+    try:
+        mesh = pv.read(path)
+    except Exception as error:  # noqa: BLE001 - any reader failure is the user's file
+        raise InputError(f"{path}: the wall mesh cannot be read ({type(error).__name__}: {error}); give a "
+                         "VTK/VTP/STL/OBJ surface") from None
+    surf = mesh.extract_surface() if not isinstance(mesh, pv.PolyData) else mesh
+    if dimension == 3:
+        tri = surf.triangulate()
+        faces = tri.faces.reshape(-1, 4) if tri.n_cells and tri.faces.size else np.zeros((0, 4), int)
+        faces = faces[faces[:, 0] == 3][:, 1:]
+        if not len(faces):
+            raise InputError(f"{path}: the wall mesh has no triangles or polygons; a 3D wall needs a surface mesh")
+        return np.asarray(tri.points, dtype=float), faces
+    lines = surf
+    if not surf.n_lines and surf.n_cells:
+        lines = surf.slice(normal="z", origin=(0.0, 0.0, 0.0))  # an extruded 2D body: its section
+    if not lines.n_lines:
+        raise InputError(f"{path}: the wall mesh has no lines (nor a surface crossing z = 0); a 2D wall needs a "
+                         "line mesh in the x-y plane")
+    lines = lines.strip(join=True)  # consistent direction along each polyline
+    cells = lines.lines
+    segs, piece, k, c = [], [], 0, 0
+    while k < len(cells):  # a loop over polylines (a handful), not particles
+        n = int(cells[k])
+        ids = cells[k + 1:k + 1 + n]
+        segs.append(np.column_stack([ids[:-1], ids[1:]]))
+        piece.append(np.full(n - 1, c))
+        k += n + 1
+        c += 1
+    points = np.asarray(lines.points, dtype=float)[:, :2]
+    segs, piece = np.concatenate(segs), np.concatenate(piece)
+    length = np.linalg.norm(points[segs[:, 1]] - points[segs[:, 0]], axis=1)
+    keep = length > 1e-12 * max(float(np.ptp(points, axis=0).max()), 1e-300)  # repeated vertices: no segment
+    return points, (segs[keep], piece[keep])
+
+
+def read_wall_mesh(path: str, dimension: int):
+    """3D: ``(points (V, 3), triangles (T, 3))``; 2D: ``(points (V, 2), (segments (S, 2), polyline (S,)))``."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: wall mesh not found; give the mesh path in walls[*].surface.mesh (relative to "
+                         "the case file or the data folder) or --wall-mesh NAME:PATH")
+    return _read(str(p), p.stat().st_mtime, int(dimension))
+
+
+def _pieces_3d(faces: np.ndarray, n_points: int) -> np.ndarray:
+    """Connected piece (T,) of every triangle (triangles sharing a vertex)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    t = len(faces)
+    rows = np.repeat(np.arange(t), 3)
+    graph = coo_matrix((np.ones(3 * t), (rows, faces.ravel())), shape=(t, n_points)).tocsr()
+    _, labels = connected_components(graph @ graph.T, directed=False)
+    return labels
+
+
+def _consistent(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Triangles reordered to one orientation over each connected piece (vtkPolyDataNormals)."""
+    import pyvista as pv
+
+    cells = np.column_stack([np.full(len(faces), 3), faces]).ravel()
+    pd = pv.PolyData(points, cells).compute_normals(cell_normals=True, point_normals=False, consistent_normals=True,
+                                                    auto_orient_normals=False, split_vertices=False,
+                                                    non_manifold_traversal=True)
+    return np.array(pd.faces.reshape(-1, 4)[:, 1:])
+
+
+def _subdivide(points: np.ndarray, faces: np.ndarray, spacing: float):
+    """Centroids (K, 3), face (K,), weight (K,) of the m x m subdivision of every triangle."""
+    a, b, c = (points[faces[:, j]] for j in range(3))
+    cross = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    m = np.maximum(1, np.rint(np.sqrt(area) / spacing)).astype(int)
+    out_p, out_f, out_w = [], [], []
+    for mm in np.unique(m):  # a loop over subdivision levels, each vectorised over its triangles
+        sel = np.flatnonzero(m == mm)
+        i, j = np.meshgrid(np.arange(mm), np.arange(mm), indexing="ij")
+        up = (i + j <= mm - 1)
+        down = (i + j <= mm - 2)
+        bary = np.concatenate([np.column_stack([i[up] + 1 / 3, j[up] + 1 / 3]),
+                               np.column_stack([i[down] + 2 / 3, j[down] + 2 / 3])]) / mm  # (mm^2, 2)
+        pts = (a[sel, None, :] + bary[None, :, 0, None] * (b - a)[sel, None, :]
+               + bary[None, :, 1, None] * (c - a)[sel, None, :])
+        out_p.append(pts.reshape(-1, 3))
+        out_f.append(np.repeat(sel, len(bary)))
+        out_w.append(np.repeat(area[sel] / mm**2, len(bary)))
+    return np.concatenate(out_p), np.concatenate(out_f), np.concatenate(out_w), cross / np.maximum(2 * area, 1e-300)[:, None]
+
+
+def _orient_signs(sample_point, sample_normal, sample_piece, n_pieces, fluid_pos, spacing, box):
+    """+1 or -1 per piece: the sign that turns its normals toward the fluid near its samples."""
+    pairs = pairs_within(fluid_pos, sample_point, ORIENT_BAND * spacing, box=box)
+    q = pairs.query
+    side = np.einsum("pd,pd->p", np.asarray(pairs.displacement), sample_normal[q])
+    score = np.bincount(sample_piece[q], weights=np.sign(side), minlength=n_pieces)
+    return np.where(score < 0, -1.0, 1.0)
+
+
+def mesh_samples(surface: dict, spacing: float):
+    """The sample points of a mesh surface (computed by :func:`mesh_surface`)."""
+    return surface["samples"]
+
+
+def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: float, *, box: Box) -> dict:
+    """A wall mesh in the internal surface form ``{"kind": "mesh", ...}``: oriented into the fluid,
+    with its sample points (``samples``, a :class:`mpsshear.surfaces.SurfaceSamples`) and the VTK
+    triangles (``polydata``) its distances are measured against."""
+    import pyvista as pv
+
+    from mpsshear.surfaces import SurfaceSamples
+
+    points, cells = read_wall_mesh(path, dimension)
+    if dimension == 3:
+        faces = _consistent(points, cells)
+        pts, face, weight, unit = _subdivide(points, faces, spacing)
+        piece = _pieces_3d(faces, len(points))
+        sign = _orient_signs(pts, unit[face], piece[face], piece.max() + 1, fluid_pos, spacing, box)
+        flip = sign[piece] < 0
+        faces[flip] = faces[flip][:, ::-1]
+        unit[flip] *= -1.0
+        normal = unit[face]
+        circle = {}
+        poly = pv.PolyData(points, np.column_stack([np.full(len(faces), 3), faces]).ravel())
+    else:
+        segs, piece = cells
+        a, b = points[segs[:, 0]], points[segs[:, 1]]
+        length = np.linalg.norm(b - a, axis=1)
+        e = (b - a) / np.maximum(length, 1e-300)[:, None]
+        unit = np.column_stack([e[:, 1], -e[:, 0]])  # the ribbon's face normal (e x z)
+        parts = [_polyline_samples(a, b, length, unit, np.flatnonzero(piece == p), spacing)
+                 for p in range(piece.max() + 1)]  # a loop over polylines (a handful)
+        pts, seg, weight, center, rad = (np.concatenate(c) for c in zip(*parts))
+        sign = _orient_signs(pts, unit[seg], piece[seg], piece.max() + 1, fluid_pos, spacing, box)
+        flip = sign[piece] < 0
+        segs = np.where(flip[:, None], segs[:, ::-1], segs)
+        unit[flip] *= -1.0
+        normal = unit[seg]
+        # +1 where the normal points away from the circle's centre (the fluid outside it)
+        circle = dict(circle_center=center, circle_radius=rad,
+                      circle_side=np.where(np.einsum("kd,kd->k", pts - center, normal) >= 0, 1.0, -1.0))
+        poly = _ribbon(points, segs)
+        unit = np.column_stack([np.concatenate([unit, unit]), np.zeros(2 * len(unit))])  # per ribbon triangle
+    return {"kind": "mesh", "path": str(path), "dimension": dimension, "polydata": poly, "cell_normal": unit,
+            "samples": SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)}
+
+
+def _polyline_samples(a, b, length, unit, idx, spacing):
+    """Samples of one polyline (its segments ``idx`` in order): ``round(L / h)`` equal arcs of its
+    total length L; each sample's segment, weight, and osculating circle (centre, radius; NaN where
+    flat or at a corner), the circle through the polyline's points an arc of 2 h either side."""
+    cum = np.concatenate([[0.0], np.cumsum(length[idx])])
+    total = cum[-1]
+    closed = bool(np.allclose(a[idx[0]], b[idx[-1]], rtol=0.0, atol=1e-9 * max(total, 1e-300)))
+    n = max(1, int(round(total / spacing)))
+    s = (np.arange(n) + 0.5) * total / n
+
+    def at(arc):
+        arc = np.mod(arc, total) if closed else np.clip(arc, 0.0, total)
+        k = np.clip(np.searchsorted(cum, arc, side="right") - 1, 0, len(idx) - 1)
+        frac = (arc - cum[k]) / np.maximum(length[idx[k]], 1e-300)
+        return a[idx[k]] + frac[:, None] * (b[idx[k]] - a[idx[k]]), idx[k]
+
+    p0, seg = at(s)
+    # the circle through three mesh vertices (on the true wall for an inscribed polygon): the one nearest
+    # the sample and those nearest an arc of 2 h either side (at least one vertex apart)
+    verts = np.concatenate([a[idx[:1]], b[idx]])
+    nv = len(verts) - 1 if closed else len(verts)
+
+    def vertex(arc):  # nearest vertex number to an arc length (unwrapped around a closed polyline)
+        turns = np.floor(arc / total) if closed else 0.0
+        at_arc = np.mod(arc, total) if closed else arc
+        return np.rint(np.interp(at_arc, cum, np.arange(len(cum))) + turns * nv).astype(int)
+
+    reach = 2.0 * spacing
+    k0 = vertex(s)
+    km = np.minimum(vertex(s - reach), k0 - 1)
+    kp = np.maximum(vertex(s + reach), k0 + 1)
+    if closed:
+        km, kp, k0 = np.mod(km, nv), np.mod(kp, nv), np.mod(k0, nv)
+        ends = (np.mod(kp - km, nv) < 2) | (km == kp)
+    else:
+        ends = (km < 0) | (kp > nv - 1) | (s - reach < 0) | (s + reach > total)
+        km, kp = np.clip(km, 0, nv - 1), np.clip(kp, 0, nv - 1)
+    pm, pv0, pp = verts[km], verts[k0], verts[kp]
+    seg_m = idx[np.clip(km, 0, len(idx) - 1)]
+    seg_p = idx[np.clip(kp - 1, 0, len(idx) - 1)]
+    # circumcircle of (pm, p0, pp)
+    q = pv0  # circumcircle of (pm, q, pp), in coordinates relative to q (no cancellation)
+    u, w = pm - q, pp - q
+    d = 2.0 * (u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])
+    uu, ww = np.sum(u * u, axis=1), np.sum(w * w, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cx = (w[:, 1] * uu - u[:, 1] * ww) / d
+        cy = (u[:, 0] * ww - w[:, 0] * uu) / d
+    center = q + np.column_stack([cx, cy])
+    rad = np.hypot(cx, cy)
+    turn = np.einsum("kd,kd->k", unit[seg_m], unit[seg_p])  # cos of the turn across the three points
+    flat = ~np.isfinite(rad) | (rad > 1e6 * spacing) | (turn < np.cos(np.radians(45.0))) | ends
+    center[flat] = np.nan
+    rad[flat] = np.nan
+    return p0, seg, np.full(n, total / n), center, rad
+
+
+def _ribbon(points2: np.ndarray, segs: np.ndarray):
+    """The 2D segments (S, 2) extruded along z far beyond the mesh's size: a triangle strip per
+    segment whose face normal is (e_y, -e_x, 0) for a segment along e."""
+    import pyvista as pv
+
+    span = float(np.ptp(points2, axis=0).max()) + 1.0
+    z = 100.0 * span
+    v = len(points2)
+    lo = np.column_stack([points2, np.full(v, -z)])
+    hi = np.column_stack([points2, np.full(v, z)])
+    a, b = segs[:, 0], segs[:, 1]
+    tri = np.concatenate([np.column_stack([a, b, b + v]), np.column_stack([a, b + v, a + v])])
+    return pv.PolyData(np.concatenate([lo, hi]), np.column_stack([np.full(len(tri), 3), tri]).ravel())
+
+
+def _wrap(x: np.ndarray, box: Box | None) -> np.ndarray:
+    if box is None or not box.periodic.any():
+        return x
+    x = np.array(x, dtype=float, copy=True)
+    for k in np.flatnonzero(box.periodic):
+        x[:, k] = box.lower[k] + np.mod(x[:, k] - box.lower[k], box.length[k])
+    return x
+
+
+def signed_distance(surface: dict, x: np.ndarray, *, box: Box | None = None, normals: bool = True):
+    """Signed distance (N,) [m] of points (N, d) to the oriented mesh (positive in the fluid), by VTK,
+    and the unit normal (N, d) at each point's closest point (None with ``normals=False``); periodic
+    axes wrapped into the box first (the mesh spans the box)."""
+    import pyvista as pv
+    import vtk
+
+    dim = surface["dimension"]
+    x = _wrap(np.asarray(x, dtype=float), box)
+    if not len(x):
+        return np.zeros(0), (np.zeros((0, dim)) if normals else None)
+    x3 = x if dim == 3 else np.column_stack([x, np.zeros(len(x))])
+    filt = vtk.vtkDistancePolyDataFilter()
+    filt.SetInputData(0, pv.PolyData(x3))
+    filt.SetInputData(1, surface["polydata"])
+    filt.SignedDistanceOn()
+    filt.ComputeSecondDistanceOff()
+    if normals:
+        filt.ComputeDirectionOn()
+    filt.Update()
+    out = pv.wrap(filt.GetOutput())
+    dist = np.asarray(out.point_data["Distance"], dtype=float).copy()
+    if not normals:
+        return dist, None
+    # the direction points from x to its closest point: into the fluid is its opposite where d > 0
+    n = -np.sign(dist)[:, None] * np.asarray(out.point_data["Direction"], dtype=float)[:, :dim]
+    on = np.flatnonzero(np.abs(dist) <= 1e-12 * max(1.0, float(np.abs(x3).max())))
+    if len(on):  # on the surface the direction is undefined: the closest face's normal
+        n[on] = surface["cell_normal"][np.atleast_1d(surface["polydata"].find_closest_cell(x3[on]))][:, :dim]
+    return dist, n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def attach_fluid_distances(surface: dict, scene, *, box: Box | None = None) -> None:
+    """Store the distance (F,) and foot normal (F, d) of every fluid particle of ``scene`` in the
+    surface dict (``fluid_distance``, ``fluid_normal``): the estimators' samples read them by fluid
+    index (estimators/scene.py, ``_curved_samples``), one VTK query per particle, not per pair."""
+    surface["fluid_distance"], surface["fluid_normal"] = signed_distance(surface, scene.fluid_position, box=box)
