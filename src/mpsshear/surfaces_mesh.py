@@ -36,7 +36,7 @@ from mpsshear.errors import InputError
 from mpsshear.neighbors import Box, pairs_within
 
 __all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", "attach_fluid_distances",
-           "frame_mesh", "ORIENT_BAND"]
+           "frame_mesh", "foot_tangents", "ORIENT_BAND"]
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
 ORIENT_BAND = 3.0
@@ -336,3 +336,15 @@ def attach_fluid_distances(surface: dict, scene, *, box: Box | None = None) -> N
     surface dict (``fluid_distance``, ``fluid_normal``): the estimators' samples read them by fluid
     index (estimators/scene.py, ``_curved_samples``), one VTK query per particle, not per pair."""
     surface["fluid_distance"], surface["fluid_normal"] = signed_distance(surface, scene.fluid_position, box=box)
+
+
+def foot_tangents(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Tangent bases (P, d-1, d) at foot normals (P, d), continued from the sample's own bases
+    ``tangents`` (P, d-1, d): 2D ``(n_y, -n_x)``; 3D the sample's ``t1`` made orthogonal to the foot
+    normal, ``t2 = n x t1`` (so the velocity components of every pair are along the same directions
+    as the sample's, whichever coordinate axis its basis was built from)."""
+    if normal.shape[1] == 2:
+        return np.stack([normal[:, 1], -normal[:, 0]], axis=1)[:, None, :]
+    t1 = tangents[:, 0] - np.einsum("pd,pd->p", tangents[:, 0], normal)[:, None] * normal
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    return np.stack([t1, np.cross(normal, t1)], axis=1)

@@ -504,7 +504,9 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
             # --- surfaces hook (mpsshear.surfaces_mesh): a wall mesh's VTK distances and foot normals,
             # measured once per fluid particle of the scene
             d[mine] = np.take(spec.surface["fluid_distance"], fluid[mine])
-            t_j = geometry.tangent_basis(take_rows(spec.surface["fluid_normal"], fluid[mine]), spec.surface)
+            from mpsshear.surfaces_mesh import foot_tangents
+
+            t_j = foot_tangents(scene.tangents[wall_m], take_rows(spec.surface["fluid_normal"], fluid[mine]))
             circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))  # a curved 2D mesh's osculating circles
             rho[mine[circ]] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d[mine[circ]]
         elif spec.surface is not None:

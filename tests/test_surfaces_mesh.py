@@ -1,0 +1,248 @@
+"""Walls as meshes (mpsshear.surfaces_mesh): exact fields with the walls given as VTP/STL/VTK files
+written here with pyvista, and no wall particles.
+
+Tolerances:
+- flat meshes (a channel's planes as triangles, its lines as polylines) in float64 (VTP): the
+  fields are exact for the quadratic fit, 1e-6 relative as for declared planes;
+- STL stores float32 coordinates: the wall is where float32 puts it, off by up to
+  eps32 |y| (eps32 = 2^-23 ~ 1.2e-7); for Poiseuille gamma(y) moves by a/nu per metre, i.e. a
+  relative 2 dy / H, so the bound is 4 eps32 max|y| / H (twice that);
+- a faceted circle (2D) of N facets lies within its sag R (1 - cos(pi / N)) of the true circle:
+  the distances of the fluid and the osculating circles through its vertices are off by up to
+  the sag, and the shear rate by a relative ~ sag / h (measured up to 1.4 sag / h at N = 64 to
+  1024, resolutions 15 and 30); bound 2 sag / h;
+- a faceted cylinder (3D) gets no curvature treatment (the curved fit is 2D only): its numbers
+  are the plain quadratic's on the exact cylinder (which is itself 6.2 % / 2.8 % low on the
+  inner / outer wall at resolution 10: the truncation of a quadratic on a curved profile), up to
+  the facets' sag; bound 3 sag / h (measured up to 2.1 sag / h with facets about h wide).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from mpsshear import analytic, synthetic
+from mpsshear.datamodel import FLUID, case_of
+from mpsshear.errors import InputError
+from mpsshear.estimators import wall_shear
+from mpsshear.forces import drag
+from mpsshear.surfaces_mesh import frame_mesh
+
+EPS32 = 2.0 ** -23
+pytestmark = pytest.mark.filterwarnings("ignore:wall .* has no declared motion")
+
+
+def fluid_only(ds):
+    return ds.isel(particle=np.flatnonzero(ds["kind"].isel(time=0).values == FLUID))
+
+
+def per_wall(res, name):
+    return res.isel(time=0, wall=np.flatnonzero(res["body"].isel(time=0).values == name))
+
+
+def polyline(path, points):
+    pts = np.column_stack([np.asarray(points, float), np.zeros(len(points))]) if np.shape(points)[1] == 2 else points
+    pv.lines_from_points(np.asarray(pts, dtype=float)).save(path)
+    return str(path)
+
+
+def plane_mesh(path, y, length, depth, nx, nz, reverse=False):
+    """A triangulated rectangle y = const over [0, length] x [0, depth] (nx x nz quads), float64."""
+    x, z = np.linspace(0, length, nx + 1), np.linspace(0, depth, nz + 1)
+    gx, gz = np.meshgrid(x, z, indexing="ij")
+    pts = np.column_stack([gx.ravel(), np.full(gx.size, y), gz.ravel()])
+    k = lambda i, j: i * (nz + 1) + j  # noqa: E731
+    i, j = np.meshgrid(np.arange(nx), np.arange(nz), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    tri = np.concatenate([np.column_stack([k(i, j), k(i + 1, j), k(i + 1, j + 1)]),
+                          np.column_stack([k(i, j), k(i + 1, j + 1), k(i, j + 1)])])
+    if reverse:
+        tri = tri[:, ::-1]
+    pv.PolyData(pts, np.column_stack([np.full(len(tri), 3), tri]).ravel()).save(path)
+    return str(path)
+
+
+def with_meshes(case, paths, motion=True):
+    walls = [{"name": w["name"], "surface": {"mesh": paths[w["name"]]}, "motion": w["motion"] if motion else None}
+             for w in case["walls"]]
+    return {**case, "walls": walls}
+
+
+@pytest.mark.parametrize("flow", ["poiseuille", "couette"])
+def test_line_meshes_2d_exact(tmp_path, flow):
+    ds = synthetic.poiseuille_channel(20) if flow == "poiseuille" else synthetic.couette_channel(20)
+    case = case_of(ds)
+    lo, hi = case["periodic"]["x"]
+    paths = {"bottom": polyline(tmp_path / "bottom.vtp", [[lo, 0.0], [0.3 * hi, 0.0], [hi, 0.0]]),
+             # the top line written right to left: orientation comes from the fluid, not the file
+             "top": polyline(tmp_path / "top.vtp", [[hi, 0.2], [lo, 0.2]])}
+    mcase = with_meshes(case, paths, motion=flow == "couette")
+    res = wall_shear(fluid_only(ds), case=mcase)
+    h = case["spacing"]
+    forces = drag(res, mcase)
+    for name in ("bottom", "top"):
+        w = per_wall(res, name)
+        assert w.sizes["wall"] == round((hi - lo) / h)
+        np.testing.assert_allclose(w["shear_rate"].values, analytic.wall_shear_rate(case, name, np.inf), rtol=1e-6)
+        np.testing.assert_allclose(w["normal"].values[:, 1], 1.0 if name == "bottom" else -1.0)
+        assert w["surface_element"].sum().item() == pytest.approx(hi - lo, rel=1e-12)
+        np.testing.assert_allclose(forces["drag_force"].sel(body=name).isel(time=0).values,
+                                   analytic.drag_per_length(case, name, np.inf), rtol=1e-6, atol=1e-12)
+    assert (res["status"].values == 0).all() and (res["particle"].values == -1).all()
+
+
+@pytest.mark.parametrize("fmt", ["vtp", "stl"])
+def test_triangle_meshes_3d_poiseuille(tmp_path, fmt):
+    ds = synthetic.poiseuille_channel(10, dimension=3)
+    case = case_of(ds)
+    h = case["spacing"]
+    length, depth = case["periodic"]["x"][1], case["periodic"]["z"][1]
+    # quads of 2h x h: triangles of area h^2, one sample each (area / h^2 samples)
+    nx, nz = round(length / (2 * h)), round(depth / h)
+    paths = {"bottom": plane_mesh(tmp_path / f"bottom.{fmt}", 0.0, length, depth, nx, nz),
+             "top": plane_mesh(tmp_path / f"top.{fmt}", 0.2, length, depth, nx, nz, reverse=True)}
+    mcase = with_meshes(case, paths)
+    res = wall_shear(fluid_only(ds), case=mcase)
+    rtol = 1e-6 if fmt == "vtp" else 4 * EPS32 * 0.2 / 0.2
+    area_tol = 1e-12 if fmt == "vtp" else 4 * EPS32
+    forces = drag(res, mcase)
+    for name in ("bottom", "top"):
+        w = per_wall(res, name)
+        exact = analytic.wall_shear_rate(case, name, np.inf)
+        assert w.sizes["wall"] == round(length * depth / h**2)
+        np.testing.assert_allclose(w["shear_rate"].values[:, 0], abs(exact), rtol=rtol)
+        np.testing.assert_allclose(w["shear_rate"].values[:, 1:], 0.0, atol=rtol * abs(exact))
+        assert w["surface_element"].sum().item() == pytest.approx(length * depth, rel=area_tol)
+        np.testing.assert_allclose(forces["drag_force"].sel(body=name).isel(time=0).values[0],
+                                   analytic.drag_per_length(case, name, np.inf)[0] * depth, rtol=2 * rtol)
+
+
+@pytest.mark.parametrize("facets", [64, 256])
+def test_faceted_circles_2d_taylor_couette(tmp_path, facets):
+    ds = synthetic.taylor_couette_annulus(15)
+    case = case_of(ds)
+    h = case["spacing"]
+    theta = np.linspace(0.0, 2 * np.pi, facets + 1)
+    paths = {name: polyline(tmp_path / f"{name}.vtp", np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
+             for name, r in (("inner", 0.05), ("outer", 0.125))}
+    mcase = with_meshes(case, paths)
+    res = wall_shear(fluid_only(ds), case=mcase)
+    forces = drag(res, mcase)
+    for name, radius in (("inner", 0.05), ("outer", 0.125)):
+        w = per_wall(res, name)
+        sag = radius * (1 - np.cos(np.pi / facets))
+        perimeter = 2 * facets * radius * np.sin(np.pi / facets)  # the polygon's
+        assert w.sizes["wall"] == round(perimeter / h)
+        assert w["surface_element"].sum().item() == pytest.approx(perimeter, rel=1e-12)
+        exact = analytic.wall_shear_rate(case, name, np.inf)
+        assert np.abs(w["shear_rate"].values / exact - 1).max() <= 2 * sag / h
+        torque = forces["torque"].sel(body=name).isel(time=0).item()
+        exact_torque = analytic.torque_per_length(case, name, np.inf)
+        assert abs(torque / exact_torque - 1) <= 2 * sag / h + (1 - perimeter / (2 * np.pi * radius))
+
+
+def cylinder_mesh(path, radius, depth, h):
+    """A faceted open cylinder about z over [0, depth]: facets about h wide, triangles of area ~ h^2."""
+    n = round(2 * np.pi * radius / h)
+    width = 2 * np.pi * radius / n
+    nz = max(1, round(depth / (2 * h * h / width)))
+    theta, z = np.arange(n) * 2 * np.pi / n, np.linspace(0.0, depth, nz + 1)
+    gt, gz = np.meshgrid(theta, z, indexing="ij")
+    pts = np.column_stack([radius * np.cos(gt.ravel()), radius * np.sin(gt.ravel()), gz.ravel()])
+    k = lambda i, j: (i % n) * (nz + 1) + j  # noqa: E731
+    i, j = np.meshgrid(np.arange(n), np.arange(nz), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    tri = np.concatenate([np.column_stack([k(i, j), k(i + 1, j), k(i + 1, j + 1)]),
+                          np.column_stack([k(i, j), k(i + 1, j + 1), k(i, j + 1)])])
+    pv.PolyData(pts, np.column_stack([np.full(len(tri), 3), tri]).ravel()).save(path)
+    return str(path)
+
+
+def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch):
+    """3D curved meshes get the plain quadratic (no curvature treatment): the same numbers as the
+    plain quadratic on the exact cylinders, up to the facets' sag."""
+    from dataclasses import replace
+
+    from mpsshear.estimators import quadratic
+
+    ds = synthetic.taylor_couette_annulus(10, dimension=3)
+    case = case_of(ds)
+    h, depth = case["spacing"], case["periodic"]["z"][1]
+    paths = {name: cylinder_mesh(tmp_path / f"{name}.vtp", r, depth, h) for name, r in (("inner", 0.05), ("outer", 0.125))}
+    mesh = wall_shear(fluid_only(ds), case=with_meshes(case, paths))
+    spec_for = quadratic.spec_for
+    monkeypatch.setattr(quadratic, "spec_for", lambda *a, **k: replace(spec_for(*a, **k), curved=False))
+    plain = wall_shear(fluid_only(ds))
+    for name, r in (("inner", 0.05), ("outer", 0.125)):
+        n = round(2 * np.pi * r / h)
+        sag = r * (1 - np.cos(np.pi / n))
+        got = np.linalg.norm(per_wall(mesh, name)["shear_rate"].values, axis=1)
+        ref = np.linalg.norm(per_wall(plain, name)["shear_rate"].values, axis=1)
+        exact = abs(analytic.wall_shear_rate(case, name, np.inf))
+        assert np.ptp(ref) <= 1e-9 * exact  # one number per wall on the exact cylinders (axisymmetric)
+        assert np.abs(got / np.median(ref) - 1).max() <= 3 * sag / h
+        assert per_wall(mesh, name).sizes["wall"] == pytest.approx(2 * np.pi * r * depth / h**2, rel=0.02)
+
+
+def test_wall_particles_of_a_meshed_wall_are_set_aside(tmp_path):
+    """Couette with every wall particle kept, the top wall also named by a mesh: the top wall is
+    estimated once, at its mesh samples; the bottom at its particles."""
+    ds = synthetic.couette_channel(20)
+    case = case_of(ds)
+    lo, hi = case["periodic"]["x"]
+    mcase = {**case, "walls": [case["walls"][0], {"name": "top", "surface": {"mesh": polyline(
+        tmp_path / "top.vtp", [[lo, 0.2], [hi, 0.2]])}, "motion": case["walls"][1]["motion"]}]}
+    res = wall_shear(ds, case=mcase)
+    top, bottom = per_wall(res, "top"), per_wall(res, "bottom")
+    assert sorted(set(res["body"].values[0])) == ["bottom", "top"]
+    assert (top["particle"].values == -1).all() and (bottom["particle"].values >= 0).all()
+    assert top.sizes["wall"] == round((hi - lo) / case["spacing"])
+    for w, name in ((top, "top"), (bottom, "bottom")):
+        np.testing.assert_allclose(w["shear_rate"].values, analytic.wall_shear_rate(case, name, np.inf), rtol=1e-6)
+
+
+def test_per_frame_meshes(tmp_path):
+    for n in (1, 2, 10):
+        (tmp_path / f"rb_data_0_{n}.vtk").write_text("x")
+    snap = str(tmp_path / "ParticleData_Fluid_10.vtk")
+    assert frame_mesh(str(tmp_path / "rb_data_0_1.vtk"), snap) == str(tmp_path / "rb_data_0_10.vtk")
+    assert frame_mesh(str(tmp_path / "rb_data_0_1.vtk"), str(tmp_path / "ParticleData_Fluid_7.vtk")) == \
+        str(tmp_path / "rb_data_0_1.vtk")  # no such frame: the named file
+    assert frame_mesh(str(tmp_path / "rb_data_0_{frame}.vtk"), snap) == str(tmp_path / "rb_data_0_10.vtk")
+    with pytest.raises(InputError, match=r"'\{frame\}' needs the snapshot's file number"):
+        frame_mesh(str(tmp_path / "rb_{frame}.vtk"), None)
+
+
+def test_moving_mesh_each_frame_its_own(tmp_path):
+    """Two snapshots whose files are numbered 1 and 2, a per-frame top-wall mesh at y = 0.2 and 0.19:
+    each snapshot's samples lie on its own frame's mesh."""
+    import xarray as xr
+
+    one = fluid_only(synthetic.couette_channel(20))
+    case = case_of(one)
+    lo, hi = case["periodic"]["x"]
+    for n, y in ((1, 0.2), (2, 0.19)):
+        polyline(tmp_path / f"rb_data_0_{n}.vtp", [[lo, y], [hi, y]])
+    two = xr.concat([one, one.assign_coords(time=[2.0])], dim="time")
+    two.attrs["files"] = [str(tmp_path / "fluid_1.vtk"), str(tmp_path / "fluid_2.vtk")]
+    mcase = {**case, "walls": [case["walls"][0], {"name": "top", "surface": {
+        "mesh": str(tmp_path / "rb_data_0_1.vtp")}, "motion": case["walls"][1]["motion"]}]}
+    res = wall_shear(two, case=mcase)
+    top = res["body"].values == "top"
+    ys = [np.unique(res["position"].values[t][top[t], 1]) for t in range(2)]
+    np.testing.assert_allclose(ys[0], 0.2)
+    np.testing.assert_allclose(ys[1], 0.19)
+
+
+def test_bad_mesh_files(tmp_path):
+    ds = fluid_only(synthetic.couette_channel(10))
+    case = case_of(ds)
+    missing = {**case, "walls": [{"name": "top", "surface": {"mesh": str(tmp_path / "nope.vtp")}, "motion": None}]}
+    with pytest.raises(InputError, match=r"nope\.vtp: wall mesh not found; give the mesh path in walls\[\*\]\.surface"):
+        wall_shear(ds, case=missing)
+    pv.PolyData(np.array([[0.0, 5.0, 0.0]])).save(tmp_path / "point.vtp")
+    lonely = {**case, "walls": [{"name": "top", "surface": {"mesh": str(tmp_path / "point.vtp")}, "motion": None}]}
+    with pytest.raises(InputError, match=r"point\.vtp: the wall mesh has no lines"):
+        wall_shear(ds, case=lonely)
