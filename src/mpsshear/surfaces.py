@@ -265,9 +265,9 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
         from mpsshear import surfaces_mesh
 
         near = np.flatnonzero(near_mask(fluid_pos, surface["samples"].point, search_radius, box=box))
-        dist, _ = surfaces_mesh.signed_distance(surface, take_rows(fluid_pos, near), box=box, normals=False)
-        side = near[dist > -BEHIND_TOLERANCE * spacing]
-        dist = dist[dist > -BEHIND_TOLERANCE * spacing]
+        dist, foot = surfaces_mesh.signed_distance(surface, take_rows(fluid_pos, near), box=box)
+        ok = np.flatnonzero(dist > -BEHIND_TOLERANCE * spacing)
+        side, dist, foot = near[ok], dist[ok], take_rows(foot, ok)
     else:
         if surface["kind"] == "cylinder":
             surface["side"] = geometry.cylinder_side(surface, fluid_pos, 4 * spacing) if len(fluid_pos) else 1.0
@@ -289,7 +289,10 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     scene = surface_scene(body, samples, side_pos, side_vel, fluid_idx[side], spacing=spacing, box=box,
                           search_radius=search_radius, neighbors=neighbors)
     if mesh:
-        surfaces_mesh.attach_fluid_distances(surface, scene, box=box)
+        # the distance and foot normal of every fluid particle of the scene (VTK, once per particle), read
+        # by the estimators' samples by fluid index (estimators/scene.py, _curved_samples)
+        at = np.searchsorted(fluid_idx[side], scene.fluid_particle)  # both ascending
+        surface["fluid_distance"], surface["fluid_normal"] = dist[at], take_rows(foot, at)
     return scene
 
 

@@ -33,13 +33,15 @@ from pathlib import Path
 import numpy as np
 
 from mpsshear.errors import InputError
-from mpsshear.neighbors import Box, pairs_within
+from mpsshear.neighbors import Box, near_mask, pairs_within
 
-__all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", "attach_fluid_distances",
-           "frame_mesh", "foot_tangents", "ORIENT_BAND"]
+__all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", "frame_mesh", "foot_tangents",
+           "ORIENT_BAND"]
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
 ORIENT_BAND = 3.0
+#: samples per connected piece that vote on its orientation
+ORIENT_SAMPLES = 256
 _FRAME = re.compile(r"^(.*_)(\d+)$")
 
 
@@ -162,11 +164,20 @@ def _subdivide(points: np.ndarray, faces: np.ndarray, spacing: float):
 
 
 def _orient_signs(sample_point, sample_normal, sample_piece, n_pieces, fluid_pos, spacing, box):
-    """+1 or -1 per piece: the sign that turns its normals toward the fluid near its samples."""
-    pairs = pairs_within(fluid_pos, sample_point, ORIENT_BAND * spacing, box=box)
+    """+1 or -1 per piece: the sign that turns its normals toward the fluid near its samples (at most
+    about ORIENT_SAMPLES samples of each piece vote, each with the fluid within ORIENT_BAND spacings)."""
+    count = np.bincount(sample_piece, minlength=n_pieces)
+    order = np.argsort(sample_piece, kind="stable")
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order)) - np.repeat(np.cumsum(count) - count, count)
+    vote = np.flatnonzero(rank % np.maximum(1, count // ORIENT_SAMPLES)[sample_piece] == 0)
+    points, normals, piece = sample_point[vote], sample_normal[vote], sample_piece[vote]
+    band = ORIENT_BAND * spacing
+    near = fluid_pos[near_mask(fluid_pos, points, band, box=box)]
+    pairs = pairs_within(near, points, band, box=box)
     q = pairs.query
-    side = np.einsum("pd,pd->p", np.asarray(pairs.displacement), sample_normal[q])
-    score = np.bincount(sample_piece[q], weights=np.sign(side), minlength=n_pieces)
+    side = np.einsum("pd,pd->p", np.asarray(pairs.displacement), normals[q])
+    score = np.bincount(piece[q], weights=np.sign(side), minlength=n_pieces)
     return np.where(score < 0, -1.0, 1.0)
 
 
@@ -329,13 +340,6 @@ def signed_distance(surface: dict, x: np.ndarray, *, box: Box | None = None, nor
     if len(on):  # on the surface the direction is undefined: the closest face's normal
         n[on] = surface["cell_normal"][np.atleast_1d(surface["polydata"].find_closest_cell(x3[on]))][:, :dim]
     return dist, n / np.linalg.norm(n, axis=1, keepdims=True)
-
-
-def attach_fluid_distances(surface: dict, scene, *, box: Box | None = None) -> None:
-    """Store the distance (F,) and foot normal (F, d) of every fluid particle of ``scene`` in the
-    surface dict (``fluid_distance``, ``fluid_normal``): the estimators' samples read them by fluid
-    index (estimators/scene.py, ``_curved_samples``), one VTK query per particle, not per pair."""
-    surface["fluid_distance"], surface["fluid_normal"] = signed_distance(surface, scene.fluid_position, box=box)
 
 
 def foot_tangents(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
