@@ -143,11 +143,12 @@ def test_faceted_circles_2d_taylor_couette(tmp_path, facets):
         assert abs(torque / exact_torque - 1) <= 2 * sag / h + (1 - perimeter / (2 * np.pi * radius))
 
 
-def cylinder_mesh(path, radius, depth, h):
-    """A faceted open cylinder about z over [0, depth]: facets about h wide, triangles of area ~ h^2."""
-    n = round(2 * np.pi * radius / h)
+def cylinder_mesh(path, radius, depth, h, fine=1):
+    """A faceted open cylinder about z over [0, depth]: facets about h / fine wide, triangles of area
+    ~ (h / fine)^2."""
+    n = fine * round(2 * np.pi * radius / h)
     width = 2 * np.pi * radius / n
-    nz = max(1, round(depth / (2 * h * h / width)))
+    nz = max(1, round(depth / (2 * (h / fine) ** 2 / width)))
     theta, z = np.arange(n) * 2 * np.pi / n, np.linspace(0.0, depth, nz + 1)
     gt, gz = np.meshgrid(theta, z, indexing="ij")
     pts = np.column_stack([radius * np.cos(gt.ravel()), radius * np.sin(gt.ravel()), gz.ravel()])
@@ -160,9 +161,11 @@ def cylinder_mesh(path, radius, depth, h):
     return str(path)
 
 
-def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch):
+@pytest.mark.parametrize("fine", [1, 4])
+def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch, fine):
     """3D curved meshes get the plain quadratic (no curvature treatment): the same numbers as the
-    plain quadratic on the exact cylinders, up to the facets' sag."""
+    plain quadratic on the exact cylinders, up to the facets' sag. ``fine=4``: faces a quarter of
+    the spacing wide, whose samples are merged (count within 10 % of area / h^2)."""
     from dataclasses import replace
 
     from mpsshear.estimators import quadratic
@@ -170,20 +173,24 @@ def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch):
     ds = synthetic.taylor_couette_annulus(10, dimension=3)
     case = case_of(ds)
     h, depth = case["spacing"], case["periodic"]["z"][1]
-    paths = {name: cylinder_mesh(tmp_path / f"{name}.vtp", r, depth, h) for name, r in (("inner", 0.05), ("outer", 0.125))}
+    paths = {name: cylinder_mesh(tmp_path / f"{name}.vtp", r, depth, h, fine)
+             for name, r in (("inner", 0.05), ("outer", 0.125))}
     mesh = wall_shear(fluid_only(ds), case=with_meshes(case, paths))
     spec_for = quadratic.spec_for
     monkeypatch.setattr(quadratic, "spec_for", lambda *a, **k: replace(spec_for(*a, **k), curved=False))
     plain = wall_shear(fluid_only(ds))
     for name, r in (("inner", 0.05), ("outer", 0.125)):
-        n = round(2 * np.pi * r / h)
+        n = fine * round(2 * np.pi * r / h)
         sag = r * (1 - np.cos(np.pi / n))
+        polygon_area = n * 2 * r * np.sin(np.pi / n) * depth
         got = np.linalg.norm(per_wall(mesh, name)["shear_rate"].values, axis=1)
         ref = np.linalg.norm(per_wall(plain, name)["shear_rate"].values, axis=1)
         exact = abs(analytic.wall_shear_rate(case, name, np.inf))
         assert np.ptp(ref) <= 1e-9 * exact  # one number per wall on the exact cylinders (axisymmetric)
         assert np.abs(got / np.median(ref) - 1).max() <= 3 * sag / h
-        assert per_wall(mesh, name).sizes["wall"] == pytest.approx(2 * np.pi * r * depth / h**2, rel=0.02)
+        w = per_wall(mesh, name)
+        assert w.sizes["wall"] == pytest.approx(polygon_area / h**2, rel=0.02 if fine == 1 else 0.10)
+        assert w["surface_element"].sum().item() == pytest.approx(polygon_area, rel=1e-12)
 
 
 def test_wall_particles_of_a_meshed_wall_are_set_aside(tmp_path):

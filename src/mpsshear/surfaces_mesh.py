@@ -16,8 +16,11 @@ snapshot's number when that file exists.
   each with an osculating circle (through the polyline an arc of 2 h either side; none where the
   polyline is straight or turns by more than 45 degrees), so that a curved line mesh gets the
   estimators' curved fit, as a declared cylinder does.
-  The weights sum to the mesh's area (length) exactly; meshes much finer than h keep one sample
-  per face (more samples than area / h^2, each with its own weight).
+  The weights sum to the mesh's area (length) exactly. A 3D mesh finer than h (over 10 % more
+  samples than area / h^2) has its samples merged by cubic cells whose side is tuned to leave
+  about area / h^2 of them (the count moves in steps with the side: measured 4-9 % below on
+  narrow periodic cylinders 6 h deep): each cell's area-weighted centroid projected onto the
+  mesh, with the normal there and the cell's summed area as weight.
 - Distances: :class:`vtk.vtkDistancePolyDataFilter` (signed, with the direction to the closest
   point) against the oriented triangles; a 2D line mesh is extruded along z into a ribbon, whose
   distance from points at z = 0 is the distance to the lines. Positive in the fluid. The foot
@@ -40,6 +43,8 @@ __all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", 
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
 ORIENT_BAND = 3.0
+#: a 3D mesh with this fraction more samples than area / h^2 (faces finer than the spacing) gets them merged
+CLUSTER_EXCESS = 0.1
 #: samples per connected piece that vote on its orientation
 ORIENT_SAMPLES = 256
 _FRAME = re.compile(r"^(.*_)(\d+)$")
@@ -225,8 +230,45 @@ def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: floa
                       circle_side=np.where(np.einsum("kd,kd->k", pts - center, normal) >= 0, 1.0, -1.0))
         poly = _ribbon(points, segs)
         unit = np.column_stack([np.concatenate([unit, unit]), np.zeros(2 * len(unit))])  # per ribbon triangle
-    return {"kind": "mesh", "path": str(path), "dimension": dimension, "polydata": poly, "cell_normal": unit,
-            "samples": SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)}
+    surface = {"kind": "mesh", "path": str(path), "dimension": dimension, "polydata": poly, "cell_normal": unit}
+    target = weight.sum() / spacing ** (dimension - 1)
+    if dimension == 3 and len(pts) > (1.0 + CLUSTER_EXCESS) * target:
+        pts, normal, weight = _cluster(surface, pts, weight, spacing, target)
+    surface["samples"] = SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)
+    return surface
+
+
+def _cluster(surface: dict, pts: np.ndarray, weight: np.ndarray, spacing: float, target: float):
+    """Samples of a mesh finer than the spacing merged by cubic cells (side tuned, a few tries, so
+    that about ``target`` = area / h^2 remain): each cell's area-weighted centroid projected onto the
+    mesh (VTK), with the normal there and the cell's summed area. Returns (points, normals, weights)."""
+    lo = pts.min(axis=0)
+
+    def cells(side):
+        _, label = np.unique(np.floor((pts - lo) / side).astype(np.int64), axis=0, return_inverse=True)
+        label = label.ravel()
+        return int(label.max()) + 1, label
+
+    # the count jumps with the side (whole cells across a narrow wall): a secant guess, then a scan
+    # of sides around it, keeping the closest count
+    side = spacing
+    best = None
+    for _ in range(3):
+        count, label = cells(side)
+        best = min(best or (count, label, side), (count, label, side), key=lambda c: abs(c[0] / target - 1))
+        side *= np.sqrt(count / target)
+    guess = best[2]
+    for f in np.linspace(0.85, 1.15, 13):
+        if abs(best[0] / target - 1) <= 0.01:
+            break
+        count, label = cells(guess * f)
+        if abs(count / target - 1) < abs(best[0] / target - 1):
+            best = (count, label, guess * f)
+    count, label, _ = best
+    w = np.bincount(label, weights=weight, minlength=count)
+    centre = np.column_stack([np.bincount(label, weights=weight * pts[:, k], minlength=count) for k in range(3)]) / w[:, None]
+    dist, normal = signed_distance(surface, centre)
+    return centre - dist[:, None] * normal, normal, w
 
 
 def _polyline_samples(a, b, length, unit, idx, spacing):
