@@ -19,6 +19,8 @@ Tolerances:
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import pyvista as pv
@@ -253,3 +255,93 @@ def test_bad_mesh_files(tmp_path):
     lonely = {**case, "walls": [{"name": "top", "surface": {"mesh": str(tmp_path / "point.vtp")}, "motion": None}]}
     with pytest.raises(InputError, match=r"point\.vtp: the wall mesh has no lines"):
         wall_shear(ds, case=lonely)
+
+
+def test_wall_mesh_flag_grammar(tmp_path):
+    from mpsshear.case_flags import parse_wall_mesh
+    from mpsshear.errors import CaseError
+
+    (tmp_path / "top.vtp").write_text("x")
+    assert parse_wall_mesh(f"top:{tmp_path / 'top.vtp'}:velocity=0.1,0") == {
+        "name": "top", "surface": {"mesh": str(tmp_path / "top.vtp")}, "motion": {"velocity": [0.1, 0.0]}}
+    assert parse_wall_mesh("body:rb_data_0_1.vtk:omega=5:center=0,0") == {
+        "name": "body", "surface": {"mesh": "rb_data_0_1.vtk"}, "motion": {"angular_velocity": 5.0, "center": [0.0, 0.0]}}
+    with pytest.raises(CaseError, match=r"^command line --wall-mesh 'top:velocity=1,0': the mesh path is missing; "
+                                        r"give NAME:PATH, e.g. body:body.stl$"):
+        parse_wall_mesh("top:velocity=1,0")
+    with pytest.raises(CaseError, match=r"^command line --wall-mesh 'top:a.vtp:speed=1': unknown key 'speed'; "
+                                        r"use center, omega, velocity$"):
+        parse_wall_mesh("top:a.vtp:speed=1")
+
+
+def splishsplash_run(tmp_path):
+    """SPlisHSPlasH-style output (fluid particles only, float32, frames 1 and 2) of the exact steady
+    Poiseuille channel, and a line mesh of its top wall beside it."""
+    from mpsshear.io.testing import write_splishsplash
+
+    ds = fluid_only(synthetic.poiseuille_channel(20))
+    case = case_of(ds)
+    pos = ds["position"].values[0]
+    data = tmp_path / "run"
+    data.mkdir()
+    for frame in (1, 2):
+        write_splishsplash(data, "Fluid", frame, {"position": np.column_stack([pos, np.zeros(len(pos))]),
+                                                  "velocity": np.column_stack([ds["velocity"].values[0], np.zeros(len(pos))]),
+                                                  "density": np.full(len(pos), 1000.0)})
+    lo, hi = case["periodic"]["x"]
+    polyline(data / "top.vtp", [[lo, 0.2], [hi, 0.2]])
+    flags = ["--dimension", "2", "--spacing", str(case["spacing"]), "--viscosity", str(case["fluid"]["viscosity"]),
+             "--periodic", f"x={lo}:{hi}", "--wall-plane", "bottom:point=0,0:normal=0,1:velocity=0,0",
+             "--wall-mesh", "top:top.vtp:velocity=0,0"]
+    return data, case, flags
+
+
+def test_wall_flags_on_fluid_only_files(tmp_path):
+    """The reader's files with the case from the flags (one wall a plane, one a mesh): the exact
+    Poiseuille wall shear, to float32: velocities rounded by up to eps32 U_max move the fitted slope
+    by up to condition x eps32 U_max / radius; positions by a relative 8 eps32 (as for STL)."""
+    import argparse
+
+    from mpsshear import case_flags
+    from mpsshear.case import load_case
+    from mpsshear.io import list_snapshots, read_snapshot
+
+    data, case, flags = splishsplash_run(tmp_path)
+    parser = argparse.ArgumentParser()
+    case_flags.add_arguments(parser)
+    flag_case = load_case(case_flags.merge_case(None, case_flags.case_from_flags(parser.parse_args(flags))))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "files without a snapshot number ignored: ['top.vtp']"
+        refs = list_snapshots(data, case=flag_case)
+    assert len(refs) == 2
+    for ref in refs:
+        res = wall_shear(read_snapshot(ref, check=False), case=flag_case)
+        lo, hi = case["periodic"]["x"]
+        for name in ("bottom", "top"):
+            w = per_wall(res, name)
+            assert w.sizes["wall"] == round((hi - lo) / case["spacing"])
+            exact = analytic.wall_shear_rate(case, name, np.inf)
+            u_max = np.abs(read_snapshot(ref, check=False)["velocity"].values).max()
+            tol = w["condition"].values * EPS32 * u_max / (abs(exact) * res.attrs["radius"]) + 8 * EPS32
+            assert (np.abs(w["shear_rate"].values / exact - 1) <= tol).all()
+
+
+@pytest.mark.xfail(reason="io: read_snapshot(check=True) rejects snapshots without wall particles even when the "
+                          "case gives the walls as geometry (src/mpsshear/io/solvers.py, owned by io)")
+def test_solver_without_wall_particles_end_to_end(tmp_path, capsys):
+    """The same from the command line: ``mpsshear analyze`` with the wall flags."""
+    import xarray as xr
+
+    from mpsshear.cli import main
+
+    data, case, flags = splishsplash_run(tmp_path)
+    lo, hi = case["periodic"]["x"]
+    out = tmp_path / "out"
+    code = main(["analyze", str(data), "--out", str(out)] + flags)
+    assert code == 0, capsys.readouterr().err
+    res = xr.open_dataset(out / "shear.nc")
+    for name in ("bottom", "top"):
+        sel = res["wall_body"].values == name
+        assert sel.sum() == 2 * round((hi - lo) / case["spacing"])
+        np.testing.assert_allclose(res["shear_rate"].values[sel], analytic.wall_shear_rate(case, name, np.inf),
+                                   rtol=1e-4)  # float32 data: see test_wall_flags_on_fluid_only_files

@@ -19,6 +19,9 @@ grammar (values are SI: m, s, Pa s, kg m-3, rad s-1):
 ``--reference poiseuille:accel=0.5,height=0.2``
     the reference flow and its parameters (``taylor_couette:omega=5,inner_radius=0.05,
     outer_radius=0.125,center=0,0``).
+``--wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]`` (repeatable)
+    a wall given as a mesh file (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D), estimated at
+    sample points on it; PATH relative to the working directory, else to the data folder.
 
 In every ``key=value`` list, ``:`` and ``,`` both separate items, and an item without ``=``
 continues the value before it (so ``center=0,0`` is a list of two numbers).
@@ -43,6 +46,7 @@ FLAG_DESTS = {
     "--wall-cylinder": "wall_cylinder",
     "--kinds": "kinds",
     "--reference": "reference",
+    "--wall-mesh": "wall_mesh",
 }
 
 #: keys a wall flag accepts, per surface kind
@@ -78,6 +82,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--reference", metavar="FLOW:key=value,...",
         help="the exact flow to compare with, e.g. poiseuille:accel=0.5,height=0.2",
+    )
+    group.add_argument(
+        "--wall-mesh", action="append", metavar="NAME:PATH",
+        help="a wall given as a mesh file, e.g. body:rb_data_0_1.vtk (optional :velocity=U,V or :omega=W:center=X,Y)",
     )
 
 
@@ -176,6 +184,32 @@ def parse_wall(spec: str, surface: str) -> dict:
     return wall
 
 
+def parse_wall_mesh(spec: str) -> dict:
+    """One ``--wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]`` spec -> a case ``walls`` entry."""
+    from pathlib import Path
+
+    name, rest = _head(spec, "--wall-mesh", "NAME")
+    path, _, keys = rest.partition(":")
+    if not path.strip() or "=" in path:
+        raise CaseError(f"command line --wall-mesh {spec!r}: the mesh path is missing; give NAME:PATH, e.g. body:body.stl")
+    pairs = parse_pairs(keys, "--wall-mesh", spec) if keys else {}
+    unknown = sorted(set(pairs) - {"velocity", "omega", "center"})
+    if unknown:
+        raise CaseError(f"command line --wall-mesh {spec!r}: unknown key {unknown[0]!r}; use center, omega, velocity")
+    here = Path(path.strip())
+    wall: dict[str, Any] = {"name": name, "surface": {"mesh": str(here.resolve()) if here.exists() else str(here)}}
+    motion: dict[str, Any] = {}
+    if "velocity" in pairs:
+        motion["velocity"] = _vector(pairs["velocity"], "--wall-mesh", spec, "velocity")
+    if "omega" in pairs:
+        motion["angular_velocity"] = _scalar(pairs["omega"], "--wall-mesh", spec, "omega")
+    if "center" in pairs:
+        motion["center"] = _vector(pairs["center"], "--wall-mesh", spec, "center")
+    if motion:
+        wall["motion"] = motion
+    return wall
+
+
 def parse_kinds(spec: str) -> dict:
     """``"type:fluid=0,wall=1,dummy=2"`` -> ``{"field": "type", "fluid": [0], "wall": [1], "dummy": [2]}``."""
     field, rest = _head(spec, "--kinds", "FIELD")
@@ -226,6 +260,7 @@ def case_from_flags(args: argparse.Namespace) -> dict:
             case["periodic"].update(parse_periodic(spec))
     walls = [parse_wall(s, "plane") for s in get("wall_plane") or []]
     walls += [parse_wall(s, "cylinder") for s in get("wall_cylinder") or []]
+    walls += [parse_wall_mesh(s) for s in get("wall_mesh") or []]
     if walls:
         names = [w["name"] for w in walls]
         dup = next((n for n in names if names.count(n) > 1), None)
