@@ -204,3 +204,31 @@ def test_case_keys_extent_and_mesh(tmp_path):
     assert load_case(path)["walls"][0]["surface"]["mesh"] == str(tmp_path / "rb" / "body.stl")
     with pytest.raises(CaseError, match="walls"):
         load_case({"dimension": 3, "walls": [{"name": "body", "surface": {"mesh": ""}}]})
+
+
+def test_a_wall_no_fluid_reaches_says_so():
+    ds = fluid_only(synthetic.couette_channel(10))
+    case = case_of(ds)
+    lid = {"name": "lid", "surface": {"plane": {"point": [0, 5.0], "normal": [0, -1], "extent": [[0, 0.1]]}},
+           "motion": {}}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = wall_shear(ds, case={**case, "walls": case["walls"] + [lid]})
+    assert [str(w.message) for w in caught] == [
+        "wall 'lid': no fluid within the fit radius of its surface: no sample points, nothing estimated there "
+        "(check its position and normal)"]
+    assert sorted(set(res["body"].values[0])) == ["bottom", "top"]
+
+
+def test_cylinder_axial_extent_from_the_fluid():
+    """3D cylinders on an open (not periodic) axis: the axial range is the fluid's (6 layers h apart)."""
+    ds = synthetic.taylor_couette_annulus(10, dimension=3)
+    case = {**case_of(ds), "periodic": {}}
+    res = wall_shear(fluid_only(ds), case=case)
+    h = case["spacing"]
+    for name, r in (("inner", 0.05), ("outer", 0.125)):
+        w = per_wall(res, name)
+        assert w["surface_element"].sum().item() == pytest.approx(2 * np.pi * r * 6 * h, rel=1e-12)
+        np.testing.assert_allclose(np.unique(np.round(w["position"].values[:, 2] / h - 0.5, 9)), np.arange(6))
+        exact = analytic.wall_shear_rate(case, name, np.inf)
+        np.testing.assert_allclose(np.linalg.norm(w["shear_rate"].values, axis=1), abs(exact), rtol=REL)

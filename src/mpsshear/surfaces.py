@@ -284,6 +284,9 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     else:
         samples = cylinder_samples(surface, spacing, box, wet_pos)
     samples = samples.take(np.flatnonzero(reached(samples.point, wet_pos, radius, box)))
+    if not len(samples.point):
+        _warn_once(said, f"wall {cfg.get('name')!r}: no fluid within the fit radius of its surface: no sample "
+                         "points, nothing estimated there (check its position and normal)")
     body = Body(cfg.get("name", "wall"), surface, _motion(cfg, dim, said), False)
     side_pos, side_vel = take_rows(fluid_pos, side), take_rows(fluid_vel, side)
     scene = surface_scene(body, samples, side_pos, side_vel, fluid_idx[side], spacing=spacing, box=box,
