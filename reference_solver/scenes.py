@@ -160,6 +160,7 @@ def _channel_case(p: dict, walls: list, l0: float, ncol: int, reference: dict) -
         "kinds": {"field": "kind", "fluid": [0], "wall": [1], "dummy": [2]},
         "walls": [w.case_entry() for w in walls],
         "reference": reference,
+        "body_force": [float(reference.get("accel", 0.0)), 0.0],  # m s-2 (mpsshear `compatible` reads it)
     }
 
 

@@ -157,8 +157,20 @@ def test_every_method_on_a_jittered_channel(method, bound):
     assert (status < 5).all()
 
 
+def fit_tolerance(condition, coef_norm, count=1):
+    """Bound [same units as a coefficient] on the difference of two float64 least-squares solutions of one
+    problem: the normal equations lose ``condition**2`` (a QR/SVD solver ``condition``), each sum of ``count``
+    terms adds ``count * eps``; the factor 8 covers both solvers and the gather/scaling round-offs."""
+    eps = np.finfo(float).eps
+    return 8.0 * eps * (np.asarray(condition) ** 2 + count) * coef_norm
+
+
 def test_paper_method_matches_a_polyfit_loop_where_it_is_regular():
-    """'paper' is numerically the source paper: np.polyfit per wall particle, d from its centre."""
+    """'paper' is numerically the source paper: np.polyfit per wall particle, d from its centre.
+
+    The tolerance is derived from the fit's own condition number (the scaled design's, reported in
+    ``condition``) and float64 epsilon, never a fixed relative tolerance: an ill-conditioned fit
+    differs between machines and BLAS builds by about ``condition**2 * eps``."""
     ds = synthetic.poiseuille_channel(20, layout="jittered", jitter=0.2, seed=7)
     res = mpsshear.wall_shear(ds, method="paper")
     pos = ds["position"].values[0]
@@ -167,16 +179,24 @@ def test_paper_method_matches_a_polyfit_loop_where_it_is_regular():
     case = case_of(ds)
     l0, length = case["spacing"], case["periodic"]["x"][1]
     fluid = kind == 0
+    checked = 0
     for k in range(0, res.sizes["wall"], 5):
         i = res["particle"].values[0, k]
         n = res["normal"].values[0, k]
+        radius = res["radius"].values[0, k]
+        assert radius == pytest.approx(3.1 * l0)  # the paper's default (module docstring)
         disp = pos[fluid] - pos[i]
         disp[:, 0] -= length * np.round(disp[:, 0] / length)
-        near = np.linalg.norm(disp, axis=1) < 2.1 * l0
+        near = np.linalg.norm(disp, axis=1) < radius
         d = disp[near] @ n
         u = (vel[fluid][near] - vel[i]) @ np.array([n[1], -n[0]])
-        slope = np.polyfit(d, u, 2)[1]
-        assert res["shear_rate"].values[0, k] == pytest.approx(slope, rel=1e-8)
+        scaled = np.polyfit(d / radius, u, 2)  # the same fit in the estimator's non-dimensional d
+        slope = scaled[1] / radius
+        tol = fit_tolerance(res["condition"].values[0, k], np.linalg.norm(scaled), near.sum()) / radius
+        assert res["status"].values[0, k] == 0 and np.isfinite(res["condition"].values[0, k])
+        assert abs(res["shear_rate"].values[0, k] - slope) <= tol
+        checked += 1
+    assert checked >= 6
 
 
 def test_lsq2d_handles_flow_varying_along_the_wall():

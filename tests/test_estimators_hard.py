@@ -18,10 +18,9 @@ def _bottom(res, ds):
 def test_regular_lattice_at_radius_2_1_is_flagged_and_recovered():
     ds = synthetic.poiseuille_channel(20)
     l0 = case_of(ds)["spacing"]
-    # the paper's fit: singular, its number kept as the paper did, but flagged
-    err, status, _ = _bottom(mpsshear.wall_shear(ds, method="paper"), ds)
-    assert (status == st.RANK_DEFICIENT).all()
-    assert np.isfinite(err).all() and np.abs(err).min() > 0.3  # the silent error the paper would report
+    # the paper's fit at the kernel radius: singular, flagged and NaN (its number depends on units)
+    err, status, _ = _bottom(mpsshear.wall_shear(ds, method="paper", radius=2.1 * l0), ds)
+    assert (status == st.RANK_DEFICIENT).all() and np.isnan(err).all()
     # the default at the same radius: flagged failure without fallbacks (NaN, never an unflagged number)
     err, status, _ = _bottom(mpsshear.wall_shear(ds, radius=2.1 * l0, fallback=()), ds)
     assert (status == st.RANK_DEFICIENT).all() and np.isnan(err).all()

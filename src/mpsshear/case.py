@@ -21,7 +21,7 @@ from mpsshear.errors import CaseError
 
 SCHEMA_ID = "mpsshear-case/1"
 #: Top-level keys the schema knows; others are kept but warned about (likely typos).
-KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference")
+KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference", "body_force")
 _REFERENCE_DEFAULTS = {
     "poiseuille": {"y0": 0.0},
     "couette": {"y0": 0.0},
@@ -207,6 +207,9 @@ def load_case(path_or_dict) -> dict:
     _normalise_walls(case, source)
     case.setdefault("reference", None)
     _normalise_reference(case, source)
+    if case.setdefault("body_force", None) is not None:
+        _check_vector(source, case["body_force"], dim, "body_force")
+        case["body_force"] = [float(c) for c in case["body_force"]]
     return case
 
 

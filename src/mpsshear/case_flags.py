@@ -19,6 +19,8 @@ grammar (values are SI: m, s, Pa s, kg m-3, rad s-1):
 ``--reference poiseuille:accel=0.5,height=0.2``
     the reference flow and its parameters (``taylor_couette:omega=5,inner_radius=0.05,
     outer_radius=0.125,center=0,0``).
+``--body-force GX,GY[,GZ]``
+    ``body_force``: the body force per unit mass (acceleration vector, m s-2), e.g. ``0.5,0``.
 
 In every ``key=value`` list, ``:`` and ``,`` both separate items, and an item without ``=``
 continues the value before it (so ``center=0,0`` is a list of two numbers).
@@ -43,6 +45,7 @@ FLAG_DESTS = {
     "--wall-cylinder": "wall_cylinder",
     "--kinds": "kinds",
     "--reference": "reference",
+    "--body-force": "body_force",
 }
 
 #: keys a wall flag accepts, per surface kind
@@ -79,6 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--reference", metavar="FLOW:key=value,...",
         help="the exact flow to compare with, e.g. poiseuille:accel=0.5,height=0.2",
     )
+    group.add_argument("--body-force", metavar="GX,GY[,GZ]",
+                       help="body force per unit mass (acceleration vector), m s-2, e.g. 0.5,0")
 
 
 def _number(text: str, flag: str, spec: str) -> float:
@@ -236,6 +241,9 @@ def case_from_flags(args: argparse.Namespace) -> dict:
         case["kinds"] = parse_kinds(get("kinds"))
     if get("reference"):
         case["reference"] = parse_reference(get("reference"))
+    if get("body_force"):
+        spec = get("body_force")
+        case["body_force"] = [_number(v, "--body-force", spec) for v in spec.replace(":", ",").split(",") if v.strip()]
     return case
 
 

@@ -11,7 +11,13 @@ module docstrings:
 - ``linear``: first order from the nearest fluid layer (a baseline);
 - ``weighted``: kernel-weighted quadratic least squares;
 - ``lsq2d``: quadratic in normal and tangential coordinates (flows varying along the wall);
-- ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline).
+- ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline);
+- ``compatible``: ``quadratic`` with its d^2 term from the wall momentum balance (pressure
+  gradient, body force, wall acceleration), which frees a cubic term (developing flows).
+
+A module with ``USES_CONTEXT = True`` also gets ``context={"case", "viscosity", "pressure"}``
+(``pressure``: the fluid's (n_fluid,) [Pa] in scene order, or None) and may return
+``variables`` (name -> ((M,) or (M, d-1) tangential components, attrs)) and ``attrs`` for the result.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ METHODS = {
     "weighted": "mpsshear.estimators.weighted",
     "lsq2d": "mpsshear.estimators.lsq2d",
     "wall_force": "mpsshear.estimators.wall_force",
+    "compatible": "mpsshear.estimators.compatible",
 }
 DEFAULT_METHOD = "quadratic"
 _DEFAULT = object()
@@ -116,7 +123,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     fallback : chain of ``"radius"`` / ``("radius", factor)`` / ``"constrained"`` steps for fits that
         fail (default: the method's ``DEFAULT_FALLBACK``; ``()`` for none).
     intercept : ``"free"`` (default) or ``"no_slip"`` for the regression methods.
-    max_condition : fits with a larger condition number are rank deficient (default 1e4).
+    max_condition : fits with a larger condition number (of the design in distances / radius) are
+        rank deficient, NaN (default :data:`mpsshear.estimators.profile.MAX_CONDITION`, 500, measured).
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
     spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
         of the wall particles, else of the fluid).
@@ -159,8 +167,12 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
         scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
                             spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
                             source=str(source), neighbors=neighbors or pairs_within)
+        extra = {}
+        if getattr(module, "USES_CONTEXT", False):
+            pressure = snap["pressure"].values[scene.fluid_particle] if "pressure" in snap else None
+            extra["context"] = {"case": case, "viscosity": mu, "pressure": pressure}
         out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                              max_condition=max_condition)
+                              max_condition=max_condition, **extra)
         per_time.append((scene, out))
     return _result(ds, per_time, mu, dim, method, radius, case)
 
@@ -180,6 +192,29 @@ def _body_names(per_time, nt: int, nw: int) -> np.ndarray:
     for it, ((scene, _), names) in enumerate(zip(per_time, tables)):
         body[it, :scene.n_walls] = names[scene.body]
     return body
+
+
+def _extra_variables(res: xr.Dataset, per_time, nt: int, nw: int, dim: int) -> None:
+    """A method's own per-wall ``variables`` (tangential components: scalars in 2D, vectors in 3D) and
+    ``attrs`` (the last snapshot's) into ``res``."""
+    names = dict.fromkeys(k for _, out in per_time for k in out.get("variables", {}))
+    for name in names:
+        vector = dim == 3 and any(np.ndim(out["variables"][name][0]) == 2 for _, out in per_time
+                                  if name in out.get("variables", {}))
+        arr = np.full((nt, nw, dim) if vector else (nt, nw), np.nan)
+        attrs = {}
+        for it, (scene, out) in enumerate(per_time):
+            if name not in out.get("variables", {}):
+                continue
+            values, attrs = out["variables"][name]
+            m = scene.n_walls
+            if np.ndim(values) == 2:
+                arr[it, :m] = np.einsum("mk,mkd->md", values, scene.tangents) if vector else values[:, 0]
+            else:
+                arr[it, :m] = values if not vector else values[:, None] * scene.normal
+        res[name] = (("time", "wall", "axis") if vector else ("time", "wall"), arr, attrs)
+    for _, out in per_time:
+        res.attrs.update(out.get("attrs", {}))
 
 
 def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
@@ -246,6 +281,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
         },
         coords={"time": ds["time"].values, "axis": axes},
     )
+    _extra_variables(res, per_time, nt, nw, dim)
     res["time"].attrs.update(ds["time"].attrs)
     res.attrs.update(method=method, radius=float(radius), viscosity=float(mu), dimension=dim,
                      case=json.dumps(case))

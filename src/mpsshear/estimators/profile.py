@@ -26,6 +26,17 @@ from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene, gather
 
 #: default factor of a ``"radius"`` fallback step
 RADIUS_FACTOR = 1.5
+#: Fits whose condition number exceeds this are ``rank_deficient`` (NaN). The condition is the
+#: 2-norm condition number of the design in non-dimensional coordinates (distances divided by the
+#: radius, so it does not change with units). Measured (2026-12-16) on the reference solver's
+#: output of the paper's matrix (Poiseuille, resolutions 20 / 40 / 100, a = 0.5 / 5 / 10, both
+#: ``scheme=paper`` and the default scheme, snapshots t = 0.25-1 s, radii 2.1-4.6 spacings in steps
+#: of 0.25, ``paper`` and ``quadratic``, no fallback; 18,480 fits): every fit that sees three or more
+#: fluid layers has condition 33-54, every fit of the two-layer radii (2.1-2.85) 3,353 or more, and
+#: every estimate more than 50 % off the start-up solution has condition 3,353 or more (the issue's
+#: 790 % errors at condition ~2e3-4e3 among them). 500 lies in that gap with a margin of 9 above
+#: the regular fits and 6.7 below the first bad one.
+MAX_CONDITION = 500.0
 
 
 @dataclass(frozen=True)
@@ -34,8 +45,7 @@ class FitSpec:
 
     ``basis(d_hat (P,), s_hat (P, d-1)) -> (P, p)`` with the constant column first when
     ``intercept`` is True and the column of ``d_hat`` at ``slope_column``; ``weight(q) -> (P,)`` of
-    q = distance / radius (None: unweighted); ``centre`` as in :func:`~mpsshear.estimators.scene.gather`;
-    ``keep_singular``: return the number of a rank-deficient fit (flagged) instead of NaN.
+    q = distance / radius (None: unweighted); ``centre`` as in :func:`~mpsshear.estimators.scene.gather`.
     With ``intercept`` the basis's column 0 must be all ones (the fit skips its products).
     """
 
@@ -44,12 +54,18 @@ class FitSpec:
     intercept: bool = True
     weight: Callable | None = None
     centre: str = "surface"
-    keep_singular: bool = False
-    max_condition: float = 1e4
+    max_condition: float = MAX_CONDITION
     rcond: float = 1e-13
     select: Callable | None = None  # select(samples, scene, group, M) -> (P,) bool: samples that enter the fit
     curved: bool = True  # on declared cylinders, fit R u / r against (R / r)^2 - 1 (see fit_once)
     tangential: bool = False  # the basis uses the tangential coordinates s (else it gets None)
+    #: (n_walls, d-1) [1/(m s)] a known second normal derivative of the tangential velocity at the wall
+    #: (the wall momentum balance, ``mu u_dd = F``: ``F / mu``), subtracted as the d^2 term before the fit;
+    #: on cylinders the same balance in the cylinder variables (see :func:`known_term`). None: no known term.
+    known_curvature: np.ndarray | None = None
+    #: on cylinders, replace the basis's last column by the plane cubic of the velocity in the
+    #: cylinder variable, ``(R / r) (d / radius)^3`` (``compatible``; see its docstring)
+    cylinder_cubic: bool = False
 
 
 def parse_fallback(fallback) -> list[tuple[str, float]]:
@@ -97,6 +113,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     else:
         d, s, u, dist, rho_all = samples.d, samples.s, samples.u, samples.distance, samples.rho
     x = d / r_pair
+    d_hat = x
     y = u
     cyl = np.zeros(m, bool)
     radius_c = np.ones(m)
@@ -123,11 +140,15 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
         y = y.copy()
         x[pc] = ((rc / rho) ** 2 - 1.0) / scale[g[pc]]
         y[pc] = y[pc] * (rc / rho)[:, None]
+    if spec.known_curvature is not None:
+        y = known_term(y, x, g, spec.known_curvature[walls], radius, cyl, radius_c, scale)
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
     design = spec.basis(x, s_hat)
+    if spec.cylinder_cubic and pc is not None and pc.any():
+        design[pc, design.shape[1] - 1] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
-    del samples, s, s_hat, x, dist, rho_all
+    del samples, s, s_hat, x, d_hat, dist, rho_all
     fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
     p = design.shape[1]
     contrast = np.zeros((m, p))
@@ -146,15 +167,31 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
             "status": status, "behind": behind}
 
 
-def run(scene: Scene, spec: FitSpec, radius: float, fallback) -> dict:
-    """Fit every wall particle of ``scene``, re-running failures along ``fallback``.
+def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarray, radius: np.ndarray,
+               cyl: np.ndarray, radius_c: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``y`` (P, k) minus the known quadratic term of the fitted variable in the fit's coordinate ``x`` (P,).
+
+    ``curvature`` (M, k) [1/(m s)] is ``F / mu`` at the wall of the M walls (group ``g`` (P,)). Flat
+    walls: ``u_dd = F / mu``, so the term is ``F / (2 mu) d^2 = F r^2 / (2 mu) x^2`` (x = d / r).
+    Cylinders, with ``w`` the velocity relative to the rigid motion, ``Y = R w / r`` and
+    ``eta = (R / r)^2 - 1``: the azimuthal operator is ``w_rr + w_r / r - w / r^2 = 4 R^3 Y_eta,eta / r^5``,
+    so at the wall ``Y_eta,eta = R^2 F / (4 mu)`` and the term is ``R^2 F / (8 mu) eta^2`` with
+    ``eta = scale * x``. Constant angular velocity and no azimuthal forcing make it zero: the known
+    curvature of a cylinder profile in these variables is no quadratic term at all."""
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (len(curvature),))
+    coef = np.where(cyl, radius_c ** 2 * scale ** 2 / 8.0, r ** 2 / 2.0)[:, None] * curvature  # (M, k)
+    return y - np.take(coef, g, axis=0) * (x * x)[:, None]
+
+
+def run(scene: Scene, spec: FitSpec, radius: float, fallback, walls: np.ndarray | None = None) -> dict:
+    """Fit every wall particle of ``scene`` (or only ``walls``), re-running failures along ``fallback``.
 
     Returns arrays over the scene's wall particles: ``shear_rate`` (M, d-1) [1/s] along the tangents,
     ``std_error`` (M, d-1) [1/s], ``condition`` (M,), ``n_neighbors`` (M,), ``status`` (M,) int8,
     ``radius`` (M,) [m] actually used.
     """
     m = scene.n_walls
-    walls = np.flatnonzero(~scene.bad)
+    walls = np.flatnonzero(~scene.bad) if walls is None else np.asarray(walls)[~scene.bad[walls]]
     radii = np.full(m, float(radius))
     out = {"shear_rate": np.full((m, scene.dimension - 1), np.nan), "std_error": np.full((m, scene.dimension - 1), np.nan),
            "condition": np.full(m, np.nan), "n_neighbors": np.zeros(m, np.int64), "status": np.full(m, st.BAD_INPUT, np.int8),
@@ -191,15 +228,9 @@ def run(scene: Scene, spec: FitSpec, radius: float, fallback) -> dict:
         # keep the original failure's code for those still failing, but the latest numbers' counts
         pending = pending[~better]
 
-    failed = out["status"] >= st.FAILED
-    if not spec.keep_singular:
-        out["shear_rate"][failed] = np.nan
-        out["std_error"][failed] = np.nan
-    else:
-        # the source paper's behaviour: a singular fit still gives its number (flagged)
-        kill = failed & (out["status"] != st.RANK_DEFICIENT)
-        out["shear_rate"][kill] = np.nan
-        out["std_error"][kill] = np.nan
+    failed = out["status"] >= st.FAILED  # hard flags carry NaN, for every method
+    out["shear_rate"][failed] = np.nan
+    out["std_error"][failed] = np.nan
     soft = np.where(behind, st.BEHIND_WALL, st.OK).astype(np.int8)
     soft = np.maximum(soft, np.where(scene.normal_estimated & (scene.normal_quality > POOR_NORMAL_QUALITY),
                                      st.POOR_NORMAL, st.OK).astype(np.int8))
@@ -225,6 +256,16 @@ def basis_quadratic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     out[:, 0] = 1.0
     out[:, 1] = d
     np.multiply(d, d, out=out[:, 2])
+    return out
+
+
+def basis_compatible(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
+    """``[1, d, d^3]``: the profile whose d^2 term is known from the wall momentum balance (``compatible``)."""
+    out = np.empty((3, len(d))).T
+    out[:, 0] = 1.0
+    out[:, 1] = d
+    np.multiply(d, d, out=out[:, 2])
+    out[:, 2] *= d
     return out
 
 

@@ -1,0 +1,231 @@
+"""``compatible``: the quadratic regression with its curvature taken from the wall momentum balance.
+
+Formula (PHYSICS.md section 6). At a no-slip wall the momentum equation holds at the wall itself,
+where the fluid moves with the wall: for the velocity ``u`` relative to the wall's rigid motion,
+along a tangent s, with n into the fluid,
+
+    mu d2u/dn2 = dp/ds - rho g_s + rho a_wall,s = F        (at the wall)
+
+(tangential pressure gradient, body force, wall acceleration). With the curvature known, the fit
+spends its third parameter on the cubic term: ``u = a + b d + c* d^2 + e d^3`` with
+``c* = F / (2 mu)`` (free intercept by default, ``intercept="no_slip"`` drops ``a``); under steady
+forcing the fourth normal derivative also vanishes at the wall, so this profile is accurate to
+O(d^5). On declared cylinders (and estimated curved walls) the fit is in the cylinder variables of
+``quadratic`` (``Y = R u / r`` against ``eta = (R / r)^2 - 1``), where the azimuthal balance reads
+``Y_eta,eta = R^2 F / (4 mu)`` at the wall (:func:`mpsshear.estimators.profile.known_term`): no
+quadratic term at all for a wall at constant angular velocity without azimuthal forcing. The fit
+is ``Y = a + b eta + e (R / r) d^3``: ``1, eta`` span the steady profile exactly (``A r + B / r``),
+and the developing part is the plane cubic of the velocity, ``u ~ d^3``, in the variable
+``Y = R u / r`` (a start-up diffusion front is locally plane while it is thin against R); its
+second eta-derivative vanishes at the wall, so the balance holds. Measured on the exact start-up
+Taylor-Couette profile at three ring layers (resolution 15, t = 0.5 s): inner -0.11 %, outer
+-0.41 %; with ``e eta^3`` instead +0.66 % / +2.4 %, and with the next compatibility condition
+(``L L u = 0`` at the wall, which gives ``e (eta^3 - 1.5 eta^4)``) +0.29 % / -3.2 %: the higher terms
+of the arriving front dominate there, and the plane cubic follows them best. 3D: every tangential
+component with its own F.
+
+The terms of F, per wall particle and tangent, each from the best source (recorded in the result:
+variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
+``balance_wall_acceleration`` [m/s^2], tangential components; attrs ``balance_sources``, per wall):
+
+- body force: the case's ``body_force`` (acceleration vector, m s^-2); when absent, the one the
+  case's reference flow implies (Poiseuille: ``accel`` along x; Couette, Stokes' first problem and
+  Taylor-Couette: none); else unknown. ``rho`` is the case's ``fluid.density`` (needed only when the
+  body force or the wall acceleration is not zero);
+- tangential pressure gradient: from the snapshot's ``pressure`` field where there is one, by a
+  least-squares fit of the fluid pressure around the wall point, quadratic in the normal and
+  tangential coordinates, over 1.5 times the radius (the pressure of particle methods is noisy: the
+  wider reach averages it; its standard error is returned as ``balance_pressure_gradient_std``);
+  without a pressure field, zero where the wall is periodic along the tangent (the case's
+  ``periodic`` axes, or the azimuth of a declared cylinder), else unknown;
+- wall acceleration: from the motion, rigid and constant in time as the case declares it (or as
+  fitted from the wall particles): ``-Omega^2 (x - c)`` in 2D (zero on a cylinder about its own
+  centre and on translating walls).
+
+Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
+``balance_unknown`` (never a silent guess).
+
+When it fits: developing (start-up) flows next to walls, where the quadratic's three-layer stencil
+carries the profile's cubic term as a truncation error; and noisy data, since the known curvature
+takes one unknown off the fit. Steady channel and Taylor-Couette profiles are exact, as with
+``quadratic``. Default radius 3.6 spacings, as ``quadratic``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators import quadratic
+from mpsshear.estimators import status as st
+from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.profile import MAX_CONDITION, FitSpec, basis_compatible, basis_tangential, run
+from mpsshear.estimators.scene import gather
+
+DEFAULT_RADIUS = 3.6  # spacings, as quadratic
+DEFAULT_FALLBACK = ("radius", "constrained")
+SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_cubic=True)
+#: the pressure fit reaches this many times the velocity fit's radius
+PRESSURE_REACH = 1.5
+USES_CONTEXT = True  # wall_shear passes case, viscosity and the snapshot's fluid pressure
+_TOL = 1e-6  # |tangent component| below which a tangent lies across an axis
+
+
+def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
+    """The body force [m/s^2] (dim,) of the case, and where it came from ('unknown': None)."""
+    dim = int(case.get("dimension") or 2)
+    if case.get("body_force") is not None:
+        return np.asarray(case["body_force"], dtype=float), "case body_force"
+    ref = case.get("reference") or {}
+    flow = ref.get("flow")
+    if flow == "poiseuille" and ref.get("accel") is not None:
+        g = np.zeros(dim)
+        g[0] = float(ref["accel"])
+        return g, "reference poiseuille accel"
+    if flow in ("couette", "stokes_first", "taylor_couette"):
+        return np.zeros(dim), f"reference {flow} (none)"
+    return None, "unknown"
+
+
+def _periodic_tangent(scene, case: dict) -> np.ndarray:
+    """(M, k) bool: the wall is periodic along tangent k (the tangent has no component on a
+    non-periodic axis, or it is the azimuth of a declared cylinder)."""
+    from mpsshear.datamodel import AXES
+
+    periodic = set((case.get("periodic") or {}).keys())
+    t = scene.tangents  # (M, k, d)
+    across = [c for c, name in enumerate(AXES[:scene.dimension]) if name not in periodic]
+    out = np.all(np.abs(t[:, :, across]) < _TOL, axis=2) if across else np.ones(t.shape[:2], bool)
+    for b, body in enumerate(scene.bodies):
+        if body.surface is not None and body.surface["kind"] == "cylinder":
+            mine = scene.body == b
+            axis = np.asarray(body.surface.get("axis") or [0.0, 0.0, 1.0], dtype=float)[:scene.dimension] \
+                if scene.dimension == 3 else None
+            if axis is None:
+                out[mine] = True  # 2D: the only tangent is the azimuth, closed on itself
+            else:
+                out[mine] |= np.abs(np.einsum("mkd,d->mk", t[mine], axis)) < _TOL
+    return out
+
+
+def pressure_gradient(scene, pressure: np.ndarray, radius: float, walls: np.ndarray):
+    """Tangential pressure gradient [Pa/m] (M, k) and its standard error at the wall points ``walls``
+    from the fluid pressure ``pressure`` (n_fluid,) [Pa]: ``p = sum c_ab d^a s^b`` (a + b <= 2) fitted
+    over ``PRESSURE_REACH * radius``, gradient the coefficients of s at the wall point. NaN where the
+    fit is singular or has too few samples."""
+    m, k = scene.n_walls, scene.dimension - 1
+    grad = np.full((m, k), np.nan)
+    err = np.full((m, k), np.nan)
+    walls = walls[~scene.bad[walls]]
+    if not len(walls):
+        return grad, err
+    reach = PRESSURE_REACH * radius
+    samples = gather(scene, np.full(len(walls), reach), walls, centre="surface", tangential=True)
+    local = np.full(scene.n_walls, -1)
+    local[walls] = np.arange(len(walls))
+    g = np.take(local, samples.wall)
+    p = np.take(pressure, samples.fluid)
+    good = np.isfinite(p)
+    design = basis_tangential(samples.d[good] / reach, samples.s[good] / reach)
+    fit = batched_lstsq(g[good], design, p[good][:, None], len(walls), ones_column=True)
+    cols = 3 + np.arange(k)  # [1, d, d^2, s_1 .. s_k, ...]
+    ok = (fit.count >= design.shape[1] + 1) & (fit.condition <= MAX_CONDITION)
+    grad[walls] = np.where(ok[:, None], fit.coef[:, cols, 0] / reach, np.nan)
+    err[walls] = np.where(ok[:, None], fit.std_error[:, cols, 0] / reach, np.nan)
+    return grad, err
+
+
+def wall_acceleration(scene) -> np.ndarray:
+    """Acceleration [m/s^2] (M, d) of every wall point under its body's rigid motion, constant in time
+    (the case gives no time law): centripetal ``-Omega x (Omega x (x - c))``."""
+    acc = np.zeros((scene.n_walls, scene.dimension))
+    for b, body in enumerate(scene.bodies):
+        omega = np.asarray(body.motion["angular_velocity"], dtype=float)
+        if not np.any(omega):
+            continue
+        mine = scene.body == b
+        rel = scene.point[mine] - np.asarray(body.motion["center"], dtype=float)
+        if scene.dimension == 2:
+            acc[mine] = -float(omega) ** 2 * rel
+        else:
+            acc[mine] = np.cross(omega, np.cross(omega, rel))
+    return acc
+
+
+def balance(scene, context: dict, radius: float) -> dict:
+    """The terms of the wall momentum balance per wall particle and tangent (M, k), their sum
+    ``F / mu`` [1/(m s)] (NaN where a term is unknown) and where each came from."""
+    case, mu = context["case"], float(context["viscosity"])
+    m, k = scene.n_walls, scene.dimension - 1
+    t = scene.tangents
+    rho = (case.get("fluid") or {}).get("density")
+    g_vec, g_source = reference_body_force(case)
+    body_force = np.full((m, k), np.nan) if g_vec is None else np.einsum("mkd,d->mk", t, g_vec[:scene.dimension])
+    acc = np.einsum("mkd,md->mk", t, wall_acceleration(scene))
+    pressure = context.get("pressure")
+    periodic = _periodic_tangent(scene, case)
+    if pressure is not None:
+        dpds, dpds_err = pressure_gradient(scene, pressure, radius, np.arange(m))
+        p_source = "pressure field fit"
+    else:
+        dpds = np.where(periodic, 0.0, np.nan)
+        dpds_err = np.where(periodic, 0.0, np.nan)
+        p_source = "zero: periodic along the tangent, no pressure field"
+    rho_v = np.nan if rho is None else float(rho)
+    with np.errstate(invalid="ignore"):  # rho is needed only for non-zero terms (NaN: unknown)
+        g_term = np.where(body_force == 0, 0.0, rho_v * body_force)
+        a_term = np.where(acc == 0, 0.0, rho_v * acc)
+    forcing = (dpds - g_term + a_term) / mu
+    sources = {}
+    for b, body in enumerate(scene.bodies):
+        mine = scene.body == b
+        if not mine.any():
+            continue
+        src_p = p_source if pressure is not None else (
+            p_source if periodic[mine].all() else "unknown: no pressure field and not periodic along the tangent")
+        sources[body.name] = {
+            "body_force": g_source,
+            "pressure_gradient": src_p,
+            "wall_acceleration": ("fitted motion, taken as constant" if body.motion_fitted
+                                  else "declared motion (constant)"),
+            "density": "case fluid.density" if rho is not None else "unknown (needed only for non-zero forcing)",
+        }
+    return {"curvature": forcing, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
+            "body_force": body_force, "wall_acceleration": acc, "sources": sources}
+
+
+def spec_for(intercept=None, max_condition=None, known=None):
+    intercept = intercept or "free"
+    spec = quadratic.spec_for(intercept, max_condition, SPEC)
+    return replace(spec, known_curvature=known)
+
+
+def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, context=None):
+    if context is None:
+        raise EstimatorError("method 'compatible' needs the case and viscosity: call it through mpsshear.wall_shear")
+    terms = balance(scene, context, radius)
+    known = np.all(np.isfinite(terms["curvature"]), axis=1) & ~scene.bad
+    walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
+    out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
+              walls=walls_c)
+    if len(walls_q):
+        q = run(scene, quadratic.spec_for(intercept, max_condition), radius, fallback, walls=walls_q)
+        for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius"):
+            out[key][walls_q] = q[key][walls_q]
+        out["status"][walls_q] = np.where(q["status"][walls_q] < st.FAILED,
+                                          np.maximum(q["status"][walls_q], st.BALANCE_UNKNOWN), q["status"][walls_q])
+    out["variables"] = {
+        "balance_pressure_gradient": (terms["pressure_gradient"], {
+            "units": "Pa m-1", "long_name": "tangential pressure gradient used by the wall momentum balance"}),
+        "balance_pressure_gradient_std": (terms["pressure_gradient_std"], {
+            "units": "Pa m-1", "long_name": "standard error of the tangential pressure gradient"}),
+        "balance_body_force": (terms["body_force"], {
+            "units": "m s-2", "long_name": "tangential body force (acceleration) used by the wall momentum balance"}),
+        "balance_wall_acceleration": (terms["wall_acceleration"], {
+            "units": "m s-2", "long_name": "tangential wall acceleration used by the wall momentum balance"}),
+    }
+    out["attrs"] = {"balance_sources": json.dumps(terms["sources"])}
+    return out

@@ -1,0 +1,197 @@
+"""Method ``compatible``: the wall momentum balance fixes the d^2 term (PHYSICS.md section 6).
+
+Bounds are issue 10's acceptance numbers where they hold; measured values in the comments. Exact
+profiles (steady channels, steady Taylor-Couette) are asserted to round-off with a tolerance
+derived from each fit's condition number and float64 epsilon.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import mpsshear
+from mpsshear import analytic, synthetic
+from mpsshear.datamodel import case_of
+from mpsshear.estimators import status as st
+
+EPS = np.finfo(float).eps
+
+
+def errors(ds, wall, method="compatible", it=0, **kw):
+    res = mpsshear.wall_shear(ds, method=method, **kw)
+    sel = res["body"].values[it] == wall
+    exact = analytic.wall_shear_rate(case_of(ds), wall, ds["time"].values[it])
+    return res["shear_rate"].values[it][sel] / exact - 1.0, res["status"].values[it][sel], res, sel
+
+
+def roundoff(res, sel, count=64):
+    """Relative round-off bound of an exact fit: normal equations lose condition^2, sums count * eps."""
+    cond = res["condition"].values[0][sel]
+    return 8.0 * EPS * (cond ** 2 + count)
+
+
+@pytest.mark.parametrize("layout,jitter", [("lattice", 0.0), ("jittered", 0.2)])
+@pytest.mark.parametrize("resolution,t,bound", [(20, 1.0, 0.005), (40, 1.0, 0.0005), (20, 0.5, 0.01)])
+def test_start_up_poiseuille(layout, jitter, resolution, t, bound):
+    """Paper's channel and glycerin, a = 0.5 (measured: lattice +0.118 % / +0.008 % / +0.451 %;
+    jittered 0.13 % / 0.008 % / 0.49 %; quadratic -7.8 % / -2.0 % / -14.9 %)."""
+    ds = synthetic.poiseuille_channel(resolution, t=t, layout=layout, jitter=jitter, seed=3)
+    for wall in ("bottom", "top"):
+        err, status, res, _ = errors(ds, wall)
+        assert (status == st.OK).all()
+        assert np.abs(err).max() <= bound
+        q, _, _, _ = errors(ds, wall, method="quadratic")
+        assert np.abs(err).max() < 0.1 * np.abs(q).max()
+    src = json.loads(res.attrs["balance_sources"])["bottom"]
+    assert src["body_force"] == "reference poiseuille accel"
+    assert src["pressure_gradient"].startswith("zero: periodic")
+    bottom = res["body"].values[0] == "bottom"
+    np.testing.assert_array_equal(res["balance_body_force"].values[0][bottom], 0.5)
+
+
+def test_stokes_first_problem():
+    """t = 0.2 s at the demo's resolution (40): measured -0.53 % (quadratic +8.5 %)."""
+    ds = synthetic.stokes_first_plate(40, t=0.2)
+    err, status, _, _ = errors(ds, "plate")
+    assert (status == st.OK).all() and np.abs(err).max() <= 0.01
+
+
+@pytest.mark.parametrize("layout,jitter", [("rings", 0.0), ("jittered", 0.2)])
+def test_start_up_taylor_couette(layout, jitter):
+    """Resolution 15, t = 0.5 s, in the cylinder variables (Y = R u / r against eta, no eta^2 term, the
+    cubic (R / r) d^3). Measured on rings: inner -0.11 %, outer -0.41 % (quadratic +3.1 %, -10.4 %);
+    jittered 0.12 % / 0.46 % at most."""
+    ds = synthetic.taylor_couette_annulus(15, t=0.5, layout=layout, jitter=jitter)
+    for wall, q_bound in (("inner", 0.025), ("outer", 0.09)):
+        err, status, _, _ = errors(ds, wall)
+        q, _, _, _ = errors(ds, wall, method="quadratic")
+        assert (status == st.OK).all()
+        assert np.abs(err).max() <= 0.01 and np.abs(q).min() > q_bound
+
+
+@pytest.mark.parametrize("make,walls", [
+    (lambda: synthetic.poiseuille_channel(20, layout="jittered", jitter=0.2, seed=1), ("bottom", "top")),
+    (lambda: synthetic.couette_channel(20, layout="jittered", jitter=0.2, seed=1), ("bottom", "top")),
+    (lambda: synthetic.taylor_couette_annulus(15), ("inner", "outer")),
+    (lambda: synthetic.taylor_couette_annulus(37.5), ("inner", "outer")),
+])
+def test_steady_profiles_are_exact_to_round_off(make, walls):
+    ds = make()
+    for wall in walls:
+        err, status, res, sel = errors(ds, wall)
+        assert (status == st.OK).all()
+        assert (np.abs(err) <= roundoff(res, sel)).all()
+
+
+def test_noise_amplification_is_below_the_quadratics():
+    """1 % velocity noise on the steady lattice channel, radius 3.6 and 5.1 spacings: rms per-point
+    error at most 0.75x quadratic's (measured 0.54-0.57x)."""
+    ds = synthetic.poiseuille_channel(20)
+    vel = ds["velocity"].values
+    rng = np.random.default_rng(5)
+    fluid = ds["kind"].values == 0
+    scale = np.abs(vel[fluid]).max()
+    ratios = []
+    for rs in (3.6, 5.1):
+        rms = {}
+        for method in ("quadratic", "compatible"):
+            sq = []
+            for rep in range(4):
+                noisy = ds.copy(deep=True)
+                noise = 0.01 * scale * rng.standard_normal(vel.shape)
+                noisy["velocity"].values[fluid] += noise[fluid]
+                err, _, _, _ = errors(noisy, "bottom", method=method, radius_spacings=rs)
+                sq.append(err ** 2)
+            rms[method] = np.sqrt(np.mean(sq))
+        ratios.append(rms["compatible"] / rms["quadratic"])
+    print("rms error ratio compatible / quadratic:", ratios)
+    assert max(ratios) <= 0.75
+
+
+def _pressure_driven(noise=0.0):
+    """The start-up channel driven by a pressure gradient instead of the body force: the same exact
+    velocity, p = p0 - rho a x, body_force [0, 0] in the case (the case's key wins over the reference)."""
+    ds = synthetic.poiseuille_channel(20, t=1.0, strip_length=0.8, layout="jittered", jitter=0.1, seed=4)
+    case = case_of(ds)
+    rho, a = case["fluid"]["density"], case["reference"]["accel"]
+    case["body_force"] = [0.0, 0.0]
+    ds.attrs["case"] = json.dumps(case)
+    x = ds["position"].values[0][:, 0]
+    p = 1e4 - rho * a * x
+    ds["pressure"] = (("time", "particle"), (p + noise * rho * a * 0.2 * np.random.default_rng(2).standard_normal(len(p)))[None])
+    return ds, rho * a
+
+
+def test_pressure_gradient_from_the_pressure_field():
+    """The fitted tangential gradient equals -dp/dx = rho a along the bottom tangent (+x), and the
+    shear is as good as with the body force (measured 0.13 %). The strip is periodic in x but p is
+    not: walls within 1.5 radii of the seam see its jump and are left out."""
+    ds, grad = _pressure_driven()
+    err, status, res, sel = errors(ds, "bottom")
+    x = res["position"].values[0][sel][:, 0]
+    mid = (x > 0.15) & (x < 0.65)
+    g = res["balance_pressure_gradient"].values[0][sel][mid]
+    assert np.abs(g / -grad - 1).max() < 1e-9
+    assert np.abs(err[mid]).max() <= 0.005
+    assert json.loads(res.attrs["balance_sources"])["bottom"]["pressure_gradient"] == "pressure field fit"
+    np.testing.assert_array_equal(res["balance_body_force"].values[0][sel], 0.0)
+
+
+def test_unknown_term_falls_back_to_quadratic_flagged():
+    """No pressure field, no periodicity along the wall: the pressure gradient is unknown, so every wall
+    particle is quadratic's number, flagged balance_unknown (a soft flag: the number is kept)."""
+    ds = synthetic.poiseuille_channel(20, t=1.0)
+    case = case_of(ds)
+    case["periodic"] = {}
+    ds.attrs["case"] = json.dumps(case)
+    res = mpsshear.wall_shear(ds, method="compatible")
+    ref = mpsshear.wall_shear(ds, method="quadratic")
+    ok = ref["status"].values[0] < st.FAILED
+    assert (res["status"].values[0][ok] == st.BALANCE_UNKNOWN).all()
+    np.testing.assert_array_equal(res["shear_rate"].values[0][ok], ref["shear_rate"].values[0][ok])
+    assert "unknown" in json.loads(res.attrs["balance_sources"])["bottom"]["pressure_gradient"]
+    # no reference and no body_force key: the body force is unknown too
+    case = case_of(synthetic.poiseuille_channel(20, t=1.0))
+    case["reference"] = None
+    ds.attrs["case"] = json.dumps(case)
+    res = mpsshear.wall_shear(ds, method="compatible")
+    assert (res["status"].values[0][ok] == st.BALANCE_UNKNOWN).all()
+    assert json.loads(res.attrs["balance_sources"])["bottom"]["body_force"] == "unknown"
+    # the body force from the case key instead: compatible again
+    case["body_force"] = [0.5, 0.0]
+    ds.attrs["case"] = json.dumps(case)
+    err = mpsshear.wall_shear(ds, method="compatible")
+    assert (err["status"].values[0] == st.OK).all()
+    assert json.loads(err.attrs["balance_sources"])["bottom"]["body_force"] == "case body_force"
+
+
+def test_vector_form_in_3d():
+    """The extruded start-up channel: the shear vector along x, the z component zero, the same error
+    as in 2D."""
+    ds = synthetic.poiseuille_channel(20, t=1.0, dimension=3, depth_layers=4)
+    res = mpsshear.wall_shear(ds, method="compatible")
+    bottom = res["body"].values[0] == "bottom"
+    exact = analytic.wall_shear_rate(case_of(synthetic.poiseuille_channel(20, t=1.0)), "bottom", 1.0)
+    rate = res["shear_rate"].values[0][bottom]
+    assert (res["status"].values[0][bottom] == st.OK).all()
+    assert np.abs(rate[:, 0] / exact - 1).max() <= 0.005
+    assert np.abs(rate[:, 1:]).max() <= 1e-9 * abs(exact)
+    assert res["balance_body_force"].dims == ("time", "wall", "axis")
+
+
+def test_body_force_flag_and_case_key():
+    import argparse
+
+    from mpsshear import case_flags
+    from mpsshear.case import load_case
+    from mpsshear.errors import CaseError
+
+    parser = argparse.ArgumentParser()
+    case_flags.add_arguments(parser)
+    flags = case_flags.case_from_flags(parser.parse_args(["--body-force", "0.5,0"]))
+    assert flags == {"body_force": [0.5, 0.0]}
+    assert load_case({"dimension": 2, **flags})["body_force"] == [0.5, 0.0]
+    assert load_case({"dimension": 2})["body_force"] is None
+    with pytest.raises(CaseError, match="key 'body_force' has 3 components for dimension 2"):
+        load_case({"dimension": 2, "body_force": [0.5, 0.0, 0.0]})
