@@ -128,7 +128,7 @@ def test_pressure_gradient_from_the_pressure_field():
     shear is as good as with the body force (measured 0.13 %). The strip is periodic in x but p is
     not: walls within 1.5 radii of the seam see its jump and are left out."""
     ds, grad = _pressure_driven()
-    err, status, res, sel = errors(ds, "bottom")
+    err, status, res, sel = errors(ds, "bottom", pressure_gradient="field")
     x = res["position"].values[0][sel][:, 0]
     mid = (x > 0.15) & (x < 0.65)
     g = res["balance_pressure_gradient"].values[0][sel][mid]
@@ -136,6 +136,18 @@ def test_pressure_gradient_from_the_pressure_field():
     assert np.abs(err[mid]).max() <= 0.005
     assert json.loads(res.attrs["balance_sources"])["bottom"]["pressure_gradient"] == "pressure field fit"
     np.testing.assert_array_equal(res["balance_body_force"].values[0][sel], 0.0)
+    # by default a periodic tangent means zero (the channel is periodic in x): then this case is wrong
+    # by the whole gradient, and says where the zero came from
+    err0, _, res0, _ = errors(ds, "bottom")
+    assert json.loads(res0.attrs["balance_sources"])["bottom"]["pressure_gradient"] == "zero: periodic along the tangent"
+    assert np.abs(err0[mid]).min() > 0.05
+    # not periodic: "auto" takes the field
+    case = case_of(ds)
+    case["periodic"] = {}
+    ds.attrs["case"] = json.dumps(case)
+    err1, _, res1, sel1 = errors(ds, "bottom")
+    assert json.loads(res1.attrs["balance_sources"])["bottom"]["pressure_gradient"] == "pressure field fit"
+    np.testing.assert_allclose(err1[mid], err[mid], rtol=0, atol=1e-3)
 
 
 def test_unknown_term_falls_back_to_quadratic_flagged():

@@ -32,6 +32,7 @@ import xarray as xr
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
+from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.scene import build_scene
 from mpsshear.neighbors import make_box, nearest_distance, pairs_within
 
@@ -105,7 +106,7 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
 
 def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
                radius_spacings=None, wall_offset=None, fallback=_DEFAULT, intercept=None,
-               max_condition=None, neighbors=None, spacing=None) -> xr.Dataset:
+               max_condition=None, neighbors=None, spacing=None, pressure_gradient=None) -> xr.Dataset:
     """Wall shear stress at every wall particle facing the fluid, for every snapshot of ``ds``.
 
     Parameters
@@ -116,7 +117,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     viscosity : dynamic viscosity [Pa s]; overrides the case's.
     method : one of :data:`METHODS` (default ``"quadratic"``).
     radius : search radius [m]; default the method's ``DEFAULT_RADIUS`` spacings (or
-        ``radius_spacings`` spacings).
+        ``radius_spacings`` spacings); ``"auto"``: chosen per body from the data among 1-2.25 times
+        that radius (:mod:`mpsshear.estimators.auto_radius`; the chosen radius is the ``radius``
+        variable, the criterion in attrs ``radius_auto``).
     wall_offset : [m] distance from the wall-particle centres to the wall surface, toward the fluid,
         for walls without a declared surface (default ``ds.attrs['wall_surface_offset_spacings']``
         spacings, else 0: the MPS convention).
@@ -128,6 +131,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
     spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
         of the wall particles, else of the fluid).
+    pressure_gradient : ``compatible`` only: ``"auto"`` (default), ``"field"`` or ``"periodic"``, where
+        the tangential pressure gradient of the wall momentum balance comes from (see its module).
 
     Returns
     -------
@@ -147,7 +152,12 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     dim = int(ds.sizes["axis"])
     box = make_box(case.get("periodic"), dim)
     spacing = float(spacing) if spacing else _spacing(case, ds, box)
-    if radius is None:
+    auto = isinstance(radius, str) and radius == "auto"
+    if isinstance(radius, str) and not auto:
+        raise EstimatorError(f"wall_shear radius {radius!r} is unknown: give a length in m or 'auto'")
+    if auto and method == "wall_force":
+        raise EstimatorError("wall_shear radius='auto' is for the fit methods; wall_force sums a kernel: give its radius")
+    if radius is None or auto:
         radius = (radius_spacings if radius_spacings is not None else module.DEFAULT_RADIUS) * spacing
     radius = float(radius)
     if not radius > 0:
@@ -159,6 +169,10 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
 
     steps = parse_fallback(fallback)
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
+    fit_radius = radius
+    if auto:
+        fit_radius = AutoRadius(radius, spacing)
+        reach *= float(max(fit_radius.candidates) / radius)
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
     per_time = []
@@ -170,11 +184,16 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
         extra = {}
         if getattr(module, "USES_CONTEXT", False):
             pressure = snap["pressure"].values[scene.fluid_particle] if "pressure" in snap else None
-            extra["context"] = {"case": case, "viscosity": mu, "pressure": pressure}
-        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
+            extra["context"] = {"case": case, "viscosity": mu, "pressure": pressure,
+                                "pressure_gradient": pressure_gradient}
+        out = module.estimate(scene, radius=fit_radius, fallback=fallback, intercept=intercept,
                               max_condition=max_condition, **extra)
         per_time.append((scene, out))
-    return _result(ds, per_time, mu, dim, method, radius, case)
+    res = _result(ds, per_time, mu, dim, method, radius, case)
+    if auto:
+        res.attrs["radius_mode"] = "auto"
+        res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
+    return res
 
 
 def _body_names(per_time, nt: int, nw: int) -> np.ndarray:

@@ -32,12 +32,17 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   case's reference flow implies (Poiseuille: ``accel`` along x; Couette, Stokes' first problem and
   Taylor-Couette: none); else unknown. ``rho`` is the case's ``fluid.density`` (needed only when the
   body force or the wall acceleration is not zero);
-- tangential pressure gradient: from the snapshot's ``pressure`` field where there is one, by a
-  least-squares fit of the fluid pressure around the wall point, quadratic in the normal and
-  tangential coordinates, over 1.5 times the radius (the pressure of particle methods is noisy: the
-  wider reach averages it; its standard error is returned as ``balance_pressure_gradient_std``);
-  without a pressure field, zero where the wall is periodic along the tangent (the case's
-  ``periodic`` axes, or the azimuth of a declared cylinder), else unknown;
+- tangential pressure gradient: zero where the wall is periodic along the tangent (the case's
+  ``periodic`` axes, or the azimuth of a declared cylinder: the flow is taken as invariant along a
+  periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
+  the fluid pressure around the wall point, quadratic in the normal and tangential coordinates,
+  over 1.5 times the radius (its standard error is returned as ``balance_pressure_gradient_std``);
+  else unknown. ``wall_shear(..., pressure_gradient="field")`` fits the pressure everywhere,
+  ``"periodic"`` never. Why periodic first: on the reference solver's Poiseuille runs (resolutions
+  20 / 40 / 100, a = 0.5 / 5 / 10, both schemes, t = 0.5 and 1 s) the MPS pressure is so noisy that
+  its fitted gradient made the wall-mean error worse in most runs (up to -11.4 % against -1.9 %,
+  resolution 40, a = 5, paper scheme; 10.9 % rms against 0.6 %, a = 10), while zero is exact for
+  the periodic channel;
 - wall acceleration: from the motion, rigid and constant in time as the case declares it (or as
   fitted from the wall particles): ``-Omega^2 (x - c)`` in 2D (zero on a cylinder about its own
   centre and on translating walls).
@@ -67,10 +72,18 @@ from mpsshear.estimators.scene import gather
 
 DEFAULT_RADIUS = 3.6  # spacings, as quadratic
 DEFAULT_FALLBACK = ("radius", "constrained")
-SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_cubic=True)
+# order 4: the d^4 term vanishes at the wall too (the next compatibility condition), so the first
+# term the fit lacks, which radius="auto" estimates the truncation error from, is d^5; in the
+# cylinder variables the eta^4 term does not vanish (it is tied to the cubic's), so there it is d^4
+SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_cubic=True, order=4,
+               cylinder_order=3)
 #: the pressure fit reaches this many times the velocity fit's radius
 PRESSURE_REACH = 1.5
 USES_CONTEXT = True  # wall_shear passes case, viscosity and the snapshot's fluid pressure
+#: where the tangential pressure gradient comes from: "auto" (zero along periodic tangents, else the
+#: pressure field), "field" (the pressure field everywhere), "periodic" (zero along periodic
+#: tangents, else unknown)
+PRESSURE_SOURCES = ("auto", "field", "periodic")
 _TOL = 1e-6  # |tangent component| below which a tangent lies across an axis
 
 
@@ -122,7 +135,7 @@ def pressure_gradient(scene, pressure: np.ndarray, radius: float, walls: np.ndar
     walls = walls[~scene.bad[walls]]
     if not len(walls):
         return grad, err
-    reach = PRESSURE_REACH * radius
+    reach = PRESSURE_REACH * float(radius)
     samples = gather(scene, np.full(len(walls), reach), walls, centre="surface", tangential=True)
     local = np.full(scene.n_walls, -1)
     local[walls] = np.arange(len(walls))
@@ -166,14 +179,18 @@ def balance(scene, context: dict, radius: float) -> dict:
     body_force = np.full((m, k), np.nan) if g_vec is None else np.einsum("mkd,d->mk", t, g_vec[:scene.dimension])
     acc = np.einsum("mkd,md->mk", t, wall_acceleration(scene))
     pressure = context.get("pressure")
-    periodic = _periodic_tangent(scene, case)
-    if pressure is not None:
-        dpds, dpds_err = pressure_gradient(scene, pressure, radius, np.arange(m))
-        p_source = "pressure field fit"
-    else:
-        dpds = np.where(periodic, 0.0, np.nan)
-        dpds_err = np.where(periodic, 0.0, np.nan)
-        p_source = "zero: periodic along the tangent, no pressure field"
+    order = context.get("pressure_gradient") or "auto"
+    if order not in PRESSURE_SOURCES:
+        raise EstimatorError(f"wall_shear pressure_gradient={order!r} is unknown: use one of {', '.join(PRESSURE_SOURCES)}")
+    periodic = _periodic_tangent(scene, case) if order != "field" else np.zeros((m, k), bool)
+    dpds = np.where(periodic, 0.0, np.nan)
+    dpds_err = np.where(periodic, 0.0, np.nan)
+    fit_here = ~periodic.all(axis=1) if order != "periodic" and pressure is not None else np.zeros(m, bool)
+    if fit_here.any():
+        grad, err = pressure_gradient(scene, pressure, radius, np.flatnonzero(fit_here))
+        use = fit_here[:, None] & ~periodic
+        dpds = np.where(use, grad, dpds)
+        dpds_err = np.where(use, err, dpds_err)
     rho_v = np.nan if rho is None else float(rho)
     with np.errstate(invalid="ignore"):  # rho is needed only for non-zero terms (NaN: unknown)
         g_term = np.where(body_force == 0, 0.0, rho_v * body_force)
@@ -184,8 +201,10 @@ def balance(scene, context: dict, radius: float) -> dict:
         mine = scene.body == b
         if not mine.any():
             continue
-        src_p = p_source if pressure is not None else (
-            p_source if periodic[mine].all() else "unknown: no pressure field and not periodic along the tangent")
+        per = periodic[mine].all()
+        src_p = ("zero: periodic along the tangent" if per else
+                 "pressure field fit" if fit_here[mine].all() and np.isfinite(dpds[mine]).all() else
+                 "unknown: not periodic along the tangent and no usable pressure field")
         sources[body.name] = {
             "body_force": g_source,
             "pressure_gradient": src_p,
@@ -215,6 +234,8 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         q = run(scene, quadratic.spec_for(intercept, max_condition), radius, fallback, walls=walls_q)
         for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius"):
             out[key][walls_q] = q[key][walls_q]
+        if "auto_report" in q:
+            out["auto_report"] = {**q["auto_report"], **out.get("auto_report", {})}
         out["status"][walls_q] = np.where(q["status"][walls_q] < st.FAILED,
                                           np.maximum(q["status"][walls_q], st.BALANCE_UNKNOWN), q["status"][walls_q])
     out["variables"] = {

@@ -24,7 +24,7 @@ def _nearest_layer(samples, scene, g, m):
     return positive & (d <= d_min[g] + 0.5 * scene.spacing)
 
 
-SPEC = FitSpec(basis=basis_linear, slope_column=0, intercept=False, select=_nearest_layer)
+SPEC = FitSpec(basis=basis_linear, slope_column=0, intercept=False, select=_nearest_layer, order=1)
 
 
 def estimate(scene, *, radius, fallback, intercept=None, max_condition=None):

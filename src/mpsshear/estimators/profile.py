@@ -21,6 +21,8 @@ import numpy as np
 
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
+from mpsshear.estimators.auto_radius import AutoRadius
+from mpsshear.estimators.auto_radius import choose as choose_radius
 from mpsshear.estimators.lsq import batched_lstsq
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene, gather
 
@@ -66,6 +68,8 @@ class FitSpec:
     #: on cylinders, replace the basis's last column by the plane cubic of the velocity in the
     #: cylinder variable, ``(R / r) (d / radius)^3`` (``compatible``; see its docstring)
     cylinder_cubic: bool = False
+    order: int = 2  # radius="auto" estimates the truncation error from the term d^(order + 1)
+    cylinder_order: int | None = None  # the same in the cylinder variables (None: order)
 
 
 def parse_fallback(fallback) -> list[tuple[str, float]]:
@@ -145,7 +149,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
     design = spec.basis(x, s_hat)
     if spec.cylinder_cubic and pc is not None and pc.any():
-        design[pc, design.shape[1] - 1] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+        design[pc, spec.slope_column + 1] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
     del samples, s, s_hat, x, d_hat, dist, rho_all
@@ -183,13 +187,17 @@ def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarra
     return y - np.take(coef, g, axis=0) * (x * x)[:, None]
 
 
-def run(scene: Scene, spec: FitSpec, radius: float, fallback, walls: np.ndarray | None = None) -> dict:
+def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None = None) -> dict:
     """Fit every wall particle of ``scene`` (or only ``walls``), re-running failures along ``fallback``.
+
+    ``radius`` [m], or an :class:`~mpsshear.estimators.auto_radius.AutoRadius` (chosen per body).
 
     Returns arrays over the scene's wall particles: ``shear_rate`` (M, d-1) [1/s] along the tangents,
     ``std_error`` (M, d-1) [1/s], ``condition`` (M,), ``n_neighbors`` (M,), ``status`` (M,) int8,
     ``radius`` (M,) [m] actually used.
     """
+    if isinstance(radius, AutoRadius):
+        return choose_radius(scene, spec, radius, fallback, walls, run)
     m = scene.n_walls
     walls = np.flatnonzero(~scene.bad) if walls is None else np.asarray(walls)[~scene.bad[walls]]
     radii = np.full(m, float(radius))
