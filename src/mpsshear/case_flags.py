@@ -22,6 +22,8 @@ grammar (values are SI: m, s, Pa s, kg m-3, rad s-1):
 ``--wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]`` (repeatable)
     a wall given as a mesh file (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D), estimated at
     sample points on it; PATH relative to the working directory, else to the data folder.
+``--body-force GX,GY[,GZ]``
+    ``body_force``: the body force per unit mass (acceleration vector, m s-2), e.g. ``0.5,0``.
 
 In every ``key=value`` list, ``:`` and ``,`` both separate items, and an item without ``=``
 continues the value before it (so ``center=0,0`` is a list of two numbers).
@@ -47,6 +49,7 @@ FLAG_DESTS = {
     "--kinds": "kinds",
     "--reference": "reference",
     "--wall-mesh": "wall_mesh",
+    "--body-force": "body_force",
 }
 
 #: keys a wall flag accepts, per surface kind
@@ -87,6 +90,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--wall-mesh", action="append", metavar="NAME:PATH",
         help="a wall given as a mesh file, e.g. body:rb_data_0_1.vtk (optional :velocity=U,V or :omega=W:center=X,Y)",
     )
+    group.add_argument("--body-force", metavar="GX,GY[,GZ]",
+                       help="body force per unit mass (acceleration vector), m s-2, e.g. 0.5,0")
 
 
 def _number(text: str, flag: str, spec: str) -> float:
@@ -271,6 +276,9 @@ def case_from_flags(args: argparse.Namespace) -> dict:
         case["kinds"] = parse_kinds(get("kinds"))
     if get("reference"):
         case["reference"] = parse_reference(get("reference"))
+    if get("body_force"):
+        spec = get("body_force")
+        case["body_force"] = [_number(v, "--body-force", spec) for v in spec.replace(":", ",").split(",") if v.strip()]
     return case
 
 
