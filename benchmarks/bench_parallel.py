@@ -60,7 +60,7 @@ def main() -> None:
 
     from distributed import Client, LocalCluster
 
-    from mpsshear.analyze import analyze
+    from mpsshear import analyze
 
     warnings.simplefilter("ignore")
     with tempfile.TemporaryDirectory(prefix="bench-parallel-") as tmp:

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from mpsshear import analytic, synthetic
-from mpsshear.analyze import analyze
+from mpsshear import analyze
 from mpsshear.cli import main as cli_main
 from mpsshear.datamodel import case_of
 from mpsshear.errors import CaseError, InputError
@@ -196,7 +196,7 @@ CASE_FLAGS = ["--viscosity", "1.412", "--density", "1260", "--spacing", "0.01", 
 def test_cli_with_case_flags_on_data_without_case_file(tmp_path, capsys):
     run = write_series(tmp_path / "run", poiseuille_snapshots(times=(4.0, 8.0)), with_case=False)
     out = tmp_path / "out"
-    code = cli_main(["analyze", str(run), "--out", str(out), "--times", "4", *CASE_FLAGS])
+    code = cli_main(["analyze", str(run), "--out", str(out), "--profile-times", "4", *CASE_FLAGS])
     assert code == 0, capsys.readouterr().err
     assert f"report: {out / 'report.md'}" in capsys.readouterr().out
     errors = pd.read_csv(out / "errors.csv")
@@ -206,7 +206,7 @@ def test_cli_with_case_flags_on_data_without_case_file(tmp_path, capsys):
 
 
 def test_profile_times_pick_the_nearest_snapshots():
-    from mpsshear.analyze import _times_for_profiles
+    from mpsshear.analysis.plots import _times_for_profiles
 
     times = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 8.0])
     assert _times_for_profiles(times, chosen=[4.2, 7.9, 8.0]) == [4, 5]
@@ -241,10 +241,13 @@ def test_3d_series_keeps_the_sign_convention_and_compares_per_unit_depth(tmp_pat
                                rtol=1e-6)
 
 
-def test_package_level_analyze_is_callable_every_time(poiseuille_dir):
-    import mpsshear
-    import mpsshear.analyze  # noqa: F401 - the submodule now shadows the lazy attribute
+def test_package_level_analyze_is_a_plain_function(poiseuille_dir):
+    import inspect
 
+    import mpsshear
+    import mpsshear.analysis  # noqa: F401 - importing the package that holds it changes nothing
+
+    assert inspect.isfunction(mpsshear.analyze) and mpsshear.analyze is mpsshear.analysis.analyze
     first = mpsshear.analyze(poiseuille_dir, write=False)
     second = mpsshear.analyze(poiseuille_dir, write=False)
     np.testing.assert_array_equal(first["wall_shear_stress"].values, second["wall_shear_stress"].values)

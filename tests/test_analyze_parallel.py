@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from mpsshear import synthetic
-from mpsshear.analyze import analyze
+from mpsshear import analyze
 
 from test_analyze import write_series
 
@@ -77,6 +77,6 @@ def test_jobs_starts_a_local_cluster_of_processes(series):
 def test_unreachable_scheduler_is_one_clear_error(series, monkeypatch):
     from mpsshear.errors import InputError
 
-    monkeypatch.setattr("mpsshear.analyze.SCHEDULER_TIMEOUT", "1s")
+    monkeypatch.setattr("mpsshear.analysis.pipeline.SCHEDULER_TIMEOUT", "1s")
     with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
         analyze(series, figures=False, write=False, scheduler="tcp://127.0.0.1:9")

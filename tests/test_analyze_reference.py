@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 
 from mpsshear import analytic, synthetic
-from mpsshear.analyze import STEADY_NOTE, analyze, error_table
+from mpsshear import analyze
+from mpsshear.analysis.tables import STEADY_NOTE, error_table
 from mpsshear.cli import main as cli_main
 from mpsshear.report import markdown
 

@@ -19,7 +19,7 @@ _API = {
     "load_case": "mpsshear.case",
     "wall_shear": "mpsshear.estimators",
     "drag": "mpsshear.forces",
-    "analyze": "mpsshear.analyze",
+    "analyze": "mpsshear.analysis",
 }
 
 __all__ = sorted(_API) + ["MpsshearError", "InputError", "CaseError", "EstimatorError", "SolverError"]

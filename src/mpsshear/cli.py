@@ -22,7 +22,7 @@ SUBCOMMANDS = {
     "demo": ("mpsshear.demo", "run small reference-solver cases and analyse them (the embedded default)"),
     "run": ("reference_solver.cli", "run the bundled MPS reference solver on a scene"),
     "info": ("mpsshear.io.info", "describe what a snapshot file or folder holds"),
-    "analyze": ("mpsshear.analyze", "wall shear for every snapshot: tables, figures, report"),
+    "analyze": ("mpsshear.analysis.command", "wall shear for every snapshot: tables, figures, report"),
     "study": ("mpsshear.study", "the source paper's validation matrix, end to end"),
 }
 

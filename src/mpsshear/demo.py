@@ -4,7 +4,7 @@ Runs two small reference-solver cases (plane Poiseuille at resolution 20, Taylor
 resolution 15), analyses both with the default estimator, writes one report per case and a
 top report linking them, and prints where the report is. Output folder: ``--out`` (default
 ``./mpsshear-out/demo``): ``runs/<case>/`` holds the snapshots, ``<case>/`` each analysis
-(see :mod:`mpsshear.analyze`), ``report.md`` the overview. A re-run replaces the outputs
+(see :mod:`mpsshear.analysis`), ``report.md`` the overview. A re-run replaces the outputs
 cleanly (the solver runs are redone; nothing stale is kept).
 """
 
@@ -38,7 +38,7 @@ def run_demo(out: str | Path | None = None, *, verbose: bool = True) -> Path:
     """Run, analyse and report the demo cases; return the path of the top ``report.md``."""
     import reference_solver
 
-    from mpsshear.analyze import analyze
+    from mpsshear import analyze
     from mpsshear.report import atomic
     from mpsshear.report.markdown import key_errors, markdown_table, _pct
 

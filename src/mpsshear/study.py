@@ -258,7 +258,7 @@ def run_case(case: StudyCase, work: Path, methods, *, quiet: bool = False) -> di
     """Run the solver on ``case`` (resuming its snapshots), analyse with every method, write the record."""
     import shutil
 
-    from mpsshear.analyze import analyze
+    from mpsshear import analyze
     from mpsshear.report import atomic
 
     folder = Path(work) / case.case_id
@@ -459,7 +459,7 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
 def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
     from distributed import as_completed
 
-    from mpsshear.analyze import dask_client
+    from mpsshear.analysis.pipeline import dask_client
 
     done = {}
     with dask_client(jobs=jobs) as client:

@@ -1,0 +1,36 @@
+"""``mpsshear.analyze`` and ``mpsshear analyze``: wall shear and drag for every snapshot of a folder, tables, figures, report.
+
+From Python::
+
+    ds = mpsshear.analyze("run/", out="run-analysis", method="quadratic", jobs=2)
+
+Every snapshot is read and estimated on its own (lazily: one snapshot in memory per worker),
+serially or on dask workers (``jobs=N`` starts a LocalCluster on 127.0.0.1, ``scheduler=ADDR``
+uses an existing dask.distributed scheduler); the per-snapshot results are concatenated along
+``time`` in time order, so a parallel run gives exactly the serial result.
+
+Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
+
+- ``shear.nc``: the wall-shear result (dims ``time``, ``wall``, ``axis``) merged with the body
+  totals ``drag_force(time, body, axis)`` and ``torque(time, body)``, written with h5netcdf, CF
+  attributes;
+- ``summary.csv``: per time and body, mean/min/max shear rate [s-1] and stress [Pa] over the
+  trusted estimates (status ok or a fallback used), drag force [N m-1], torque [N], the counts of
+  wall, ok, flagged and failed particles (see :func:`summary_table`);
+- ``errors.csv`` (when the case names a reference flow): per time, body and quantity (wall shear
+  stress, and torque or drag), the analytic start-up value at that snapshot's time (the steady
+  value when the times are file numbers, with a warning; column ``analytic_time``), the estimate,
+  the error and the relative error; walls found from the particles are matched to the reference
+  flow's nearest wall, and a wall that cannot be matched is named in a warning and report.md;
+- PNG figures and ``report.md``; ``mpsshear-run.json`` is written last and marks the run complete.
+
+Re-runs overwrite cleanly: the new outputs are staged in a hidden folder and moved into place
+only when all are written, and files of the previous run that this run does not make are
+removed; an interrupted run leaves the previous outputs untouched (see
+:class:`mpsshear.report.atomic.RunFolder`). A damaged snapshot among good ones is reported
+(warning, ``report.md``, the ``skipped`` attribute) and skipped.
+"""
+
+from mpsshear.analysis.pipeline import analyze
+
+__all__ = ["analyze"]

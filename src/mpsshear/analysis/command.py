@@ -1,0 +1,60 @@
+"""The ``analyze`` subcommand: its arguments and ``main(args)`` (see :func:`mpsshear.analyze`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from mpsshear import case_flags, progress
+from mpsshear.analysis.outputs import DEFAULT_OUT_ROOT
+from mpsshear.analysis.pipeline import analyze, skipped_snapshots
+from mpsshear.errors import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``analyze`` subcommand's arguments."""
+    parser.add_argument("path", metavar="PATH", help="a snapshot folder, a .pvd series or one snapshot file")
+    parser.add_argument(
+        "--out", metavar="DIR",
+        help=f"output folder (default ./{DEFAULT_OUT_ROOT}/<name of PATH>); a re-run overwrites its "
+             "outputs cleanly, an interrupted run leaves the previous ones untouched",
+    )
+    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
+    parser.add_argument("--schema", metavar="S", help="solver field-alias table to read with (default: sniffed)")
+    parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: the estimators' default, quadratic)")
+    parser.add_argument("--radius", type=float, metavar="R", help="search radius, m (default: the method's)")
+    parser.add_argument("--jobs", type=int, metavar="N", help="analyse snapshots on N local dask workers")
+    parser.add_argument("--scheduler", metavar="ADDR", help="analyse on an existing dask.distributed scheduler")
+    parser.add_argument("--profile-times", metavar="T,T", help="times [s] of the velocity profiles (nearest snapshots; "
+                        "default: 4 spread over the run, the last included)")
+    parser.add_argument("--no-figures", action="store_true", help="write tables and report only")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary lines")
+    case_flags.add_arguments(parser)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``analyze`` from parsed arguments; print where the report is."""
+    if args.quiet:
+        progress.set_quiet(True)  # for this process: a CLI run
+    overrides = case_flags.case_from_flags(args)
+    result = analyze(
+        args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
+        method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
+        figures=not args.no_figures, profile_times=_parse_times(args.profile_times),
+    )
+    if not args.quiet:
+        out = Path(result.attrs["output_dir"])
+        print(f"analysed {result.sizes['time']} snapshot(s); skipped {len(skipped_snapshots(result))}")
+        print(f"report: {out / 'report.md'}")
+    return 0
+
+
+def _parse_times(text: str | None) -> list[float] | None:
+    if not text:
+        return None
+    try:
+        return [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise InputError(f"command line --profile-times {text!r}: give comma-separated times in seconds, e.g. 0.5,1,2") from None
+
+

@@ -1,0 +1,271 @@
+"""The analysis over snapshots: resolve the case, analyse every snapshot (serially or on dask),
+combine the results in time order; :func:`analyze` then hands them to :mod:`.outputs`."""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import time as _time
+import warnings
+from datetime import datetime, timezone
+from pathlib import Path
+
+import xarray as xr
+
+from mpsshear import case_flags, progress
+from mpsshear.analysis.combine import combine, merge_totals
+from mpsshear.errors import CaseError, InputError, MpsshearError
+
+#: how long to wait for a dask scheduler given by address
+SCHEDULER_TIMEOUT = "20s"
+
+
+def analyze(
+    path: str | os.PathLike,
+    *,
+    out: str | os.PathLike | None = None,
+    case: str | os.PathLike | dict | None = None,
+    case_overrides: dict | None = None,
+    schema: str | None = None,
+    method: str | None = None,
+    radius: float | None = None,
+    viscosity: float | None = None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    figures: bool = True,
+    profile_times=None,
+    write: bool = True,
+    estimator_options: dict | None = None,
+) -> xr.Dataset:
+    """Estimate wall shear and drag on every snapshot under ``path``; write the outputs to ``out``.
+
+    ``case``: a case file or dict (default: what the reader finds next to the snapshots);
+    ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
+    ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
+    :func:`mpsshear.wall_shear`. ``jobs``/``scheduler``/``client`` (a ``distributed.Client``)
+    choose dask execution (see :func:`run_snapshots`). ``profile_times`` [s]: the snapshots (nearest)
+    shown in the velocity-profile figure (default: up to 4 spread over the run; the particle map,
+    shear along the wall and render show the last of them). Returns the results Dataset (wall-shear variables with dims
+    ``time``, ``wall``, ``axis`` plus ``drag_force``/``torque`` with dim ``body``); its attrs hold
+    ``output_dir`` (when written), ``skipped`` and ``analysis_seconds``.
+    """
+    started = _time.perf_counter()
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
+    refs, case_dict = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
+    _require_viscosity(path, case_dict, viscosity)
+    options = dict(estimator_options or {})
+    if method:
+        options["method"] = method
+    if radius is not None:
+        options["radius"] = float(radius)
+    if viscosity is not None:
+        options["viscosity"] = float(viscosity)
+
+    outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler, client=client)
+    good = [o for o in outcomes if o.result is not None]
+    skipped = [o.skip for o in outcomes if o.skip]
+    for reason in skipped:
+        warnings.warn(f"skipped snapshot {reason}", stacklevel=2)
+    if not good:
+        first = skipped[0] if skipped else "no snapshot"
+        raise InputError(f"{path}: no snapshot could be analysed ({first}); check the files or the case")
+    result = combine([o.result for o in good])
+    result = _finish_attrs(result, path, case_dict, options, skipped)
+    sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
+    result.attrs["time_source"] = "+".join(sources) if sources else "file"
+    result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
+    if not write:
+        return result
+    from mpsshear.analysis import outputs
+
+    out_dir = outputs.write_outputs(
+        Path(out) if out is not None else outputs.default_out(path), result, case_dict,
+        refs=[refs[o.index] for o in good], figures=figures, profile_times=profile_times,
+        facts={"path": str(path), "skipped": skipped, "started": started})
+    result.attrs["output_dir"] = str(out_dir)
+    return result
+
+
+def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
+    """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over).
+
+    The snapshots are listed once, with the final case (its ``kinds`` choose the solver table),
+    so the reader's warnings about the folder are given once.
+    """
+    from mpsshear import io
+    from mpsshear.case import load_case, resolve_case
+
+    found = resolve_case(case, path)  # the case given, else the case.json beside the data
+    if case_overrides:
+        merged = case_flags.merge_case(found, case_overrides)
+        if "dimension" not in merged:
+            merged["dimension"] = _data_dimension(path, found, schema)
+        found = load_case(merged)
+    refs = io.list_snapshots(path, case=found, schema=schema)
+    if not refs:
+        raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
+    return refs, found
+
+
+def _data_dimension(path: Path, case: dict | None, schema: str | None) -> int:
+    """The dimension of the data (2 or 3), from the first readable snapshot (for flag-only cases);
+    a quiet look (the listing that follows gives the reader's warnings), 2 when nothing reads."""
+    from mpsshear import io
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            refs = io.list_snapshots(path, case=case, schema=schema)
+        except (MpsshearError, OSError, ValueError):
+            return 2
+        for ref in refs[:3]:
+            try:
+                return int(io.read_snapshot(ref, check=False).attrs.get("dimension", 2))
+            except (MpsshearError, OSError, ValueError):
+                continue
+    return 2
+
+
+def _require_viscosity(path: Path, case: dict | None, viscosity: float | None) -> None:
+    if viscosity is not None:
+        return
+    if case is None:
+        raise CaseError(
+            f"{path}: no case.json was found and no case flags were given, so fluid.viscosity is missing; "
+            "pass --case FILE, or --viscosity MU (Pa s) with --kinds/--wall-plane/--wall-cylinder/--periodic as your data needs")
+    if (case.get("fluid") or {}).get("viscosity") is None:
+        raise CaseError(f"{path}: the case gives no fluid.viscosity; add it to the case file or pass --viscosity MU (Pa s)")
+
+# One snapshot, and many
+
+
+@dataclasses.dataclass
+class Outcome:
+    """What analysing one snapshot gave: the small result Dataset, or the reason it was skipped."""
+
+    index: int
+    time: float | None
+    result: xr.Dataset | None
+    skip: str | None
+    seconds: float
+    time_source: str | None = None  # the reader's ``time_source`` (file, pvd, file_number, none)
+
+
+def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> Outcome:
+    """Read one snapshot (``SnapshotRef``), estimate wall shear and drag; runs on dask workers too.
+
+    A snapshot that cannot be read (damaged file) is an Outcome with ``skip`` set; an estimator
+    error on a readable snapshot is re-raised (it would be the same on every snapshot).
+    """
+    from mpsshear import io
+    from mpsshear.estimators import wall_shear
+    from mpsshear.forces import drag
+
+    label = ", ".join(getattr(ref, "files", ()) or ()) or str(ref)
+    try:
+        ds = io.read_snapshot(ref)
+    except (InputError, OSError, ValueError, KeyError) as error:
+        reason = str(error) if label in str(error) else f"{label}: {error}"
+        return Outcome(index, getattr(ref, "time", None), None, reason, 0.0)
+    t0 = _time.perf_counter()
+    shear = wall_shear(ds, case=case, **options)
+    totals = drag(shear, case)
+    merged = merge_totals(shear, totals).load()
+    seconds = _time.perf_counter() - t0
+    return Outcome(index, float(merged["time"].values[0]), merged, None, seconds, ds.attrs.get("time_source"))
+
+
+def run_snapshots(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
+    """Analyse every ref, serially or on dask; the outcomes in time order (then file order).
+
+    Dask is used with ``client`` (an existing ``distributed.Client``), ``scheduler`` (an address)
+    or ``jobs > 1`` (a LocalCluster of that many worker processes); otherwise the loop is serial.
+    Each task reads and estimates its own snapshot and returns the small per-snapshot result.
+    """
+    if client is not None or scheduler or (jobs and jobs > 1):
+        outcomes = _run_dask(refs, case, options, jobs=jobs, scheduler=scheduler, client=client)
+    else:
+        outcomes = [analyse_snapshot(ref, case, options, i)
+                    for i, ref in enumerate(progress.progress(refs, total=len(refs), desc="snapshots"))]
+    return sorted(outcomes, key=lambda o: (math.inf if o.time is None else o.time, o.index))
+
+
+@contextlib.contextmanager
+def dask_client(*, jobs: int | None = None, scheduler: str | None = None):
+    """A dask.distributed Client: on ``scheduler`` when given, else on a LocalCluster of ``jobs``
+    single-threaded worker processes on 127.0.0.1 (dashboard off), closed on exit."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+        except (OSError, TimeoutError) as error:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({error}); check the address and that the scheduler runs") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cluster = LocalCluster(n_workers=int(jobs or 1), threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
+
+
+def _run_dask(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
+    from distributed import as_completed
+
+    with (contextlib.nullcontext(client) if client is not None else dask_client(jobs=jobs, scheduler=scheduler)) as cl:
+        futures = [cl.submit(analyse_snapshot, ref, case, options, i, pure=False) for i, ref in enumerate(refs)]
+        outcomes = []
+        with progress.bar(total=len(futures), desc="snapshots") as bar:
+            for future in as_completed(futures):
+                try:
+                    outcomes.append(future.result())
+                except MpsshearError:
+                    for f in futures:
+                        f.cancel()
+                    raise
+                bar.update(1)
+    return outcomes
+
+def _finish_attrs(result: xr.Dataset, path: Path, case: dict | None, options: dict, skipped: list[str]) -> xr.Dataset:
+    from mpsshear import __version__
+
+    result.attrs.update({
+        "Conventions": "CF-1.8",
+        "title": "wall shear stress and viscous drag estimated from particle snapshots",
+        "institution": "mpsshear",
+        "source": f"mpsshear {__version__} analyze",
+        "history": f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} mpsshear analyze {path}",
+        "references": "wall-shear estimator of the source paper (quadratic regression), see PHYSICS.md",
+        "input_path": str(path),
+        "skipped": json.dumps(skipped),
+        "estimator_options": json.dumps({k: v for k, v in options.items()}),
+    })
+    if case is not None:
+        result.attrs["case"] = json.dumps(case)
+    result["time"].attrs.update(units="s", standard_name="time", long_name="time", axis="T")
+    for name, var in result.variables.items():
+        var.attrs.setdefault("long_name", name.replace("_", " "))
+        if name in ("body",) or var.dtype.kind in "USO":
+            continue
+        var.attrs.setdefault("units", "1")
+    return result
+
+
+def skipped_snapshots(result: xr.Dataset) -> list[str]:
+    """The ``"file: reason"`` of each snapshot the analysis skipped (``attrs["skipped"]``)."""
+    raw = result.attrs.get("skipped", "[]")
+    return json.loads(raw) if isinstance(raw, str) else list(raw)

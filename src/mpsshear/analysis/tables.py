@@ -1,0 +1,199 @@
+"""The tables of an analysis: ``summary.csv`` (per time and body) and ``errors.csv`` (against the
+reference flow), as pandas DataFrames built from the merged result Dataset."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from mpsshear.analysis.combine import WALL_BODY
+from mpsshear.errors import CaseError
+
+
+def _flat(result: xr.Dataset) -> pd.DataFrame:
+    """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress.
+
+    2D: the signed values along the tangent. 3D (vectors): the component along the in-plane tangent
+    ``(n_y, -n_x, 0)/|.|`` of each particle's normal, which carries the 2D sign convention for flows
+    in the (x, y) plane (all the reference flows), and the magnitude as ``wall_shear_stress_magnitude``.
+    """
+    body = result[WALL_BODY].values.astype(str)
+    times = np.broadcast_to(result["time"].values[:, None], body.shape)
+    rate = result["shear_rate"].values
+    tau = result["wall_shear_stress"].values
+    columns = {}
+    if tau.ndim == 3:
+        columns["wall_shear_stress_magnitude"] = np.linalg.norm(tau, axis=-1).ravel()
+        normal = result["normal"].values
+        t2 = np.stack([normal[..., 1], -normal[..., 0], np.zeros(normal.shape[:-1])], axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t2 /= np.linalg.norm(t2, axis=-1, keepdims=True)
+        rate, tau = np.einsum("...i,...i->...", rate, t2), np.einsum("...i,...i->...", tau, t2)
+    frame = pd.DataFrame({
+        "time": times.ravel(), "body": body.ravel(), "status": result["status"].values.ravel(),
+        "shear_rate": rate.ravel(), "wall_shear_stress": tau.ravel(), **columns,
+    })
+    return frame[(frame["body"] != "") & (frame["body"] != "nan")]
+
+
+def failed_code(result: xr.Dataset) -> int:
+    """The first status value whose estimate is not trusted (``too_few_neighbors``): values below it
+    (ok, and the flags that keep their estimate, such as a fallback used) are trusted."""
+    status = result["status"]
+    values = np.atleast_1d(status.attrs.get("flag_values", []))
+    meanings = str(status.attrs.get("flag_meanings", "")).split()
+    return int(dict(zip(meanings, values.tolist())).get("too_few_neighbors", 5))
+
+
+def summary_table(result: xr.Dataset) -> pd.DataFrame:
+    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa], drag force
+    [N m-1] per axis and torque [N] (2D, per unit depth).
+
+    Counts: ``n_wall`` wall particles, ``n_ok`` with status ok, ``n_flagged`` with any other status
+    (a fallback used, or failed), ``n_failed`` whose estimate is not trusted. The statistics are over
+    the trusted estimates (status below ``too_few_neighbors``: ok or a fallback used), the estimates
+    :func:`mpsshear.drag` sums; ``wall_shear_stress_mean_all`` is the mean over every finite estimate,
+    trusted or not (what a method that never flags would report).
+    """
+    frame = _flat(result)
+    frame["ok"] = frame["status"] == 0
+    frame["failed"] = frame["status"] >= failed_code(result)
+    keys = ["time", "body"]
+    counts = frame.groupby(keys, sort=True).agg(n_wall=("status", "size"), n_ok=("ok", "sum"),
+                                                n_failed=("failed", "sum")).reset_index()
+    counts["n_flagged"] = counts["n_wall"] - counts["n_ok"]
+    trusted = frame[~frame["failed"]]
+    stats = trusted.groupby(keys, sort=True).agg(
+        shear_rate_mean=("shear_rate", "mean"), shear_rate_min=("shear_rate", "min"), shear_rate_max=("shear_rate", "max"),
+        wall_shear_stress_mean=("wall_shear_stress", "mean"), wall_shear_stress_min=("wall_shear_stress", "min"),
+        wall_shear_stress_max=("wall_shear_stress", "max"),
+    ).reset_index()
+    every = frame.groupby(keys, sort=True).agg(wall_shear_stress_mean_all=("wall_shear_stress", "mean")).reset_index()
+    if "wall_shear_stress_magnitude" in frame:
+        magnitude = trusted.groupby(keys, sort=True).agg(
+            wall_shear_stress_magnitude_mean=("wall_shear_stress_magnitude", "mean")).reset_index()
+        every = every.merge(magnitude, on=keys, how="left")
+    table = counts.merge(stats, on=keys, how="left").merge(every, on=keys, how="left")
+    totals = body_totals(result)
+    if totals is not None:
+        table = table.merge(totals, on=keys, how="left")
+    return table[[c for c in _summary_columns(table) if c in table]]
+
+
+def _summary_columns(table: pd.DataFrame) -> list[str]:
+    lead = ["time", "body", "n_wall", "n_ok", "n_flagged", "n_failed"]
+    stats = [f"{q}_{s}" for q in ("shear_rate", "wall_shear_stress") for s in ("mean", "min", "max")]
+    stats.append("wall_shear_stress_mean_all")
+    rest = [c for c in table.columns if c not in lead + stats]
+    return lead + stats + rest
+
+
+def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
+    """Per time and body: ``drag_force_<axis>`` [N m-1], ``torque`` [N] and ``coverage`` (the fraction
+    of the body's surface whose estimates entered the sums), as a table."""
+    if "drag_force" not in result:
+        return None
+    force = result["drag_force"].transpose("time", "body", "axis")
+    axes = [str(a) for a in force["axis"].values]
+    times, bodies = force["time"].values, force["body"].values.astype(str)
+    grid_t = np.repeat(times, len(bodies))
+    grid_b = np.tile(bodies, len(times))
+    table = pd.DataFrame({"time": grid_t, "body": grid_b})
+    values = force.values.reshape(len(times) * len(bodies), len(axes))
+    for j, a in enumerate(axes):
+        table[f"drag_force_{a}"] = values[:, j]
+    for name in ("torque", "coverage"):
+        if name in result and result[name].dims[:1] == ("time",) and "body" in result[name].dims:
+            values = result[name].transpose("time", "body", ...).values
+            table[name] = values.reshape(len(times) * len(bodies), -1)[:, -1]
+    return table
+
+
+#: ``time_source`` values of snapshots whose time is not physical (the file number, or nothing)
+UNPHYSICAL_TIME_SOURCES = ("file_number", "none")
+STEADY_NOTE = ("times come from file numbers: compared with the steady state; give a .pvd or times "
+               "for start-up comparisons")
+
+
+def times_are_physical(result: xr.Dataset) -> bool:
+    """False when any snapshot's time is its file number or missing (``attrs['time_source']``,
+    sources joined by ``+``); a result without the attribute is taken as physical."""
+    sources = str(result.attrs.get("time_source", "file")).split("+")
+    return not any(s in UNPHYSICAL_TIME_SOURCES for s in sources)
+
+
+def wall_centres(result: xr.Dataset) -> dict:
+    """``{(time, body): mean position (dim,) [m]}`` of each body's wall particles at each time."""
+    body = result[WALL_BODY].values.astype(str)
+    pos = result["position"].transpose("time", "wall", "axis").values
+    times = result["time"].values
+    centres = {}
+    for name in np.unique(body):  # loop over bodies (a handful), not particles
+        if name in ("", "nan"):
+            continue
+        mask = (body == name)[..., None]
+        with np.errstate(invalid="ignore"):
+            mean = np.where(mask, pos, 0.0).sum(axis=1) / mask.sum(axis=1)
+        centres.update({(float(t), name): mean[i] for i, t in enumerate(times)})
+    return centres
+
+
+def error_table(result: xr.Dataset, case: dict, *, steady: bool | None = None) -> pd.DataFrame:
+    """Estimate against the analytic start-up solution at each snapshot's time, per time and body.
+
+    Rows: quantity ``wall_shear_stress`` [Pa] (mean over the trusted estimates), and ``torque`` [N]
+    for cylinder walls or ``drag_force_x`` [N m-1] for plane walls, per unit depth (3D totals are
+    divided by the periodic z length; without one they are left out). ``relative_error`` =
+    |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
+
+    ``steady``: compare with the steady state (``t = inf``) instead; default: when the snapshot
+    times are not physical (see :func:`times_are_physical`). The ``time`` column keeps the
+    snapshot times; ``analytic_time`` [s] is the time the analytic value is taken at (``inf``).
+    Bodies the case does not declare (walls found from the particles) are matched to the
+    reference flow's nearest wall by the mean position of their particles. ``table.attrs["notes"]``
+    lists the steady-state comparison and the bodies that could not be matched (left out).
+    """
+    from mpsshear import analytic
+
+    if steady is None:
+        steady = not times_are_physical(result)
+    summary = summary_table(result)
+    depth = 1.0
+    if int(result.attrs.get("dimension", result.sizes.get("axis", 2))) == 3:
+        z = (case.get("periodic") or {}).get("z")
+        depth = float(z[1] - z[0]) if z else None
+    surfaces = {w["name"]: w.get("surface") or {} for w in case.get("walls") or []}
+    centres = wall_centres(result)
+    rows, unmatched = [], {}
+    for (t, body), group in summary.groupby(["time", "body"], sort=True):  # per (time, body), not per particle
+        row = group.iloc[0]
+        at = math.inf if steady else float(t)
+        near = None if body in surfaces else centres.get((float(t), body))
+        try:
+            exact_tau = analytic.wall_shear_stress(case, body, at, near=near)
+        except CaseError as error:
+            unmatched.setdefault(body, str(error))
+            continue
+        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan), at))
+        if depth is None:
+            continue
+        kind = analytic.reference_wall(case, body, near=near).kind
+        if kind == "cylinder" and "torque" in row:
+            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, at, near=near),
+                         row["torque"] / depth, at))
+        elif kind == "plane" and "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
+            rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, at, near=near)[0]),
+                         row["drag_force_x"] / depth, at))
+    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate", "analytic_time"])
+    table["error"] = table["estimate"] - table["analytic"]
+    scale = table["analytic"].abs()
+    table["relative_error"] = np.where(scale > 0, table["error"].abs() / scale.where(scale > 0, 1.0), np.nan)
+    table = table[["time", "body", "quantity", "units", "analytic", "estimate", "error", "relative_error",
+                   "analytic_time"]].copy()
+    notes = [STEADY_NOTE] if steady else []
+    notes += [f"body {body!r} not compared with the reference flow: {reason}" for body, reason in unmatched.items()]
+    table.attrs["notes"] = notes
+    return table
