@@ -145,7 +145,7 @@ def test_rerun_overwrites_cleanly(poiseuille_dir, tmp_path):
 def test_interrupted_run_leaves_previous_outputs(poiseuille_dir, tmp_path, monkeypatch):
     out = tmp_path / "b"
     analyze(poiseuille_dir, out=out, figures=False)
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
@@ -153,7 +153,7 @@ def test_interrupted_run_leaves_previous_outputs(poiseuille_dir, tmp_path, monke
     monkeypatch.setattr("mpsshear.report.markdown.analysis_report", interrupted)
     with pytest.raises(KeyboardInterrupt):
         analyze(poiseuille_dir, out=out, figures=False, method="paper")
-    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    after = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert after == before
 
 

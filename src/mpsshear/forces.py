@@ -9,7 +9,11 @@ velocity's direction, else z) and ``torque_vector`` the whole vector.
 
 Only estimates that are trusted (status below ``too_few_neighbors``) enter the sums; how much of
 the wall they cover is reported (``coverage``: the fraction of the body's surface elements used),
-so a sum over a partly failed wall never passes for a complete one.
+so a sum over a partly failed wall never passes for a complete one; a body with no trusted
+estimate at all gets NaN force and torque, never 0.
+
+A ``region`` (see :mod:`mpsshear.region`) restricts the sums to the wall points inside it;
+``region_fraction`` is then the fraction of each body's surface inside the region (1 without one).
 """
 
 from __future__ import annotations
@@ -20,7 +24,8 @@ import numpy as np
 import xarray as xr
 
 from mpsshear.estimators import status as st
-from mpsshear.errors import EstimatorError
+from mpsshear.errors import EstimatorError, InputError
+from mpsshear.region import check_region, describe, region_mask, region_of
 
 __all__ = ["drag"]
 
@@ -42,12 +47,16 @@ def _centre_and_axis(case: dict, name: str, dim: int):
     return centre, axis
 
 
-def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
+def drag(result: xr.Dataset, case: dict | None = None, region=None) -> xr.Dataset:
     """Force and torque per body, per snapshot, from :func:`mpsshear.wall_shear`'s result.
 
     ``case`` (dict, default the result's ``attrs['case']``) gives each body's torque centre.
-    Returns a Dataset with ``drag_force(time, body, axis)``, ``torque(time, body)``,
-    ``coverage(time, body)`` and ``n_failed(time, body)`` (plus ``torque_vector`` in 3D).
+    ``region``: a dict ``{"x": (lo, hi), ...}`` [m] (default the result's ``attrs['region']``) or a
+    boolean mask over (time, wall) or (wall,): only the wall points inside enter the sums; a region
+    without any wall point is an InputError. Returns a Dataset with ``drag_force(time, body, axis)``,
+    ``torque(time, body)``, ``coverage(time, body)`` (the trusted fraction of the body's surface in
+    the region), ``region_fraction(time, body)`` and ``n_failed(time, body)`` (plus ``torque_vector``
+    in 3D).
     """
     for name in ("wall_shear_stress", "surface_element", "position", "body", "status"):
         if name not in result:
@@ -63,6 +72,7 @@ def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
     element = result["surface_element"].values
     position = result["position"].values
     body = result["body"].values
+    inside = _inside(result, region)
     good = (result["status"].values < st.FAILED) & np.isfinite(tau).all(axis=-1) & np.isfinite(element)
     names = [b for b in dict.fromkeys(body.ravel().tolist()) if b]
     nt = result.sizes["time"]
@@ -70,10 +80,12 @@ def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
     torque = np.zeros((nt, len(names)))
     torque_vec = np.zeros((nt, len(names), 3))
     coverage = np.zeros((nt, len(names)))
+    fraction = np.zeros((nt, len(names)))
     failed = np.zeros((nt, len(names)), dtype=np.int64)
     for k, name in enumerate(names):  # a loop over bodies, not particles
         centre, axis = _centre_and_axis(case, name, dim)
-        mine = body == name
+        every = body == name
+        mine = every & inside
         use = mine & good
         f = np.where(use[..., None], tau * np.where(use, element, 0.0)[..., None], 0.0)
         force[:, k] = f.sum(axis=1)
@@ -86,7 +98,11 @@ def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
             torque[:, k] = tv @ axis
         total = np.where(mine, np.nan_to_num(element), 0.0).sum(axis=1)
         coverage[:, k] = np.where(use, element, 0.0).sum(axis=1) / np.where(total > 0, total, np.nan)
+        whole = np.where(every, np.nan_to_num(element), 0.0).sum(axis=1)
+        fraction[:, k] = total / np.where(whole > 0, whole, np.nan)
         failed[:, k] = (mine & ~good).sum(axis=1)
+        none = ~use.any(axis=1)  # nothing trusted to sum: the total is unknown, not zero
+        force[none, k], torque[none, k], torque_vec[none, k] = np.nan, np.nan, np.nan
     unit_f = "N m-1" if dim == 2 else "N"
     unit_t = "N" if dim == 2 else "N m"
     out = xr.Dataset(
@@ -98,6 +114,8 @@ def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
                                                   + (" per unit depth" if dim == 2 else " (axis component)")}),
             "coverage": (("time", "body"), coverage, {"units": "1", "long_name": "fraction of the wall's surface "
                                                                                "elements with a trusted estimate"}),
+            "region_fraction": (("time", "body"), fraction, {"units": "1", "long_name": "fraction of the wall's "
+                                                             "surface elements inside the region"}),
             "n_failed": (("time", "body"), failed, {"units": "1", "long_name": "wall particles left out (failed fits)"}),
         },
         coords={"time": result["time"].values, "body": np.array(names, dtype=str), "axis": result["axis"].values},
@@ -106,3 +124,23 @@ def drag(result: xr.Dataset, case: dict | None = None) -> xr.Dataset:
         out["torque_vector"] = (("time", "body", "xyz"), torque_vec, {"units": "N m", "long_name": "torque vector"})
     out.attrs.update(method=result.attrs.get("method", ""), dimension=dim)
     return out
+
+
+def _inside(result: xr.Dataset, region) -> np.ndarray:
+    """The (time, wall) mask of the wall points inside ``region`` (a dict, a mask, or None: the result's own)."""
+    position = result["position"].values
+    if region is None:
+        region = region_of(result.attrs)
+    if isinstance(region, dict):
+        region = check_region(region, axes=[str(a) for a in result["axis"].values])
+        inside = region_mask(position, result["axis"].values, region)
+        if not (inside & (result["body"].values != "")).any():
+            finite = position[np.isfinite(position).all(axis=-1)]
+            spans = ", ".join(f"{a} {lo:.4g}..{hi:.4g}" for a, lo, hi in
+                              zip(result["axis"].values, finite.min(axis=0), finite.max(axis=0))) if len(finite) else "none"
+            raise InputError(f"region {describe(region)} contains no wall point (the wall points span {spans}); "
+                             "widen or move the region")
+        return inside
+    if region is None:
+        return np.ones(position.shape[:-1], dtype=bool)
+    return np.broadcast_to(np.asarray(region, dtype=bool), position.shape[:-1])

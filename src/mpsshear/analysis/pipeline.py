@@ -18,6 +18,7 @@ import xarray as xr
 from mpsshear import case_flags, progress
 from mpsshear.analysis.combine import combine, merge_totals
 from mpsshear.errors import CaseError, InputError, MpsshearError
+from mpsshear.region import check_region
 
 #: how long to wait for a dask scheduler given by address
 SCHEDULER_TIMEOUT = "20s"
@@ -33,12 +34,14 @@ def analyze(
     method: str | None = None,
     radius: float | None = None,
     viscosity: float | None = None,
+    region: dict | None = None,
     jobs: int | None = None,
     scheduler: str | None = None,
     client=None,
     figures: bool = True,
     profile_times=None,
     write: bool = True,
+    quiet: bool = False,
     estimator_options: dict | None = None,
 ) -> xr.Dataset:
     """Estimate wall shear and drag on every snapshot under ``path``; write the outputs to ``out``.
@@ -46,17 +49,26 @@ def analyze(
     ``case``: a case file or dict (default: what the reader finds next to the snapshots);
     ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
     ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
-    :func:`mpsshear.wall_shear`. ``jobs``/``scheduler``/``client`` (a ``distributed.Client``)
-    choose dask execution (see :func:`run_snapshots`). ``profile_times`` [s]: the snapshots (nearest)
-    shown in the velocity-profile figure (default: up to 4 spread over the run; the particle map,
-    shear along the wall and render show the last of them). Returns the results Dataset (wall-shear variables with dims
-    ``time``, ``wall``, ``axis`` plus ``drag_force``/``torque`` with dim ``body``); its attrs hold
-    ``output_dir`` (when written), ``skipped`` and ``analysis_seconds``.
+    :func:`mpsshear.wall_shear`. ``region`` (``{"x": (lo, hi), ...}`` [m], see :mod:`mpsshear.region`)
+    restricts the summary, the error table and the drag to the wall points inside it; the
+    per-particle results still cover every wall. ``jobs``/``scheduler``/``client`` (a
+    ``distributed.Client``) choose dask execution (see :func:`run_snapshots`). ``profile_times`` [s]:
+    the snapshots (nearest) shown in the velocity-profile figure (default: up to 4 spread over the
+    run; the particle map, shear along the wall and render show the last of them). ``quiet``: the
+    per-snapshot warnings (and skipped snapshots) are not repeated one by one but counted in one
+    warning at the end; every one of them is in ``attrs["warnings"]`` and report.md either way.
+    Returns the results Dataset (wall-shear variables with dims ``time``, ``wall``, ``axis`` plus
+    ``drag_force``/``torque`` with dim ``body``); its attrs hold ``output_dir`` (when written),
+    ``skipped``, ``warnings`` and ``analysis_seconds``.
     """
+    from mpsshear.analysis import outputs
+    from mpsshear.forces import drag
+
     started = _time.perf_counter()
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
+    out_dir = (outputs.check_out(out) if out is not None else outputs.default_out(path)) if write else None
     refs, case_dict = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
     _require_viscosity(path, case_dict, viscosity)
     options = dict(estimator_options or {})
@@ -67,29 +79,47 @@ def analyze(
     if viscosity is not None:
         options["viscosity"] = float(viscosity)
 
-    outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler, client=client)
-    good = [o for o in outcomes if o.result is not None]
-    skipped = [o.skip for o in outcomes if o.skip]
-    for reason in skipped:
-        warnings.warn(f"skipped snapshot {reason}", stacklevel=2)
-    if not good:
-        first = skipped[0] if skipped else "no snapshot"
-        raise InputError(f"{path}: no snapshot could be analysed ({first}); check the files or the case")
-    result = combine([o.result for o in good])
-    result = _finish_attrs(result, path, case_dict, options, skipped)
-    sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
-    result.attrs["time_source"] = "+".join(sources) if sources else "file"
-    result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
-    if not write:
-        return result
-    from mpsshear.analysis import outputs
-
-    out_dir = outputs.write_outputs(
-        Path(out) if out is not None else outputs.default_out(path), result, case_dict,
-        refs=[refs[o.index] for o in good], figures=figures, profile_times=profile_times,
-        facts={"path": str(path), "skipped": skipped, "started": started})
+    with outputs.held(out_dir):
+        outcomes = run_snapshots(refs, case_dict, options, jobs=jobs, scheduler=scheduler, client=client)
+        good = [o for o in outcomes if o.result is not None]
+        skipped = [o.skip for o in outcomes if o.skip]
+        notes = _report_warnings(outcomes, skipped, quiet=quiet)
+        if not good:
+            first = skipped[0] if skipped else "no snapshot"
+            raise InputError(f"{path}: no snapshot could be analysed ({first}); check the files or the case")
+        result = combine([o.result for o in good])
+        if region is not None:
+            region = check_region(region, axes=[str(a) for a in result["axis"].values])
+        result = merge_totals(result, drag(result, case_dict, region=region))
+        result = _finish_attrs(result, path, case_dict, options, skipped, region)
+        sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
+        result.attrs["time_source"] = "+".join(sources) if sources else "file"
+        result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
+        result.attrs["warnings"] = json.dumps(notes)
+        if not write:
+            return result
+        outputs.write_outputs(out_dir, result, case_dict, refs=[refs[o.index] for o in good], figures=figures,
+                              profile_times=profile_times, facts={"path": str(path), "skipped": skipped,
+                                                                  "started": started})
     result.attrs["output_dir"] = str(out_dir)
     return result
+
+
+def _report_warnings(outcomes, skipped: list[str], *, quiet: bool) -> list[str]:
+    """The distinct per-snapshot warnings (with how many snapshots gave each), given as warnings one by
+    one, or with ``quiet`` counted in one; returned for the report."""
+    counts: dict[str, int] = {}
+    for outcome in outcomes:
+        for message in outcome.warnings:
+            counts[message] = counts.get(message, 0) + 1
+    notes = [f"{m} (in {n} snapshots)" if n > 1 else m for m, n in counts.items()]
+    if quiet and (skipped or notes):
+        warnings.warn(f"{len(skipped)} snapshot(s) skipped and {len(notes)} distinct per-snapshot warning(s), "
+                      "silenced by --quiet: they are listed in report.md (and the result's attrs)", stacklevel=3)
+    elif not quiet:
+        for message in [f"skipped snapshot {reason}" for reason in skipped] + notes:
+            warnings.warn(message, stacklevel=3)
+    return notes
 
 
 def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
@@ -155,30 +185,33 @@ class Outcome:
     skip: str | None
     seconds: float
     time_source: str | None = None  # the reader's ``time_source`` (file, pvd, file_number, none)
+    warnings: list[str] = dataclasses.field(default_factory=list)  # what the snapshot's read and fit warned
 
 
 def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0) -> Outcome:
-    """Read one snapshot (``SnapshotRef``), estimate wall shear and drag; runs on dask workers too.
+    """Read one snapshot (``SnapshotRef``) and estimate its wall shear; runs on dask workers too.
 
     A snapshot that cannot be read (damaged file) is an Outcome with ``skip`` set; an estimator
-    error on a readable snapshot is re-raised (it would be the same on every snapshot).
+    error on a readable snapshot is re-raised (it would be the same on every snapshot). The
+    warnings the snapshot gives are recorded in the Outcome (so dask workers' warnings reach the
+    user too), not shown here.
     """
     from mpsshear import io
     from mpsshear.estimators import wall_shear
-    from mpsshear.forces import drag
 
     label = ", ".join(getattr(ref, "files", ()) or ()) or str(ref)
-    try:
-        ds = io.read_snapshot(ref)
-    except (InputError, OSError, ValueError, KeyError) as error:
-        reason = str(error) if label in str(error) else f"{label}: {error}"
-        return Outcome(index, getattr(ref, "time", None), None, reason, 0.0)
-    t0 = _time.perf_counter()
-    shear = wall_shear(ds, case=case, **options)
-    totals = drag(shear, case)
-    merged = merge_totals(shear, totals).load()
-    seconds = _time.perf_counter() - t0
-    return Outcome(index, float(merged["time"].values[0]), merged, None, seconds, ds.attrs.get("time_source"))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            ds = io.read_snapshot(ref)
+        except (InputError, OSError, ValueError, KeyError) as error:
+            reason = str(error) if label in str(error) else f"{label}: {error}"
+            return Outcome(index, getattr(ref, "time", None), None, reason, 0.0)
+        t0 = _time.perf_counter()
+        shear = wall_shear(ds, case=case, **options).load()
+        seconds = _time.perf_counter() - t0
+    said = list(dict.fromkeys(str(w.message) for w in caught))
+    return Outcome(index, float(shear["time"].values[0]), shear, None, seconds, ds.attrs.get("time_source"), said)
 
 
 def run_snapshots(refs, case, options, *, jobs=None, scheduler=None, client=None) -> list[Outcome]:
@@ -240,7 +273,8 @@ def _run_dask(refs, case, options, *, jobs=None, scheduler=None, client=None) ->
                 bar.update(1)
     return outcomes
 
-def _finish_attrs(result: xr.Dataset, path: Path, case: dict | None, options: dict, skipped: list[str]) -> xr.Dataset:
+def _finish_attrs(result: xr.Dataset, path: Path, case: dict | None, options: dict, skipped: list[str],
+                  region: dict | None) -> xr.Dataset:
     from mpsshear import __version__
 
     result.attrs.update({
@@ -256,6 +290,8 @@ def _finish_attrs(result: xr.Dataset, path: Path, case: dict | None, options: di
     })
     if case is not None:
         result.attrs["case"] = json.dumps(case)
+    if region:
+        result.attrs["region"] = json.dumps(region)
     result["time"].attrs.update(units="s", standard_name="time", long_name="time", axis="T")
     for name, var in result.variables.items():
         var.attrs.setdefault("long_name", name.replace("_", " "))

@@ -11,14 +11,35 @@ import xarray as xr
 
 from mpsshear.analysis.combine import WALL_BODY
 from mpsshear.errors import CaseError
+from mpsshear.region import region_mask, region_of
+
+
+#: in 3D a stress is signed by the 2D convention only where it lies this close to the in-plane tangent
+#: (|cos| of the angle between them, here 60 degrees); elsewhere its magnitude is positive
+IN_PLANE_COS = 0.5
+#: an analytic value below this fraction of the flow's scale counts as zero (no relative error)
+ZERO_FRACTION = 1e-6
+
+
+def signed_magnitude(vectors: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """3D vectors (..., 3) as signed scalars (...): the magnitude, negative where the vector points
+    against the in-plane tangent ``t = (n_y, -n_x, 0)/|.|`` of ``normal`` (the 2D sign convention, for
+    flows in the (x, y) plane such as the reference flows) within 60 degrees; positive otherwise
+    (z-normal walls, a pipe's axial shear). NaN where the vector is."""
+    t2 = np.stack([normal[..., 1], -normal[..., 0], np.zeros(normal.shape[:-1])], axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t2 /= np.linalg.norm(t2, axis=-1, keepdims=True)
+        size = np.linalg.norm(vectors, axis=-1)
+        along = np.einsum("...i,...i->...", vectors, np.nan_to_num(t2))
+        return np.where(along < -IN_PLANE_COS * size, -size, size)
 
 
 def _flat(result: xr.Dataset) -> pd.DataFrame:
-    """One row per (time, wall particle) that exists: time, body, status, shear_rate, stress.
+    """One row per (time, wall point) that exists and lies in the result's region (``attrs["region"]``,
+    default everywhere): time, body, status, shear_rate, stress.
 
-    2D: the signed values along the tangent. 3D (vectors): the component along the in-plane tangent
-    ``(n_y, -n_x, 0)/|.|`` of each particle's normal, which carries the 2D sign convention for flows
-    in the (x, y) plane (all the reference flows), and the magnitude as ``wall_shear_stress_magnitude``.
+    2D: the signed values along the tangent. 3D (vectors): :func:`signed_magnitude`, and the
+    magnitude as ``wall_shear_stress_magnitude``.
     """
     body = result[WALL_BODY].values.astype(str)
     times = np.broadcast_to(result["time"].values[:, None], body.shape)
@@ -28,15 +49,13 @@ def _flat(result: xr.Dataset) -> pd.DataFrame:
     if tau.ndim == 3:
         columns["wall_shear_stress_magnitude"] = np.linalg.norm(tau, axis=-1).ravel()
         normal = result["normal"].values
-        t2 = np.stack([normal[..., 1], -normal[..., 0], np.zeros(normal.shape[:-1])], axis=-1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t2 /= np.linalg.norm(t2, axis=-1, keepdims=True)
-        rate, tau = np.einsum("...i,...i->...", rate, t2), np.einsum("...i,...i->...", tau, t2)
+        rate, tau = signed_magnitude(rate, normal), signed_magnitude(tau, normal)
+    inside = region_mask(result["position"].values, result["axis"].values, region_of(result.attrs))
     frame = pd.DataFrame({
         "time": times.ravel(), "body": body.ravel(), "status": result["status"].values.ravel(),
         "shear_rate": rate.ravel(), "wall_shear_stress": tau.ravel(), **columns,
     })
-    return frame[(frame["body"] != "") & (frame["body"] != "nan")]
+    return frame[(frame["body"] != "") & (frame["body"] != "nan") & inside.ravel()]
 
 
 def failed_code(result: xr.Dataset) -> int:
@@ -105,7 +124,7 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
     values = force.values.reshape(len(times) * len(bodies), len(axes))
     for j, a in enumerate(axes):
         table[f"drag_force_{a}"] = values[:, j]
-    for name in ("torque", "coverage"):
+    for name in ("torque", "coverage", "region_fraction"):
         if name in result and result[name].dims[:1] == ("time",) and "body" in result[name].dims:
             values = result[name].transpose("time", "body", ...).values
             table[name] = values.reshape(len(times) * len(bodies), -1)[:, -1]
@@ -147,7 +166,10 @@ def error_table(result: xr.Dataset, case: dict, *, steady: bool | None = None) -
     Rows: quantity ``wall_shear_stress`` [Pa] (mean over the trusted estimates), and ``torque`` [N]
     for cylinder walls or ``drag_force_x`` [N m-1] for plane walls, per unit depth (3D totals are
     divided by the periodic z length; without one they are left out). ``relative_error`` =
-    |estimate - analytic| / |analytic| (NaN where the analytic value is 0, e.g. at t = start).
+    |estimate - analytic| / |analytic|, NaN where the analytic value is ~0 (at most ``ZERO_FRACTION``
+    of the flow's scale: the largest analytic magnitude of that quantity in the table or at steady
+    state; e.g. at t = start). With a region, the analytic totals are those of the part of the wall
+    inside it (times the body's ``region_fraction``).
 
     ``steady``: compare with the steady state (``t = inf``) instead; default: when the snapshot
     times are not physical (see :func:`times_are_physical`). The ``time`` column keeps the
@@ -177,20 +199,26 @@ def error_table(result: xr.Dataset, case: dict, *, steady: bool | None = None) -
         except CaseError as error:
             unmatched.setdefault(body, str(error))
             continue
-        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan), at))
+        steady_tau = analytic.wall_shear_stress(case, body, math.inf, near=near)
+        rows.append(("wall_shear_stress", "Pa", t, body, exact_tau, row.get("wall_shear_stress_mean", np.nan), at,
+                     steady_tau))
         if depth is None:
             continue
         kind = analytic.reference_wall(case, body, near=near).kind
+        part = row.get("region_fraction", 1.0)
         if kind == "cylinder" and "torque" in row:
-            rows.append(("torque", "N", t, body, analytic.torque_per_length(case, body, at, near=near),
-                         row["torque"] / depth, at))
+            exact = [part * analytic.torque_per_length(case, body, when, near=near) for when in (at, math.inf)]
+            rows.append(("torque", "N", t, body, exact[0], row["torque"] / depth, at, exact[1]))
         elif kind == "plane" and "drag_force_x" in row and (case.get("periodic") or {}).get("x"):
-            rows.append(("drag_force_x", "N m-1", t, body, float(analytic.drag_per_length(case, body, at, near=near)[0]),
-                         row["drag_force_x"] / depth, at))
-    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate", "analytic_time"])
+            exact = [part * float(analytic.drag_per_length(case, body, when, near=near)[0]) for when in (at, math.inf)]
+            rows.append(("drag_force_x", "N m-1", t, body, exact[0], row["drag_force_x"] / depth, at, exact[1]))
+    table = pd.DataFrame(rows, columns=["quantity", "units", "time", "body", "analytic", "estimate", "analytic_time",
+                                       "steady"])
     table["error"] = table["estimate"] - table["analytic"]
-    scale = table["analytic"].abs()
-    table["relative_error"] = np.where(scale > 0, table["error"].abs() / scale.where(scale > 0, 1.0), np.nan)
+    size = table["analytic"].abs()
+    scale = pd.concat([size, table["steady"].abs()], axis=1).max(axis=1).groupby(table["quantity"]).transform("max")
+    zero = size <= ZERO_FRACTION * scale
+    table["relative_error"] = np.where(zero, np.nan, table["error"].abs() / size.where(~zero, 1.0))
     table = table[["time", "body", "quantity", "units", "analytic", "estimate", "error", "relative_error",
                    "analytic_time"]].copy()
     notes = [STEADY_NOTE] if steady else []

@@ -9,11 +9,16 @@ removes the previous run's marker, moves the new files into ``DIR``, deletes the
 files that this run did not make, and writes the marker ``DIR/mpsshear-run.json`` (the list of
 files and the run facts) last. An interrupted run therefore leaves the previous outputs as they
 were (or nothing), never a mixture that looks complete; a re-run overwrites cleanly.
+
+:func:`folder_lock` keeps two runs out of one folder: a run holds ``DIR/.mpsshear.lock``
+(``fcntl.flock``, exclusive) from its start to its end, and a second run into the same folder
+refuses at once, naming the holder's process id.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import math
 import os
@@ -25,6 +30,8 @@ import numpy as np
 
 #: name of the run-complete marker, written last
 MARKER = "mpsshear-run.json"
+#: the lock file a run holds in its output folder
+LOCK = ".mpsshear.lock"
 _STAGING_PREFIX = ".staging-"
 
 
@@ -233,3 +240,37 @@ def _pid_alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+@contextlib.contextmanager
+def folder_lock(out_dir: str | os.PathLike) -> Iterator[Path]:
+    """Hold the output folder ``out_dir`` (made if missing) for one run; an InputError if another
+    process (or another run of this one) holds it. A folder this run made and left empty but for
+    the lock is removed again on exit (a run that failed early leaves nothing behind)."""
+    from mpsshear.errors import InputError
+
+    out_dir = Path(out_dir)
+    made = not out_dir.exists()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    lock = out_dir / LOCK
+    handle = open(lock, "a+", encoding="utf-8")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            raise InputError(f"{out_dir}: another mpsshear run (process {holder}) is writing into this folder; "
+                             "wait for it to finish or give another --out") from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(os.getpid()))
+        handle.flush()
+        try:
+            yield out_dir
+        finally:
+            if made and [p.name for p in out_dir.iterdir()] == [LOCK]:
+                lock.unlink()
+                out_dir.rmdir()
+    finally:
+        handle.close()

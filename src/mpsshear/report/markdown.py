@@ -80,7 +80,8 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
         f"- reference flow: {json.dumps(ref) if ref else 'none (no error table)'}",
         f"- wall-clock: {_fmt(facts.get('seconds'), 3)} s, finished {facts.get('finished')}",
         "",
-        "Files: `shear.nc` (all results, NetCDF), `summary.csv` (per time and body)"
+        "Files: `shear.nc` (all results, NetCDF), `shear.pvd` (the wall points for ParaView, one `.vtp` per "
+        "snapshot), `summary.csv` (per time and body)"
         + ((", `errors.csv` (estimate against the analytic "
             + ("steady-state" if steady else "start-up") + " solution).") if errors is not None else "."),
         "",
