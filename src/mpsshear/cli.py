@@ -2,7 +2,8 @@
 
 Each subcommand lives in the module that does its job; that module provides
 ``add_arguments(parser)`` and ``main(args) -> int``. This file only dispatches and turns
-:class:`MpsshearError` into one line on stderr and exit status 2.
+:class:`MpsshearError` into one line on stderr and exit status 2; an internal error is one line
+and exit status 2 too (the traceback with ``MPSSHEAR_DEBUG=1``).
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
             "(set MPSSHEAR_DEBUG=1 for the traceback)",
             file=sys.stderr,
         )
-        return 1
+        return 2
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from mpsshear import case_flags, progress
 from mpsshear.analysis.outputs import DEFAULT_OUT_ROOT
 from mpsshear.analysis.pipeline import analyze, skipped_snapshots
 from mpsshear.errors import InputError
+from mpsshear.region import parse_region
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile-times", metavar="T,T", help="times [s] of the velocity profiles (nearest snapshots; "
                         "default: 4 spread over the run, the last included)")
     parser.add_argument("--no-figures", action="store_true", help="write tables and report only")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary lines")
+    parser.add_argument("--region", metavar="AXIS=LO:HI[,...]",
+                        help="restrict summaries, error tables and drag to the wall points inside a box, e.g. "
+                             "x=4:7.5 or x=4:7.5,y=0:1 (m); shear.nc and shear.pvd still cover every wall")
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress bar and no summary lines; per-snapshot warnings counted in one line "
+                             "(they are listed in report.md)")
     case_flags.add_arguments(parser)
 
 
@@ -40,7 +46,8 @@ def main(args: argparse.Namespace) -> int:
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
         method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
-        figures=not args.no_figures, profile_times=_parse_times(args.profile_times),
+        figures=not args.no_figures, profile_times=_parse_times(args.profile_times), quiet=args.quiet,
+        region=parse_region(args.region) if args.region else None,
     )
     if not args.quiet:
         out = Path(result.attrs["output_dir"])

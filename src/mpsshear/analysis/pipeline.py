@@ -126,17 +126,22 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
     """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over).
 
     The snapshots are listed once, with the final case (its ``kinds`` choose the solver table),
-    so the reader's warnings about the folder are given once.
+    so the reader's warnings about the folder are given once. The reference flow's unstated
+    wall positions come from the declared walls (see :mod:`mpsshear.analysis.reference`).
     """
     from mpsshear import io
+    from mpsshear.analysis.reference import place_reference, stated_reference
     from mpsshear.case import load_case, resolve_case
 
     found = resolve_case(case, path)  # the case given, else the case.json beside the data
+    stated = ((case_overrides or {}).get("reference") or stated_reference(case, path, found)) if (
+        case_overrides or found) else {}
     if case_overrides:
         merged = case_flags.merge_case(found, case_overrides)
         if "dimension" not in merged:
             merged["dimension"] = _data_dimension(path, found, schema)
-        found = load_case(merged)
+        found = load_case(place_reference(merged, stated))
+    found = place_reference(found, stated)
     refs = io.list_snapshots(path, case=found, schema=schema)
     if not refs:
         raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")

@@ -76,7 +76,8 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
             tau = figures._scalar_stress(res)[valid]
             path, reason = render.render_particles_safe(
                 run.path("render.png"), pos[kind == 0], speed[kind == 0], res["position"].values[valid], tau,
-                title=f"t = {float(res['time'].values):.3g} s")
+                title=(f"t = {float(res['time'].values):.3g} s" if not steady else
+                       f"file number {float(res['time'].values):.0f}"))
             if path is not None:
                 made.append(("render.png", "pyvista render: fluid by speed, wall by shear stress"))
         if not ok or reason != "ok":

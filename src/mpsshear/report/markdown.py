@@ -62,22 +62,36 @@ def key_errors(errors: pd.DataFrame, quantity: str = "wall_shear_stress") -> pd.
     return pd.DataFrame(rows)
 
 
+def _label_times(table: pd.DataFrame, physical: bool) -> pd.DataFrame:
+    return table if physical else table.rename(columns={"time [s]": "file number"})
+
+
 def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.DataFrame | None,
                     figures: list[tuple[str, str]], notes: list[str], case: dict | None) -> str:
     """The Markdown of ``report.md`` for one ``analyze`` run."""
     ref = (case or {}).get("reference")
     error_notes = list(errors.attrs.get("notes", [])) if errors is not None else []
     steady = errors is not None and "analytic_time" in errors and bool(np.isinf(errors["analytic_time"]).any())
+    from mpsshear.analysis.tables import times_are_physical
+    from mpsshear.region import describe, region_of
+
     fluid = (case or {}).get("fluid") or {}
+    physical = times_are_physical(result)
+    when = (lambda t: f"t = {_fmt(t)} s") if physical else (lambda t: f"file number {_fmt(t)}")
+    span = (f"times {_fmt(result['time'].values.min())} s to {_fmt(result['time'].values.max())} s" if physical else
+            f"file numbers {_fmt(result['time'].values.min())} to {_fmt(result['time'].values.max())} "
+            "(the files give no times)")
+    region = region_of(result.attrs)
+    dim = int(result.attrs.get("dimension", 2))
     lines = [
         "# mpsshear analysis report",
         "",
         f"- input: `{facts.get('path')}`",
-        f"- snapshots analysed: {facts.get('snapshots')}, times {_fmt(result['time'].values.min())} s "
-        f"to {_fmt(result['time'].values.max())} s",
+        f"- snapshots analysed: {facts.get('snapshots')}, {span}",
         f"- method: `{facts.get('method')}`, search radius {_fmt(facts.get('radius'))} m",
         f"- fluid: viscosity {_fmt(fluid.get('viscosity'))} Pa s, density {_fmt(fluid.get('density'))} kg m-3",
         f"- reference flow: {json.dumps(ref) if ref else 'none (no error table)'}",
+        f"- region: {describe(region) + ' (summaries, errors and drag over the wall points inside it)' if region else 'every wall point'}",
         f"- wall-clock: {_fmt(facts.get('seconds'), 3)} s, finished {facts.get('finished')}",
         "",
         "Files: `shear.nc` (all results, NetCDF), `shear.pvd` (the wall points for ParaView, one `.vtp` per "
@@ -93,7 +107,12 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
     last = summary[summary["time"] == last_t]
     cols = [c for c in ("body", "n_wall", "n_flagged", "n_failed", "wall_shear_stress_mean", "wall_shear_stress_min",
                         "wall_shear_stress_max", "drag_force_x", "drag_force_y", "torque") if c in last]
-    lines += [f"## Last snapshot (t = {_fmt(last_t)} s)", "", markdown_table(last[cols]), ""]
+    lines += [f"## Last snapshot ({when(last_t)})", "", markdown_table(last[cols]), "",
+              "Stress columns: the mean, min and max over the trusted estimates, in Pa; "
+              + ("signed along the wall tangent t = (n_y, -n_x)." if dim == 2 else
+                 "in 3D the magnitude of the stress vector, negative where it points against the in-plane "
+                 "tangent (n_y, -n_x, 0) (the 2D convention, for flows in the x-y plane), positive otherwise.")
+              + " Drag [N m-1 in 2D, N in 3D] sums the trusted estimates; n/a where none is trusted.", ""]
     if errors is not None and error_notes:
         lines += ["## Comparison with the reference flow", ""] + [f"- {n}" for n in error_notes] + [""]
     if errors is not None and len(errors):
@@ -101,12 +120,12 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
                   "Relative error of the mean wall shear stress over the trusted estimates (status ok or a "
                   "fallback used); median and max over the "
                   "snapshots where the analytic stress is at least 10 % of its largest value.", "",
-                  markdown_table(key_errors(errors), {c: _pct for c in
+                  markdown_table(_label_times(key_errors(errors), physical), {c: _pct for c in
                                                       ("relative error (last)", "median rel. error", "max rel. error")}),
                   ""]
         for quantity in ("torque", "drag_force_x"):
             if (errors["quantity"] == quantity).any():
-                lines += [f"{quantity}:", "", markdown_table(key_errors(errors, quantity), {c: _pct for c in (
+                lines += [f"{quantity}:", "", markdown_table(_label_times(key_errors(errors, quantity), physical), {c: _pct for c in (
                     "relative error (last)", "median rel. error", "max rel. error")}), ""]
     flagged, failed = int(summary["n_flagged"].sum()), int(summary["n_failed"].sum())
     if flagged:
@@ -116,6 +135,9 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
         lines += ["## Figures", ""]
         for name, caption in figures:
             lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    said = json.loads(result.attrs.get("warnings", "[]"))
+    if said:
+        lines += ["## Warnings of the snapshots", ""] + [f"- {n}" for n in said] + [""]
     if notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
     return "\n".join(lines)
