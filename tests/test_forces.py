@@ -56,3 +56,30 @@ def test_3d_torque_about_the_cylinder_axis():
 def test_drag_needs_a_result():
     with pytest.raises(EstimatorError, match="wall_shear"):
         mpsshear.drag(synthetic.poiseuille_channel(10))
+
+
+def test_a_wall_without_any_trusted_estimate_has_no_drag_not_zero():
+    ds = synthetic.poiseuille_channel(20)
+    res = mpsshear.wall_shear(ds)
+    bottom = res["body"].values == "bottom"
+    res["status"].values[bottom] = st.RANK_DEFICIENT
+    out = mpsshear.drag(res)
+    assert np.isnan(out["drag_force"].sel(body="bottom").values).all()
+    assert np.isnan(out["torque"].sel(body="bottom").item())
+    assert np.isfinite(out["drag_force"].sel(body="top").values).all()
+
+
+def test_region_as_dict_or_mask_restricts_the_sums():
+    ds = synthetic.couette_channel(20, speed=0.4, strip_length=0.3)
+    res = mpsshear.wall_shear(ds)
+    whole = mpsshear.drag(res)
+    x = res["position"].values[..., 0]
+    by_dict = mpsshear.drag(res, region={"x": (0.0, 0.15)})
+    by_mask = mpsshear.drag(res, region=x <= 0.15)
+    xr_ = pytest.importorskip("xarray")
+    xr_.testing.assert_identical(by_dict, by_mask)
+    for wall in ("bottom", "top"):
+        fraction = by_dict["region_fraction"].sel(body=wall).item()
+        assert fraction == pytest.approx(0.5)
+        np.testing.assert_allclose(by_dict["drag_force"].sel(body=wall).values,
+                                   fraction * whole["drag_force"].sel(body=wall).values, rtol=1e-9)

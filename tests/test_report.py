@@ -86,3 +86,21 @@ def test_render_of_2d_and_3d_particles_where_the_machine_can(tmp_path, monkeypat
                                              pos[kind == 1], pos[kind == 1][:, 0], title="3D")
     assert why == "ok" and _png_ok(path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r3.png"]
+
+
+def test_report_shows_n_a_for_the_drag_of_a_wall_whose_estimates_all_failed():
+    import mpsshear
+    from mpsshear import synthetic
+    from mpsshear.analysis.combine import merge_totals
+    from mpsshear.analysis.tables import summary_table
+    from mpsshear.estimators import status as st
+    from mpsshear.report.markdown import analysis_report
+
+    res = mpsshear.wall_shear(synthetic.poiseuille_channel(10))
+    res["status"].values[res["body"].values == "top"] = st.RANK_DEFICIENT
+    merged = merge_totals(res, mpsshear.drag(res))
+    summary = summary_table(merged)
+    text = analysis_report(facts={"path": "x"}, result=merged, summary=summary, errors=None, figures=[], notes=[],
+                           case=None)
+    top_row = next(line for line in text.splitlines() if line.startswith("| top |"))
+    assert top_row.split(" | ")[-3:] == ["n/a", "n/a", "n/a |"]  # drag_force_x, drag_force_y, torque

@@ -252,3 +252,23 @@ def merge_case(base: dict | None, overrides: dict) -> dict | None:
             merged[key] = copy.deepcopy(value)
     merged.setdefault("schema", "mpsshear-case/1")
     return merged
+
+
+#: the grammar of every case flag with an example, for the ``--help`` of the commands that take them
+HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
+  --viscosity 1.412 --density 1260       fluid.viscosity (dynamic) and fluid.density
+  --spacing 0.01 --dimension 2           particle spacing and dimension
+  --periodic x=0:0.4                     a periodic axis (repeat the flag for more axes)
+  --wall-plane NAME:point=X,Y:normal=NX,NY[:velocity=U,V]
+      e.g. bottom:point=0,0:normal=0,1   normal into the fluid (repeat for more walls)
+  --wall-cylinder NAME:center=X,Y:radius=R[:omega=W][:velocity=U,V][:axis=AX,AY,AZ]
+      e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1)
+  --kinds FIELD:fluid=C,wall=C[,dummy=C]
+      e.g. type:fluid=0,wall=1,2,dummy=3 (several codes per kind: wall=1,2)
+  --reference FLOW:key=value,...         the exact flow to compare with:
+      poiseuille:accel=A,height=H[,y0=Y0]          body force A [m s-2] along x, walls at y0 and y0+H
+      couette:speed=U,height=H[,y0=Y0]             top wall moving at U along x
+      stokes_first:speed=U[,y0=Y0]                 plate at y0 started at U along x
+      taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]   inner cylinder turning at W
+      all: [start=T0] (default 0); y0, height, center and the radii default to the declared walls
+In key=value lists ':' and ',' both separate items; an item without '=' continues the value before it."""

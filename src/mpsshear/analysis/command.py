@@ -13,7 +13,9 @@ from mpsshear.region import parse_region
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``analyze`` subcommand's arguments."""
+    """The ``analyze`` subcommand's arguments (the case flags' grammar in the epilog of ``--help``)."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = case_flags.HELP_EPILOG
     parser.add_argument("path", metavar="PATH", help="a snapshot folder, a .pvd series or one snapshot file")
     parser.add_argument(
         "--out", metavar="DIR",
