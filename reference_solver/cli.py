@@ -50,7 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt-out", type=float, default=None, help="output interval [s] (scene default if omitted)")
     parser.add_argument("--out", default=None, help="output folder (default: ./run_<scene>)")
     parser.add_argument("--resume", action="store_true", help="continue from the last snapshot in --out")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar (or progress lines, when stderr is not a terminal)")
+    parser.add_argument("--force", action="store_true",
+                        help="run even when the estimated cost (time steps, particles) exceeds the solver's limits")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -60,7 +62,8 @@ def main(args: argparse.Namespace) -> int:
     params = dict(args.param)
     out = args.out if args.out is not None else f"run_{args.scene}"
     path = run_scene(args.scene, resolution=args.resolution, params=params, t_end=args.t_end,
-                     dt_out=args.dt_out, out_dir=out, resume=args.resume, progress=not args.quiet)
+                     dt_out=args.dt_out, out_dir=out, resume=args.resume, progress=not args.quiet,
+                     force=args.force)
     print(path)
     return 0
 

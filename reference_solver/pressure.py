@@ -109,8 +109,17 @@ class PressureSolver:
     def solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         """Pressure (m,) [Pa] from A (assembled with ``pin=self.pin``) and the source ``b`` (m,).
 
-        Raises SolverError when the iterative solver does not converge.
+        Raises SolverError when the iterative solver does not converge, SingularPressure when
+        SuperLU (direct, preconditioner or AMG's coarsest level) finds the matrix singular.
         """
+        try:
+            return self._solve(A, b)
+        except RuntimeError as error:
+            if "singular" not in str(error).lower():
+                raise
+            raise SingularPressure(f"SuperLU: {error}") from None
+
+    def _solve(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
         m = A.shape[0]
         if self.closure == "project":
             b = b - b.mean()  # the compatibility condition of the Neumann problem
@@ -146,9 +155,14 @@ class PressureSolver:
         return p
 
 
+class SingularPressure(SolverError):
+    """The pressure matrix is singular (SuperLU found a zero pivot): the run cannot go on."""
+
+
 def _factorised(A: sp.csr_matrix):
     """``r -> A^-1 r`` by SuperLU, symmetric mode with a minimum-degree ordering of A + A^T
-    (measured 2-3x faster than the default COLAMD on these matrices)."""
+    (measured 2-3x faster than the default COLAMD on these matrices); RuntimeError when the
+    matrix is singular (e.g. a particle with no neighbour: an empty row)."""
     return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}).solve
 
 

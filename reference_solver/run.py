@@ -11,11 +11,14 @@ import json
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
+from . import feasibility
 from .errors import SolverError
+from .pressure import SingularPressure
 from .scenes import BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS
 from .solver import Simulation
 
@@ -139,14 +142,18 @@ def run_scene(
     out_dir: str | Path,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> Path:
     """Run one scene and write its snapshots into ``out_dir``; return ``out_dir`` as a Path.
 
     ``resolution`` counts l0 across the channel or gap (see :data:`SCENES`); ``params`` holds scene
     parameters and scheme options (``--param K=V``); ``t_end`` and ``dt_out`` in s. With
     ``resume`` the run continues from the last snapshot in ``out_dir`` (same settings required).
-    Raises SolverError on a bad parameter, or on a NaN or blow-up after keeping every snapshot
-    written so far.
+    A run whose estimated cost (:mod:`reference_solver.feasibility`, from rest to ``t_end``)
+    exceeds the limits is refused before anything is built unless ``force``. ``progress``: a bar
+    on a terminal, else a line on stderr every :data:`PROGRESS_SECONDS`.
+    Raises SolverError on a bad parameter or an infeasible run, or on a NaN, blow-up or singular
+    pressure equation after keeping every snapshot written so far.
     """
     from .writer import SeriesWriter
 
@@ -162,6 +169,8 @@ def run_scene(
     if not (math.isfinite(resolution) and resolution > 0):
         raise SolverError(f"{scene}: --resolution {resolution} must be a positive number.")
     scene_p, scheme = split_params(scene, params)
+    cost = feasibility.estimate(scene, resolution, scene_p, scheme, t_end, dt_out)
+    feasibility.check(scene, cost, t_end, force)
     built = BUILDERS[scene](resolution, scene_p, scheme["re_factor"])
     out_dir = Path(out_dir)
     settings = _settings(scene, resolution, scene_p, scheme)
@@ -194,15 +203,25 @@ def _write(writer, sim: Simulation) -> Path:
     })
 
 
+#: seconds between two progress lines on a stderr that is not a terminal
+PROGRESS_SECONDS = 5.0
+_clock = time.monotonic  # the progress lines' clock (a test replaces it)
+
+
 def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_dir: Path, progress: bool) -> None:
-    """Step to ``t_end`` [s], writing a snapshot every ``dt_out`` [s]; SolverError on a blow-up."""
+    """Step to ``t_end`` [s], writing a snapshot every ``dt_out`` [s]; SolverError on a blow-up or
+    a singular pressure equation. Progress: a tqdm bar on a terminal, else (``progress``) one
+    line on stderr every :data:`PROGRESS_SECONDS`."""
     from tqdm import tqdm
 
     eps = 1e-9 * max(dt_out, 1e-300)
     k_out = int(math.floor(sim.t / dt_out + 1e-6)) + 1
-    quiet = not progress or not sys.stderr.isatty()
-    bar = tqdm(total=round(t_end - sim.t, 6), disable=quiet, unit="s", desc=scene,
+    tty = sys.stderr.isatty()
+    bar = tqdm(total=round(t_end - sim.t, 6), disable=not (progress and tty), unit="s", desc=scene,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
+    lines = progress and not tty
+    t_start, steps = sim.t, 0
+    start = last_line = _clock()
     try:
         while sim.t < t_end - eps:
             next_out = min(float(f"{k_out * dt_out:.12g}"), t_end)  # 0.3, not 0.30000000000000004
@@ -211,17 +230,32 @@ def _loop(sim: Simulation, writer, scene: str, t_end: float, dt_out: float, out_
             remaining = next_out - sim.t
             dt = remaining / max(1, math.ceil(remaining / sim.time_step() - 1e-9))
             t_before = sim.t
-            sim.step(dt)
+            try:
+                sim.step(dt)
+            except SingularPressure as error:
+                raise SolverError(f"{scene}: the pressure equation became singular at t = {t_before:.6g} s (dt = {dt:.3g} s; {error}): "
+                                  f"{_kept(writer, out_dir)}; likely cause: particles isolated from their neighbours by a step too long for the speed "
+                                  f"(lower --param courant, now {sim.o['courant']:g}) or a speed the resolution cannot carry (lower it or raise --resolution).") from None
             if next_out - sim.t < eps:
                 sim.t = next_out
+            steps += 1
             reason = sim.check()
             if reason is not None:
-                kept = writer.last()
-                where = f"the snapshots up to t = {kept[0]:.6g} s are kept in {out_dir}" if kept else "no snapshot was written"
-                raise SolverError(f"{scene}: the run blew up at t = {sim.t:.6g} s: {reason}; {where}; lower --param courant (now {sim.o['courant']:g}) or --param diffusion (now {sim.o['diffusion']:g}), or raise --resolution.")
+                raise SolverError(f"{scene}: the run blew up at t = {sim.t:.6g} s: {reason}; {_kept(writer, out_dir)}; lower --param courant (now {sim.o['courant']:g}) or --param diffusion (now {sim.o['diffusion']:g}), or raise --resolution.")
             bar.update(sim.t - t_before)
             if sim.t >= next_out - eps:
                 _write(writer, sim)
                 k_out += 1
+            now = _clock() if lines else 0.0
+            if lines and now - last_line >= PROGRESS_SECONDS:
+                last_line, elapsed = now, now - start
+                left = elapsed * (t_end - sim.t) / max(sim.t - t_start, 1e-300)
+                print(f"{scene}: t = {sim.t:.6g} of {t_end:g} s, {steps} steps, {elapsed:.0f} s elapsed, about {left:.0f} s left",
+                      file=sys.stderr, flush=True)
     finally:
         bar.close()
+
+
+def _kept(writer, out_dir: Path) -> str:
+    kept = writer.last()
+    return f"the snapshots up to t = {kept[0]:.6g} s are kept in {out_dir}" if kept else "no snapshot was written"

@@ -122,8 +122,8 @@ def _positive(name: str, value, scene: str) -> float:
     return value
 
 
-def _channel(scene: str, resolution: float, p: dict, re_factor: float, moving: dict[str, float]) -> tuple:
-    """Square-lattice channel: positions, kinds, wall index, walls, box, l0, ncol."""
+def _channel_grid(scene: str, resolution: float, p: dict, re_factor: float) -> tuple[int, int, float, float]:
+    """(rows, columns, l0 [m], height [m]) of a channel's lattice, parameters checked."""
     height = _positive("height", p["height"], scene)
     rows = int(round(resolution))
     if abs(rows - resolution) > 1e-9 or rows < 4:
@@ -134,6 +134,12 @@ def _channel(scene: str, resolution: float, p: dict, re_factor: float, moving: d
     else:
         ncol = int(round(_positive("length", p["length"], scene) / l0))
         ncol = max(ncol, int(math.ceil(2.0 * (re_factor + 0.5))))
+    return rows, ncol, l0, height
+
+
+def _channel(scene: str, resolution: float, p: dict, re_factor: float, moving: dict[str, float]) -> tuple:
+    """Square-lattice channel: positions, kinds, wall index, walls, box, l0, ncol."""
+    rows, ncol, l0, height = _channel_grid(scene, resolution, p, re_factor)
     j = np.arange(-2, rows + 3)
     i = np.arange(ncol)
     X, Y = np.meshgrid((i + 0.5) * l0, j * l0, indexing="xy")
@@ -150,7 +156,7 @@ def _channel(scene: str, resolution: float, p: dict, re_factor: float, moving: d
     return pos, kind, wall_of, walls, box, l0, ncol, height
 
 
-def _channel_case(p: dict, walls: list, l0: float, ncol: int, reference: dict) -> dict:
+def _channel_case(p: dict, walls: list, l0: float, ncol: int, reference: dict, accel: float = 0.0) -> dict:
     return {
         "schema": "mpsshear-case/1",
         "dimension": 2,
@@ -160,6 +166,7 @@ def _channel_case(p: dict, walls: list, l0: float, ncol: int, reference: dict) -
         "kinds": {"field": "kind", "fluid": [0], "wall": [1], "dummy": [2]},
         "walls": [w.case_entry() for w in walls],
         "reference": reference,
+        "body_force": [float(accel), 0.0],
     }
 
 
@@ -172,7 +179,7 @@ def build_poiseuille(resolution: float, p: dict, re_factor: float) -> Scene:
     accel = float(p["accel"])
     pos, kind, wall_of, walls, box, l0, ncol, H = _channel("poiseuille", resolution, p, re_factor, {})
     nu = mu / rho
-    case = _channel_case(p, walls, l0, ncol, {"flow": "poiseuille", "accel": accel, "height": H, "y0": 0.0})
+    case = _channel_case(p, walls, l0, ncol, {"flow": "poiseuille", "accel": accel, "height": H, "y0": 0.0}, accel)
     return Scene("poiseuille", pos, kind, wall_of, walls, box, l0, rho, mu, np.array([accel, 0.0]),
                  max(abs(accel) * H * H / (8 * nu), 1e-12), case, lambda x: (x[:, 1] > 0) & (x[:, 1] < H))
 
@@ -196,9 +203,9 @@ def build_stokes_first(resolution: float, p: dict, re_factor: float) -> Scene:
                  case, lambda x: (x[:, 1] > 0) & (x[:, 1] < H))
 
 
-def build_taylor_couette(resolution: float, p: dict, re_factor: float) -> Scene:
-    rho, mu = _fluid(p, "taylor_couette")
-    omega = float(p["omega"])
+def _annulus_rings(resolution: float, p: dict) -> tuple[int, float, float, float, np.ndarray]:
+    """(K radial intervals, dr [m], R1, R2 [m], particles per ring (K + 5,) for rings -2..K+2),
+    parameters checked."""
     R1 = _positive("inner_radius", p["inner_radius"], "taylor_couette")
     R2 = _positive("outer_radius", p["outer_radius"], "taylor_couette")
     if R2 <= R1:
@@ -209,10 +216,18 @@ def build_taylor_couette(resolution: float, p: dict, re_factor: float) -> Scene:
     dr = (R2 - R1) / K
     if R1 - 2 * dr <= 0:
         raise SolverError(f"taylor_couette: resolution {resolution} is too coarse for inner_radius {R1} (the dummy rings need R1 > 2 l0): raise --resolution.")
+    radii = R1 + np.arange(-2, K + 3) * dr
+    counts = np.maximum(3, np.round(2 * np.pi * radii / dr)).astype(np.int64)
+    return K, dr, R1, R2, counts
+
+
+def build_taylor_couette(resolution: float, p: dict, re_factor: float) -> Scene:
+    rho, mu = _fluid(p, "taylor_couette")
+    omega = float(p["omega"])
+    K, dr, R1, R2, counts = _annulus_rings(resolution, p)
     parts = []
-    for k in range(-2, K + 3):  # a loop over rings (tens), not particles
+    for k, n in zip(range(-2, K + 3), counts):  # a loop over rings (tens), not particles
         r = R1 + k * dr
-        n = max(3, int(round(2 * np.pi * r / dr)))
         theta = 2 * np.pi * (np.arange(n) + 0.5 * (k % 2)) / n
         kind = 0 if 0 < k < K else (1 if k in (0, K) else 2)
         wall = -1 if kind == 0 else (0 if k <= 0 else 1)
@@ -234,6 +249,7 @@ def build_taylor_couette(resolution: float, p: dict, re_factor: float) -> Scene:
         "kinds": {"field": "kind", "fluid": [0], "wall": [1], "dummy": [2]},
         "walls": [w.case_entry() for w in walls],
         "reference": {"flow": "taylor_couette", "omega": omega, "inner_radius": R1, "outer_radius": R2, "center": [0.0, 0.0]},
+        "body_force": [0.0, 0.0],
     }
 
     def inside(x):
@@ -250,3 +266,28 @@ BUILDERS = {
     "taylor_couette": build_taylor_couette,
     "stokes_first": build_stokes_first,
 }
+
+
+def layout_size(scene: str, resolution: float, p: dict, re_factor: float) -> tuple[int, float]:
+    """(particles, l0 [m]) of a scene's layout without building it (the same rules and checks as
+    its builder), so that a run too big to make is refused before any array is allocated."""
+    if scene == "taylor_couette":
+        _, dr, _, _, counts = _annulus_rings(resolution, p)
+        return int(counts.sum()), dr
+    rows, ncol, l0, _ = _channel_grid(scene, resolution, p, re_factor)
+    return ncol * (rows + 5), l0
+
+
+def speed_scale(scene: str, p: dict, t_end: float) -> float:
+    """The largest speed [m/s] a run from rest to ``t_end`` [s] should reach: the moving wall's
+    speed (Couette, Stokes), ``omega R1`` (Taylor-Couette), or for Poiseuille the smaller of the
+    steady centre-line speed ``|a| H^2/(8 nu)`` and ``|a| t_end`` (the start-up is monotone and
+    no faster than free acceleration)."""
+    if scene == "taylor_couette":
+        return abs(float(p["omega"])) * float(p["inner_radius"])
+    if scene == "poiseuille":
+        a, H = abs(float(p["accel"])), float(p["height"])
+        nu = float(p["viscosity"]) / float(p["density"])
+        return min(a * H * H / (8.0 * nu), a * t_end)
+    return abs(float(p["speed"]))
+

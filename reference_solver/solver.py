@@ -80,6 +80,8 @@ class Simulation:
         self.t = 0.0
         self.pos = scene.pos.copy()
         self.vel = np.zeros_like(self.pos)
+        # the walls move from t = 0 on: their speed counts in the first step's Courant limit
+        self._set_wall_velocity(self.pos, self.vel)
         self.pressure = np.zeros(self.N)
         self.number_density = n_init
         self.steps = 0
@@ -155,13 +157,17 @@ class Simulation:
             self._pairs_at(pos, t)
 
     # ------------------------------------------------------------------ physics
+    def _set_wall_velocity(self, pos: np.ndarray, vel: np.ndarray) -> None:
+        """Set the wall particles' rows of ``vel`` (N, 2) to their wall's rigid-body velocity at ``pos``."""
+        w = np.flatnonzero(self.wallp)
+        vel[w] = wall_velocity(self.scene.walls, self.scene.wall_of[w], pos[w])
+
     def boundary_velocity(self, pos: np.ndarray, vel: np.ndarray, t: float | None = None) -> None:
         """Set wall and dummy velocities in ``vel`` (N, 2) in place from the fluid at ``pos``
         (walls and dummies at time ``t`` [s], used to cache their mirror points)."""
         walls = self.scene.walls
         wof = self.scene.wall_of
-        w = np.flatnonzero(self.wallp)
-        vel[w] = wall_velocity(walls, wof[w], pos[w])
+        self._set_wall_velocity(pos, vel)
         d = self.dummy_idx
         vd = wall_velocity(walls, wof[d], pos[d])
         if self.mirror_factors:
@@ -244,6 +250,8 @@ class Simulation:
         if o["shifting"] > 0:
             self._shift(gs, x_new, u_new, n_star, dt, corr)
         self.pos = s.box.wrap(x_new)
+        # stored wall velocity at the stored (moved) wall positions, not at the step's start
+        self._set_wall_velocity(self.pos, u_new)
         self.vel = u_new
         self.pressure = p
         self.number_density = n_star
