@@ -62,7 +62,8 @@ def test_truncated_files_become_our_error_not_sys_exit(tmp_path):
     legacy = write_legacy_vtk(tmp_path / "t_1.vtk", np.c_[p["position"], np.zeros(len(p["kind"]))],
                               {"velocity": np.zeros((len(p["kind"]), 3), np.float32), "kind": p["kind"]})
     legacy.write_bytes(legacy.read_bytes()[:400])
-    with pytest.raises(InputError, match=r"t_1\.vtk: the file is damaged"):
+    with pytest.raises(InputError, match=r"t_1\.vtk: the file is truncated inside POINTS \(168 float values declared, "
+                       r"314 of 672 bytes present\); re-export it$"):
         open_snapshot(legacy)
 
 

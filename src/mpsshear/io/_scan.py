@@ -61,8 +61,10 @@ def legacy_array_names(path: str) -> list[str]:
         at = data.find(b"POINT_DATA")
         if at < 0:
             return []
-        names = [m.group(1).decode(errors="replace") for m in _LEGACY_ATTR.finditer(data, at)]
-        names += [m.group(1).decode(errors="replace") for m in _LEGACY_FIELD.finditer(data, at)]
+        cells = data.find(b"\nCELL_DATA", at)  # cell arrays after the point arrays are not particle data
+        stop = len(data) if cells < 0 else cells
+        names = [m.group(1).decode(errors="replace") for m in _LEGACY_ATTR.finditer(data, at, stop)]
+        names += [m.group(1).decode(errors="replace") for m in _LEGACY_FIELD.finditer(data, at, stop)]
         return list(dict.fromkeys(n for n in names if n != "FieldData"))
     finally:
         if fh is not None:

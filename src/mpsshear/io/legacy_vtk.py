@@ -7,13 +7,8 @@ to read *all* scalars, vectors and fields (by default it keeps only the first of
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-
-import numpy as np
-
 from mpsshear.errors import InputError
-from mpsshear.io import _scan
+from mpsshear.io import _legacy_layout, _scan
 from mpsshear.io.raw import RawSnapshot, from_meshio, require_nonempty
 
 NAME = "vtk-legacy"
@@ -49,19 +44,14 @@ def _vtk(path: str) -> RawSnapshot:
     return read_with(reader, path, NAME, "a legacy VTK file")
 
 
-_SIZES = {"float": 4, "double": 8, "int": 4, "unsigned_int": 4, "long": 8, "unsigned_long": 8,
-          "vtktypeint64": 8, "vtktypeuint64": 8, "short": 2, "unsigned_short": 2, "char": 1, "unsigned_char": 1}
-
-
-def _check_points_complete(path: str, head: bytes, encoding: str) -> None:
-    """VTK reads a binary POINTS block cut short without complaint: check its length here."""
-    match = re.search(rb"\nPOINTS[ \t]+(\d+)[ \t]+(\w+)[^\n]*\n", head)
-    if not match or encoding != "BINARY":
-        return
-    n, vtype = int(match.group(1)), match.group(2).decode().lower()
-    need = match.end() + 3 * n * _SIZES.get(vtype, 4)
-    if Path(path).stat().st_size < need:
-        raise InputError(f"{path}: the file is damaged (truncated inside POINTS, {n} points declared); re-export it")
+def _require_declared(raw: RawSnapshot, declared) -> None:
+    """Every point array the file declares must have been read (a cut file loses its last ones)."""
+    for name in declared:
+        if name not in raw.arrays:
+            raise InputError(
+                f"{raw.path}: array {name!r} is declared in the file but could not be read (the file is "
+                "truncated or damaged there); re-export it"
+            )
 
 
 def read(path: str) -> RawSnapshot:
@@ -74,7 +64,8 @@ def read(path: str) -> RawSnapshot:
         raise InputError(f"{path}: line 3 must be ASCII or BINARY, found {encoding!r}; re-export the file")
     with open(path, "rb") as fh:
         head = fh.read(4096)
-    _check_points_complete(path, head, encoding)
+    layout = _legacy_layout.walk(path)  # VTK reads an array cut by the end of the file as garbage
+    declared = list(layout.point_arrays)
     dataset_field = 0 <= head.find(b"\nFIELD") < head.find(b"\nPOINTS")  # meshio drops dataset FIELD data
     if dataset == "UNSTRUCTURED_GRID" and not dataset_field:
         try:
@@ -83,4 +74,5 @@ def read(path: str) -> RawSnapshot:
             raw = _vtk(path)
     else:
         raw = _vtk(path)
+    _require_declared(raw, declared)
     return raw

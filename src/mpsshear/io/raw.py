@@ -40,8 +40,17 @@ class RawSnapshot:
         # one-component arrays come as (N, 1) from some readers: store them as (N,);
         # big-endian arrays (legacy VTK read by meshio) become native, as numpy code expects
         self.points = _native(self.points)
+        if self.points.ndim != 2 or self.points.shape[1] != 3:
+            raise InputError(f"{self.path}: the point coordinates have shape {self.points.shape}, not (N, 3); re-export the file")
+        n = self.points.shape[0]
         for name, value in list(self.arrays.items()):
             value = _native(value)
+            if value.ndim == 0 or value.shape[0] != n:
+                count = value.shape[0] if value.ndim else 1
+                raise InputError(
+                    f"{self.path}: array {name!r} has {count} values for {n} points; the file is truncated "
+                    "or inconsistent, re-export it"
+                )
             self.arrays[name] = value[:, 0] if value.ndim == 2 and value.shape[1] == 1 else value
 
     @property
