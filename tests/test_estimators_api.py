@@ -65,8 +65,11 @@ def test_bad_arguments_are_one_sentence_errors():
         mpsshear.wall_shear(ds, radius=-1.0)
     fluid_only = ds.where(ds["kind"] == 0, drop=True)
     fluid_only["kind"] = fluid_only["kind"].astype(np.int8)
+    undeclared = case_of(ds)
+    for wall in undeclared["walls"]:
+        wall["surface"] = None  # nothing to estimate at: no particles, no geometry
     with pytest.raises(EstimatorError, match="no wall particles"):
-        mpsshear.wall_shear(fluid_only)
+        mpsshear.wall_shear(fluid_only, case=undeclared)
 
 
 def test_every_registered_method_runs_and_flags():
