@@ -221,19 +221,23 @@ def check_periodic(positions: list, box: Box, spacing: float, source: str) -> No
                                  "remove it if the flow is not periodic")
 
 
-def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray, reach: float, spacing: float,
-                   source: str) -> None:
-    """Make every declared plane's normal point into the fluid within ``reach`` [m] of it: flipped
-    with a warning when that fluid lies entirely on the other side, refused when it lies on both."""
+def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray, solid_pos: np.ndarray,
+                   solid_body: np.ndarray, reach: float, spacing: float, source: str) -> None:
+    """Make every declared plane's normal point into the fluid within ``reach`` [m] of it (and within
+    ``reach`` of the bounding box of the wall's own solid particles, when it has any: a finite wall
+    around whose end the fluid flows): flipped with a warning when that fluid lies entirely on the
+    other side, refused when it lies on both."""
     if not len(fluid_pos):
         return
     for i, surface in enumerate(surfaces):
         if surface is None or surface["kind"] != "plane":
             continue
-        dist, _ = geometry.signed_distance(surface, fluid_pos, normals=False)
-        near = np.abs(dist) <= reach
-        front = int(np.count_nonzero(near & (dist > spacing)))
-        back = int(np.count_nonzero(near & (dist < -spacing)))
+        # counts on a strided sample of about ORIENT_SAMPLE fluid particles (a large snapshot's sides are
+        # clear from it); on every particle where the sample has few near the wall
+        front, back = _plane_sides(surface, fluid_pos[::max(1, len(fluid_pos) // ORIENT_SAMPLE)], solid_pos,
+                                   solid_body == i, reach, spacing)
+        if front + back < 1000 and len(fluid_pos) > ORIENT_SAMPLE:
+            front, back = _plane_sides(surface, fluid_pos, solid_pos, solid_body == i, reach, spacing)
         name = walls_cfg[i].get("name", f"wall{i}")
         where = f"{source}: case walls[{name}].surface.plane.normal {np.round(surface['normal'], 6).tolist()}"
         if back == 0:
@@ -246,6 +250,27 @@ def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray,
             raise EstimatorError(f"{where}: the fluid within {reach:.3g} m of the plane lies on both sides ({front} in "
                                  f"front, {back} behind): declare the plane where the fluid is on one side, with the "
                                  "normal into it")
+
+
+#: fluid particles (at most about) whose sides of a declared plane decide its orientation
+ORIENT_SAMPLE = 200_000
+
+
+def _plane_sides(surface: dict, fluid_pos: np.ndarray, solid_pos: np.ndarray, mine: np.ndarray, reach: float,
+                 spacing: float) -> tuple[int, int]:
+    """Fluid particles more than a spacing in front of / behind a plane, within ``reach`` [m] of it
+    and of the bounding box of the wall's solid particles ``mine`` (S,) bool (when it has any)."""
+    dist, _ = geometry.signed_distance(surface, fluid_pos, normals=False)
+    near = np.flatnonzero(np.abs(dist) <= reach)
+    mine = np.flatnonzero(mine)
+    if len(mine):
+        inside = np.ones(len(near), bool)
+        for k in range(fluid_pos.shape[1]):  # a loop over axes
+            col, f = np.take(solid_pos[:, k], mine), np.take(fluid_pos[:, k], near)
+            inside &= (f >= col.min() - reach) & (f <= col.max() + reach)
+        near = near[inside]
+    dist = np.take(dist, near)
+    return int(np.count_nonzero(dist > spacing)), int(np.count_nonzero(dist < -spacing))
 
 
 def _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source) -> None:
@@ -325,7 +350,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     fluid_pos_all = take_rows(position, fluid_all)
     check_periodic([fluid_pos_all, solid_pos], box, spacing, source)
     solid_body, surfaces = _assign(walls_cfg, solid_pos, fluid_pos_all, spacing, box, dim, source)
-    _orient_planes(walls_cfg, surfaces, fluid_pos_all, search_radius, spacing, source)
+    _orient_planes(walls_cfg, surfaces, fluid_pos_all, solid_pos, solid_body, search_radius, spacing, source)
 
     bodies = []
     for b, cfg in enumerate(walls_cfg):
