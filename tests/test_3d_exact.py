@@ -74,14 +74,56 @@ def test_3d_cylinder_without_axis_is_an_error():
         mpsshear.wall_shear(ds, case=case)
 
 
-def test_undeclared_curved_walls_in_3d_are_flagged_no_curvature():
-    ds = synthetic.pipe_flow(10)
+@pytest.mark.parametrize("axis", ["z", "x"])
+def test_undeclared_pipe_gets_an_osculating_cylinder(axis):
+    """Nothing declared: the wall's osculating cylinder (axis from the quadric, radius from the exact circle
+    fit across it) makes the estimate exact, as a declared cylinder (it was 28 % off with no flag)."""
+    ds = synthetic.pipe_flow(10, axis=axis, depth_layers=8)
     case = case_of(ds)
     case["walls"][0]["surface"] = None
     res = mpsshear.wall_shear(ds, case=case)
-    assert (res["status"].values[0] == st.NO_CURVATURE).all()
-    flat = synthetic.poiseuille_channel(10, dimension=3, declare_surfaces=False)
-    assert (mpsshear.wall_shear(flat)["status"].values[0] == st.OK).all()
+    e = np.zeros(3)
+    e["xyz".index(axis)] = 1.0
+    _check(res, np.tile(case["fluid"]["density"] * 0.5 * 0.1 / 2 * e, (res.sizes["wall"], 1)))
+
+
+def test_undeclared_taylor_couette_in_3d():
+    ds = synthetic.taylor_couette_annulus(20, dimension=3, depth_layers=8, declare_surfaces=False, declare_motion=False)
+    res = mpsshear.wall_shear(ds)
+    _check(res, _from_2d(res, case_of(ds)))
+
+
+def test_undeclared_curved_wall_in_a_short_period_is_flagged_poor_normal():
+    """A period shorter than twice the normal estimation's reach (6 spacings < 7): the searches see one image,
+    the curved row's normals tilt (1.5 % on this pipe): flagged, with a warning."""
+    ds = synthetic.pipe_flow(10, depth_layers=6)
+    case = case_of(ds)
+    case["walls"][0]["surface"] = None
+    with pytest.warns(UserWarning, match=r"periodic\.z = 0\.06 m is shorter than twice the reach of the normal "
+                                         r"estimation \(0\.07 m\): the normals of 378 wall particles on curved walls"):
+        res = mpsshear.wall_shear(ds, case=case)
+    assert (res["status"].values[0] == st.POOR_NORMAL).all()
+
+
+def test_undeclared_sphere_like_wall_is_flagged_no_curvature():
+    """A wall curved both ways (a sphere's cap) is no cylinder: no correction, flagged no_curvature."""
+    radius, n = 0.1, 4000  # a Fibonacci sphere, points about 5.6 mm apart
+    l0 = np.sqrt(4 * np.pi * radius**2 / n)
+    k = np.arange(n) + 0.5
+    phi, theta = np.arccos(1 - 2 * k / n), np.pi * (1 + 5**0.5) * k
+    wall = radius * np.column_stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)])
+    fluid = np.random.default_rng(0).uniform(-0.2, 0.2, (30000, 3))
+    fluid = fluid[np.linalg.norm(fluid, axis=1) > radius + l0]
+    pos = np.concatenate([fluid, wall])
+    kind = np.concatenate([np.zeros(len(fluid), np.int8), np.ones(len(wall), np.int8)])
+    vel = np.zeros_like(pos)
+    vel[: len(fluid), 0] = 1e-3 * (np.linalg.norm(fluid, axis=1) - radius)
+    from mpsshear.datamodel import snapshot_dataset
+    ds = snapshot_dataset(pos, vel, kind, 0.0, case={"dimension": 3, "fluid": {"density": 1000.0, "viscosity": 1e-3},
+                                                     "spacing": l0, "walls": []})
+    res = mpsshear.wall_shear(ds)
+    status = res["status"].values[0]
+    assert (status[status < st.FAILED] == st.NO_CURVATURE).mean() > 0.9
 
 
 def test_paper_on_a_cylinder_is_flagged_no_curvature():

@@ -32,7 +32,8 @@ __all__ = [
     "facing_mask",
     "surface_elements",
     "local_curvature",
-    "quadric_curvature",
+    "osculating_cylinder",
+    "axis_tangents",
     "rigid_velocity",
     "rigid_gradient",
     "fit_rigid_motion",
@@ -242,22 +243,52 @@ def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n
     return _quadric_fit(query, disp, normal, n)[1]
 
 
-def quadric_curvature(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
-    """Largest principal curvature magnitude (N,) [1/m] of a facing wall row (3D surface or 2D curve)
-    at each point, from the least-squares quadric ``z = a + b.s + s^T C s`` over the row's points
-    within ``radius`` [m] whose normals (N, d) do not oppose the point's own: ``2 max |eig C|``
-    (0 on a flat row, ``1 / R`` on a cylinder of radius R, to the quadric's order)."""
+def osculating_cylinder(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
+                        box: Box | None = None):
+    """The cylinder that osculates a 3D facing wall row at each of its points (N, 3) [m].
+
+    Over the same-``body`` (N,) points within ``radius`` [m] whose normals (N, 3) do not oppose the
+    point's own, the least-squares quadric ``z = a + b.s + s^T C s`` (z along the normal, s along
+    the tangents) gives the principal directions: the axis is the direction of least curvature
+    magnitude. In the plane across it the points lie on a circle through the point, centred on its
+    normal line, fitted exactly as in 2D (:func:`local_curvature`): ``c (s^2 + z^2) = -2 z``.
+    Returns ``(curvature (N,) [1/m], axis (N, 3), largest (N,) [1/m], cylindrical (N,) bool)``:
+    ``curvature`` > 0 where the wall is convex toward the fluid; ``largest`` the quadric's largest
+    principal curvature magnitude (0 on a flat row); ``cylindrical`` where the least curvature is
+    below a tenth of the largest (a sphere or saddle is not a cylinder).
+    """
     position = np.asarray(position, dtype=float)
-    n, dim = position.shape
+    n = len(position)
     pairs = pairs_within(position, position, radius, box=box)
-    agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
-    coef, _ = _quadric_fit(pairs.query[agree], pairs.displacement[agree], normal, n)
-    if dim == 2:
-        return 2.0 * np.abs(coef[:, 2])
-    c11, c12, c22 = coef[:, 3], coef[:, 4], coef[:, 5]
-    half_gap = np.sqrt(0.25 * (c11 - c22) ** 2 + 0.25 * c12**2)
-    mid = 0.5 * (c11 + c22)
-    return 2.0 * np.maximum(np.abs(mid + half_gap), np.abs(mid - half_gap))
+    agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
+        (np.take(body, pairs.index) == np.take(body, pairs.query))
+    q, disp = pairs.query[agree], pairs.displacement[agree]
+    coef, _ = _quadric_fit(q, disp, normal, n)
+    sym = np.empty((n, 2, 2))
+    sym[:, 0, 0], sym[:, 1, 1] = coef[:, 3], coef[:, 5]
+    sym[:, 0, 1] = sym[:, 1, 0] = 0.5 * coef[:, 4]
+    evals, evecs = np.linalg.eigh(sym)
+    order = np.argsort(np.abs(evals), axis=1)
+    small = np.take_along_axis(np.abs(evals), order[:, :1], axis=1)[:, 0]
+    largest = 2.0 * np.take_along_axis(np.abs(evals), order[:, 1:], axis=1)[:, 0]
+    v = np.take_along_axis(evecs, order[:, None, :1], axis=2)[:, :, 0]  # (n, 2): the least-curved direction
+    tang = tangent_basis(normal)
+    axis = _unit(v[:, :1] * tang[:, 0] + v[:, 1:] * tang[:, 1])
+    across = _unit(np.cross(axis, normal))
+    z = _rowdot_rows(disp, normal, q)
+    s = _rowdot_rows(disp, across, q)
+    rr = s * s + z * z
+    den = np.bincount(q, rr * rr, n)
+    curvature = np.zeros(n)
+    np.divide(-2.0 * np.bincount(q, z * rr, n), den, out=curvature, where=den > 0)
+    return curvature, axis, largest, small <= 0.1 * 0.5 * largest
+
+
+def axis_tangents(axis: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Tangent bases (N, 2, 3) of a cylinder of axes (N, 3) at unit normals (N, 3): ``t1 = axis x n``
+    (the swirl direction), ``t2 = n x t1`` (along the axis), as :func:`tangent_basis` on a cylinder."""
+    t1 = _unit(np.cross(axis, normal))
+    return np.stack([t1, np.cross(normal, t1)], axis=1)
 
 
 def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):

@@ -29,6 +29,10 @@ POOR_NORMAL_QUALITY = 0.15
 #: [spacings] neighbourhood of the PCA over the facing row of a wall without a declared surface (local
 #: enough for curved walls, several neighbours each side, and no lattice distance: 3 and sqrt(10) are)
 FACING_PCA_RADIUS = 3.5
+#: [spacings] neighbourhood of the rough PCA normals of a wall without a declared surface (local enough for
+#: curved walls, wide enough for several SPH rows, and no lattice distance: 5 is one, and rounding would
+#: then decide which neighbours count, tilting normals)
+ROUGH_PCA_SPACINGS = 4.8
 #: an estimated 2D wall row gets an osculating circle only where its fitted curvature is this many
 #: standard errors from zero (jittered straight rows stay straight)
 CURVATURE_MIN_T = 4.0
@@ -107,6 +111,8 @@ class Scene:
     geometry_walls: list = field(default_factory=list)
     #: (M,) bool: estimated 3D walls that curve (:data:`NO_CURVATURE_MIN`) but get no curvature correction
     curvature_uncorrected: np.ndarray | None = None
+    #: (M, 3) axis of the osculating cylinder of an estimated curved 3D wall (NaN elsewhere), or None
+    circle_axis: np.ndarray | None = None
 
     @property
     def n_walls(self) -> int:
@@ -387,9 +393,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             # rough normals (refined below from the facing row alone): PCA over the body's wall-kind
             # particles (MPS: the one wall row; SPH: all rows, which tilts them at open ends)
             solid_mine = (solid_body == b) & is_wall
-            # local (curved walls), wide enough for several SPH rows, and no lattice distance (5 is one:
-            # rounding would then decide which neighbours count, tilting normals)
-            pca_radius = 4.8 * spacing
+            pca_radius = ROUGH_PCA_SPACINGS * spacing
             n_all, q_all, _ = geometry.estimate_normals(take_rows(solid_pos, solid_mine), fluid_pos_all, pca_radius,
                                                         box=box, orient_radius=2.5 * pca_radius)
             # rows of the solid subset that are wall particles, in the order of `mine`
@@ -445,11 +449,36 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             two_r = 2.0 * body.surface["radius"]
             element[mine] = two_r * np.arcsin(np.clip(element[mine] / two_r, 0.0, 1.0))
     uncorrected = np.zeros(len(sel), bool)
+    circle_axis = None
     if dim == 3 and estimated.any():
+        # estimated curved 3D walls: an osculating cylinder where the row is one (d to it, the tangents
+        # turning with it, the swirl fitted curvature-aware); no_curvature where it curves otherwise
         est = np.flatnonzero(estimated)
-        kappa = geometry.quadric_curvature(take_rows(w_pos, est), take_rows(normal, est), FACING_PCA_RADIUS * spacing,
-                                           box=box)
-        uncorrected[est] = kappa * search_radius > NO_CURVATURE_MIN
+        curv, axis, largest, cylindrical = geometry.osculating_cylinder(
+            take_rows(w_pos, est), take_rows(normal, est), w_body[est], FACING_PCA_RADIUS * spacing, box=box)
+        curving = largest * search_radius > NO_CURVATURE_MIN
+        fits = curving & cylindrical & (quality[est] <= POOR_NORMAL_QUALITY) & (np.abs(curv) * search_radius > 1e-6)
+        uncorrected[est[curving & ~fits]] = True
+        short = box.periodic & (box.length < 2.0 * FACING_PCA_RADIUS * spacing)
+        if short.any() and curving.any():
+            # the searches see one image of each particle: a neighbourhood longer than the period is
+            # lopsided, which tilts the normals of a curved row (1.5 % on a pipe 6 spacings long)
+            quality[est[curving]] = np.maximum(quality[est[curving]], 1.0)
+            names = ", ".join(f"periodic.{'xyz'[k]} = {box.length[k]:.4g} m" for k in np.flatnonzero(short))
+            warnings.warn(f"{source}: {names} is shorter than twice the reach of the normal estimation "
+                          f"({2.0 * FACING_PCA_RADIUS * spacing:.4g} m): the normals of {int(curving.sum())} wall "
+                          "particles on curved walls without a declared surface are approximate, flagged poor_normal; "
+                          "declare the surfaces or give a longer period", stacklevel=3)
+        rows = est[fits]
+        if len(rows):
+            r_rows = 1.0 / np.abs(curv[fits])
+            side = np.sign(curv[fits])
+            circle_axis = np.full((len(sel), dim), np.nan)
+            circle_axis[rows] = axis[fits]
+            circle_side[rows] = side
+            circle_center[rows] = w_pos[rows] - (side * r_rows)[:, None] * normal[rows]
+            circle_radius[rows] = r_rows + side * wall_offset
+            tangents[rows] = geometry.axis_tangents(axis[fits], normal[rows])
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
     flag = np.zeros(len(sel), np.int8)
@@ -485,13 +514,15 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         bad = np.concatenate([bad, np.ones(len(bad_walls), bool)])
         flag = np.concatenate([flag, np.zeros(len(bad_walls), np.int8)])
         uncorrected = np.concatenate([uncorrected, np.zeros(len(bad_walls), bool)])
+        if circle_axis is not None:
+            circle_axis = np.concatenate([circle_axis, nan])
         circle_center = np.concatenate([circle_center, nan])
         circle_radius = np.concatenate([circle_radius, np.full(len(bad_walls), np.nan)])
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
                  fluid_pos, take_rows(velocity, fluid_idx), fluid_idx,
-                 solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls, uncorrected)
+                 solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls, uncorrected, circle_axis)
 
 
 def no_slip_test(scene: Scene, radius: float) -> tuple[np.ndarray, np.ndarray]:
@@ -793,10 +824,13 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
             if len(circ):  # estimated curved wall: distance to its osculating circle
                 w_c = wall_m[circ]
                 rel_c = x_m[circ] - scene.circle_center[w_c]
+                if scene.dimension == 3:  # an osculating cylinder: the offset across its axis
+                    a_c = scene.circle_axis[w_c]
+                    rel_c -= _rowdot(rel_c, a_c)[:, None] * a_c
                 rho_c = np.linalg.norm(rel_c, axis=1)
                 side = scene.circle_side[w_c]
                 d[mine[circ]] = side * (rho_c - scene.circle_radius[w_c])
                 n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
-                t_j[circ] = geometry.tangent_basis(n_j)
+                t_j[circ] = geometry.tangent_basis(n_j) if scene.dimension == 2 else geometry.axis_tangents(a_c, n_j)
                 rho[mine[circ]] = rho_c
         u[mine] = _along(t_j, rel)
