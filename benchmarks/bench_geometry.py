@@ -11,6 +11,12 @@ Peak memory is tracemalloc's peak of the call (numpy's buffers are traced) and t
 maximum resident set (resource.getrusage). Prints figures; asserts nothing.
 
 Run: ``nice .venv/bin/python benchmarks/bench_geometry.py [--quick]`` (quick: about 1e5 fluid).
+
+Measured 2026-12-16 (2 cores, load average 8-10 from other engineers' runs: times move 2x with it):
+1e6 fluid / 1e5 wall particles, wall_shear 47-80 s, tracemalloc peak 1.29 GB, max RSS 1.48 GB.
+Orientation at 5e4 fluid / 1e4 walls: now 0.4-0.9 s and 55 MB (the whole estimate_normals), the
+previous fixed-radius step alone 33-65 s and 3,445 MB; at 1e6 / 1e5 now 8-10 s and 570 MB (the
+previous one raised MemoryError there). Both orient every normal alike where both run.
 """
 
 from __future__ import annotations
