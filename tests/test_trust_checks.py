@@ -188,7 +188,7 @@ def test_all_nan_velocities_are_bad_input_with_a_warning():
     ds2 = ds.copy(deep=True)
     fluid = ds2["kind"].values[0] == FLUID
     ds2["velocity"].values[0][fluid] = np.nan
-    with pytest.warns(UserWarning, match=r"every fluid velocity is NaN or infinite \(144 particles\): all wall "
+    with pytest.warns(UserWarning, match=r"every fluid velocity near the walls is NaN or infinite \(144 particles\): all wall "
                                          r"estimates flagged bad_input"):
         res = mpsshear.wall_shear(ds2)
     assert (res["status"].values == st.BAD_INPUT).all()

@@ -242,7 +242,7 @@ def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray,
         # clear from it); on every particle where the sample has few near the wall
         front, back = _plane_sides(surface, fluid_pos[::max(1, len(fluid_pos) // ORIENT_SAMPLE)], solid_pos,
                                    solid_body == i, reach, spacing)
-        if front + back < 1000 and len(fluid_pos) > ORIENT_SAMPLE:
+        if front + back < 500 and len(fluid_pos) > ORIENT_SAMPLE:
             front, back = _plane_sides(surface, fluid_pos, solid_pos, solid_body == i, reach, spacing)
         name = walls_cfg[i].get("name", f"wall{i}")
         where = f"{source}: case walls[{name}].surface.plane.normal {np.round(surface['normal'], 6).tolist()}"
@@ -259,7 +259,7 @@ def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray,
 
 
 #: fluid particles (at most about) whose sides of a declared plane decide its orientation
-ORIENT_SAMPLE = 200_000
+ORIENT_SAMPLE = 50_000
 
 
 def _plane_sides(surface: dict, fluid_pos: np.ndarray, solid_pos: np.ndarray, mine: np.ndarray, reach: float,
@@ -488,19 +488,19 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     if off.any():
         flag[off] = st.OFF_SURFACE
         _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source)
-    fluid_vel_all = take_rows(velocity, fluid_all)
-    finite_fluid = finite_rows(fluid_vel_all)
-    if len(fluid_all) and not finite_fluid.any():
-        warnings.warn(f"{source}: every fluid velocity is NaN or infinite ({len(fluid_all)} particles): all wall "
-                      "estimates flagged bad_input; check the velocity array of the file", stacklevel=3)
-        flag[~bad] = st.BAD_INPUT
-    bad = bad | (flag > 0)
 
     keep = near_mask(fluid_pos_all, point, search_radius, box=box) if len(point) else \
         np.zeros(len(fluid_all), bool)
     kept = np.flatnonzero(keep)
     fluid_idx = fluid_all[kept]
     fluid_pos = fluid_pos_all if len(kept) == len(fluid_all) else take_rows(fluid_pos_all, kept)
+    fluid_vel = take_rows(velocity, fluid_idx)
+    if len(fluid_idx) and not finite_rows(fluid_vel).any():
+        warnings.warn(f"{source}: every fluid velocity near the walls is NaN or infinite ({len(fluid_idx)} "
+                      "particles): all wall estimates flagged bad_input; check the velocity array of the file",
+                      stacklevel=3)
+        flag[~bad] = st.BAD_INPUT
+    bad = bad | (flag > 0)
     if len(bad_walls):
         # padded or damaged wall particles: reported as bad_input rows
         w_part = np.concatenate([w_part, bad_walls])
@@ -521,7 +521,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
     return Scene(dim, spacing, box, bodies, w_part, w_pos, w_vel, point, normal, tangents, w_body, element,
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
-                 fluid_pos, take_rows(velocity, fluid_idx), fluid_idx,
+                 fluid_pos, fluid_vel, fluid_idx,
                  solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls, uncorrected, circle_axis)
 
 
