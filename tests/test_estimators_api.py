@@ -65,8 +65,10 @@ def test_bad_arguments_are_one_sentence_errors():
         mpsshear.wall_shear(ds, radius=-1.0)
     fluid_only = ds.where(ds["kind"] == 0, drop=True)
     fluid_only["kind"] = fluid_only["kind"].astype(np.int8)
+    # walls declared as surfaces are estimated at sample points (mpsshear.surfaces): without surfaces
     with pytest.raises(EstimatorError, match="no wall particles"):
-        mpsshear.wall_shear(fluid_only)
+        mpsshear.wall_shear(fluid_only, case={**json.loads(ds.attrs["case"]),
+                                              "walls": [{"name": "bottom"}, {"name": "top"}]})
 
 
 def test_every_registered_method_runs_and_flags():

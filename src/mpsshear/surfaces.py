@@ -44,7 +44,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators.scene import Body, Scene
 from mpsshear.neighbors import Box, _frame, _tree_coordinates, finite_rows, near_mask, take_rows
 
-__all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "surface_scene", "estimate_snapshot",
+__all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "reached", "surface_scene", "estimate_snapshot",
            "concat_results", "BEHIND_TOLERANCE"]
 
 #: [spacings] fluid this far behind a geometry wall still enters its fits (flagged behind_wall)
@@ -257,7 +257,7 @@ def _motion(cfg: dict, dim: int, said: set | None) -> dict:
 
 
 def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *, spacing, box, radius,
-                   search_radius, neighbors, said, frame_file) -> Scene:
+                   search_radius, neighbors, said) -> Scene:
     """The scene of sample points of one declared (plane, cylinder) or mesh wall."""
     dim = fluid_pos.shape[1]
     mesh = surface["kind"] == "mesh"
@@ -277,7 +277,7 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     wet = (dist > 0) & (dist <= radius)
     wet_pos = take_rows(fluid_pos, side[wet])
     if mesh:
-        samples = surfaces_mesh.mesh_samples(surface, spacing)
+        samples = surface["samples"]
     elif surface["kind"] == "plane":
         samples = plane_samples(surface, spacing, box, wet_pos, ((cfg.get("surface") or {}).get("plane") or {})
                                 .get("extent"))
@@ -372,7 +372,6 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     for i in sorted(geometric):
         surface = meshes[i] if i in meshes else geometry.parse_surface(walls[i]["surface"], dim, walls[i]["name"])
         scene = _geometry_wall(walls[i], surface, fluid_pos, fluid_vel, fluid_idx, spacing=spacing, box=box,
-                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said,
-                               frame_file=frame_file)
+                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said)
         parts.append((scene, estimate(scene)))
     return concat_results(parts)

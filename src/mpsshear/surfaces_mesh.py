@@ -38,7 +38,7 @@ import numpy as np
 from mpsshear.errors import InputError
 from mpsshear.neighbors import Box, near_mask, pairs_within
 
-__all__ = ["read_wall_mesh", "mesh_surface", "mesh_samples", "signed_distance", "frame_mesh", "foot_tangents",
+__all__ = ["read_wall_mesh", "mesh_surface", "signed_distance", "frame_mesh", "foot_tangents",
            "ORIENT_BAND"]
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
@@ -184,11 +184,6 @@ def _orient_signs(sample_point, sample_normal, sample_piece, n_pieces, fluid_pos
     side = np.einsum("pd,pd->p", np.asarray(pairs.displacement), normals[q])
     score = np.bincount(piece[q], weights=np.sign(side), minlength=n_pieces)
     return np.where(score < 0, -1.0, 1.0)
-
-
-def mesh_samples(surface: dict, spacing: float):
-    """The sample points of a mesh surface (computed by :func:`mesh_surface`)."""
-    return surface["samples"]
 
 
 def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: float, *, box: Box) -> dict:
