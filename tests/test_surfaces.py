@@ -209,8 +209,7 @@ def test_case_keys_extent_and_mesh(tmp_path):
 def test_a_wall_no_fluid_reaches_says_so():
     ds = fluid_only(synthetic.couette_channel(10))
     case = case_of(ds)
-    lid = {"name": "lid", "surface": {"plane": {"point": [0, 5.0], "normal": [0, -1], "extent": [[0, 0.1]]}},
-           "motion": {}}
+    lid = {"name": "lid", "surface": {"plane": {"point": [0, 5.0], "normal": [0, -1]}}, "motion": {}}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = wall_shear(ds, case={**case, "walls": case["walls"] + [lid]})

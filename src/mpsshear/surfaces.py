@@ -278,6 +278,8 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     wet_pos = take_rows(fluid_pos, side[wet])
     if mesh:
         samples = surface["samples"]
+    elif not len(wet_pos):  # no fluid within reach: no extent to take from it, and no samples anyway
+        samples = SurfaceSamples(np.zeros((0, dim)), np.zeros((0, dim)), np.zeros(0))
     elif surface["kind"] == "plane":
         samples = plane_samples(surface, spacing, box, wet_pos, ((cfg.get("surface") or {}).get("plane") or {})
                                 .get("extent"))
