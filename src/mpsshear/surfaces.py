@@ -31,6 +31,7 @@ the declared one; none declared (and no particles to fit it from): at rest, with
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -226,6 +227,16 @@ def concat_results(parts: list[tuple[Scene, dict]]) -> tuple[Scene, dict]:
         body.append(np.where(scene.body >= 0, scene.body + len(bodies), -1))
         bodies.extend(scene.bodies)
     fields = {name: np.concatenate([getattr(s, name) for s, _ in parts]) for name in _WALL_FIELDS}
+    # optional per-wall fields (None where a part has none): concatenated, the missing parts filled with
+    # their neutral value (0 / False / NaN)
+    for f in dataclasses.fields(Scene):
+        values = [getattr(s, f.name) for s, _ in parts]
+        if f.name in _WALL_FIELDS or f.default is not None or all(v is None for v in values):
+            continue
+        like = next(v for v in values if v is not None)
+        fill = np.nan if like.dtype.kind == "f" else 0
+        fields[f.name] = np.concatenate([v if v is not None else np.full((s.n_walls,) + like.shape[1:], fill, like.dtype)
+                                         for v, (s, _) in zip(values, parts)])
     merged = Scene(first.dimension, first.spacing, first.box, bodies, body=np.concatenate(body),
                    fluid_position=first.fluid_position, fluid_velocity=first.fluid_velocity,
                    fluid_particle=first.fluid_particle, solid_position=first.solid_position,
@@ -356,11 +367,14 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     geometric = []
     if solid.any():
         scene = build(position, velocity, kind, particle_case)
-        counts = np.bincount(scene.solid_body[scene.solid_body >= 0], minlength=len(scene.bodies))
         names = [b.name for b in scene.bodies]
-        for i, w in enumerate(walls):
-            if declared[i] and counts[names.index(w["name"])] == 0:
-                geometric.append(i)
+        named = getattr(scene, "geometry_walls", None)  # a scene that names its particle-less walls itself
+        if named is not None:
+            index = {w["name"]: i for i, w in enumerate(walls)}
+            geometric = [index[names[b]] for b in named if names[b] in index]
+        else:
+            counts = np.bincount(scene.solid_body[scene.solid_body >= 0], minlength=len(scene.bodies))
+            geometric = [i for i, w in enumerate(walls) if declared[i] and counts[names.index(w["name"])] == 0]
         parts.append((scene, estimate(scene)))
     else:
         geometric = [i for i in range(len(walls)) if declared[i]]
