@@ -345,3 +345,33 @@ def test_solver_without_wall_particles_end_to_end(tmp_path, capsys):
         assert sel.sum() == 2 * round((hi - lo) / case["spacing"])
         np.testing.assert_allclose(res["shear_rate"].values[sel], analytic.wall_shear_rate(case, name, np.inf),
                                    rtol=1e-4)  # float32 data: see test_wall_flags_on_fluid_only_files
+
+
+def test_container_box_mesh_in_2d(tmp_path):
+    """A solver's 2D rigid body exported as a 3D box (legacy VTK, quads): sliced at z = 0 into its
+    outline, oriented by the fluid inside; a tank filled to y = 0.1 with u = (0, 2 x): exact on the
+    three wetted faces, the dry lid dropped."""
+    from mpsshear.case import load_case
+    from mpsshear.datamodel import snapshot_dataset
+
+    h = 0.01
+    gx, gy = np.meshgrid((np.arange(12) + 0.5) * h, (np.arange(10) + 0.5) * h, indexing="ij")
+    pos = np.column_stack([gx.ravel(), gy.ravel()])
+    vel = np.column_stack([np.zeros(len(pos)), 2.0 * pos[:, 0]])
+    path = tmp_path / "rb_data_0_1.vtk"
+    pv.Box(bounds=(0.0, 0.12, 0.0, 0.3, -0.05, 0.05)).save(path, binary=True)
+    case = load_case({"dimension": 2, "fluid": {"viscosity": 1.0}, "spacing": h,
+                      "walls": [{"name": "tank", "surface": {"mesh": str(path)}, "motion": {}}]})
+    res = wall_shear(snapshot_dataset(pos, vel, np.zeros(len(pos), np.int8), np.inf, case=case)).isel(time=0)
+    from mpsshear.estimators import status as st
+
+    p, n, rate = res["position"].values, res["normal"].values, res["shear_rate"].values
+    # samples above the fluid but within reach of its top row have too few neighbours at first: fallback
+    status = res["status"].values
+    assert set(status[p[:, 1] < 0.1]) == {st.OK} and set(status) <= {st.OK, st.FALLBACK_RADIUS}
+    left, right, bottom = np.isclose(p[:, 0], 0.0), np.isclose(p[:, 0], 0.12), np.isclose(p[:, 1], 0.0)
+    assert (left | right | bottom).all() and p[:, 1].max() < 0.1 + res.attrs["radius"]
+    np.testing.assert_allclose(n[left & ~bottom], [[1.0, 0.0]] * int((left & ~bottom).sum()), atol=1e-12)
+    np.testing.assert_allclose(rate[(left | right) & ~bottom], -2.0, rtol=1e-6)
+    np.testing.assert_allclose(rate[bottom & ~left & ~right], 0.0, atol=1e-6)
+    assert int((bottom & ~left & ~right).sum()) >= 10

@@ -25,6 +25,12 @@ snapshot's number when that file exists.
   point) against the oriented triangles; a 2D line mesh is extruded along z into a ribbon, whose
   distance from points at z = 0 is the distance to the lines. Positive in the fluid. The foot
   normal of a point is along the direction to its closest point (the gradient of the distance).
+  Measured once per fluid particle of a wall's scene; a pair whose fluid particle's closest point
+  lies on another face across a corner (foot normal over 45 degrees from the sample's: a tank's
+  concave corner) measures to the sample's own tangent plane instead.
+- Curvature: 2D line meshes get osculating circles (the curved fit, as declared cylinders); 3D
+  meshes get none: on a curved 3D mesh the plain quadratic's truncation remains (6 % / 3 % low on
+  Taylor-Couette's inner / outer cylinder at resolution 10, second order in radius / R).
 """
 
 from __future__ import annotations
@@ -38,13 +44,16 @@ import numpy as np
 from mpsshear.errors import InputError
 from mpsshear.neighbors import Box, near_mask, pairs_within
 
-__all__ = ["read_wall_mesh", "mesh_surface", "signed_distance", "frame_mesh", "foot_tangents",
-           "ORIENT_BAND"]
+__all__ = ["read_wall_mesh", "mesh_surface", "signed_distance", "frame_mesh", "foot_tangents", "pair_geometry",
+           "ORIENT_BAND", "OTHER_FACE_COS"]
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
 ORIENT_BAND = 3.0
 #: a 3D mesh with this fraction more samples than area / h^2 (faces finer than the spacing) gets them merged
 CLUSTER_EXCESS = 0.1
+#: a fluid particle whose foot normal is more than 45 degrees from a sample's normal has its closest point
+#: on another face (across a corner): that pair measures to the sample's own tangent plane instead
+OTHER_FACE_COS = float(np.cos(np.radians(45.0)))
 #: samples per connected piece that vote on its orientation
 ORIENT_SAMPLES = 256
 _FRAME = re.compile(r"^(.*_)(\d+)$")
@@ -389,3 +398,21 @@ def foot_tangents(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
     t1 = tangents[:, 0] - np.einsum("pd,pd->p", tangents[:, 0], normal)[:, None] * normal
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
     return np.stack([t1, np.cross(normal, t1)], axis=1)
+
+
+def pair_geometry(surface: dict, fluid: np.ndarray, offset: np.ndarray, normal: np.ndarray, tangents: np.ndarray):
+    """Distance (P,) [m] and tangent bases (P, d-1, d) of pairs on a mesh wall: the fluid particle's
+    VTK distance and foot normal (``surface["fluid_distance"/"fluid_normal"]`` by ``fluid`` index),
+    except where that foot lies on another face across a corner (foot normal more than 45 degrees
+    from the sample's ``normal`` (P, d)): there the distance to the sample's own tangent plane,
+    ``offset . normal`` (``offset`` (P, d) [m] from the sample point), and the sample's ``tangents``."""
+    d = np.take(surface["fluid_distance"], fluid)
+    foot = np.take(surface["fluid_normal"], fluid, axis=0)
+    other = np.flatnonzero(np.einsum("pd,pd->p", foot, normal) < OTHER_FACE_COS)
+    if len(other):
+        d[other] = np.einsum("pd,pd->p", offset[other], normal[other])
+        foot[other] = normal[other]
+    t = foot_tangents(tangents, foot)
+    if len(other) and foot.shape[1] == 3:
+        t[other] = tangents[other]
+    return d, t

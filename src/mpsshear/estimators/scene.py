@@ -503,10 +503,10 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
         if spec.surface is not None and "fluid_distance" in spec.surface:
             # --- surfaces hook (mpsshear.surfaces_mesh): a wall mesh's VTK distances and foot normals,
             # measured once per fluid particle of the scene
-            d[mine] = np.take(spec.surface["fluid_distance"], fluid[mine])
-            from mpsshear.surfaces_mesh import foot_tangents
+            from mpsshear.surfaces_mesh import pair_geometry
 
-            t_j = foot_tangents(scene.tangents[wall_m], take_rows(spec.surface["fluid_normal"], fluid[mine]))
+            d[mine], t_j = pair_geometry(spec.surface, fluid[mine], x_m - scene.point[wall_m], scene.normal[wall_m],
+                                         scene.tangents[wall_m])
             circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))  # a curved 2D mesh's osculating circles
             rho[mine[circ]] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d[mine[circ]]
         elif spec.surface is not None:
