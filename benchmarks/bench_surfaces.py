@@ -10,6 +10,23 @@ machine is shared: ratios are steadier than times). A third column does the same
 given as line meshes (VTP polylines), whose distances VTK measures once per fluid particle.
 
 Run: ``.venv/bin/python benchmarks/bench_surfaces.py [--quick] [--repeat N]``. Asserts nothing.
+
+Measured 2026-12-16 on the shared 2-core machine (load average 8-11 from other engineers' runs, so
+times are about twice the quiet ones; best of 3, ``nice -n 10``):
+
+    fluid / walls     particles s  samples s  ratio   mesh s  ratio
+    9.5e4 / 1e4          0.212       0.166     0.78    0.866   4.08   (first run)
+    9.5e4 / 1e4          0.179       0.281     1.57    1.017   5.67   (second run; 0.187 / 0.189 = 1.01,
+                                                                       mesh 3.90, best of 5 in a third)
+    9.5e5 / 1e5          2.121       1.845     0.87   10.943   5.16   (first run, before the mesh
+                                                                       walls shared one VTK query)
+    9.5e5 / 1e5          3.873       3.833     0.99   14.011   3.62   (second run)
+
+At 1e5 samples the goal (within 1.3x of the wall particles) holds: sampling is cheaper than the
+facing-row and surface-element searches the particles need, and the fits are the same. At 1e4 the
+ratio moves with the load (0.8-1.6; the fixed costs of one scene per wall weigh more). Mesh walls
+cost 3.6-5.7x: the VTK distance (vtkDistancePolyDataFilter) of every fluid particle near the walls,
+about 1 us each at best here, against the plane's exact arithmetic.
 """
 
 from __future__ import annotations
