@@ -109,6 +109,7 @@ def test_triangle_meshes_3d_poiseuille(tmp_path, fmt):
     res = wall_shear(fluid_only(ds), case=mcase)
     rtol = 1e-6 if fmt == "vtp" else 4 * EPS32 * 0.2 / 0.2
     area_tol = 1e-12 if fmt == "vtp" else 4 * EPS32
+    assert (res["status"].values == 0).all()  # flat: no no_curvature flag
     forces = drag(res, mcase)
     for name in ("bottom", "top"):
         w = per_wall(res, name)
@@ -171,6 +172,7 @@ def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch, fine
     from dataclasses import replace
 
     from mpsshear.estimators import quadratic
+    from mpsshear.estimators import status as st
 
     ds = synthetic.taylor_couette_annulus(10, dimension=3)
     case = case_of(ds)
@@ -191,6 +193,8 @@ def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch, fine
         assert np.ptp(ref) <= 1e-9 * exact  # one number per wall on the exact cylinders (axisymmetric)
         assert np.abs(got / np.median(ref) - 1).max() <= 3 * sag / h
         w = per_wall(mesh, name)
+        # kept, but flagged: the 3D fit corrects no curvature
+        assert set(w["status"].values) == {st.NO_CURVATURE}
         assert w.sizes["wall"] == pytest.approx(polygon_area / h**2, rel=0.02 if fine == 1 else 0.10)
         assert w["surface_element"].sum().item() == pytest.approx(polygon_area, rel=1e-12)
 

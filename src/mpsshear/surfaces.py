@@ -46,12 +46,15 @@ from mpsshear.estimators.scene import Body, Scene
 from mpsshear.neighbors import Box, _frame, _tree_coordinates, finite_rows, near_mask, take_rows
 
 __all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "reached", "surface_scene", "estimate_snapshot",
-           "concat_results", "BEHIND_TOLERANCE"]
+           "concat_results", "BEHIND_TOLERANCE", "NO_CURVATURE_MIN"]
 
 #: [spacings] fluid this far behind a geometry wall still enters its fits (flagged behind_wall)
 BEHIND_TOLERANCE = 0.5
 #: [spacings] solid particles this close to a wall mesh belong to it (set aside: the mesh is sampled)
 MESH_PARTICLE_BAND = 4.0
+#: a 3D mesh sample whose normals turn by more than this over the search radius is flagged no_curvature
+#: (the threshold of the estimated 3D walls')
+NO_CURVATURE_MIN = 0.01
 #: per-wall arrays of a Scene, concatenated by :func:`concat_results`
 _WALL_FIELDS = ("particle", "wall_position", "wall_velocity", "point", "normal", "tangents", "element",
                 "normal_quality", "normal_estimated", "bad", "circle_center", "circle_radius", "circle_side")
@@ -312,6 +315,25 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     return scene
 
 
+def _flag_uncorrected_curvature(scene: Scene, out: dict, search_radius: float, box: Box) -> dict:
+    """``no_curvature`` (soft: the number is kept) on the samples of a 3D mesh that curves within the
+    search radius (|n_i - n_j| / |x_i - x_j| over samples closer than it, times the radius, above
+    NO_CURVATURE_MIN): the 3D fit has no curvature correction there."""
+    from mpsshear.estimators import status as st
+    from mpsshear.neighbors import pairs_within
+
+    pairs = pairs_within(scene.point, scene.point, search_radius, box=box)
+    other = np.flatnonzero(pairs.index != pairs.query)
+    q, j = pairs.query[other], pairs.index[other]
+    turn = np.linalg.norm(scene.normal[q] - scene.normal[j], axis=1) / np.asarray(pairs.distance)[other]
+    curvature = np.zeros(scene.n_walls)
+    np.maximum.at(curvature, q, turn)
+    status = np.asarray(out["status"])
+    curving = (curvature * search_radius > NO_CURVATURE_MIN) & (status < st.FAILED)
+    out["status"] = np.where(curving, np.maximum(status, st.NO_CURVATURE), status).astype(np.int8)
+    return out
+
+
 def _mesh_path(path: str, frame_file: str | None) -> str:
     """A relative mesh path resolved against the snapshot's folder."""
     p = Path(path)
@@ -389,5 +411,8 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
         surface = meshes[i] if i in meshes else geometry.parse_surface(walls[i]["surface"], dim, walls[i]["name"])
         scene = _geometry_wall(walls[i], surface, fluid_pos, fluid_vel, fluid_idx, spacing=spacing, box=box,
                                radius=radius, search_radius=search_radius, neighbors=neighbors, said=said)
-        parts.append((scene, estimate(scene)))
+        out = estimate(scene)
+        if i in meshes and dim == 3:
+            out = _flag_uncorrected_curvature(scene, out, search_radius, box)
+        parts.append((scene, out))
     return concat_results(parts)
