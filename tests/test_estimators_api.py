@@ -65,10 +65,11 @@ def test_bad_arguments_are_one_sentence_errors():
         mpsshear.wall_shear(ds, radius=-1.0)
     fluid_only = ds.where(ds["kind"] == 0, drop=True)
     fluid_only["kind"] = fluid_only["kind"].astype(np.int8)
-    # walls declared as surfaces are estimated at sample points (mpsshear.surfaces): without surfaces
+    undeclared = case_of(ds)
+    for wall in undeclared["walls"]:
+        wall["surface"] = None  # nothing to estimate at: no particles, no geometry
     with pytest.raises(EstimatorError, match="no wall particles"):
-        mpsshear.wall_shear(fluid_only, case={**json.loads(ds.attrs["case"]),
-                                              "walls": [{"name": "bottom"}, {"name": "top"}]})
+        mpsshear.wall_shear(fluid_only, case=undeclared)
 
 
 def test_every_registered_method_runs_and_flags():
@@ -89,14 +90,14 @@ def test_series_with_changing_counts_is_padded():
     kind = np.stack([np.concatenate([a["kind"].values[0], np.full(pad, 3)]), b["kind"].values[0]]).astype(np.int8)
     both = xr.Dataset({"position": (("time", "particle", "axis"), pos), "velocity": (("time", "particle", "axis"), vel),
                        "kind": (("time", "particle"), kind)}, coords={"time": [0.0, 1.0], "axis": ["x", "y"]},
-                      attrs={"case": b.attrs["case"], "dimension": 2})
-    both["time"] = [np.inf, np.inf]
+                      attrs={"case": json.dumps(dict(case_of(b), periodic={})), "dimension": 2})
+    both["time"] = [np.inf, np.inf]  # (no periodic box: b's box would be a's with a gap, which is refused)
     res = mpsshear.wall_shear(both)
     assert res.sizes["wall"] == 40
     assert (res["status"].values[0, 32:] == st.BAD_INPUT).all()
     assert (res["particle"].values[0, 32:] == -1).all()
     assert (res["status"].values[1] == st.OK).all()
-    alone = mpsshear.wall_shear(a)
+    alone = mpsshear.wall_shear(a, case=dict(case_of(a), periodic={}))
     np.testing.assert_allclose(res["shear_rate"].values[0, :32], alone["shear_rate"].values[0], rtol=1e-12)
     np.testing.assert_array_equal(res["particle"].values[0, :32], alone["particle"].values[0])
 

@@ -21,7 +21,7 @@ from mpsshear.errors import CaseError
 
 SCHEMA_ID = "mpsshear-case/1"
 #: Top-level keys the schema knows; others are kept but warned about (likely typos).
-KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference")
+KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference", "body_force")
 _REFERENCE_DEFAULTS = {
     "poiseuille": {"y0": 0.0},
     "couette": {"y0": 0.0},
@@ -119,7 +119,10 @@ def _normalise_walls(case: dict, source: str) -> None:
             cyl["center"] = [float(c) for c in cyl["center"]]
             cyl["radius"] = float(cyl["radius"])
             if dim == 3:
-                axis = cyl.setdefault("axis", [0.0, 0.0, 1.0])
+                if cyl.get("axis") is None:
+                    _fail(source, f"key '{key}.surface.cylinder.axis' is missing; a 3D cylinder needs its axis "
+                                  "direction, e.g. \"axis\": [0, 0, 1]")
+                axis = cyl["axis"]
                 _check_vector(source, axis, 3, f"{key}.surface.cylinder.axis")
                 norm = math.sqrt(sum(c * c for c in axis))
                 if norm == 0:
@@ -212,6 +215,9 @@ def load_case(path_or_dict) -> dict:
     _normalise_walls(case, source)
     case.setdefault("reference", None)
     _normalise_reference(case, source)
+    if case.setdefault("body_force", None) is not None:
+        _check_vector(source, case["body_force"], dim, "body_force")
+        case["body_force"] = [float(c) for c in case["body_force"]]
     return case
 
 
