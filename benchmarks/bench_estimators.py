@@ -218,6 +218,30 @@ def speed(quick):
     return rows
 
 
+def compatible_cost(quick):
+    """``compatible`` against ``quadratic`` on one snapshot, timed alternately in one run (best of 3 each)."""
+    nx = 5000 if quick else 50000
+    print(f"\n== 1b. cost of 'compatible' against 'quadratic' (start-up Poiseuille strip, resolution 20, "
+          f"{nx} columns; alternated, best of 3 each) ==")
+    l0 = 0.2 / 20
+    ds = synthetic.poiseuille_channel(20, t=1.0, strip_length=nx * l0)
+    n_fluid = int((ds["kind"].values[0] == FLUID).sum())
+    best = {"quadratic": np.inf, "compatible": np.inf, "compatible, pressure field": np.inf}
+    with_p = ds.copy()
+    with_p["pressure"] = (("time", "particle"), np.zeros((1, ds.sizes["particle"])))
+    runs = {"quadratic": (ds, {}), "compatible": (ds, {"method": "compatible"}),
+            "compatible, pressure field": (with_p, {"method": "compatible", "pressure_gradient": "field"})}
+    for _ in range(3):
+        for name, (data, kw) in runs.items():
+            t, res = best_of(lambda: mpsshear.wall_shear(data, **kw), 1)
+            best[name] = min(best[name], t)
+    n_walls = res.sizes["wall"]
+    for name, t in best.items():
+        print(f"   {name:27s} {t:7.3f} s  {1e6 * t / n_walls:6.1f} us/wall  x quadratic {t / best['quadratic']:5.2f}"
+              f"   ({n_fluid} fluid, {n_walls} walls)")
+    return best
+
+
 # ----------------------------------------------------------------------------------------------
 # 2. error against cost
 
@@ -295,6 +319,7 @@ def plot(table):
             "quadratic (default): free intercept, exact surface distance,\n"
             "rigid wall motion, curvature-aware profile on cylinders\n"
             "paper: the source paper's fit (rank-deficient fits flagged)\n"
+            "compatible: d^2 term from the wall momentum balance\n"
             "linear: nearest layer through the no-slip point\n"
             "weighted: Wendland-weighted quadratic\n"
             "lsq2d: quadratic in normal and tangential coordinates\n"
@@ -355,11 +380,18 @@ def defaults(quick):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes only (about 20 s)")
+    parser.add_argument("--sections", default="1,1b,2,3", help="comma-separated sections to run (default all)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    speed(args.quick)
-    error_vs_cost(args.quick)
-    defaults(args.quick)
+    sections = set(args.sections.split(","))
+    if "1" in sections:
+        speed(args.quick)
+    if "1b" in sections:
+        compatible_cost(args.quick)
+    if "2" in sections:
+        error_vs_cost(args.quick)
+    if "3" in sections:
+        defaults(args.quick)
     print(f"\n(total {time.perf_counter() - t0:.0f} s)")
     return 0
 

@@ -33,8 +33,8 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   Taylor-Couette: none); else unknown. ``rho`` is the case's ``fluid.density`` (needed only when the
   body force or the wall acceleration is not zero);
 - tangential pressure gradient: zero where the wall is periodic along the tangent (the case's
-  ``periodic`` axes, or the azimuth of a declared cylinder: the flow is taken as invariant along a
-  periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
+  ``periodic`` axes, or the azimuth of a declared cylinder when the case's reference flow is
+  Taylor-Couette: the flow is taken as invariant along a periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
   the fluid pressure around the wall point, quadratic in the normal and tangential coordinates,
   over 1.5 times the radius (its standard error is returned as ``balance_pressure_gradient_std``);
   else unknown. ``wall_shear(..., pressure_gradient="field")`` fits the pressure everywhere,
@@ -49,6 +49,9 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
 
 Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
 ``balance_unknown`` (never a silent guess).
+
+The known curvature is ``F / mu``, so unlike the other fit methods the shear RATE depends on the
+viscosity given (a wrong viscosity biases it, as it biases every stress).
 
 When it fits: developing (start-up) flows next to walls, where the quadratic's three-layer stencil
 carries the profile's cubic term as a truncation error; and noisy data, since the known curvature
@@ -104,19 +107,22 @@ def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
 
 
 def _periodic_tangent(scene, case: dict) -> np.ndarray:
-    """(M, k) bool: the wall is periodic along tangent k (the tangent has no component on a
-    non-periodic axis, or it is the azimuth of a declared cylinder)."""
+    """(M, k) bool: the flow is invariant along tangent k of the wall: the tangent has no component on
+    a non-periodic axis, or it is the azimuth of a declared cylinder in a Taylor-Couette case."""
     from mpsshear.datamodel import AXES
 
     periodic = set((case.get("periodic") or {}).keys())
     t = scene.tangents  # (M, k, d)
     across = [c for c, name in enumerate(AXES[:scene.dimension]) if name not in periodic]
     out = np.all(np.abs(t[:, :, across]) < _TOL, axis=2) if across else np.ones(t.shape[:2], bool)
+    # the azimuth of a cylinder is closed, but the flow is invariant along it only when the case says so
+    # (a Taylor-Couette reference); past a body the azimuthal pressure gradient is the flow itself
+    axisymmetric = ((case.get("reference") or {}).get("flow") == "taylor_couette")
     for b, body in enumerate(scene.bodies):
-        if body.surface is not None and body.surface["kind"] == "cylinder":
+        if axisymmetric and body.surface is not None and body.surface["kind"] == "cylinder":
             mine = scene.body == b
-            axis = np.asarray(body.surface.get("axis") or [0.0, 0.0, 1.0], dtype=float)[:scene.dimension] \
-                if scene.dimension == 3 else None
+            axis = body.surface.get("axis")
+            axis = None if scene.dimension == 2 else np.asarray([0.0, 0.0, 1.0] if axis is None else axis, dtype=float)
             if axis is None:
                 out[mine] = True  # 2D: the only tangent is the azimuth, closed on itself
             else:
