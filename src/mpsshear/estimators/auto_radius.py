@@ -22,7 +22,9 @@ variance is that of the wall mean, with ``n_eff = n (l0 / 2r)^(dim-1)`` independ
 candidate with the smallest MSE. Candidates: the method's default radius times 1, 1.25, 1.5, 1.75, 2, 2.25
 (bounds: the default, e.g. 3.6 spacings, to 2.25 times it, 8.1 spacings for ``quadratic``). The
 radius chosen is in the result's ``radius`` (per wall particle, time) and attrs ``radius_auto``
-(JSON: per body, the candidates in spacings and their MSE estimates [1/s^2]).
+(JSON: per snapshot and body, the candidates in spacings, their MSE estimates [1/s^2] and which
+candidates' higher-order fits entered the pilot: on a lattice that fit needs one more fluid layer
+than the method's, and a candidate where it is singular for most of the wall is left out).
 """
 
 from __future__ import annotations
@@ -88,7 +90,7 @@ def choose(scene, spec, auto: AutoRadius, fallback, walls, run) -> dict:
         sub = all_walls[order[all_walls] == value]
         plus = higher_order(spec, int(value))
         for i, r in enumerate(auto.candidates):
-            res = run(scene, plus, float(r), fallback, sub)
+            res = run(scene, plus, float(r), (), sub)  # no fallback: a singular plus fit is no estimate
             if pluses[i] is None:
                 pluses[i] = res
             else:
@@ -104,35 +106,42 @@ def choose(scene, spec, auto: AutoRadius, fallback, walls, run) -> dict:
             sel[walls] = True
             mine &= sel
         good = mine.copy()
-        for o, p in zip(outs, pluses):
-            good &= (o["status"] < st.FAILED) & (p["status"] < st.FAILED)
-            good &= np.all(np.isfinite(o["std_error"]), axis=1)
+        for o in outs:
+            good &= (o["status"] < st.FAILED) & np.all(np.isfinite(o["std_error"]), axis=1)
         n = int(good.sum())
         if n == 0:
             continue
-        radii, diffs, diff_var, var = [], [], [], []
+        radii, diffs, diff_var, var, used = [], [], [], [], []
         for o, p in zip(outs, pluses):
             # neighbouring wall particles share their fluid samples within 2 r: about one independent
             # estimate per window of 2 r along the wall (per (2 r)^2 of a 3D wall)
             r = float(np.median(o["radius"][good]))
             n_eff = max(1.0, n * (scene.spacing / (2.0 * r)) ** (scene.dimension - 1))
-            diff = (o["shear_rate"] - p["shear_rate"])[good]  # (n, k)
             radii.append(r)
-            diffs.append(diff.mean(axis=0))
-            diff_var.append(np.maximum(diff.var(axis=0, ddof=1) if n > 1 else np.zeros(diff.shape[1]), 1e-300) / n_eff)
             var.append(np.mean(np.sum(o["std_error"][good] ** 2, axis=1)) / n_eff)
+            # the higher-order fit where it is regular (on lattices it needs one more layer than the fit)
+            both = good & (p["status"] < st.FAILED)
+            nb = int(both.sum())
+            used.append(nb >= max(2, n // 2))
+            diff = (o["shear_rate"] - p["shear_rate"])[both] if used[-1] else np.zeros((2, o["shear_rate"].shape[1]))
+            diffs.append(diff.mean(axis=0))
+            nb_eff = max(1.0, nb * (scene.spacing / (2.0 * r)) ** (scene.dimension - 1))
+            diff_var.append(np.maximum(diff.var(axis=0, ddof=1), 1e-300) / nb_eff)
         radii, diffs, diff_var = np.asarray(radii), np.asarray(diffs), np.asarray(diff_var)
+        used = np.asarray(used)
         # the pilot: one coefficient per component, bias(r) = C r^order, fitted to all candidates at once
         # (weighted by the inverse noise variance of each candidate's mean difference)
         basis = (radii / radii[0]) ** float(np.median(order[good]))  # (c,)
-        w = 1.0 / diff_var  # (c, k)
-        coef = np.sum(w * diffs * basis[:, None], axis=0) / np.sum(w * basis[:, None] ** 2, axis=0)
+        w = np.where(used[:, None], 1.0 / diff_var, 0.0)  # (c, k)
+        coef = (np.sum(w * diffs * basis[:, None], axis=0) / np.sum(w * basis[:, None] ** 2, axis=0)
+                if used.any() else np.zeros(diffs.shape[1]))
         bias2 = np.sum((coef[None, :] * basis[:, None]) ** 2, axis=1)
         mse = [float(b2 + v) for b2, v in zip(bias2, var)]
         best = int(np.argmin(mse))
         chosen[mine] = best
         report[body.name] = {"candidates_spacings": [round(float(r / auto.spacing), 4) for r in auto.candidates],
-                             "mse": mse, "chosen_spacings": round(float(auto.candidates[best] / auto.spacing), 4)}
+                             "mse": mse, "chosen_spacings": round(float(auto.candidates[best] / auto.spacing), 4),
+                             "bias_from": [bool(u) for u in used]}
     out = {key: np.array(outs[0][key], copy=True) for key in outs[0]}
     for i, o in enumerate(outs):
         pick = chosen == i
