@@ -239,3 +239,54 @@ def test_taylor_couette_without_declared_surfaces_or_motion(layout):
         err = np.abs(res["shear_rate"].values[0][sel] / exact - 1).max()
         print(f"Taylor-Couette, {layout}, nothing declared, {wall}: {err:.2e}")
         assert err < 1e-8  # the fluid layout does not matter: the profile is exact
+
+
+def test_paper_at_the_kernel_radius_on_the_lattice_is_nan_and_flagged():
+    """Issue 11: at 2.1 spacings the lattice gives two fluid layers; every 'paper' estimate is NaN,
+    flagged rank_deficient, whatever the units (the number of a singular fit depends on them)."""
+    from mpsshear.estimators import status as st
+
+    for scale in (1.0, 1e3):
+        ds = synthetic.transform_scene(synthetic.poiseuille_channel(20, t=1.0), length_scale=scale)
+        l0 = case_of(ds)["spacing"]
+        res = mpsshear.wall_shear(ds, method="paper", radius=2.1 * l0)
+        assert (res["status"].values == st.RANK_DEFICIENT).all()
+        assert np.isnan(res["shear_rate"].values).all()
+
+
+@pytest.mark.slow
+def test_no_ok_estimate_is_more_than_half_off_on_the_solvers_paper_matrix(tmp_path):
+    """Issue 11: the reference solver's Poiseuille (resolution 20 and 40, a = 0.5 and 10, both schemes,
+    t = 0.5 and 1 s), 'paper' and 'quadratic' without fallback at radii 2.1-4.6 spacings: no estimate
+    flagged ok (or any soft flag) is more than 50 % off the start-up solution (the threshold
+    profile.MAX_CONDITION = 500 was measured on these runs and resolution 100); and 'paper' at its
+    default radius is within 5 % at resolution 40, a = 0.5, t = 1 s (measured 0.4 % / 0.8 %)."""
+    import json
+
+    import reference_solver
+    from mpsshear.estimators import status as st
+
+    for res_, accel in ((20, 10.0), (40, 10.0), (40, 0.5)):
+        for scheme in ("default", "paper"):
+            folder = tmp_path / f"r{res_}_{accel}_{scheme}"
+            reference_solver.run_scene("poiseuille", resolution=res_, params={"accel": accel, **(
+                {"scheme": "paper"} if scheme == "paper" else {})}, t_end=1.0, dt_out=0.5, out_dir=folder,
+                progress=False)
+            ds = mpsshear.open_series(str(folder)).isel(time=slice(1, None))
+            case = json.loads(ds.attrs["case"])
+            for method in ("paper", "quadratic"):
+                for rs in np.arange(2.1, 4.61, 0.25):
+                    res = mpsshear.wall_shear(ds, method=method, radius_spacings=rs, fallback=())
+                    for it in range(res.sizes["time"]):
+                        for wall in ("bottom", "top"):
+                            sel = res["body"].values[it] == wall
+                            exact = analytic.wall_shear_rate(case, wall, float(res["time"].values[it]))
+                            err = res["shear_rate"].values[it][sel] / exact - 1
+                            kept = res["status"].values[it][sel] < st.FAILED
+                            assert np.all(np.abs(err[kept]) <= 0.5), (folder.name, method, rs, it, wall)
+            if res_ == 40 and accel == 0.5:
+                res = mpsshear.wall_shear(ds.isel(time=[-1]), method="paper")
+                for wall in ("bottom", "top"):
+                    sel = res["body"].values[0] == wall
+                    err = res["shear_rate"].values[0][sel] / analytic.wall_shear_rate(case, wall, 1.0) - 1
+                    assert np.abs(err).max() <= 0.05
