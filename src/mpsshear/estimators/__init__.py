@@ -213,9 +213,10 @@ def _body_names(per_time, nt: int, nw: int) -> np.ndarray:
     return body
 
 
-def _extra_variables(res: xr.Dataset, per_time, nt: int, nw: int, dim: int) -> None:
-    """A method's own per-wall ``variables`` (tangential components: scalars in 2D, vectors in 3D) and
-    ``attrs`` (the last snapshot's) into ``res``."""
+def _extra_variables(per_time, nt: int, nw: int, dim: int) -> tuple[dict, dict]:
+    """A method's own per-wall ``variables`` (tangential components: scalars in 2D, vectors in 3D), as
+    Dataset variables, and its ``attrs`` (the last snapshot's)."""
+    variables, extra_attrs = {}, {}
     names = dict.fromkeys(k for _, out in per_time for k in out.get("variables", {}))
     for name in names:
         vector = dim == 3 and any(np.ndim(out["variables"][name][0]) == 2 for _, out in per_time
@@ -231,9 +232,10 @@ def _extra_variables(res: xr.Dataset, per_time, nt: int, nw: int, dim: int) -> N
                 arr[it, :m] = np.einsum("mk,mkd->md", values, scene.tangents) if vector else values[:, 0]
             else:
                 arr[it, :m] = values if not vector else values[:, None] * scene.normal
-        res[name] = (("time", "wall", "axis") if vector else ("time", "wall"), arr, attrs)
+        variables[name] = (("time", "wall", "axis") if vector else ("time", "wall"), arr, attrs)
     for _, out in per_time:
-        res.attrs.update(out.get("attrs", {}))
+        extra_attrs.update(out.get("attrs", {}))
+    return variables, extra_attrs
 
 
 def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
@@ -277,6 +279,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
         radius_used[it, :m] = out["radius"]
     vec_dims = ("time", "wall", "axis")
     sc_dims = ("time", "wall")
+    extra, extra_attrs = _extra_variables(per_time, nt, nw, dim)
     rate_dims = vec_dims if dim == 3 else sc_dims
     res = xr.Dataset(
         {
@@ -297,11 +300,12 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
                                                                        "residuals"}),
             "status": (sc_dims, status, st.status_attrs()),
             "radius": (sc_dims, radius_used, {"units": "m", "long_name": "search radius used"}),
+            **extra,
         },
         coords={"time": ds["time"].values, "axis": axes},
     )
-    _extra_variables(res, per_time, nt, nw, dim)
     res["time"].attrs.update(ds["time"].attrs)
+    res.attrs.update(extra_attrs)
     res.attrs.update(method=method, radius=float(radius), viscosity=float(mu), dimension=dim,
                      case=json.dumps(case))
     return res
