@@ -4,8 +4,22 @@
    ratios against a bare cKDTree build + query over the same points, against a per-wall-particle
    Python loop with np.polyfit on the same data, and against reading the snapshot from a VTU.
 2. Error against cost for every method on five exact-field scenes (table + PNG).
+1b. ``compatible`` against ``quadratic``, alternated in one run (1e6 fluid / 1e5 walls).
 3. The measurements behind the defaults of ``quadratic``: free vs no-slip intercept against a
    shifted no-slip point, and the radius against truncation error, noise and fallbacks.
+4. The reference solver's Poiseuille runs (the paper's matrix, both schemes): condition number
+   against error (the ``rank_deficient`` threshold, ``profile.MAX_CONDITION``) and the wall-mean
+   errors of ``quadratic`` and ``compatible``.
+
+Measured 2026-12-16 (load average 8-10, so the times are loose; the ratios side by side):
+section 1b at 9.5e5 fluid / 1e5 walls, quadratic 3.87 s, compatible 3.80 s (0.98 x), compatible
+fitting the pressure field 18.6 s (4.8 x); at 9.5e4 / 1e4 1.25 x and 4.3 x. Section 4 (the same
+runs through the command line): 18,480 fits; every fit with three fluid layers has condition
+33-54, every two-layer fit 3,353 or more, and every estimate more than 50 % off 3,353 or more.
+Section 2 (and its PNG) re-made the same day at that load, with ``compatible``: rms error 3.6e-4
+(quadratic 3.8e-2) on the start-up channel, 5.8e-5 (3.1e-3) Taylor-Couette, 5.3e-3 (8.5e-2) Stokes,
+5.4e-2 (9.9e-2) under 1 % noise, round-off on the SPH rows; its times per wall are within the
+load's scatter of quadratic's.
 
 Run: ``.venv/bin/python benchmarks/bench_estimators.py [--quick]`` (the PNG goes to
 docs/benchmarks/estimators_error_vs_cost.png).
@@ -377,10 +391,81 @@ def defaults(quick):
         print(f"{rs:9.1f} {tc_e:10.2e} {po_e:10.2e} {no_e:10.2e} {fb:9.2f} {wtc:11.2e} {wno:14.2e}")
 
 
+# ----------------------------------------------------------------------------------------------
+# 4. the reference solver's output: the rank-deficiency threshold and compatible against quadratic
+
+
+def solver_runs(quick):
+    """Poiseuille runs of the reference solver (the paper's matrix, both schemes, to t = 1 s), cached
+    under $TMPDIR/mpsshear-bench-solver (each a few seconds at 20 and 40, about a minute at 100)."""
+    import reference_solver
+
+    cache = Path(os.environ.get("TMPDIR", "/tmp")) / "mpsshear-bench-solver"
+    specs = [(r, a, sch) for r in ((20,) if quick else (20, 40, 100)) for a in (0.5, 5.0, 10.0)
+             for sch in ("default", "paper") if not (r == 100 and a == 5.0)]
+    out = {}
+    for r, a, sch in specs:
+        folder = cache / f"p_r{r}_a{a}_{sch}"
+        if not (folder / "done").exists():
+            params = {"accel": a, **({"scheme": "paper"} if sch == "paper" else {})}
+            reference_solver.run_scene("poiseuille", resolution=r, params=params, t_end=1.0, dt_out=0.25,
+                                       out_dir=folder, progress=False)
+            (folder / "done").write_text("ok\n")
+        out[(r, a, sch)] = folder
+    return out
+
+
+def solver_matrix(quick):
+    import json
+    import warnings
+
+    print("\n== 4a. condition number against error on the reference solver's Poiseuille runs (paper and quadratic, "
+          "no fallback, radii 2.1-4.6 spacings, t = 0.25-1 s) ==")
+    rows = []
+    runs = solver_runs(quick)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for key, folder in runs.items():
+            ds = mpsshear.open_series(str(folder)).isel(time=slice(1, None))
+            case = json.loads(ds.attrs["case"])
+            for method in ("paper", "quadratic"):
+                for rs in np.arange(2.1, 4.61, 0.25):
+                    res = mpsshear.wall_shear(ds, method=method, radius_spacings=rs, fallback=(), max_condition=np.inf)
+                    for it in range(res.sizes["time"]):
+                        for wall in ("bottom", "top"):
+                            sel = res["body"].values[it] == wall
+                            exact = analytic.wall_shear_rate(case, wall, float(res["time"].values[it]))
+                            err = res["shear_rate"].values[it][sel] / exact - 1
+                            rows += list(zip(err, res["condition"].values[it][sel]))
+        err, cond = np.array(rows).T
+        bad = np.abs(err) > 0.5
+        print(f"   {len(err)} fits; regular (condition <= 500): {int((cond <= 500).sum())}, largest condition "
+              f"{cond[cond <= 500].max():.1f}; smallest condition above 500: {cond[cond > 500].min():.0f}; "
+              f"more than 50 % off: {int(bad.sum())}, smallest condition among them "
+              f"{cond[bad].min() if bad.any() else float('nan'):.0f}")
+        print("   (profile.MAX_CONDITION = 500 lies in the gap)")
+        print("\n== 4b. wall-mean error against the start-up solution, both walls (t = 0.5 and 1 s) ==")
+        print(f"   {'run':24s} {'t':>4} {'quadratic':>10} {'compatible':>10} {'compat. p-field':>15}")
+        for (r, a, sch), folder in runs.items():
+            ds = mpsshear.open_series(str(folder)).isel(time=[2, 4])
+            case = json.loads(ds.attrs["case"])
+            cells = {}
+            for name, kw in (("quadratic", {}), ("compatible", {"method": "compatible"}),
+                             ("field", {"method": "compatible", "pressure_gradient": "field"})):
+                res = mpsshear.wall_shear(ds, **kw)
+                for it in range(2):
+                    e = np.concatenate([res["shear_rate"].values[it][res["body"].values[it] == w]
+                                        / analytic.wall_shear_rate(case, w, float(res["time"].values[it])) - 1
+                                        for w in ("bottom", "top")])
+                    cells.setdefault(it, []).append(100 * e.mean())
+            for it, (q, c, f) in cells.items():
+                print(f"   res {r:3d} a {a:4.1f} {sch:8s} {(0.5, 1.0)[it]:4.1f} {q:+9.2f}% {c:+9.2f}% {f:+14.2f}%")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes only (about 20 s)")
-    parser.add_argument("--sections", default="1,1b,2,3", help="comma-separated sections to run (default all)")
+    parser.add_argument("--sections", default="1,1b,2,3,4", help="comma-separated sections to run (default all)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     sections = set(args.sections.split(","))
@@ -392,6 +477,8 @@ def main(argv=None):
         error_vs_cost(args.quick)
     if "3" in sections:
         defaults(args.quick)
+    if "4" in sections:
+        solver_matrix(args.quick)
     print(f"\n(total {time.perf_counter() - t0:.0f} s)")
     return 0
 
