@@ -207,3 +207,15 @@ def test_body_force_flag_and_case_key():
     assert load_case({"dimension": 2})["body_force"] is None
     with pytest.raises(CaseError, match="key 'body_force' has 3 components for dimension 2"):
         load_case({"dimension": 2, "body_force": [0.5, 0.0, 0.0]})
+
+
+def test_start_up_instant_at_rest_is_quadratics_zero():
+    """t = 0 of a start-up: fluid at rest, force just switched on. The shear is zero; the balance's
+    curvature would put about 9 % of the steady stress there, so quadratic's exact zero is returned,
+    flagged balance_unknown."""
+    ds = synthetic.poiseuille_channel(20, t=0.0)
+    assert not np.any(ds["velocity"].values)
+    res = mpsshear.wall_shear(ds, method="compatible")
+    assert (res["status"].values == st.BALANCE_UNKNOWN).all()
+    np.testing.assert_array_equal(res["shear_rate"].values, 0.0)
+    assert "at rest" in json.loads(res.attrs["balance_sources"])["bottom"]["note"]

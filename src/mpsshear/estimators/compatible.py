@@ -48,7 +48,10 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   centre and on translating walls).
 
 Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
-``balance_unknown`` (never a silent guess).
+``balance_unknown`` (never a silent guess). So is every wall particle of a snapshot where the
+fluid and the walls are exactly at rest (the first snapshot of a start-up: the force has just been
+switched on, the shear is zero, and the balance's curvature appears only once the fluid moves;
+the fit would give about 9 % of the steady stress there).
 
 The known curvature is ``F / mu``, so unlike the other fit methods the shear RATE depends on the
 viscosity given (a wrong viscosity biases it, as it biases every stress).
@@ -222,6 +225,13 @@ def balance(scene, context: dict, radius: float) -> dict:
             "body_force": body_force, "wall_acceleration": acc, "sources": sources}
 
 
+def _at_rest(scene) -> bool:
+    """Whether every fluid particle and every wall is exactly at rest (a start-up's t = 0)."""
+    if scene.fluid_velocity.size and np.any(scene.fluid_velocity):
+        return False
+    return not any(np.any(b.motion["velocity"]) or np.any(b.motion["angular_velocity"]) for b in scene.bodies)
+
+
 def spec_for(intercept=None, max_condition=None, known=None):
     intercept = intercept or "free"
     spec = quadratic.spec_for(intercept, max_condition, SPEC)
@@ -233,6 +243,12 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         raise EstimatorError("method 'compatible' needs the case and viscosity: call it through mpsshear.wall_shear")
     terms = balance(scene, context, radius)
     known = np.all(np.isfinite(terms["curvature"]), axis=1) & ~scene.bad
+    if _at_rest(scene):
+        # the instant a force is switched on (a start-up's first snapshot): the fluid is at rest and
+        # accelerates, its wall shear is zero; the balance's curvature appears only once it moves
+        known[:] = False
+        for src in terms["sources"].values():
+            src["note"] = "fluid and walls at rest: the balance does not fix the curvature yet; quadratic used"
     walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
     out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
               walls=walls_c)

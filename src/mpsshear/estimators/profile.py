@@ -10,6 +10,16 @@ flags the failures and re-runs only those along the fallback chain:
   largest radius tried so far.
 
 The shear rate is the coefficient of ``d`` divided by the radius, one per tangent direction.
+
+Rank deficiency: a fit whose design (in distances divided by the radius, so the test does not
+change with units) has a 2-norm condition number above :data:`MAX_CONDITION` = 500 is
+``rank_deficient`` and gives NaN, for every method. The threshold was measured on the reference
+solver's output of the paper's matrix (15 Poiseuille runs: resolutions 20 and 40 at a = 0.5, 5
+and 10, resolution 100 at a = 0.5 and (paper scheme) 10, both schemes; snapshots t = 0.25-1 s;
+radii 2.1-4.6 spacings in steps of 0.25; ``paper`` and ``quadratic`` without fallback; 18,480
+fits): the fits that see three or more fluid layers have condition 33-54, the two-layer fits
+3,353 or more, and every estimate more than 50 % off the start-up solution 3,353 or more; 500 is in
+that gap (``benchmarks/bench_estimators.py`` section 4 repeats it).
 """
 
 from __future__ import annotations
