@@ -271,3 +271,36 @@ def test_help_shows_every_case_flag_grammar():
                   "stokes_first:speed=U[,y0=Y0]", "taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]",
                   "--periodic x=0:0.4", "bottom:point=0,0:normal=0,1", "--region"):
         assert piece in text, piece
+
+
+def test_centred_channel_with_walls_found_from_the_particles(tmp_path, capsys):
+    snaps = poiseuille_snapshots(times=(4.0,))
+    for ds in snaps:
+        ds["position"].values[..., 1] -= 0.1
+    run = write_series(tmp_path / "run", snaps, with_case=False)
+    flags = [f for f in CASE_FLAGS if f not in ("--wall-plane", "bottom:point=0,0:normal=0,1",
+                                                "top:point=0,0.2:normal=0,-1")]
+    flags[flags.index("poiseuille:accel=0.5,height=0.2")] = "poiseuille:accel=0.5,height=0.2"  # y0 not stated
+    code, _, err = _cli(["analyze", str(run), "--out", str(tmp_path / "o"), "--no-figures", "--quiet", *flags], capsys)
+    assert code == 0, err
+    errors = pd.read_csv(tmp_path / "o" / "errors.csv")
+    assert sorted(set(errors["body"])) == ["wall0", "wall1"]
+    assert (errors["relative_error"] < 0.05).all()  # 201 % when y0 defaulted to 0
+    flags[flags.index("poiseuille:accel=0.5,height=0.2")] = "poiseuille:accel=0.5,height=0.2,y0=0"
+    code, _, err = _cli(["analyze", str(run), "--out", str(tmp_path / "o"), "--no-figures", "--quiet", *flags], capsys)
+    assert code == 2 and err.startswith("mpsshear analyze: error: reference poiseuille: y0 = 0.0 disagrees with the "
+                                        "walls found from the particles (wall")
+
+
+def test_3d_summary_of_z_normal_walls_is_the_magnitude_not_nan():
+    from mpsshear.analysis.combine import merge_totals
+    from mpsshear.analysis.tables import summary_table
+
+    res = mpsshear.wall_shear(synthetic.poiseuille_channel(8, t=4.0, dimension=3, depth_layers=2))
+    for name in ("normal", "tangent", "position", "wall_shear_stress", "shear_rate"):
+        res[name].values = res[name].values[..., [0, 2, 1]]  # the same channel with its walls normal to z
+    summary = summary_table(merge_totals(res, mpsshear.drag(res))).set_index("body")
+    for body in ("bottom", "top"):
+        row = summary.loc[body]
+        assert row["wall_shear_stress_mean"] > 0
+        assert row["wall_shear_stress_mean"] == pytest.approx(row["wall_shear_stress_magnitude_mean"], rel=1e-12)

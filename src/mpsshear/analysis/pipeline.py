@@ -17,6 +17,7 @@ import xarray as xr
 
 from mpsshear import case_flags, progress
 from mpsshear.analysis.combine import combine, merge_totals
+from mpsshear.analysis.reference import place_reference_on_found_walls
 from mpsshear.errors import CaseError, InputError, MpsshearError
 from mpsshear.region import check_region
 
@@ -69,7 +70,7 @@ def analyze(
     if not path.exists():
         raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
     out_dir = (outputs.check_out(out) if out is not None else outputs.default_out(path)) if write else None
-    refs, case_dict = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
+    refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
     _require_viscosity(path, case_dict, viscosity)
     options = dict(estimator_options or {})
     if method:
@@ -91,6 +92,7 @@ def analyze(
         if region is not None:
             region = check_region(region, axes=[str(a) for a in result["axis"].values])
         result = merge_totals(result, drag(result, case_dict, region=region))
+        case_dict = place_reference_on_found_walls(case_dict, stated, result)
         result = _finish_attrs(result, path, case_dict, options, skipped, region)
         sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
         result.attrs["time_source"] = "+".join(sources) if sources else "file"
@@ -123,7 +125,8 @@ def _report_warnings(outcomes, skipped: list[str], *, quiet: bool) -> list[str]:
 
 
 def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
-    """The snapshot refs under ``path`` and the case dict to use (file, found, flags laid over).
+    """The snapshot refs under ``path``, the case dict to use (file, found, flags laid over) and the
+    reference keys as stated (before defaults).
 
     The snapshots are listed once, with the final case (its ``kinds`` choose the solver table),
     so the reader's warnings about the folder are given once. The reference flow's unstated
@@ -145,7 +148,7 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
     refs = io.list_snapshots(path, case=found, schema=schema)
     if not refs:
         raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
-    return refs, found
+    return refs, found, stated
 
 
 def _data_dimension(path: Path, case: dict | None, schema: str | None) -> int:

@@ -74,9 +74,9 @@ def stated_reference(case, path, found: dict | None) -> dict:
         return {}
 
 
-def place_reference(case: dict | None, stated: dict) -> dict | None:
-    """``case`` with the reference's unstated wall positions taken from the declared walls; a CaseError
-    when a stated one disagrees with them."""
+def place_reference(case: dict | None, stated: dict, *, what: str = "declared walls") -> dict | None:
+    """``case`` with the reference's unstated wall positions taken from its walls (``what`` they are, for
+    the message); a CaseError when a stated one disagrees with them."""
     if not case or not case.get("reference"):
         return case
     case = copy.deepcopy(case)
@@ -93,7 +93,40 @@ def place_reference(case: dict | None, stated: dict) -> dict | None:
             continue
         if float(np.linalg.norm(np.subtract(stated[key], value))) > tolerance:
             shown = ",".join(f"{v:g}" for v in np.atleast_1d(value))
-            raise CaseError(f"reference {ref['flow']}: {key} = {stated[key]} disagrees with the declared walls "
+            raise CaseError(f"reference {ref['flow']}: {key} = {stated[key]} disagrees with the {what} "
                             f"({walls}, which give {key} = {shown}); give {key}={shown} or leave {key} out "
                             "to take it from the walls")
     return case
+
+
+def found_walls(result) -> list[dict]:
+    """Surfaces of the walls found from the particles, from the result's wall points at the last time:
+    a plane through their mean where their normals agree (|mean normal| >= 0.9), else a circle
+    about their mean (a full ring) at their mean distance."""
+    from mpsshear.analysis.combine import WALL_BODY
+
+    last = result.isel(time=-1)
+    body = last[WALL_BODY].values.astype(str)
+    walls = []
+    for name in sorted(set(body.tolist()) - {"", "nan"}):  # a loop over bodies, not points
+        pos, normal = last["position"].values[body == name], last["normal"].values[body == name]
+        keep = np.isfinite(pos).all(axis=1) & np.isfinite(normal).all(axis=1)
+        if not keep.any():
+            continue
+        pos, normal = pos[keep], normal[keep]
+        centre, mean_normal = pos.mean(axis=0), normal.mean(axis=0)
+        if np.linalg.norm(mean_normal) >= 0.9:
+            walls.append({"name": name, "surface": {"plane": {"point": centre.tolist(), "normal": mean_normal.tolist()}}})
+        else:
+            radius = float(np.linalg.norm((pos - centre)[:, :2], axis=1).mean())
+            walls.append({"name": name, "surface": {"cylinder": {"center": centre.tolist(), "radius": radius}}})
+    return walls
+
+
+def place_reference_on_found_walls(case: dict | None, stated: dict, result) -> dict | None:
+    """For a case that declares no walls: the reference's unstated wall positions from the walls found
+    from the particles (see :func:`found_walls`); the case's walls stay undeclared."""
+    if not case or not case.get("reference") or case.get("walls"):
+        return case
+    placed = place_reference({**case, "walls": found_walls(result)}, stated, what="walls found from the particles")
+    return {**case, "reference": placed["reference"]}
