@@ -67,6 +67,7 @@ def analyze(
 
     started = _time.perf_counter()
     path = Path(path)
+    region = None if region is None else check_region(region)  # its axes against the data's: below
     if not path.exists():
         raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
     out_dir = (outputs.check_out(out) if out is not None else outputs.default_out(path)) if write else None

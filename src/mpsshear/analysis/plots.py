@@ -69,15 +69,14 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
         ok, reason = render.probe()
         if ok:
             res = last_result.isel(time=0)
-            valid = res["particle"].values >= 0
+            valid = np.isfinite(res["position"].values).all(axis=1)  # wall particles and surface sample points
             kind = snap["kind"].values[0]
             pos = snap["position"].values[0]
             speed = np.linalg.norm(snap["velocity"].values[0], axis=1)
             tau = figures._scalar_stress(res)[valid]
             path, reason = render.render_particles_safe(
                 run.path("render.png"), pos[kind == 0], speed[kind == 0], res["position"].values[valid], tau,
-                title=(f"t = {float(res['time'].values):.3g} s" if not steady else
-                       f"file number {float(res['time'].values):.0f}"))
+                title=figures.time_label(res, float(res["time"].values)))
             if path is not None:
                 made.append(("render.png", "pyvista render: fluid by speed, wall by shear stress"))
         if not ok or reason != "ok":

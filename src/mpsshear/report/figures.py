@@ -21,6 +21,13 @@ MAX_SCATTER = 6000
 OK = 0
 
 
+def time_label(result: xr.Dataset, t: float) -> str:
+    """``t = 2 s``, or ``file number 12`` when the result's times are file numbers."""
+    from mpsshear.analysis.tables import times_are_physical
+
+    return f"t = {t:.3g} s" if times_are_physical(result) else f"file number {t:.0f}"
+
+
 def _reference(case: dict | None) -> dict | None:
     return (case or {}).get("reference") or None
 
@@ -95,7 +102,8 @@ def velocity_profile_figure(snapshots: list[xr.Dataset], case: dict | None, *, s
         step = max(1, len(coord) // MAX_SCATTER)
         ax.plot(coord[::step], u[::step], ".", ms=1.5, color=colour, alpha=0.35)
         centres, means = _binned(coord, u, case)
-        ax.plot(centres, means, "o", ms=3.5, mfc="none", color=colour, label=f"particles, t = {t:.3g} s")
+        ax.plot(centres, means, "o", ms=3.5, mfc="none", color=colour,
+                label=f"particles, file {t:.0f}" if steady else f"particles, t = {t:.3g} s")
         if _reference(case):
             grid = np.linspace(coord.min(), coord.max(), 200)
             exact = _analytic_profile(case, grid, np.inf if steady else t)
@@ -177,7 +185,7 @@ def shear_history_figure(summary, case: dict | None, *, steady: bool = False, ne
                 ax.plot(grid, curve, "-", lw=1.2, color=colour,
                         label=f"{body}: analytic {'steady' if steady else 'start-up'}")
     ax.axhline(0.0, color="0.6", lw=0.6)
-    ax.set_xlabel("t [s]")
+    ax.set_xlabel("file number (the files give no times)" if steady else "t [s]")
     ax.set_ylabel("wall shear stress [Pa]")
     ax.set_title("Wall shear stress against time")
     ax.grid(alpha=0.3)
@@ -237,7 +245,7 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
                 ax.axhline(value, color="k", lw=1.0, label=f"analytic {value:.4g} Pa")
         ax.set_xlabel(label)
         ax.set_ylabel("stress [Pa]")
-        ax.set_title(f"{name}, t = {t:.3g} s", fontsize=9)
+        ax.set_title(f"{name}, {time_label(result, t)}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
@@ -285,8 +293,9 @@ def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figu
     sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=size, c=speed, cmap="viridis", lw=0)
     fig.colorbar(sc, ax=ax, label="speed [m/s]", fraction=0.04, pad=0.01)
     if result is not None:
-        tau = _scalar_stress(res)[valid]
-        wpos = res["position"].values[valid]
+        shown = np.isfinite(res["position"].values).all(axis=1)  # wall particles and surface sample points
+        tau = _scalar_stress(res)[shown]
+        wpos = res["position"].values[shown]
         limit = float(np.nanmax(np.abs(tau))) if np.isfinite(tau).any() else 1.0
         sw = ax.scatter(wpos[:, 0], wpos[:, 1], s=size * 1.6, c=tau, cmap="coolwarm", vmin=-limit, vmax=limit,
                         lw=0.2, edgecolors="k", plotnonfinite=True)
@@ -297,7 +306,7 @@ def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figu
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"Particles at t = {t:.3g} s: fluid by speed, wall by shear stress", fontsize=10)
+    ax.set_title(f"Particles at {time_label(snapshot, t)}: fluid by speed, wall by shear stress", fontsize=10)
     return fig
 
 
