@@ -304,3 +304,24 @@ def test_3d_summary_of_z_normal_walls_is_the_magnitude_not_nan():
         row = summary.loc[body]
         assert row["wall_shear_stress_mean"] > 0
         assert row["wall_shear_stress_mean"] == pytest.approx(row["wall_shear_stress_magnitude_mean"], rel=1e-12)
+
+
+def test_rows_of_surface_sample_points_particle_minus_1_go_through_every_output(run_dir, tmp_path):
+    import time
+
+    from mpsshear import io
+    from mpsshear.analysis import outputs
+
+    result = quiet_analyze(run_dir, write=False)
+    result["particle"].values[:] = -1  # as the rows of sample points on a geometry wall come
+    case = json.loads(result.attrs["case"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        outputs.write_outputs(tmp_path / "out", result, case, refs=io.list_snapshots(run_dir), figures=True,
+                              profile_times=None, facts={"path": str(run_dir), "skipped": [],
+                                                         "started": time.perf_counter()})
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    assert (summary["n_wall"] == 16).all()
+    _, meshes = _read_pvd(tmp_path / "out" / "shear.pvd")
+    assert all((mesh["particle"] == -1).all() and mesh.n_points == 32 for mesh in meshes)
+    assert {"particle_map.png", "shear_along_wall.png"} <= set(atomic.read_marker(tmp_path / "out")["files"])

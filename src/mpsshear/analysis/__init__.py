@@ -9,7 +9,7 @@ serially or on dask workers (``jobs=N`` starts a LocalCluster on 127.0.0.1, ``sc
 uses an existing dask.distributed scheduler); the per-snapshot results are concatenated along
 ``time`` in time order, so a parallel run gives exactly the serial result.
 
-Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
+Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``, the file name with its suffix):
 
 - ``shear.nc``: the wall-shear result (dims ``time``, ``wall``, ``axis``) merged with the body
   totals ``drag_force(time, body, axis)`` and ``torque(time, body)``, written with h5netcdf, CF
@@ -22,7 +22,13 @@ Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``):
   value when the times are file numbers, with a warning; column ``analytic_time``), the estimate,
   the error and the relative error; walls found from the particles are matched to the reference
   flow's nearest wall, and a wall that cannot be matched is named in a warning and report.md;
+- ``shear.pvd`` and ``shear/shear_NNNN.vtp``: the wall points of each snapshot with their results,
+  for ParaView (see :mod:`mpsshear.analysis.paraview`);
 - PNG figures and ``report.md``; ``mpsshear-run.json`` is written last and marks the run complete.
+
+``region={"x": (lo, hi)}`` restricts ``summary.csv``, ``errors.csv`` and the drag to the wall points
+inside the box; ``shear.nc`` and ``shear.pvd`` keep every wall point. While a run writes into a
+folder it holds the folder's lock, and a second run into it refuses.
 
 Re-runs overwrite cleanly: the new outputs are staged in a hidden folder and moved into place
 only when all are written, and files of the previous run that this run does not make are

@@ -32,7 +32,8 @@ def _xyz(values: np.ndarray) -> np.ndarray:
 
 
 def snapshot_polydata(result: xr.Dataset, i: int, names: list[str]):
-    """The pyvista PolyData of the wall points of time index ``i`` (padding rows left out)."""
+    """The pyvista PolyData of the wall points of time index ``i`` (padding rows left out); ``names``:
+    the sorted body names."""
     import pyvista as pv
 
     snap = result.isel(time=i)
@@ -44,8 +45,7 @@ def snapshot_polydata(result: xr.Dataset, i: int, names: list[str]):
             mesh.point_data[name] = _xyz(snap[name].values[real])
     tau = snap["wall_shear_stress"].values[real]
     mesh.point_data["wall_shear_stress_magnitude"] = np.abs(tau) if tau.ndim == 1 else np.linalg.norm(tau, axis=-1)
-    lookup = {b: k for k, b in enumerate(names)}
-    mesh.point_data["body_id"] = np.array([lookup[b] for b in body[real]], dtype=np.int32)  # a handful of names
+    mesh.point_data["body_id"] = np.searchsorted(names, body[real]).astype(np.int32)  # ``names`` is sorted
     mesh.field_data["body_names"] = np.array(names)
     mesh.field_data["time"] = np.array([float(snap["time"].values)])
     return mesh
