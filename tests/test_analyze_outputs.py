@@ -105,6 +105,8 @@ def test_region_restricts_summary_errors_and_drag_not_shear_nc(run_dir, tmp_path
     np.testing.assert_allclose(drag["relative_error"].values, stress["relative_error"].values, rtol=1e-6)
     assert json.loads(atomic.read_netcdf(tmp_path / "part" / "shear.nc").attrs["region"]) == {"x": [0.04, 0.1]}
     assert "region: x=0.04:0.1" in (tmp_path / "part" / "report.md").read_text()
+    _, meshes = _read_pvd(tmp_path / "part" / "shear.pvd")
+    np.testing.assert_array_equal(meshes[0]["in_region"], inside[0][part["wall_body"].values[0] != ""])
 
 
 def test_region_errors_are_one_line_exit_2(run_dir, tmp_path, capsys):

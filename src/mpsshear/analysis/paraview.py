@@ -5,7 +5,8 @@ Each VTP holds the wall points of one snapshot (wall particles, or surface sampl
 tangent in 2D, the vector in 3D), ``wall_shear_stress_magnitude`` [Pa], ``shear_rate`` [s-1] (the
 same shape as the stress), ``normal`` and ``tangent`` (3-vectors, z = 0 in 2D), ``status``,
 ``std_error`` [s-1], ``surface_element`` [m or m2], ``particle`` and ``body_id`` (the index into the
-field array ``body_names``); the field array ``time`` holds the snapshot time. 2D points get z = 0.
+field array ``body_names``), and with a region ``in_region`` (1 inside, 0 outside); the field array
+``time`` holds the snapshot time. 2D points get z = 0.
 Values are the float64 values of ``shear.nc``, bit for bit. Every file is written atomically.
 """
 
@@ -18,6 +19,7 @@ import numpy as np
 import xarray as xr
 
 from mpsshear.analysis.combine import WALL_BODY
+from mpsshear.region import region_mask, region_of
 
 #: the result variables written per point, as they are
 POINT_ARRAYS = ("wall_shear_stress", "shear_rate", "normal", "tangent", "status", "std_error", "surface_element",
@@ -46,6 +48,10 @@ def snapshot_polydata(result: xr.Dataset, i: int, names: list[str]):
     tau = snap["wall_shear_stress"].values[real]
     mesh.point_data["wall_shear_stress_magnitude"] = np.abs(tau) if tau.ndim == 1 else np.linalg.norm(tau, axis=-1)
     mesh.point_data["body_id"] = np.searchsorted(names, body[real]).astype(np.int32)  # ``names`` is sorted
+    region = region_of(result.attrs)
+    if region:
+        mesh.point_data["in_region"] = region_mask(snap["position"].values[real], snap["axis"].values,
+                                                   region).astype(np.uint8)
     mesh.field_data["body_names"] = np.array(names)
     mesh.field_data["time"] = np.array([float(snap["time"].values)])
     return mesh
