@@ -105,6 +105,8 @@ def test_region_restricts_summary_errors_and_drag_not_shear_nc(run_dir, tmp_path
     np.testing.assert_allclose(drag["relative_error"].values, stress["relative_error"].values, rtol=1e-6)
     assert json.loads(atomic.read_netcdf(tmp_path / "part" / "shear.nc").attrs["region"]) == {"x": [0.04, 0.1]}
     assert "region: x=0.04:0.1" in (tmp_path / "part" / "report.md").read_text()
+    _, meshes = _read_pvd(tmp_path / "part" / "shear.pvd")
+    np.testing.assert_array_equal(meshes[0]["in_region"], inside[0][part["wall_body"].values[0] != ""])
 
 
 def test_region_errors_are_one_line_exit_2(run_dir, tmp_path, capsys):
@@ -271,3 +273,57 @@ def test_help_shows_every_case_flag_grammar():
                   "stokes_first:speed=U[,y0=Y0]", "taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]",
                   "--periodic x=0:0.4", "bottom:point=0,0:normal=0,1", "--region"):
         assert piece in text, piece
+
+
+def test_centred_channel_with_walls_found_from_the_particles(tmp_path, capsys):
+    snaps = poiseuille_snapshots(times=(4.0,))
+    for ds in snaps:
+        ds["position"].values[..., 1] -= 0.1
+    run = write_series(tmp_path / "run", snaps, with_case=False)
+    flags = [f for f in CASE_FLAGS if f not in ("--wall-plane", "bottom:point=0,0:normal=0,1",
+                                                "top:point=0,0.2:normal=0,-1")]
+    flags[flags.index("poiseuille:accel=0.5,height=0.2")] = "poiseuille:accel=0.5,height=0.2"  # y0 not stated
+    code, _, err = _cli(["analyze", str(run), "--out", str(tmp_path / "o"), "--no-figures", "--quiet", *flags], capsys)
+    assert code == 0, err
+    errors = pd.read_csv(tmp_path / "o" / "errors.csv")
+    assert sorted(set(errors["body"])) == ["wall0", "wall1"]
+    assert (errors["relative_error"] < 0.05).all()  # 201 % when y0 defaulted to 0
+    flags[flags.index("poiseuille:accel=0.5,height=0.2")] = "poiseuille:accel=0.5,height=0.2,y0=0"
+    code, _, err = _cli(["analyze", str(run), "--out", str(tmp_path / "o"), "--no-figures", "--quiet", *flags], capsys)
+    assert code == 2 and err.startswith("mpsshear analyze: error: reference poiseuille: y0 = 0.0 disagrees with the "
+                                        "walls found from the particles (wall")
+
+
+def test_3d_summary_of_z_normal_walls_is_the_magnitude_not_nan():
+    from mpsshear.analysis.combine import merge_totals
+    from mpsshear.analysis.tables import summary_table
+
+    res = mpsshear.wall_shear(synthetic.poiseuille_channel(8, t=4.0, dimension=3, depth_layers=2))
+    for name in ("normal", "tangent", "position", "wall_shear_stress", "shear_rate"):
+        res[name].values = res[name].values[..., [0, 2, 1]]  # the same channel with its walls normal to z
+    summary = summary_table(merge_totals(res, mpsshear.drag(res))).set_index("body")
+    for body in ("bottom", "top"):
+        row = summary.loc[body]
+        assert row["wall_shear_stress_mean"] > 0
+        assert row["wall_shear_stress_mean"] == pytest.approx(row["wall_shear_stress_magnitude_mean"], rel=1e-12)
+
+
+def test_rows_of_surface_sample_points_particle_minus_1_go_through_every_output(run_dir, tmp_path):
+    import time
+
+    from mpsshear import io
+    from mpsshear.analysis import outputs
+
+    result = quiet_analyze(run_dir, write=False)
+    result["particle"].values[:] = -1  # as the rows of sample points on a geometry wall come
+    case = json.loads(result.attrs["case"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        outputs.write_outputs(tmp_path / "out", result, case, refs=io.list_snapshots(run_dir), figures=True,
+                              profile_times=None, facts={"path": str(run_dir), "skipped": [],
+                                                         "started": time.perf_counter()})
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    assert (summary["n_wall"] == 16).all()
+    _, meshes = _read_pvd(tmp_path / "out" / "shear.pvd")
+    assert all((mesh["particle"] == -1).all() and mesh.n_points == 32 for mesh in meshes)
+    assert {"particle_map.png", "shear_along_wall.png"} <= set(atomic.read_marker(tmp_path / "out")["files"])
