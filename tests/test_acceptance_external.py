@@ -240,6 +240,9 @@ def mps_basic(folder: Path, c: dict, n: int = 0, *, time=STEADY_TIME) -> None:
 
 
 WRITERS = {"dualsphysics": dualsphysics, "pysph": pysph, "splishsplash": splishsplash, "sphinxsys": sphinxsys}
+#: solvers whose first boundary row lies on the wall surface (Akinci boundary particles); the
+#: others' surface is half a spacing beyond their first boundary row
+ON_SURFACE = {"splishsplash"}
 
 
 def case_dict(c: dict, *, periodic=True, walls=True, spacing=True, reference=True) -> dict:
@@ -298,11 +301,11 @@ def check_channel(result, c: dict, tol=TOL, ds=None, y0=0.0) -> None:
 
 @pytest.mark.parametrize("solver", sorted(WRITERS))
 def test_each_solver_layout_is_recognised_with_kinds_and_coordinates(solver, tmp_path):
-    c = channel(noise=0.0)
+    c = channel(noise=0.0, mps=solver in ON_SURFACE)
     WRITERS[solver](tmp_path, c)
     ds = mpsshear.open_series(str(tmp_path))
     assert ds.attrs["solver"] == solver
-    assert ds.attrs["wall_surface_offset_spacings"] == 0.5
+    assert ds.attrs["wall_surface_offset_spacings"] == (0.0 if solver in ON_SURFACE else 0.5)
     assert int(ds.attrs["dimension"]) == 2 and list(ds["axis"].values) == ["x", "y"]
     kind = ds["kind"].values[0]
     counts = np.bincount(kind, minlength=4)
@@ -516,7 +519,7 @@ def test_long_open_channel(tmp_path, walls):
 
 @pytest.mark.parametrize("solver", sorted(WRITERS))
 def test_every_sph_layout_within_one_percent_without_declared_walls(solver, tmp_path):
-    c = channel(delta=0.25 * DX, ghost="extrapolated", noise=0.001, seed=11)
+    c = channel(delta=0.25 * DX, ghost="extrapolated", noise=0.001, seed=11, mps=solver in ON_SURFACE)
     WRITERS[solver](tmp_path, c)
     ds = mpsshear.open_series(str(tmp_path), case=case_dict(c, walls=False, spacing=False))
     check_channel(mpsshear.wall_shear(ds), c, ds=ds)

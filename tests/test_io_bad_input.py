@@ -56,7 +56,7 @@ def test_truncated_files_become_our_error_not_sys_exit(tmp_path):
     paths = _series(tmp_path, n=1)
     data = paths[0].read_bytes()
     paths[0].write_bytes(data[: len(data) // 2])
-    with pytest.raises(InputError, match=r"s_0000\.vtu: the file is damaged or not a VTU file \(.+\); re-export it"):
+    with pytest.raises(InputError, match=r"s_0000\.vtu: the file does not end with </VTKFile>, so it was cut short; re-export it$"):
         open_snapshot(paths[0])
     p = channel_particles(seed=1)
     legacy = write_legacy_vtk(tmp_path / "t_1.vtk", np.c_[p["position"], np.zeros(len(p["kind"]))],

@@ -118,7 +118,9 @@ def test_polymps_namespace_and_types(tmp_path):
 def test_unknown_layout_lists_arrays_and_names_the_fix(tmp_path):
     pos, vel = _set(5)
     path = T.write_xml_vtk(tmp_path / "mystery_1.vtu", pos, {"U": vel, "phase": np.zeros(5, np.int32)})
-    with pytest.raises(InputError, match=r"mystery_1\.vtu: no known solver layout matches the arrays found \('U', 'phase'\); pass schema=/--schema"):
+    with pytest.raises(InputError, match=r"mystery_1\.vtu: no known solver layout fits the arrays found \('U'\(3\), "
+                       r"'phase'\(1\), components in brackets\); give your own alias table with --schema PATH\.toml "
+                       r"\(format of data_schemas/solvers/\*\.toml\), a known one \(--schema dualsphysics\|jax-sph\|"):
         open_snapshot(path)
     case = {"dimension": 2, "kinds": {"field": "phase", "fluid": [0], "wall": [1]}}
     T.write_xml_vtk(tmp_path / "mystery_1.vtu", pos, {"U": vel, "phase": np.r_[0, 0, 0, 1, 1].astype(np.int32)})
@@ -136,7 +138,8 @@ def test_ambiguous_layout_and_schema_override(tmp_path):
     names = list(arrays)
     assert score(tables["polymps"], names, "x.vtu") == score(tables["sphinxsys"], names, "x.vtu") > 0
     path = T.write_xml_vtk(tmp_path / "x_1.vtu", pos, arrays)
-    with pytest.raises(InputError, match=r"fits several solvers \(\w+, \w+; arrays found: 'Velocity', 'pressure', 'SortedParticle_ID', 'Density', 'NormalDirection', 'VolumetricMeasure'\); choose one with schema=/--schema"):
+    with pytest.raises(InputError, match=r"fits several solvers \(\w+, \w+; arrays found: 'Velocity'\(3\), 'pressure'\(1\), 'SortedParticle_ID'\(1\), "
+                       r"'Density'\(1\), 'NormalDirection'\(3\), 'VolumetricMeasure'\(1\)\); choose one with schema=/--schema"):
         list_snapshots(path)
     with pytest.raises(InputError, match="schema='nope' is not a known solver table; use one of dualsphysics, generic"):
         list_snapshots(path, schema="nope")

@@ -219,8 +219,23 @@ def find_case_beside(path) -> Path | None:
 
 
 def resolve_case(case: Any, path) -> dict | None:
-    """The normalised case for a read: ``case`` (path or dict) if given, else ``case.json`` beside ``path``."""
+    """The normalised case for a read: ``case`` (path or dict) if given, else ``case.json`` beside ``path``.
+
+    A ``case.json`` found beside the data that is another tool's (a JSON object with no
+    ``schema`` key and none of :data:`KNOWN_KEYS`) is ignored with a warning; one that claims
+    our schema, or has our keys, is validated (its errors stay errors).
+    """
     if case is not None:
         return load_case(case)
     found = find_case_beside(path)
-    return load_case(found) if found else None
+    if found is None:
+        return None
+    try:
+        data = json.loads(found.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        data = None  # load_case names the problem
+    if isinstance(data, dict) and not any(key in data for key in KNOWN_KEYS):
+        warnings.warn(f"{found}: not an mpsshear case file (no 'schema' key and none of ours), so it is ignored; "
+                      "give your case with --case FILE", stacklevel=2)
+        return None
+    return load_case(found)

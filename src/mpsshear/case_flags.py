@@ -252,3 +252,17 @@ def merge_case(base: dict | None, overrides: dict) -> dict | None:
             merged[key] = copy.deepcopy(value)
     merged.setdefault("schema", "mpsshear-case/1")
     return merged
+
+
+def add_reading_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--case``, ``--schema`` and ``--times`` for a command that reads snapshots (``info``;
+    ``analyze`` is to use it too once its velocity-profile flag no longer takes the name ``--times``).
+
+    ``--schema`` is a solver table's name or the path of a user's TOML alias table; ``--times`` a
+    file of snapshot times [s] (one per snapshot, or ``number,time`` rows; see ``mpsshear.io.times``).
+    """
+    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
+    parser.add_argument("--schema", metavar="NAME|PATH.toml",
+                        help="solver field-alias table: a known name (e.g. dualsphysics) or your own TOML table")
+    parser.add_argument("--times", metavar="FILE", dest="snapshot_times",
+                        help="snapshot times [s]: one per line in file order, or number,time rows (file number, time)")

@@ -88,8 +88,10 @@ class _Walk:
                           n_values * 8)
         elif name in SIZES:
             nbytes = n_values * SIZES[name]
-        else:
+        elif name in _UNSIZED:
             raise _Unsized
+        else:
+            raise _unknown_type(self.path, what, name)
         if self.pos + nbytes > self.end:
             have = max(self.end - self.pos, 0)
             raise InputError(
@@ -99,6 +101,19 @@ class _Walk:
         self.pos += nbytes
 
 
+    def values(self, n_values: int, vtype: bytes, what: str) -> np.ndarray:
+        """Skip a payload like :meth:`skip` and return its values as int64 (for cell arrays)."""
+        start = self.pos
+        self.skip(n_values, vtype, what)
+        chunk = self.data[start : self.pos]
+        if self.ascii:
+            try:
+                return np.array(chunk.split()[:n_values], dtype=np.int64)
+            except ValueError:
+                raise InputError(f"{self.path}: {what} holds a value that is not an integer; re-export the file") from None
+        size = (self.pos - start) // max(n_values, 1)
+        return np.frombuffer(chunk[: n_values * size], dtype=f">i{size}" if size in (4, 8) else ">i4").astype(np.int64)
+
     def _header_at(self, pos: int) -> bool:
         """True when a section header (or the end of the file) follows ``pos`` after whitespace."""
         if pos >= self.end:
@@ -106,8 +121,10 @@ class _Walk:
         return _NEXT_SECTION.match(b"\n" + self.data[pos : pos + 40].lstrip(b" \t\r\n")) is not None
 
     def _skip_tokens(self, n_values: int, name: str, what: str) -> None:
-        if name not in SIZES and name != "bit":
+        if name in _UNSIZED:
             raise _Unsized
+        if name not in SIZES and name != "bit":
+            raise _unknown_type(self.path, what, name)
         match = _NEXT_SECTION.search(self.data, self.pos)
         stop = match.start() if match else self.end
         buf = np.frombuffer(self.data[self.pos : stop], np.uint8)  # a copy: the map can close
@@ -119,6 +136,13 @@ class _Walk:
                 f"{starts.size} present); re-export it"
             )
         self.pos += int(starts[n_values]) if starts.size > n_values else buf.size
+
+
+_UNSIZED = ("string", "utf8_string", "variant")
+
+
+def _unknown_type(path: str, what: str, name: str) -> InputError:
+    return InputError(f"{path}: {what} has the unknown data type {name[:20]!r}, so the file is damaged; re-export it")
 
 
 class _Unsized(Exception):
@@ -133,6 +157,43 @@ def _int(token: bytes, path: str, line: bytes) -> int:
     if value < 0:
         raise InputError(f"{path}: the header line {line.decode(errors='replace')!r} declares a negative count; re-export the file")
     return value
+
+
+def _bad_cells(path: str, section: str, why: str) -> InputError:
+    return InputError(f"{path}: {section} is inconsistent ({why}), so the file is damaged; re-export it")
+
+
+def _check_ids(path: str, section: str, ids: np.ndarray, n_points: int | None) -> None:
+    if ids.size and (ids.min() < 0 or (n_points is not None and ids.max() >= n_points)):
+        raise _bad_cells(path, section, f"a point index outside 0..{(n_points or 0) - 1}")
+
+
+def _check_cells(path: str, section: str, values: np.ndarray, n: int, n_points: int | None) -> None:
+    """A pre-5.0 cell array: ``n`` runs of (count, ids...) filling it exactly, ids in range.
+
+    VTK walks these counts without bounds checks (a damaged count crashes it), so they are
+    checked here; vertex-only arrays (particles) take the vectorised path.
+    """
+    if values.size == 2 * n and np.all(values[0::2] == 1):
+        _check_ids(path, section, values[1::2], n_points)
+        return
+    is_count = np.zeros(values.size, bool)
+    at = 0
+    for _ in range(n):  # meshes only (particle files are vertices): one step per cell
+        if at >= values.size or values[at] < 0 or at + values[at] + 1 > values.size:
+            raise _bad_cells(path, section, "the cell sizes do not fill the declared array")
+        is_count[at] = True
+        at += int(values[at]) + 1
+    if at != values.size:
+        raise _bad_cells(path, section, "the cell sizes do not fill the declared array")
+    _check_ids(path, section, values[~is_count], n_points)
+
+
+def _check_offsets(path: str, section: str, offsets: np.ndarray, connectivity: np.ndarray, n_points) -> None:
+    """A 5.x cell array: offsets from 0 rising to the connectivity's length, ids in range."""
+    if offsets.size and (offsets[0] != 0 or offsets[-1] != connectivity.size or np.any(np.diff(offsets) < 0)):
+        raise _bad_cells(path, section, "OFFSETS do not rise from 0 to the CONNECTIVITY length")
+    _check_ids(path, section, connectivity, n_points)
 
 
 def _check_point_count(layout: Layout, path: str, name: str, count: int) -> None:
@@ -183,17 +244,23 @@ def _walk(path: str, data) -> Layout:
                 n, size = _int(tokens[1], path, text), _int(tokens[2], path, text)
                 section = key.decode()
                 if layout.version >= (5, 0):
+                    arrays = []
                     for sub, count in ((b"OFFSETS", n), (b"CONNECTIVITY", size)):
                         head = (w.line() or b"").split()
                         if len(head) < 2 or head[0].upper() != sub:
                             raise InputError(f"{path}: {section} is not followed by {sub.decode()} (file version 5); re-export the file")
-                        w.skip(count, head[1], f"{section} {sub.decode()}")
+                        arrays.append(w.values(count, head[1], f"{section} {sub.decode()}"))
+                    _check_offsets(path, section, *arrays, layout.n_points)
                     layout.n_cells += max(n - 1, 0)
                 else:
-                    w.skip(size, b"int", section)
+                    _check_cells(path, section, w.values(size, b"int", section), n, layout.n_points)
                     layout.n_cells += n
             elif key == b"CELL_TYPES" and len(tokens) >= 2:
-                w.skip(_int(tokens[1], path, text), b"int", "CELL_TYPES")
+                types = w.values(_int(tokens[1], path, text), b"int", "CELL_TYPES")
+                from vtkmodules.vtkCommonDataModel import VTK_NUMBER_OF_CELL_TYPES
+
+                if types.size and (types.min() < 0 or types.max() >= VTK_NUMBER_OF_CELL_TYPES):
+                    raise InputError(f"{path}: CELL_TYPES holds a value outside VTK's cell types, so the file is damaged; re-export it")
             elif key in (b"POINT_DATA", b"CELL_DATA") and len(tokens) >= 2:
                 context = "point" if key == b"POINT_DATA" else "cell"
                 context_count = _int(tokens[1], path, text)
@@ -256,6 +323,9 @@ def _walk(path: str, data) -> Layout:
                 )
     except _Unsized:
         layout.complete = False
+    if w.ascii and data[-1:] not in (b"\n", b"\r", b" ", b"\t"):
+        raise InputError(f"{path}: the file ends inside a value (no line end after the last number), so it "
+                         "was cut short; re-export it")
     return layout
 
 

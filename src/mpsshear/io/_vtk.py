@@ -29,7 +29,8 @@ def _captured_vtk_messages():
     try:
         yield messages
     finally:
-        messages.append(window.GetOutput() or "")
+        text = window.GetOutput() or ""
+        messages.append(text.decode(errors="replace") if isinstance(text, bytes) else text)
         vtkOutputWindow.SetInstance(previous)
         vtkLogger.SetStderrVerbosity(cutoff)
 
@@ -61,6 +62,11 @@ def read_with(reader, path: str, fmt: str, what: str) -> RawSnapshot:
     """Run ``reader`` (a configured VTK reader) on ``path``; ``fmt`` names the format, ``what`` describes it."""
     from vtkmodules.util.numpy_support import vtk_to_numpy
 
+    if fmt != "vtk-legacy":
+        from mpsshear.io._scan import xml_ends_complete
+
+        if not xml_ends_complete(path):
+            raise InputError(f"{path}: the file does not end with </VTKFile>, so it was cut short; re-export it")
     reader.SetFileName(path)
     with _captured_vtk_messages() as messages:
         reader.Update()
@@ -68,12 +74,24 @@ def read_with(reader, path: str, fmt: str, what: str) -> RawSnapshot:
     output = reader.GetOutput()
     if "ERROR" in text or output is None:
         raise InputError(f"{path}: the file is damaged or not {what} ({_first_error(text)}); re-export it")
+    if fmt != "vtk-legacy":
+        from mpsshear.io._scan import bad_base64_array
+
+        bad = bad_base64_array(path)
+        if bad:
+            raise InputError(f"{path}: the base64 data of {bad} holds bytes that are not base64, so the file is damaged; re-export it")
     if not hasattr(output, "GetPoints"):
         raise InputError(
             f"{path}: the file holds a {type(output).__name__}, not particles; export the particles as points"
         )
     pts = output.GetPoints()
     points = np.zeros((0, 3)) if pts is None else vtk_to_numpy(pts.GetData()).reshape(-1, 3)
+    if fmt != "vtk-legacy":
+        from mpsshear.io._scan import bad_ascii_count
+
+        bad = bad_ascii_count(path, points.shape[0])
+        if bad:
+            raise InputError(f"{path}: array {bad}, so the file is damaged; re-export it")
     return RawSnapshot(
         path=path,
         format=fmt,

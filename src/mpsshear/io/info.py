@@ -1,25 +1,87 @@
-"""``mpsshear info PATH``: what a snapshot file, folder or ``.pvd`` holds.
+"""``mpsshear info PATH``: what a snapshot file, folder or ``.pvd`` holds, and what would be analysed.
 
-Prints the format, the solver recognised, the number of snapshots, the time range, particle
-counts per kind, the arrays with their shapes and the counts of NaN/inf. Snapshots are read one
-at a time (no fluid/wall check: info describes, it does not judge).
+Takes the case flags ``analyze`` takes (``--case``, ``--schema``, ``--times``, ``--kinds``,
+``--spacing``, ``--wall-plane`` ...; :mod:`mpsshear.case_flags`) and prints the format, the
+solver recognised, the number of snapshots, the time range (file numbers labelled as numbers),
+particle counts per kind, the walls that will be used, the files set aside, the spacing that will
+be used (the case's, else the median nearest-neighbour distance of the fluid), the arrays and the
+counts of NaN/inf. Snapshots are read one at a time (no fluid/wall check: info describes).
 """
 
 from __future__ import annotations
 
 import argparse
 import warnings
+from pathlib import Path
 
 import numpy as np
 
-from mpsshear.datamodel import KIND_CODES
+from mpsshear import case_flags
+from mpsshear.datamodel import FLUID, KIND_CODES
 from mpsshear.io.series import iter_snapshots, list_snapshots
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", metavar="PATH", help="a snapshot file, a folder of snapshots, or a .pvd collection")
-    parser.add_argument("--case", metavar="FILE", default=None, help="case metadata (JSON); default: case.json beside PATH")
-    parser.add_argument("--schema", metavar="SOLVER", default=None, help="force a solver table (e.g. dualsphysics, pysph)")
+    case_flags.add_reading_arguments(parser)
+    case_flags.add_arguments(parser)
+
+
+def resolve(path, *, case=None, case_overrides=None, schema=None, times=None) -> dict | None:
+    """The case a read of ``path`` uses: ``case`` (or the case.json beside the data) with the
+    flag values ``case_overrides`` laid over it, validated; the dimension, when no case gives it,
+    from the first readable snapshot."""
+    from mpsshear.case import load_case, resolve_case
+    from mpsshear.errors import MpsshearError
+
+    found = resolve_case(case, Path(path))
+    if not case_overrides:
+        return found
+    merged = case_flags.merge_case(found, case_overrides)
+    if "dimension" not in merged:
+        merged["dimension"] = 2
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a quiet look: the listing that follows warns once
+            try:
+                first = next(iter_snapshots(path, case=found, schema=schema, check=False, times=times))
+                merged["dimension"] = int(first.attrs.get("dimension", 2))
+            except (MpsshearError, OSError, ValueError, StopIteration):
+                pass
+    return load_case(merged)
+
+
+def fluid_spacing(ds, case: dict | None) -> tuple[float, str]:
+    """``(spacing [m], where from)``: the case's ``spacing``, else the median nearest-neighbour
+    distance of the fluid particles of ``ds``'s first snapshot (periodic axes of the case wrap)."""
+    from mpsshear.neighbors import make_box, nearest_distance
+
+    if case and case.get("spacing"):
+        return float(case["spacing"]), "from the case"
+    kind = ds["kind"].values.reshape(-1)
+    pos = ds["position"].values.reshape(len(kind), -1)
+    fluid = pos[kind == FLUID]
+    if len(fluid) < 2:
+        return float("nan"), "unknown (fewer than 2 fluid particles; give --spacing)"
+    box = make_box((case or {}).get("periodic"), pos.shape[1])
+    return nearest_distance(fluid, box=box), "median nearest-neighbour distance of the fluid"
+
+
+def _walls(case: dict | None) -> str:
+    walls = (case or {}).get("walls") or []
+    if not walls:
+        return "none declared: the wall particles, surface estimated (give --wall-plane/--wall-cylinder or a case)"
+    out = []
+    for wall in walls:
+        surface = wall.get("surface") or {}
+        if "plane" in surface:
+            plane = surface["plane"]
+            out.append(f"{wall['name']} (plane through {plane['point']}, normal {[round(c, 6) for c in plane['normal']]})")
+        elif "cylinder" in surface:
+            cyl = surface["cylinder"]
+            out.append(f"{wall['name']} (cylinder centre {cyl['center']}, radius {cyl['radius']:g})")
+        else:
+            out.append(f"{wall['name']} (surface estimated from its particles)")
+    return "; ".join(out)
 
 
 def _nonfinite(values: np.ndarray) -> tuple[int, int]:
@@ -28,20 +90,29 @@ def _nonfinite(values: np.ndarray) -> tuple[int, int]:
     return int(np.count_nonzero(np.isnan(values))), int(np.count_nonzero(np.isinf(values)))
 
 
-def describe(path, *, case=None, schema=None) -> list[str]:
+def _time_line(times: list[float], source: str) -> str:
+    if source in ("file_number", "none"):
+        how = "give --times FILE for physical times" if source == "file_number" else "no time or number"
+        return f"time:       none in the files: file numbers {min(times):g} .. {max(times):g} ({how})"
+    return f"time:       {min(times):g} .. {max(times):g} s (from {source})"
+
+
+def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -> list[str]:
     """The lines ``mpsshear info`` prints for ``path``."""
-    refs = list_snapshots(path, case=case, schema=schema)
-    times, totals, formats = [], [], set()
+    case = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
+    refs = list_snapshots(path, case=case, schema=schema, times=times)
+    values, totals, formats, sources = [], [], set(), []
     kind_counts = {k: [] for k in KIND_CODES}
     bad: dict[str, list[int]] = {}
     first = None
     last_skipped: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        for ds in iter_snapshots(path, case=case, schema=schema, check=False):
+        for ds in iter_snapshots(path, case=case, schema=schema, check=False, times=times):
             if first is None:
                 first = ds
-            times.append(float(ds["time"].values[0]))
+            values.append(float(ds["time"].values[0]))
+            sources.append(ds.attrs["time_source"])
             totals.append(ds.sizes["particle"])
             formats.add(ds.attrs["source_format"])
             kind = ds["kind"].values
@@ -54,18 +125,23 @@ def describe(path, *, case=None, schema=None) -> list[str]:
                 entry[1] += inf
             last_skipped = ds.attrs["skipped"]
     del caught
-    def span(values):
-        return f"{min(values)}" if min(values) == max(values) else f"{min(values)}..{max(values)}"
 
+    def span(counts):
+        return f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}..{max(counts)}"
+
+    source = sources[0] if len(set(sources)) == 1 else "mixed"
+    spacing, spacing_from = fluid_spacing(first, case)
     lines = [
         f"path:       {path}",
         f"format:     {', '.join(sorted(formats))}",
         f"solver:     {first.attrs['solver']} (wall surface offset {first.attrs['wall_surface_offset_spacings']:g} spacings)",
-        f"snapshots:  {len(times)} of {len(refs)} listed" + (f", {len(last_skipped)} skipped" if last_skipped else ""),
-        f"time:       {min(times):g} .. {max(times):g} s (from {first.attrs['time_source']})",
+        f"snapshots:  {len(values)} of {len(refs)} listed" + (f", {len(last_skipped)} skipped" if last_skipped else ""),
+        _time_line(values, source),
         f"dimension:  {first.attrs['dimension']} (file axes {first.attrs['file_axes']})",
         f"particles:  {span(totals)} per snapshot: "
         + ", ".join(f"{name} {span(counts)}" for name, counts in kind_counts.items()),
+        f"walls:      {_walls(case)}",
+        f"spacing:    {spacing:.6g} m ({spacing_from})",
         "arrays:     "
         + "; ".join(f"{name} {tuple(var.shape[1:])} {var.dtype}" for name, var in first.data_vars.items()),
     ]
@@ -75,18 +151,18 @@ def describe(path, *, case=None, schema=None) -> list[str]:
         + ("none" if not flagged else "; ".join(f"{name}: {v[0]} NaN, {v[1]} inf" for name, v in flagged.items()))
     )
     case_text = "none"
-    if first.attrs.get("case"):
-        from mpsshear.datamodel import case_of
-
-        c = case_of(first)
-        ref = c.get("reference") or {}
-        case_text = f"dimension {c['dimension']}, {len(c.get('walls', []))} wall(s), reference {ref.get('flow', 'none')}"
+    if case:
+        ref = case.get("reference") or {}
+        case_text = f"dimension {case['dimension']}, {len(case.get('walls', []))} wall(s), reference {ref.get('flow', 'none')}"
     lines.append(f"case:       {case_text}")
+    lines += [f"set aside:  {Path(a.path).name} ({a.reason})" for a in refs.set_aside]
     lines += [f"skipped:    {entry}" for entry in last_skipped]
     return lines
 
 
 def main(args: argparse.Namespace) -> int:
-    for line in describe(args.path, case=args.case, schema=args.schema):
+    overrides = case_flags.case_from_flags(args)
+    for line in describe(args.path, case=args.case, schema=args.schema, case_overrides=overrides,
+                         times=args.snapshot_times):
         print(line)
     return 0

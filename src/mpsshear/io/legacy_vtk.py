@@ -22,7 +22,20 @@ def sniff(path: str) -> bool:
 
 
 def array_names(path: str) -> list[str]:
-    return _scan.legacy_array_names(path)
+    return list(array_components(path)) or _scan.legacy_array_names(path)
+
+
+def is_mesh(path: str) -> bool:
+    """True for a well-formed legacy VTK file with POINTS and no point arrays (a mesh, not particles)."""
+    if not sniff(path):
+        return False
+    layout = _legacy_layout.walk(path)
+    return layout.complete and layout.n_points is not None and not layout.point_arrays
+
+
+def array_components(path: str) -> dict[str, int]:
+    """``{point array name: components}`` from the section headers (the walk of :mod:`._legacy_layout`)."""
+    return _legacy_layout.walk(path).point_arrays
 
 
 def _meshio(path: str) -> RawSnapshot:
@@ -66,6 +79,8 @@ def read(path: str) -> RawSnapshot:
         head = fh.read(4096)
     layout = _legacy_layout.walk(path)  # VTK reads an array cut by the end of the file as garbage
     declared = list(layout.point_arrays)
+    if layout.n_points is None and layout.complete:
+        raise InputError(f"{path}: the file has no POINTS section (cut short, or not a particle file); re-export it")
     dataset_field = 0 <= head.find(b"\nFIELD") < head.find(b"\nPOINTS")  # meshio drops dataset FIELD data
     if dataset == "UNSTRUCTURED_GRID" and not dataset_field:
         try:

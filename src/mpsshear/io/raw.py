@@ -7,6 +7,8 @@ conventions is what lets one alias table serve several file formats.
 
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -66,8 +68,29 @@ class RawSnapshot:
         )
 
 
+def require_readable(path) -> None:
+    """Raise InputError naming the real reason when ``path`` is not a regular file that can be read
+    (a folder, a FIFO/socket/device, no permission); opening a FIFO would block, so it is never opened."""
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file; check the path") from None
+    except OSError as error:
+        raise InputError(f"{path}: cannot be opened ({error.strerror}); check the path and permissions") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{path}: is a folder, not a snapshot file; give a file, or open the folder as a series")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: is not a regular file (a FIFO, socket or device); copy the snapshot into a file")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as error:
+        raise InputError(f"{path}: cannot be read ({error.strerror}); check the file's permissions") from None
+
+
 def require_nonempty(path: str) -> None:
-    """Raise InputError for a zero-byte file (every reader's first check)."""
+    """Raise InputError for a file that cannot be read or has zero bytes (every reader's first check)."""
+    require_readable(path)
     if Path(path).stat().st_size == 0:
         raise InputError(f"{path}: the file is empty; re-export the snapshot")
 

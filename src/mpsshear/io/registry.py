@@ -1,7 +1,7 @@
 """The explicit registry of file formats: extension -> reader module (no import-time magic).
 
-A reader module provides ``NAME``, ``EXTENSIONS``, ``sniff(path)``, ``read(path) -> RawSnapshot``
-and ``array_names(path)`` (cheap: no array decoded). The ``.pvd``
+A reader module provides ``NAME``, ``EXTENSIONS``, ``sniff(path)``, ``read(path) -> RawSnapshot``,
+``array_names(path)``, ``array_components(path)`` and ``is_mesh(path)`` (cheap: no array decoded). The ``.pvd``
 collection is not a snapshot format but a series index (:mod:`mpsshear.io.pvd`).
 """
 
@@ -30,6 +30,9 @@ def reader_for(path) -> object:
     module = BY_EXTENSION.get(Path(path).suffix.lower())
     if module is not None:
         return module
+    from mpsshear.io.raw import require_readable
+
+    require_readable(path)  # sniffing opens the file: never a FIFO
     try:
         for candidate in READERS:
             if candidate.sniff(str(path)):

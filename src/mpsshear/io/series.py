@@ -41,6 +41,32 @@ class SnapshotRef:
     number: int | None = None
     schema: str | None = "generic"  # None: sniff from the arrays when read
     case: dict | None = field(default=None, compare=False, hash=False)
+    #: where ``time`` came from: "pvd", "times_file" (``times=``/``--times``), "run_log" (a solver's log)
+    time_source: str | None = None
+    #: the alias table itself when it came from a user's TOML file (``schema=PATH.toml``)
+    table: dict | None = field(default=None, compare=False, hash=False)
+
+
+@dataclass(frozen=True)
+class SetAside:
+    """A file found with the snapshots that is not particles (a mesh, cells without point data, a
+    folder named like a snapshot...): never read as a snapshot. ``number``: its frame number."""
+
+    path: str
+    number: int | None
+    reason: str
+
+
+class SnapshotList(list):
+    """The :class:`SnapshotRef` of a series, in order, plus ``set_aside`` (:class:`SetAside`)."""
+
+    def __init__(self, refs=(), set_aside=()):
+        super().__init__(refs)
+        self.set_aside: list[SetAside] = list(set_aside)
+
+    def set_aside_at(self, number: int | None) -> list[SetAside]:
+        """The files set aside with frame number ``number`` (e.g. that frame's rigid-body meshes)."""
+        return [entry for entry in self.set_aside if entry.number == number]
 
 
 def _split_name(path: str) -> tuple[str, str | None]:
@@ -61,8 +87,12 @@ def _as_number(token: str | None) -> int | None:
     return int(token) if token is not None and token.isdigit() else None
 
 
-def _folder_groups(folder: Path) -> list[tuple[tuple[str, ...], int | None]]:
-    files = sorted(str(p.resolve()) for p in folder.iterdir() if p.is_file() and registry.is_snapshot_file(p))
+def _folder_groups(folder: Path) -> tuple[list[tuple[tuple[str, ...], int | None]], list[SetAside]]:
+    entries = sorted(folder.iterdir())
+    aside = [SetAside(str(p.resolve()), _as_number(_split_name(str(p))[1]),
+                      "a folder, not a file" if p.is_dir() else "not a regular file (a FIFO, socket or device)")
+             for p in entries if registry.is_snapshot_file(p) and not p.is_file()]
+    files = [str(p.resolve()) for p in entries if p.is_file() and registry.is_snapshot_file(p)]
     if not files:
         known = ", ".join(sorted(registry.BY_EXTENSION) + list(registry.SERIES_EXTENSIONS))
         raise InputError(f"{folder}: the folder holds no snapshot files ({known}); point mpsshear at the folder the solver wrote")
@@ -83,20 +113,51 @@ def _folder_groups(folder: Path) -> list[tuple[tuple[str, ...], int | None]]:
                 f"{folder}: {len(loose)} snapshot files but none carries a number in its name; "
                 "open one file, or number them (<name>_<n>.vtu), or write a .pvd"
             )
-        return [((loose[0],), None)]
+        return [((loose[0],), None)], aside
     if loose:
         warnings.warn(f"{folder}: files without a snapshot number ignored: {[Path(p).name for p in loose]}", stacklevel=3)
-    return [(tuple(groups[k]), _as_number(tokens[k])) for k in sorted(groups)]
+    for key, paths in groups.items():
+        _require_one_per_stream(paths, f"{folder}", f"snapshot number {tokens[key]}")
+    return [(tuple(groups[k]), _as_number(tokens[k])) for k in sorted(groups)], aside
+
+
+def _require_one_per_stream(paths: list[str], where: str, what: str) -> None:
+    """Files of one time step must come from different streams (PartFluid + PartBound), never two
+    files of one stream (s_1.vtu and s_01.vtu), which would be merged into one snapshot."""
+    seen: dict[str, str] = {}
+    for path in paths:
+        prefix = file_prefix(path)
+        if prefix in seen:
+            raise InputError(
+                f"{where}: {Path(seen[prefix]).name} and {Path(path).name} are two snapshots at one {what}; "
+                "remove or renumber one of them (or fix the .pvd timestep)"
+            )
+        seen[prefix] = path
 
 
 def _pvd_groups(path: Path) -> list[tuple[tuple[str, ...], int | None, float | None]]:
-    out: list[tuple[list[str], int | None, float | None]] = []
+    """One group per timestep (all entries at one time are the parts of one snapshot); one file
+    listed twice is read once (with a warning); two files of one stream at one time are an error."""
+    by_time: dict[float, list[str]] = {}
+    order: list[tuple[float | None, list[str]]] = []
+    listed: dict[str, int] = {}
     for time, _part, file_path in pvd.entries(str(path)):
-        if out and time is not None and out[-1][2] == time:
-            out[-1][0].append(file_path)
+        listed[file_path] = listed.get(file_path, 0) + 1
+        if listed[file_path] > 1:
+            continue
+        if time is None:
+            order.append((None, [file_path]))
+        elif time in by_time:
+            by_time[time].append(file_path)
         else:
-            out.append(([file_path], _as_number(_split_name(file_path)[1]), time))
-    return [(tuple(files), number, time) for files, number, time in out]
+            by_time[time] = [file_path]
+            order.append((time, by_time[time]))
+    twice = [f"{Path(f).name} ({n} times)" for f, n in listed.items() if n > 1]
+    if twice:
+        warnings.warn(f"{path}: files listed more than once, each read once: {', '.join(twice)}", stacklevel=3)
+    for time, files in order:
+        _require_one_per_stream(files, str(path), f"timestep {time:g}" if time is not None else "timestep")
+    return [(tuple(files), _as_number(_split_name(files[0])[1]), time) for time, files in order]
 
 
 def _names_of(files: tuple[str, ...]) -> list[str]:
@@ -104,46 +165,154 @@ def _names_of(files: tuple[str, ...]) -> list[str]:
     for path in files:
         try:
             names += registry.reader_for(path).array_names(path)
-        except (OSError, ValueError):
+        except (OSError, ValueError, InputError):
             continue
     return list(dict.fromkeys(names))
 
 
-def list_snapshots(path, *, case=None, schema: str | None = None) -> list[SnapshotRef]:
+def _components_of(files: tuple[str, ...]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for path in files:
+        try:
+            out.update(registry.reader_for(path).array_components(path))
+        except (OSError, ValueError, InputError):
+            continue
+    return out
+
+
+def _set_aside_meshes(groups, where: str) -> tuple[list, list[SetAside]]:
+    """Drop the streams (files sharing a name prefix) whose first file has no point arrays: meshes
+    (SPlisHSPlasH ``rb_data_<body>_<frame>.vtk``) and other outputs, never merged into a frame."""
+    streams: dict[str, str] = {}
+    for files, _, _ in groups:
+        for f in files:
+            streams.setdefault(file_prefix(f), f)
+    meshes = set()
+    for prefix, first in streams.items():
+        try:
+            if Path(first).is_file() and registry.reader_for(first).is_mesh(first):
+                meshes.add(prefix)
+        except (OSError, ValueError, InputError):
+            continue  # an unreadable file is reported when it is read
+    if not meshes or len(streams) == len(meshes) == 1 and len(groups) == 1:
+        return groups, []
+    aside, kept = [], []
+    for files, number, time in groups:
+        keep = tuple(f for f in files if file_prefix(f) not in meshes)
+        aside += [SetAside(f, number, "no point data (a mesh or other output, not particles)")
+                  for f in files if file_prefix(f) in meshes]
+        if keep:
+            kept.append((keep, number, time))
+    return kept, aside
+
+
+def _warn_set_aside(where, aside: list[SetAside]) -> None:
+    if not aside:
+        return
+    by_reason: dict[tuple[str, str], int] = {}
+    for entry in aside:
+        key = (f"{file_prefix(entry.path)}*{Path(entry.path).suffix}", entry.reason)
+        by_reason[key] = by_reason.get(key, 0) + 1
+    text = "; ".join(f"{pattern} ({n} file{'s' if n > 1 else ''}: {reason})" for (pattern, reason), n in by_reason.items())
+    warnings.warn(f"{where}: set aside, not read as snapshots: {text}", stacklevel=3)
+
+
+def _apply_times(groups, times, table: dict, where: Path):
+    """Times from ``times`` (a file) or the table's run log: ``(groups with times, source)``."""
+    from mpsshear.io import times as times_io
+
+    if times is not None:
+        ordered, by_number = times_io.read_times_file(times)
+        if ordered is not None:
+            if len(ordered) != len(groups):
+                raise InputError(
+                    f"{times}: {len(ordered)} times for {len(groups)} snapshots; give one time per snapshot "
+                    "(in file order) or number,time rows"
+                )
+            return [(f, n, t) for (f, n, _), t in zip(groups, ordered)], "times_file"
+        missing = [n for _, n, _ in groups if n not in by_number]
+        if missing:
+            raise InputError(f"{times}: no time for file number(s) {missing[:5]}; add a number,time row for each snapshot")
+        return [(f, n, by_number[n]) for f, n, _ in groups], "times_file"
+    spec = table.get("times")
+    if not spec or not groups or any(t is not None for _, _, t in groups):
+        return groups, None
+    found = times_io.find_run_times(Path(groups[0][0][0]).parent, spec)
+    if found is None:
+        return groups, None
+    log, by_number = found
+    missing = [n for _, n, _ in groups if n not in by_number]
+    if missing:
+        warnings.warn(f"{log}: no time for file number(s) {missing[:5]}; the times of this log are not used "
+                      "(give --times FILE)", stacklevel=3)
+        return groups, None
+    return [(f, n, by_number[n]) for f, n, _ in groups], "run_log"
+
+
+def _require_distinct_times(groups, where) -> None:
+    seen: dict[float, tuple[str, ...]] = {}
+    for files, _, time in groups:
+        if time is None:
+            continue
+        if time in seen:
+            raise InputError(
+                f"{where}: {Path(seen[time][0]).name} and {Path(files[0]).name} have the same time {time:g} s; "
+                "fix the times (or remove one snapshot), so that no time step is analysed twice"
+            )
+        seen[time] = files
+
+
+def list_snapshots(path, *, case=None, schema: str | None = None, times=None) -> SnapshotList:
     """The time steps of a file, folder or ``.pvd``, in order, without reading any array.
 
     ``case`` is a path or dict in the case-metadata shape (a ``case.json`` beside the data is
-    used otherwise); ``schema`` forces a solver table by name.
+    used otherwise); ``schema`` forces a solver table by name or by the path of a user's TOML
+    table; ``times`` is a times file (see :mod:`mpsshear.io.times`). Files that are not
+    particles are set aside (``.set_aside`` of the result, one warning line).
     """
     p = Path(path)
     if not p.exists():
         raise InputError(f"{path}: no such file or folder; check the path")
     case_dict = resolve_case(case, p)
-    if schema is not None:
-        solvers.get_table(schema)
+    forced = solvers.get_table(schema) if schema is not None else None
+    aside: list[SetAside] = []
     if p.is_dir():
         pvds = sorted(q for q in p.iterdir() if q.suffix.lower() == ".pvd")
         if len(pvds) > 1:
             raise InputError(f"{p}: the folder holds several .pvd collections ({', '.join(q.name for q in pvds)}); open one of them")
-        groups = _pvd_groups(pvds[0]) if pvds else [(f, n, None) for f, n in _folder_groups(p)]
+        if pvds:
+            groups = _pvd_groups(pvds[0])
+        else:
+            found, aside = _folder_groups(p)
+            groups = [(f, n, None) for f, n in found]
     elif p.suffix.lower() in registry.SERIES_EXTENSIONS:
         groups = _pvd_groups(p)
     else:
         registry.reader_for(p)
         resolved = str(p.resolve())
         groups = [((resolved,), _as_number(_split_name(resolved)[1]), None)]
+    groups, meshes = _set_aside_meshes(groups, str(p))
+    aside += meshes
+    _warn_set_aside(p, aside)
     kinds = case_dict.get("kinds") if case_dict else None
-    table_name = schema
-    if table_name is None:
+    table = forced
+    if table is None:
         for files, _, _ in groups:
             if all(Path(f).is_file() for f in files):
                 names = _names_of(files)
                 if names:
-                    table_name = solvers.choose_table(names, Path(files[0]).name, files[0], schema=None, case_kinds=kinds)["name"]
+                    table = solvers.choose_table(names, Path(files[0]).name, files[0], schema=None, case_kinds=kinds,
+                                                 components=_components_of(files))
                     break
-        if table_name is None:
-            table_name = "generic"
-    return [SnapshotRef(files, time, number, table_name, case_dict) for files, number, time in groups]
+    table = table or solvers.get_table("generic")
+    had_times = any(t is not None for _, _, t in groups)
+    groups, source = _apply_times(groups, times, table, p)
+    source = source or ("pvd" if had_times else None)
+    _require_distinct_times(groups, times or p)
+    user_table = table if table.get("source_path") else None
+    refs = [SnapshotRef(files, time, number, table["name"], case_dict, source if time is not None else None, user_table)
+            for files, number, time in groups]
+    return SnapshotList(refs, aside)
 
 
 class DamagedFileError(InputError):
@@ -151,7 +320,7 @@ class DamagedFileError(InputError):
 
 
 def _read_file(path: str):
-    if not Path(path).is_file():
+    if not Path(path).exists():
         raise DamagedFileError(f"{path}: file not found (listed in the series); restore it or remove it from the .pvd")
     try:
         return registry.reader_for(path).read(path)
@@ -171,14 +340,20 @@ def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
     """
     kinds = ref.case.get("kinds") if ref.case else None
     raws = [_read_file(f) for f in ref.files]
-    if ref.schema is None:
+    if ref.table is not None:
+        table = ref.table
+    elif ref.schema is None:
         names = list(dict.fromkeys(n for raw in raws for n in raw.arrays))
-        table = solvers.choose_table(names, Path(ref.files[0]).name, ref.files[0], schema=None, case_kinds=kinds)
+        components = {n: (1 if a.ndim == 1 else int(a.shape[1])) for raw in raws for n, a in raw.arrays.items()}
+        table = solvers.choose_table(names, Path(ref.files[0]).name, ref.files[0], schema=None, case_kinds=kinds,
+                                     components=components)
     else:
         table = solvers.get_table(ref.schema)
     parts = [solvers.extract(raw, table, prefix=file_prefix(raw.path), case_kinds=kinds) for raw in raws]
     times = [p.time for p in parts if p.time is not None]
-    if times:
+    if ref.time is not None and ref.time_source in ("times_file", "run_log"):
+        time, source = ref.time, ref.time_source  # given for the series: wins over a file's own
+    elif times:
         time, source = times[0], "file"
     elif ref.time is not None:
         time, source = ref.time, "pvd"
@@ -194,16 +369,17 @@ def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
     return ds
 
 
-def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = True) -> Iterator[xr.Dataset]:
+def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = True, times=None) -> Iterator[xr.Dataset]:
     """Yield the snapshots of a series one at a time (one in memory at a time).
 
     A damaged snapshot (a file that cannot be read) among several is skipped with a warning; every yielded Dataset lists the
     skips so far in ``attrs['skipped']`` (``"path: reason"``). A lone snapshot that fails, or a
     series where all fail, raises. 2D and 3D snapshots mixed in one series raise.
     """
-    refs = list_snapshots(path, case=case, schema=schema)
+    refs = list_snapshots(path, case=case, schema=schema, times=times)
     skipped: list[str] = []
     first = None  # (dimension, first file) of the first snapshot read; not the snapshot itself
+    seen: dict[float, str] = {}  # time -> first file: one time step is never yielded twice
     for ref in refs:
         try:
             ds = read_snapshot(ref, check=check)
@@ -213,6 +389,13 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
             skipped.append(str(error))
             warnings.warn(f"snapshot skipped: {error}", stacklevel=2)
             continue
+        time = float(ds["time"].values[0])
+        if time in seen:
+            reason = f"{ref.files[0]}: the same time {time:g} as {seen[time]} (a duplicate time step); remove one of them"
+            skipped.append(reason)
+            warnings.warn(f"snapshot skipped: {reason}", stacklevel=2)
+            continue
+        seen[time] = ref.files[0]
         if first is None:
             first = (ds.attrs["dimension"], ref.files[0])
         elif ds.attrs["dimension"] != first[0]:
@@ -253,7 +436,7 @@ def _stack(snapshots: list[xr.Dataset]) -> xr.Dataset:
     return set_variable_meta(series)
 
 
-def open_series(path, *, case=None, schema: str | None = None) -> xr.Dataset:
+def open_series(path, *, case=None, schema: str | None = None, times=None) -> xr.Dataset:
     """All snapshots of a file, folder or ``.pvd`` as one Dataset (``time``, ``particle``, ``axis``).
 
     Where particle counts differ, shorter snapshots are padded (NaN, kind = other). Attrs as for
@@ -261,7 +444,7 @@ def open_series(path, *, case=None, schema: str | None = None) -> xr.Dataset:
     ``skipped`` and ``time_source`` (``"mixed"`` when snapshots differ). For long series use
     :func:`iter_snapshots`, which holds one snapshot at a time.
     """
-    snapshots = list(iter_snapshots(path, case=case, schema=schema))
+    snapshots = list(iter_snapshots(path, case=case, schema=schema, times=times))
     series = _stack(snapshots)
     sources = list(dict.fromkeys(ds.attrs["time_source"] for ds in snapshots))
     series.attrs["time_source"] = sources[0] if len(sources) == 1 else "mixed"
@@ -283,8 +466,8 @@ def open_snapshot(path, *, case=None, schema: str | None = None) -> xr.Dataset:
     if not p.exists():
         raise InputError(f"{path}: no such file or folder; check the path")
     registry.reader_for(p)
-    if schema is not None:
-        solvers.get_table(schema)
+    table = solvers.get_table(schema) if schema is not None else None
     resolved = str(p.resolve())
-    ref = SnapshotRef((resolved,), None, _as_number(_split_name(resolved)[1]), schema, resolve_case(case, p))
+    ref = SnapshotRef((resolved,), None, _as_number(_split_name(resolved)[1]), table and table["name"],
+                      resolve_case(case, p), None, table if table and table.get("source_path") else None)
     return read_snapshot(ref)  # the solver is sniffed from the arrays read, no extra scan

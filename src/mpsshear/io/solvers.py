@@ -40,12 +40,75 @@ def load_tables() -> dict[str, dict]:
     return tables
 
 
+def load_table_file(path) -> dict:
+    """A user's alias table from a TOML file in the format of ``data_schemas/solvers/*.toml``.
+
+    It needs ``name`` and ``[fields] velocity`` (or ``[velocity_components] names``), and a way to
+    tell the kinds (``[kinds]``, ``[file_kinds]``, or a case file's ``kinds``). The table records
+    its file as ``source_path``.
+    """
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"--schema {path}: no such file; give a solver name or the path of a TOML alias table")
+    try:
+        table = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: not a valid TOML alias table ({error}); fix the syntax (see data_schemas/solvers/*.toml)") from None
+    fields_ = table.get("fields")
+    if not isinstance(fields_, dict) or not (fields_.get("velocity") or table.get("velocity_components", {}).get("names")):
+        raise InputError(f"{path}: the table has no [fields] velocity = [...] list; name the velocity array(s) "
+                         "(see data_schemas/solvers/*.toml)")
+    for key, value in fields_.items():
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise InputError(f"{path}: [fields] {key} must be a list of array names, e.g. {key} = [\"{key}\"]")
+    kinds = table.get("kinds")
+    if kinds is not None and not (isinstance(kinds, dict) and isinstance(kinds.get("field"), str)):
+        raise InputError(f"{path}: [kinds] needs field = \"<array name>\" and fluid/wall/dummy code lists")
+    table.setdefault("name", path.stem)
+    table["source_path"] = str(path.resolve())
+    return table
+
+
 def get_table(name: str) -> dict:
-    """The table called ``name``; an InputError listing the known names otherwise."""
+    """The table called ``name``, or loaded from ``name`` when it is a ``.toml`` path; an
+    InputError listing the known names otherwise."""
+    if str(name).lower().endswith(".toml") or "/" in str(name):
+        return load_table_file(name)
     tables = load_tables()
     if name not in tables:
-        raise InputError(f"schema={name!r} is not a known solver table; use one of {', '.join(sorted(tables))}")
+        raise InputError(f"schema={name!r} is not a known solver table; use one of {', '.join(sorted(tables))} "
+                         "or the path of your own TOML table (--schema PATH.toml)")
     return tables[name]
+
+
+def misfit(table: dict, components: dict[str, int]) -> str | None:
+    """Why the table's velocity or kind fields do not fit the arrays' shapes (None when they fit)."""
+    aliases = [n for n in table.get("fields", {}).get("velocity", []) if n in components]
+    parts = [n for n in table.get("velocity_components", {}).get("names", [])[:2] if n in components]
+    vector_ok = any(components[n] in (2, 3) for n in aliases)
+    parts_ok = len(parts) == 2 and all(components[n] == 1 for n in parts)
+    if (aliases or parts) and not (vector_ok or parts_ok):
+        if aliases and components[aliases[0]] == 1:
+            return f"the velocity array {aliases[0]!r} has 1 component (a magnitude, not a vector)"
+        if aliases:
+            return f"the velocity array {aliases[0]!r} has {components[aliases[0]]} components, but a velocity has 2 or 3"
+        wrong = next(n for n in parts if components[n] != 1)
+        return f"{wrong!r} has {components[wrong]} components where {table['name']} has one velocity component per array"
+    kind_field = table.get("kinds", {}).get("field")
+    if kind_field in components and components[kind_field] != 1:
+        return f"the kind array {kind_field!r} has {components[kind_field]} components, not 1"
+    return None
+
+
+def fits(table: dict, names: list[str], components: dict[str, int] | None) -> bool:
+    """Whether the table's velocity and kind fields fit the arrays' shapes (components per name).
+
+    Without ``components`` (not known) every table fits. A velocity alias must have 2 or 3
+    components, velocity component arrays and the kind array 1.
+    """
+    return not components or misfit(table, components) is None
 
 
 def score(table: dict, names: list[str], file_name: str) -> int:
@@ -65,30 +128,44 @@ def score(table: dict, names: list[str], file_name: str) -> int:
     return value
 
 
-def choose_table(names: list[str], file_name: str, path: str, *, schema: str | None, case_kinds: dict | None) -> dict:
-    """The table for a file with array ``names``: ``schema`` if given, else the best sniff.
+def choose_table(names: list[str], file_name: str, path: str, *, schema: str | None, case_kinds: dict | None,
+                 components: dict[str, int] | None = None) -> dict:
+    """The table for a file with array ``names``: ``schema`` if given, else the best sniff among
+    the tables whose fields fit the arrays' ``components`` (per name, when known).
 
     No match falls back to the ``generic`` table when the case names the kinds; otherwise, like
     a tie between tables, it is an InputError that lists the arrays and names the fix.
     """
     if schema:
         return get_table(schema)
-    scores = sorted(((score(t, names, file_name), n) for n, t in load_tables().items()), reverse=True)
+    scores = sorted(((score(t, names, file_name) if fits(t, names, components) else 0, n)
+                     for n, t in load_tables().items()), reverse=True)
     best = [n for s, n in scores if s and s == scores[0][0]]
-    found = ", ".join(repr(n) for n in names) or "none"
+    if components:
+        found = ", ".join(f"{n!r}({components.get(n, '?')})" for n in names) or "none"
+    else:
+        found = ", ".join(repr(n) for n in names) or "none"
     if len(best) == 1:
         return load_tables()[best[0]]
     if case_kinds:
         return load_tables()["generic"]
     known = ", ".join(sorted(n for n in load_tables() if n != "generic"))
+    by_name = sorted(((score(t, names, file_name), n) for n, t in load_tables().items()), reverse=True)
+    if not best and components and by_name[0][0] and [s for s, _ in by_name].count(by_name[0][0]) == 1:
+        name = by_name[0][1]
+        raise InputError(
+            f"{path}: the array names fit {name} but not their shapes: {misfit(load_tables()[name], components)}; "
+            "export the velocity vector (NumberOfComponents 3) or give your own table with --schema PATH.toml"
+        )
     if best:
         raise InputError(
             f"{path}: the layout fits several solvers ({', '.join(best)}; arrays found: {found}); "
             "choose one with schema=/--schema"
         )
     raise InputError(
-        f"{path}: no known solver layout matches the arrays found ({found}); pass schema=/--schema "
-        f"(one of {known}) or a case file whose 'kinds' names the kind array and its values"
+        f"{path}: no known solver layout fits the arrays found ({found}, components in brackets); give your own "
+        f"alias table with --schema PATH.toml (format of data_schemas/solvers/*.toml), a known one (--schema "
+        f"{known.replace(', ', '|')}), or --kinds FIELD:fluid=C,wall=C"
     )
 
 
@@ -141,7 +218,7 @@ def _kind(raw: RawSnapshot, table: dict, prefix: str, case_kinds: dict | None) -
 def _velocity(raw: RawSnapshot, table: dict) -> tuple[np.ndarray, list[str]]:
     """Velocity (N, 3) [m/s] and the source array names."""
     aliases = table.get("fields", {}).get("velocity", [])
-    magnitude = None
+    misfit = None  # (name, components) of an alias present with the wrong shape
     for name in aliases:
         if name in raw.arrays:
             value = np.asarray(raw.arrays[name])
@@ -149,17 +226,22 @@ def _velocity(raw: RawSnapshot, table: dict) -> tuple[np.ndarray, list[str]]:
                 if value.shape[1] == 2:
                     value = np.column_stack([value, np.zeros(value.shape[0], value.dtype)])
                 return value, [name]
-            magnitude = name
+            misfit = misfit or (name, 1 if value.ndim == 1 else int(np.prod(value.shape[1:])))
     components = table.get("velocity_components", {}).get("names", [])
     if components and all(c in raw.arrays for c in components[:2]):
         cols = [np.asarray(raw.arrays[c]).reshape(-1) for c in components if c in raw.arrays]
         while len(cols) < 3:
             cols.append(np.zeros_like(cols[0]))
         return np.column_stack(cols), [c for c in components if c in raw.arrays]
-    if magnitude:
+    if misfit and misfit[1] == 1:
         raise InputError(
-            f"{raw.path}: the velocity array {magnitude!r} has 1 component (a magnitude, not a vector); "
+            f"{raw.path}: the velocity array {misfit[0]!r} has 1 component (a magnitude, not a vector); "
             "export the velocity vector (NumberOfComponents 3)"
+        )
+    if misfit:
+        raise InputError(
+            f"{raw.path}: the velocity array {misfit[0]!r} has {misfit[1]} components, but a velocity has 2 or 3; "
+            "export the velocity vector (NumberOfComponents 3) or give the right array with --schema PATH.toml"
         )
     looked = ", ".join(repr(a) for a in aliases + components) or "none"
     raise InputError(
@@ -178,6 +260,9 @@ def file_time(raw: RawSnapshot) -> float | None:
 
 def extract(raw: RawSnapshot, table: dict, *, prefix: str, case_kinds: dict | None) -> Part:
     """Apply ``table`` to one file: velocity, kind and data-model names for known arrays."""
+    if not raw.arrays:
+        raise InputError(f"{raw.path}: the file holds no point data (a mesh or other output, not particles); "
+                         "give the particle files (a folder sets such files aside)")
     velocity, used = _velocity(raw, table)
     kind, kind_field = _kind(raw, table, prefix, case_kinds)
     rename = {}
@@ -251,6 +336,28 @@ def _axes(points: np.ndarray, table: dict, dimension: int | None, path: str) -> 
     return [0, 1, 2]
 
 
+#: [file length unit] beyond this, squared distances between particles overflow float64
+MAX_COORDINATE = 1e150
+
+
+def _check_positions(points: np.ndarray, where: str) -> None:
+    """NaN/inf or absurdly large coordinates are a damaged file, not particles to analyse."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        if np.isfinite(np.sum(points)) and float(np.max(np.abs(points))) <= MAX_COORDINATE:
+            return  # fast path: one pass for the sum, one for the maximum
+    finite = np.isfinite(points).all(axis=1)
+    if not finite.all():
+        first = int(np.flatnonzero(~finite)[0])
+        raise InputError(
+            f"{where}: {int((~finite).sum())} particle positions are NaN or infinite (the first is particle {first}); "
+            "the file is damaged, re-export it"
+        )
+    raise InputError(
+        f"{where}: particle coordinates reach {float(np.max(np.abs(points))):.3g}, beyond {MAX_COORDINATE:g} "
+        "(distances would overflow); check the file's length unit or re-export it"
+    )
+
+
 def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
     """Number of NaN/inf values per floating variable (only those with any)."""
     out = {}
@@ -288,6 +395,7 @@ def build_snapshot(
     n = merged.points.shape[0]
     if n == 0:
         raise InputError(f"{where}: the snapshot holds 0 particles; check the export or remove the file")
+    _check_positions(merged.points, where)
     dimension = case.get("dimension") if case else None
     axes = _axes(merged.points, table, dimension, where)
     take = slice(0, len(axes)) if axes in ([0, 1], [0, 1, 2]) else axes  # a view where possible

@@ -260,3 +260,65 @@ def channel_particles(n_fluid: int = 40, n_wall: int = 10, n_dummy: int = 6, *, 
         "pressure": rng.normal(size=n) * 100.0,
         "particle_id": np.arange(n, dtype=np.int32),
     }
+
+
+def write_xml_appended(path, points: np.ndarray, arrays: Mapping[str, np.ndarray], *, grid: str = "UnstructuredGrid",
+                       encode: bool = False) -> Path:
+    """An XML VTK file written by VTK itself in appended mode (raw bytes, or base64 with ``encode``),
+    uncompressed: ``UnstructuredGrid`` (.vtu, vertex cells) or ``PolyData`` (.vtp, verts)."""
+    import pyvista as pv
+
+    points = np.asarray(points, dtype=np.float64)
+    n = points.shape[0]
+    cells = np.column_stack([np.ones(n, np.int64), np.arange(n)]).ravel()
+    if grid == "PolyData":
+        mesh = pv.PolyData(points, verts=cells)
+        from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter as Writer
+    else:
+        mesh = pv.UnstructuredGrid(cells, np.ones(n, np.uint8), points)
+        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridWriter as Writer
+    for name, value in arrays.items():
+        mesh.point_data[name] = np.asarray(value)
+    writer = Writer()
+    writer.SetFileName(str(path))
+    writer.SetInputData(mesh)
+    writer.SetDataModeToAppended()
+    writer.SetEncodeAppendedData(bool(encode))
+    writer.SetCompressorTypeToNone()
+    writer.Write()
+    return Path(path)
+
+
+def write_jax_sph(folder, step: int, p: dict, *, digits: int = 4) -> Path:
+    """JAX-SPH ``traj_<step>.vtk`` as ``jax_sph/io_state.py`` writes it: ``pyvista.PolyData(r)`` with
+    every state array as point data (2D vectors padded with a zero z), saved by pyvista (legacy VTK
+    5.1 binary). ``p``: ``position`` (N, 2|3), ``velocity`` (N, 2|3) [m/s] for ``u`` (and ``v``, the
+    transport velocity), ``tag`` (N,) int (0 fluid, 1 solid wall, 2 moving wall), ``rho``, ``p``."""
+    import pyvista as pv
+
+    r = np.asarray(p["position"], float)
+    n, dim = r.shape
+    pad = (lambda a: np.hstack([a, np.zeros((n, 1))])) if dim == 2 else (lambda a: a)
+    mesh = pv.PolyData(pad(r))
+    state = {"tag": np.asarray(p["tag"], np.int32), "u": np.asarray(p["velocity"], np.float32),
+             "v": np.asarray(p.get("transport_velocity", p["velocity"]), np.float32),
+             "rho": np.asarray(p.get("rho", np.ones(n)), np.float32), "p": np.asarray(p.get("p", np.zeros(n)), np.float32),
+             "mass": np.full(n, 1.0, np.float32), "eta": np.full(n, 0.01, np.float32)}
+    for name, value in state.items():
+        mesh[name] = pad(value) if value.ndim == 2 else value
+    path = Path(folder) / f"traj_{step:0{digits}d}.vtk"
+    mesh.save(str(path))
+    return path
+
+
+def write_rigid_body_mesh(folder, body: int, frame: int) -> Path:
+    """SPlisHSPlasH ``rb_data_<body>_<frame>.vtk`` (RigidBodyExporter_VTK.cpp): a legacy VTK 4.2
+    UNSTRUCTURED_GRID of triangles (a unit square, two triangles), no point data."""
+    points = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    cells = np.array([[3, 0, 1, 2], [3, 0, 2, 3]], np.int32)
+    out = [b"# vtk DataFile Version 4.2\nSPlisHSPlasH rigid body data\nBINARY\nDATASET UNSTRUCTURED_GRID\n",
+           b"POINTS 4 float\n" + _block(points, True), b"CELLS 2 8\n" + _block(cells, True),
+           b"CELL_TYPES 2\n" + _block(np.array([5, 5], np.int32), True)]
+    path = Path(folder) / f"rb_data_{body}_{frame}.vtk"
+    path.write_bytes(b"".join(out))
+    return path
