@@ -211,7 +211,7 @@ def _warn_set_aside(where, aside: list[SetAside]) -> None:
         return
     by_reason: dict[tuple[str, str], int] = {}
     for entry in aside:
-        key = (f"{file_prefix(entry.path)}*{Path(entry.path).suffix}", entry.reason)
+        key = (f"{_split_name(entry.path)[0]}*{Path(entry.path).suffix}", entry.reason)
         by_reason[key] = by_reason.get(key, 0) + 1
     text = "; ".join(f"{pattern} ({n} file{'s' if n > 1 else ''}: {reason})" for (pattern, reason), n in by_reason.items())
     warnings.warn(f"{where}: set aside, not read as snapshots: {text}", stacklevel=3)
@@ -340,6 +340,10 @@ def read_snapshot(ref: SnapshotRef, *, check: bool = True) -> xr.Dataset:
     """
     kinds = ref.case.get("kinds") if ref.case else None
     raws = [_read_file(f) for f in ref.files]
+    for raw in raws:
+        if not raw.arrays:
+            raise InputError(f"{raw.path}: the file holds no point data (a mesh or other output, not particles); "
+                             "give the particle files (a folder sets such files aside)")
     if ref.table is not None:
         table = ref.table
     elif ref.schema is None:

@@ -260,9 +260,6 @@ def file_time(raw: RawSnapshot) -> float | None:
 
 def extract(raw: RawSnapshot, table: dict, *, prefix: str, case_kinds: dict | None) -> Part:
     """Apply ``table`` to one file: velocity, kind and data-model names for known arrays."""
-    if not raw.arrays:
-        raise InputError(f"{raw.path}: the file holds no point data (a mesh or other output, not particles); "
-                         "give the particle files (a folder sets such files aside)")
     velocity, used = _velocity(raw, table)
     kind, kind_field = _kind(raw, table, prefix, case_kinds)
     rename = {}
