@@ -19,6 +19,11 @@ grammar (values are SI: m, s, Pa s, kg m-3, rad s-1):
 ``--reference poiseuille:accel=0.5,height=0.2``
     the reference flow and its parameters (``taylor_couette:omega=5,inner_radius=0.05,
     outer_radius=0.125,center=0,0``).
+``--wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]`` (repeatable)
+    a wall given as a mesh file (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D), estimated at
+    sample points on it; PATH relative to the working directory, else to the data folder.
+``--body-force GX,GY[,GZ]``
+    ``body_force``: the body force per unit mass (acceleration vector, m s-2), e.g. ``0.5,0``.
 
 In every ``key=value`` list, ``:`` and ``,`` both separate items, and an item without ``=``
 continues the value before it (so ``center=0,0`` is a list of two numbers).
@@ -43,6 +48,8 @@ FLAG_DESTS = {
     "--wall-cylinder": "wall_cylinder",
     "--kinds": "kinds",
     "--reference": "reference",
+    "--wall-mesh": "wall_mesh",
+    "--body-force": "body_force",
 }
 
 #: keys a wall flag accepts, per surface kind
@@ -79,6 +86,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--reference", metavar="FLOW:key=value,...",
         help="the exact flow to compare with, e.g. poiseuille:accel=0.5,height=0.2",
     )
+    group.add_argument(
+        "--wall-mesh", action="append", metavar="NAME:PATH",
+        help="a wall given as a mesh file, e.g. body:rb_data_0_1.vtk (optional :velocity=U,V or :omega=W:center=X,Y)",
+    )
+    group.add_argument("--body-force", metavar="GX,GY[,GZ]",
+                       help="body force per unit mass (acceleration vector), m s-2, e.g. 0.5,0")
 
 
 def _number(text: str, flag: str, spec: str) -> float:
@@ -176,6 +189,32 @@ def parse_wall(spec: str, surface: str) -> dict:
     return wall
 
 
+def parse_wall_mesh(spec: str) -> dict:
+    """One ``--wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]`` spec -> a case ``walls`` entry."""
+    from pathlib import Path
+
+    name, rest = _head(spec, "--wall-mesh", "NAME")
+    path, _, keys = rest.partition(":")
+    if not path.strip() or "=" in path:
+        raise CaseError(f"command line --wall-mesh {spec!r}: the mesh path is missing; give NAME:PATH, e.g. body:body.stl")
+    pairs = parse_pairs(keys, "--wall-mesh", spec) if keys else {}
+    unknown = sorted(set(pairs) - {"velocity", "omega", "center"})
+    if unknown:
+        raise CaseError(f"command line --wall-mesh {spec!r}: unknown key {unknown[0]!r}; use center, omega, velocity")
+    here = Path(path.strip())
+    wall: dict[str, Any] = {"name": name, "surface": {"mesh": str(here.resolve()) if here.exists() else str(here)}}
+    motion: dict[str, Any] = {}
+    if "velocity" in pairs:
+        motion["velocity"] = _vector(pairs["velocity"], "--wall-mesh", spec, "velocity")
+    if "omega" in pairs:
+        motion["angular_velocity"] = _scalar(pairs["omega"], "--wall-mesh", spec, "omega")
+    if "center" in pairs:
+        motion["center"] = _vector(pairs["center"], "--wall-mesh", spec, "center")
+    if motion:
+        wall["motion"] = motion
+    return wall
+
+
 def parse_kinds(spec: str) -> dict:
     """``"type:fluid=0,wall=1,dummy=2"`` -> ``{"field": "type", "fluid": [0], "wall": [1], "dummy": [2]}``."""
     field, rest = _head(spec, "--kinds", "FIELD")
@@ -226,6 +265,7 @@ def case_from_flags(args: argparse.Namespace) -> dict:
             case["periodic"].update(parse_periodic(spec))
     walls = [parse_wall(s, "plane") for s in get("wall_plane") or []]
     walls += [parse_wall(s, "cylinder") for s in get("wall_cylinder") or []]
+    walls += [parse_wall_mesh(s) for s in get("wall_mesh") or []]
     if walls:
         names = [w["name"] for w in walls]
         dup = next((n for n in names if names.count(n) > 1), None)
@@ -236,6 +276,9 @@ def case_from_flags(args: argparse.Namespace) -> dict:
         case["kinds"] = parse_kinds(get("kinds"))
     if get("reference"):
         case["reference"] = parse_reference(get("reference"))
+    if get("body_force"):
+        spec = get("body_force")
+        case["body_force"] = [_number(v, "--body-force", spec) for v in spec.replace(":", ",").split(",") if v.strip()]
     return case
 
 
@@ -252,6 +295,26 @@ def merge_case(base: dict | None, overrides: dict) -> dict | None:
             merged[key] = copy.deepcopy(value)
     merged.setdefault("schema", "mpsshear-case/1")
     return merged
+
+
+#: the grammar of every case flag with an example, for the ``--help`` of the commands that take them
+HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
+  --viscosity 1.412 --density 1260       fluid.viscosity (dynamic) and fluid.density
+  --spacing 0.01 --dimension 2           particle spacing and dimension
+  --periodic x=0:0.4                     a periodic axis (repeat the flag for more axes)
+  --wall-plane NAME:point=X,Y:normal=NX,NY[:velocity=U,V]
+      e.g. bottom:point=0,0:normal=0,1   normal into the fluid (repeat for more walls)
+  --wall-cylinder NAME:center=X,Y:radius=R[:omega=W][:velocity=U,V][:axis=AX,AY,AZ]
+      e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1)
+  --kinds FIELD:fluid=C,wall=C[,dummy=C]
+      e.g. type:fluid=0,wall=1,2,dummy=3 (several codes per kind: wall=1,2)
+  --reference FLOW:key=value,...         the exact flow to compare with:
+      poiseuille:accel=A,height=H[,y0=Y0]          body force A [m s-2] along x, walls at y0 and y0+H
+      couette:speed=U,height=H[,y0=Y0]             top wall moving at U along x
+      stokes_first:speed=U[,y0=Y0]                 plate at y0 started at U along x
+      taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]   inner cylinder turning at W
+      all: [start=T0] (default 0); y0, height, center and the radii default to the declared walls
+In key=value lists ':' and ',' both separate items; an item without '=' continues the value before it."""
 
 
 def add_reading_arguments(parser: argparse.ArgumentParser) -> None:
