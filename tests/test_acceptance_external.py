@@ -36,6 +36,7 @@ import pandas as pd
 import pytest
 
 import mpsshear
+from mpsshear import io as mpsshear_io
 from mpsshear.cli import main as cli_main
 
 RHO, MU = 1000.0, 1.0e-3
@@ -735,3 +736,30 @@ def test_console_warning_about_ignored_files_is_one_line(tmp_path):
     assert run.returncode == 0, run.stderr
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "CfgInit_Domain.vtk" in lines[0] and ".py:" not in lines[0]
+
+
+REAL = Path(__file__).parent / "data" / "external"
+
+
+@pytest.mark.skipif(not (REAL / "jax-sph").is_dir(), reason="real JAX-SPH output not in this checkout")
+def test_real_jax_sph_output_is_read_as_jax_sph():
+    """traj_*.vtk as jax-sph wrote them (legacy 5.1 binary, u 3-vector, integer tag)."""
+    refs = mpsshear_io.list_snapshots(REAL / "jax-sph")
+    ds = mpsshear_io.read_snapshot(refs[0], check=False)
+    assert ds.attrs["solver"] == "jax-sph" and ds.attrs["dimension"] == 2
+    assert ds.attrs["wall_surface_offset_spacings"] == 0.5
+    kind = ds["kind"].values[0]
+    np.testing.assert_array_equal(kind, np.where(ds["tag"].values[0] == 0, 0, 1))
+    assert np.count_nonzero(kind == 0) > 0 and np.count_nonzero(kind == 1) > 0
+
+
+@pytest.mark.skipif(not (REAL / "splishsplash").is_dir(), reason="real SPlisHSPlasH output not in this checkout")
+def test_real_splishsplash_output_sets_the_rigid_body_mesh_aside():
+    folder = next(p.parent for p in sorted((REAL / "splishsplash").rglob("ParticleData_*.vtk")))
+    with pytest.warns(UserWarning, match=r"set aside, not read as snapshots: rb_data_0_\*\.vtk"):
+        refs = mpsshear_io.list_snapshots(folder)
+    assert refs.set_aside and all(Path(a.path).name.startswith("rb_data_") for a in refs.set_aside)
+    assert all(Path(f).name.startswith("ParticleData_Fluid_") for r in refs for f in r.files)
+    ds = mpsshear_io.read_snapshot(refs[0], check=False)
+    assert ds.attrs["solver"] == "splishsplash" and ds.attrs["wall_surface_offset_spacings"] == 0.0
+    assert set(np.unique(ds["kind"].values)) == {0} and ds.attrs["time_source"] == "file_number"

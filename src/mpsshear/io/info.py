@@ -66,8 +66,10 @@ def fluid_spacing(ds, case: dict | None) -> tuple[float, str]:
     return nearest_distance(fluid, box=box), "median nearest-neighbour distance of the fluid"
 
 
-def _walls(case: dict | None) -> str:
+def _walls(case: dict | None, n_wall: int) -> str:
     walls = (case or {}).get("walls") or []
+    if not walls and not n_wall:
+        return "none declared and no wall particles: declare them (--wall-plane/--wall-cylinder or a case)"
     if not walls:
         return "none declared: the wall particles, surface estimated (give --wall-plane/--wall-cylinder or a case)"
     out = []
@@ -140,7 +142,7 @@ def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -
         f"dimension:  {first.attrs['dimension']} (file axes {first.attrs['file_axes']})",
         f"particles:  {span(totals)} per snapshot: "
         + ", ".join(f"{name} {span(counts)}" for name, counts in kind_counts.items()),
-        f"walls:      {_walls(case)}",
+        f"walls:      {_walls(case, max(kind_counts['wall']))}",
         f"spacing:    {spacing:.6g} m ({spacing_from})",
         "arrays:     "
         + "; ".join(f"{name} {tuple(var.shape[1:])} {var.dtype}" for name, var in first.data_vars.items()),
