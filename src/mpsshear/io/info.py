@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mpsshear import case_flags
-from mpsshear.datamodel import FLUID, KIND_CODES
+from mpsshear.datamodel import KIND_CODES
 from mpsshear.io.series import iter_snapshots, list_snapshots
 
 
@@ -50,20 +50,19 @@ def resolve(path, *, case=None, case_overrides=None, schema=None, times=None) ->
     return load_case(merged)
 
 
-def fluid_spacing(ds, case: dict | None) -> tuple[float, str]:
-    """``(spacing [m], where from)``: the case's ``spacing``, else the median nearest-neighbour
-    distance of the fluid particles of ``ds``'s first snapshot (periodic axes of the case wrap)."""
-    from mpsshear.neighbors import make_box, nearest_distance
+def spacing_used(ds, case: dict | None) -> tuple[float, str]:
+    """``(spacing [m], where from)``: the case's ``spacing``, else :func:`mpsshear.neighbors.fluid_spacing`
+    of ``ds`` (the median nearest-neighbour distance of its first snapshot's fluid), as ``wall_shear`` uses."""
+    from mpsshear.errors import EstimatorError
+    from mpsshear.neighbors import fluid_spacing, make_box
 
     if case and case.get("spacing"):
         return float(case["spacing"]), "from the case"
-    kind = ds["kind"].values.reshape(-1)
-    pos = ds["position"].values.reshape(len(kind), -1)
-    fluid = pos[kind == FLUID]
-    if len(fluid) < 2:
-        return float("nan"), "unknown (fewer than 2 fluid particles; give --spacing)"
-    box = make_box((case or {}).get("periodic"), pos.shape[1])
-    return nearest_distance(fluid, box=box), "median nearest-neighbour distance of the fluid"
+    try:
+        box = make_box((case or {}).get("periodic"), int(ds.sizes["axis"]))
+        return fluid_spacing(ds, box=box), "median nearest-neighbour distance of the fluid"
+    except EstimatorError:
+        return float("nan"), "unknown: fewer than 2 fluid particles; give --spacing"
 
 
 def _walls(case: dict | None, n_wall: int) -> str:
@@ -132,7 +131,7 @@ def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -
         return f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}..{max(counts)}"
 
     source = sources[0] if len(set(sources)) == 1 else "mixed"
-    spacing, spacing_from = fluid_spacing(first, case)
+    spacing, spacing_from = spacing_used(first, case)
     lines = [
         f"path:       {path}",
         f"format:     {', '.join(sorted(formats))}",
