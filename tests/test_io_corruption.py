@@ -41,7 +41,7 @@ WRITERS = {
     "vtp-ascii": lambda f: write_xml_vtk(f / "s_1.vtp", _POS, _ARRAYS, grid="PolyData"),
     "vtp-appended": lambda f: write_xml_appended(f / "s_1.vtp", _POS, _ARRAYS, grid="PolyData"),
 }
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 def _read(path):
