@@ -315,3 +315,17 @@ HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
       taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]   inner cylinder turning at W
       all: [start=T0] (default 0); y0, height, center and the radii default to the declared walls
 In key=value lists ':' and ',' both separate items; an item without '=' continues the value before it."""
+
+
+def add_reading_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--case``, ``--schema`` and ``--times`` for a command that reads snapshots (``info``;
+    ``analyze`` is to use it too once its velocity-profile flag no longer takes the name ``--times``).
+
+    ``--schema`` is a solver table's name or the path of a user's TOML alias table; ``--times`` a
+    file of snapshot times [s] (one per snapshot, or ``number,time`` rows; see ``mpsshear.io.times``).
+    """
+    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
+    parser.add_argument("--schema", metavar="NAME|PATH.toml",
+                        help="solver field-alias table: a known name (e.g. dualsphysics) or your own TOML table")
+    parser.add_argument("--times", metavar="FILE", dest="snapshot_times",
+                        help="snapshot times [s]: one per line in file order, or number,time rows (file number, time)")
