@@ -205,7 +205,8 @@ def fig06_figure(records: list[dict], methods=("paper", "quadratic"), t_end: flo
     """The paper's Fig. 6 re-made: Poiseuille mean wall shear rate (bottom wall) against time to
     ``t_end`` [s], one panel per body force; every resolution (colour), the paper's method
     (solid) and ours (dashed), the analytic start-up curve (black); below, the relative error.
-    Snapshots where a method trusts no estimate are left out."""
+    Snapshots where a method trusts no estimate are left out; the rate axis spans -0.5 to 2 times
+    the analytic peak."""
     runs = [r for r in records if r["case"]["flow"] == "poiseuille" and np.isclose(r["case"]["t_end"], t_end)
             and r["case"].get("scheme", "default") == "default"]
     accels = sorted({r["case"]["value"] for r in runs})
@@ -232,7 +233,10 @@ def fig06_figure(records: list[dict], methods=("paper", "quadratic"), t_end: flo
                             styles.get(method, "-"),
                             color=colours[res], lw=1.1)
                 if not exact_done:
-                    top.plot(t, entry["analytic_rate_series"], "k-", lw=2.0, alpha=0.5, label="analytic start-up")
+                    exact = np.asarray(entry["analytic_rate_series"], float)
+                    top.plot(t, exact, "k-", lw=2.0, alpha=0.5, label="analytic start-up")
+                    # the analytic curve sets the scale: wild untrustworthy values would hide it
+                    top.set_ylim(-0.5 * np.nanmax(np.abs(exact)), 2.0 * np.nanmax(np.abs(exact)))
                     exact_done = True
         top.set_title(f"Poiseuille a = {accel:g} m/s$^2$, bottom wall", fontsize=10)
         top.set_ylabel("wall shear rate [1/s]")
