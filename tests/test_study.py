@@ -246,3 +246,17 @@ def test_no_ok_estimate_in_the_committed_study_is_more_than_half_off(path):
     matrix = table[np.isclose(table["t_end"], table["case"].map(study.T_END))]
     worst = {c[: -len("_ok_max_error")]: float(matrix[c].max()) for c in columns}
     assert all(not np.isfinite(v) or v <= 0.5 for v in worst.values()), worst
+
+
+def test_analyses_only_runs_no_solver_and_lists_the_unrun(tmp_path, monkeypatch):
+    out, work = tmp_path / "out", tmp_path / "work"
+    study.run_study(out=out, work=work, methods=("quadratic",), cases=TINY[:1], quiet=True)
+    (work / TINY[0].case_id / "record.json").unlink()  # the analysis is to be redone, the run kept
+
+    def no_solver(*args, **kwargs):
+        raise AssertionError("the solver ran")
+
+    monkeypatch.setattr("reference_solver.run_scene", no_solver)
+    table = study.run_study(out=out, work=work, methods=("quadratic",), cases=TINY, quiet=True, solve=False)
+    assert set(table["resolution"]) == {10.0}
+    assert f"Not yet run: 1 of 2 cases** ({TINY[1].case_id})" in (out / "study.md").read_text()

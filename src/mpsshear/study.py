@@ -692,13 +692,16 @@ def ok_check(table: pd.DataFrame, methods) -> pd.DataFrame:
 
 def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str | Path | None = None,
               methods=METHODS, t_end: dict | None = None, quiet: bool = False,
-              cases: list[StudyCase] | None = None, jobs: int | None = None, run: bool = True) -> pd.DataFrame:
+              cases: list[StudyCase] | None = None, jobs: int | None = None, run: bool = True,
+              solve: bool = True) -> pd.DataFrame:
     """Run (or resume) the study and write its tables and figures; return the error table.
 
     ``kind`` picks the matrix (``quick``/``full``) unless ``cases`` gives one; finished cases
     (complete record in ``work``) are not run again. ``jobs > 1`` runs the cases on that many
     local dask worker processes (127.0.0.1), one case per task. ``run=False`` runs nothing and
-    writes the tables and figures of the cases finished so far (``study.md`` lists the others).
+    writes the tables and figures of the cases finished so far (``study.md`` lists the others);
+    ``solve=False`` runs no solver: it analyses only the cases whose solver run this solver code
+    has finished (the others are listed as not yet run).
     """
     from mpsshear.report import atomic, study_figures
 
@@ -718,6 +721,10 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
     records = {case.case_id: read_record(work, case, any_code=not run, methods=methods) for case in cases}
     todo_cases = [c for c in cases if records[c.case_id] is None] if run else []
+    if not solve:
+        solver_code = code_fingerprints()["solver"]
+        todo_cases = [c for c in todo_cases if (_solver_state(work, c) or {}).get("complete")
+                      and _solver_state(work, c).get("code") == solver_code]
     if jobs and jobs > 1 and len(todo_cases) > 1:
         records.update(_run_cases_dask(todo_cases, work, methods, jobs, say))
     else:
@@ -875,6 +882,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plan", action="store_true", help="print the plan and predicted cost, run nothing")
     parser.add_argument("--tables-only", action="store_true",
                         help="run nothing: write the tables and figures of the cases finished so far")
+    parser.add_argument("--analyses-only", action="store_true",
+                        help="run no solver: analyse the cases whose solver runs are finished, list the others")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
@@ -891,7 +900,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min on one worker")
         return 0
     run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs,
-              run=not args.tables_only)
+              run=not args.tables_only, solve=not args.analyses_only)
     return 0
 
 
