@@ -18,10 +18,9 @@ def _bottom(res, ds):
 def test_regular_lattice_at_radius_2_1_is_flagged_and_recovered():
     ds = synthetic.poiseuille_channel(20)
     l0 = case_of(ds)["spacing"]
-    # the paper's fit: singular, its number kept as the paper did, but flagged
-    err, status, _ = _bottom(mpsshear.wall_shear(ds, method="paper"), ds)
-    assert (status == st.RANK_DEFICIENT).all()
-    assert np.isfinite(err).all() and np.abs(err).min() > 0.3  # the silent error the paper would report
+    # the paper's fit at the kernel radius: singular, flagged and NaN (its number depends on units)
+    err, status, _ = _bottom(mpsshear.wall_shear(ds, method="paper", radius=2.1 * l0), ds)
+    assert (status == st.RANK_DEFICIENT).all() and np.isnan(err).all()
     # the default at the same radius: flagged failure without fallbacks (NaN, never an unflagged number)
     err, status, _ = _bottom(mpsshear.wall_shear(ds, radius=2.1 * l0, fallback=()), ds)
     assert (status == st.RANK_DEFICIENT).all() and np.isnan(err).all()
@@ -215,7 +214,9 @@ def test_sph_walls_with_mirrored_ghost_velocities_and_no_box():
     y = pos[wall, 1]
     mirrored = np.column_stack([pos[wall, 0], np.where(y < 0.1, -y, 0.4 - y)])
     ds["velocity"].values[0, wall, 0] = -analytic.velocity(case, mirrored, np.inf)[:, 0]
-    bare = dict(case, periodic={}, spacing=None)
+    # the spacing is given: found from this relaxed fluid (median nearest neighbour, neighbors.fluid_spacing)
+    # it is 0.937 l0, which moves the SPH surface (half a spacing beyond the rows) by 0.03 l0: 0.2 % here
+    bare = dict(case, periodic={}, spacing=l0)
     res = mpsshear.wall_shear(ds, case=bare)
     for name in ("bottom", "top"):
         sel = res["body"].values[0] == name
