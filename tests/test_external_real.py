@@ -1,0 +1,189 @@
+"""Real output of independent solvers, analysed as it came from the solver (issue 9, acceptance 1).
+
+The files under ``tests/data/external/`` were written by the solvers themselves (SPlisHSPlasH
+2.19.0, JAX-SPH 0.1.0; how, with which parameters, at which times: ``tests/data/external/README.md``)
+and are read here with no conversion: ``mpsshear.analyze`` on each folder, the walls declared as
+planes in the dataset's case file (``tests/data/external/cases/``).
+
+- SPlisHSPlasH exports fluid particles only (its Akinci boundary particles are never written) plus
+  its box as a rigid-body mesh ``rb_data_0_1.vtk``: the walls exist as planes only, so mpsshear
+  estimates at surface sample points (``particle`` = -1), and the mesh is set aside.
+- JAX-SPH writes fluid and wall particles (``tag`` 0 and 1) in one pyvista PolyData per step; its
+  own alias table reads ``u`` as the velocity.
+
+Each dataset is compared (a) with the analytic plane-Poiseuille wall shear at the file's time and
+(b) with the run's own momentum balance over a window: the body force on the fluid in the window,
+``rho * a * window length * channel height`` per unit depth, against the drag of both walls over
+the window, ``sum tau * t_x * ds``. The tolerances are the solver's noise as measured in the
+README ("Measured"), never a round number picked to pass.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE / "data" / "external"
+
+
+def _measure_module():
+    spec = importlib.util.spec_from_file_location("external_measure", DATA / "measure.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+measure = _measure_module()
+SETS = measure.datasets()
+
+# --- tolerances, from the measurements in tests/data/external/README.md ("Measured") ----------
+# SPlisHSPlasH: the window-mean wall shear of the steady channel swings between snapshots, both
+# walls together (a global oscillation of the run with a period of about 0.2 s; the 80 sample
+# points per wall average out the per-point scatter, not this). Over the 11 steady snapshots
+# t = 1.0-2.0 s of the run (default radius, 3.6 spacings) the window mean has a standard deviation
+# sigma_t = 19 % of the analytic value (README, "Measured"); per snapshot the bound is 3 sigma_t,
+# on the mean of the 3 committed snapshots 3 sigma_t / sqrt(3). The symmetric channel's two walls
+# agree within 0.1 % in every snapshot, so 1 % on their difference is a sharp check of the sample
+# points' placement.
+SPLASH_PER_SNAPSHOT = 0.57
+SPLASH_MEAN = 0.33
+SPLASH_WALLS_AGREE = 0.01
+# JAX-SPH: steady (t >= 5 H^2/(pi^2 nu)), periodic, wall particles on a lattice; its noise is small.
+JAX_STEADY = 0.03
+JAX_BALANCE = 0.03
+# JAX-SPH at t = 1 ms (start-up, about one time constant H^2/(pi^2 nu)): the estimator's truncation on
+# the developing profile plus the solver's own start-up error.
+JAX_STARTUP = 0.08
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mpsshear.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def splash_result():
+    return measure.analyse(SETS["splishsplash"])
+
+
+@pytest.fixture(scope="module")
+def jax_result():
+    return measure.analyse(SETS["jax-sph"])
+
+
+# --- SPlisHSPlasH: fluid particles only, walls as planes --------------------------------------
+
+
+def test_splishsplash_folder_is_fluid_only_and_a_mesh():
+    """The committed folder holds what SPlisHSPlasH wrote: fluid files and its box mesh, no wall particles."""
+    import mpsshear
+
+    entry = SETS["splishsplash"]
+    names = sorted(p.name for p in entry["folder"].iterdir())
+    assert names == sorted([*entry["times"], "rb_data_0_1.vtk"])
+    ds = mpsshear.open_snapshot(entry["folder"] / "ParticleData_Fluid_21.vtk", case=str(entry["case"]))
+    kinds = dict(zip(ds["kind"].attrs["flag_meanings"].split(), ds["kind"].attrs["flag_values"]))
+    assert int((ds["kind"].values == kinds["fluid"]).sum()) == 2574
+    assert int((ds["kind"].values == kinds["wall"]).sum()) == 0
+
+
+def test_splishsplash_info_sets_the_mesh_aside():
+    """``info`` on the folder as it came: exit 0, the rigid-body mesh named as set aside, 2574 fluid."""
+    entry = SETS["splishsplash"]
+    run = _cli("info", str(entry["folder"]), "--case", str(entry["case"]))
+    assert run.returncode == 0, run.stderr
+    assert "rb_data_0_1.vtk" in run.stdout + run.stderr
+    assert "2574" in run.stdout
+
+
+def test_splishsplash_sample_points_cover_the_window(splash_result):
+    """Walls as planes: sample points (particle -1) at the spacing over the wetted wall."""
+    entry = SETS["splishsplash"]
+    case = measure.case_dict(entry)
+    assert splash_result.sizes["time"] == len(entry["times"])
+    assert np.all(np.asarray(splash_result["particle"].values) == -1)
+    for m in measure.measure(entry, splash_result):
+        for wall in entry["walls"]:
+            # window length / spacing = 80 points per wall, within 2 %
+            assert abs(m.wall_points[wall] - 4.0 / case["spacing"]) <= 0.02 * 80, (m.time, wall, m.wall_points)
+            assert m.wall_bad[wall] == 0, (m.time, wall, m.wall_bad)
+
+
+def test_splishsplash_against_analytic(splash_result):
+    entry = SETS["splishsplash"]
+    rows = measure.measure(entry, splash_result)
+    errors = np.array([[m.error(w) for w in entry["walls"]] for m in rows])
+    assert np.all(np.abs(errors) <= SPLASH_PER_SNAPSHOT), errors
+    assert abs(errors.mean()) <= SPLASH_MEAN, errors
+    # the two walls of the symmetric channel move together
+    assert np.all(np.abs(errors[:, 0] - errors[:, 1]) <= SPLASH_WALLS_AGREE), errors
+
+
+def test_splishsplash_momentum_balance(splash_result):
+    entry = SETS["splishsplash"]
+    rows = measure.measure(entry, splash_result)
+    balance = np.array([m.balance_error for m in rows])
+    assert np.all(np.abs(balance) <= SPLASH_PER_SNAPSHOT), balance
+    assert abs(balance.mean()) <= SPLASH_MEAN, balance
+
+
+# --- JAX-SPH: fluid and wall particles, its own table ------------------------------------------
+
+
+def test_jaxsph_read_by_its_own_table():
+    import mpsshear
+
+    entry = SETS["jax-sph"]
+    ds = mpsshear.open_series(entry["folder"], case=str(entry["case"]))
+    assert ds.attrs.get("solver") == "jax-sph"
+    kinds = dict(zip(ds["kind"].attrs["flag_meanings"].split(), ds["kind"].attrs["flag_values"]))
+    kind = ds["kind"].isel(time=-1).values
+    assert int((kind == kinds["fluid"]).sum()) == entry["counts"]["fluid"]
+    assert int((kind == kinds["wall"]).sum()) == entry["counts"]["wall"]
+    assert ds.sizes["axis"] == 2
+    # u is the velocity: steady centre-line speed a H^2 / (8 nu) = 1.25 within the solver's error
+    u = ds["velocity"].isel(time=-1).values[kind == kinds["fluid"], 0]
+    assert abs(u.max() / 1.25 - 1.0) < 0.05, u.max()
+
+
+def test_jaxsph_info_exit_zero():
+    entry = SETS["jax-sph"]
+    run = _cli("info", str(entry["folder"]), "--case", str(entry["case"]))
+    assert run.returncode == 0, run.stderr
+    assert "jax-sph" in run.stdout
+
+
+def test_jaxsph_against_analytic(jax_result):
+    entry = SETS["jax-sph"]
+    for m in measure.measure(entry, jax_result):
+        bound = JAX_STEADY if m.time >= entry["steady_from"] else JAX_STARTUP
+        for wall in entry["walls"]:
+            assert m.wall_bad[wall] == 0, (m.time, wall, m.wall_bad)
+            assert abs(m.error(wall)) <= bound, (m.time, wall, m.error(wall))
+
+
+def test_jaxsph_momentum_balance(jax_result):
+    entry = SETS["jax-sph"]
+    for m in measure.measure(entry, jax_result):
+        if m.time >= entry["steady_from"]:
+            assert abs(m.balance_error) <= JAX_BALANCE, (m.time, m.balance_error)
+
+
+def test_jaxsph_with_a_user_table(tmp_path):
+    """``--schema PATH.toml``: the user's own copy of the table reads the same files the same way."""
+    import mpsshear
+
+    entry = SETS["jax-sph"]
+    table = HERE.parent / "data_schemas" / "solvers" / "jax-sph.toml"
+    user = tmp_path / "my-jax.toml"
+    user.write_text(table.read_text().replace('name = "jax-sph"', 'name = "my-jax"'))
+    ds = mpsshear.open_series(entry["folder"], case=str(entry["case"]), schema=str(user))
+    kind = ds["kind"].isel(time=-1).values
+    kinds = dict(zip(ds["kind"].attrs["flag_meanings"].split(), ds["kind"].attrs["flag_values"]))
+    assert int((kind == kinds["wall"]).sum()) == entry["counts"]["wall"]
