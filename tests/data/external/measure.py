@@ -58,6 +58,7 @@ class Measurement:
     analytic: dict           # wall name -> analytic wall shear stress [Pa] at ``time``
     drag: float              # [N/m] sum over the window's wall points of tau * t_flow * ds (2D)
     body_force: float        # [N/m] rho * a * window length * channel height
+    exact_drag: float        # [N/m] the same drag from the analytic wall shear (below the body force while the flow develops)
 
     def error(self, wall: str) -> float:
         """Relative error of the wall's window mean against the analytic value."""
@@ -114,7 +115,7 @@ def measure(entry: dict, result) -> list[Measurement]:
         status = np.asarray(snap["status"].values)
         window = _in_window(pos, entry["window"])
         means, counts, bad, exact = {}, {}, {}, {}
-        drag = 0.0
+        drag = exact_drag = 0.0
         for wall in entry["walls"]:
             sel = window & (names == wall)
             counts[wall] = int(sel.sum())
@@ -122,7 +123,8 @@ def measure(entry: dict, result) -> list[Measurement]:
             means[wall] = float(np.nanmean(tau[sel])) if sel.any() else float("nan")
             exact[wall] = float(analytic.wall_shear_stress(case, wall, t))
             drag += float(np.nansum(tau[sel] * tangent[sel, flow_axis] * ds[sel]))
-        out.append(Measurement(t, means, counts, bad, exact, drag, body))
+            exact_drag += float(np.sum(exact[wall] * tangent[sel, flow_axis] * ds[sel]))
+        out.append(Measurement(t, means, counts, bad, exact, drag, body, exact_drag))
     return out
 
 
@@ -142,7 +144,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     table = datasets()
     print("dataset        method     radius  t[s]     wall    n  bad  tau_mean[Pa]  tau_exact[Pa]  err_exact  "
-          "drag/body-1")
+          "drag/body-1  (exact drag/body-1)")
     for name in args.datasets or table:
         entry = table[name]
         for method in args.methods or methods():
@@ -159,7 +161,7 @@ def main(argv=None) -> int:
                     for wall in entry["walls"]:
                         print(f"{name:14s} {method:10s} {label:6s}  {m.time:<8.4g} {wall:7s} {m.wall_points[wall]:4d} "
                               f"{m.wall_bad[wall]:3d}  {m.wall_mean[wall]:12.5g}  {m.analytic[wall]:13.5g}  "
-                              f"{m.error(wall):+9.2%}  {m.balance_error:+9.2%}")
+                              f"{m.error(wall):+9.2%}  {m.balance_error:+9.2%}  ({m.exact_drag / m.body_force - 1:+.2%})")
                 steady = [m for m in rows if m.time >= entry.get("steady_from", 0.0)]
                 if steady:
                     errs = np.array([[m.error(w) for w in entry["walls"]] for m in steady])
