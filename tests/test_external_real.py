@@ -55,13 +55,14 @@ SETS = measure.datasets()
 SPLASH_PER_SNAPSHOT = 0.57
 SPLASH_MEAN = 0.33
 SPLASH_WALLS_AGREE = 0.01
-# JAX-SPH: steady (t >= 5 H^2/(pi^2 nu)), periodic, wall particles on a lattice; its noise is small.
-JAX_STEADY = 0.03
-JAX_BALANCE = 0.03
-# JAX-SPH at t = 1 ms (start-up, about one time constant H^2/(pi^2 nu)): the estimator's truncation on
-# the developing profile plus the solver's own start-up error.
-JAX_STARTUP = 0.08
-
+# JAX-SPH: periodic, wall particles on a lattice, float64; its snapshots hardly scatter. Measured
+# with the default (quadratic, 3.6 spacings) on the run's files at t = 1-9 ms: -0.78 % at 1 ms (the
+# developing profile), -0.35 % at 4 ms, the same on both walls to 1e-12. The bound is 1 % on the
+# steady files (issue 10: the default must stay no worse than quadratic), 1.5 % at 1 ms. The balance
+# holds in steady flow only (at 1 ms the walls carry 70 % of the body force): 1 % there.
+JAX_STEADY = 0.01
+JAX_BALANCE = 0.01
+JAX_STARTUP = 0.015
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "mpsshear.cli", *args], capture_output=True, text=True, timeout=600)
@@ -170,20 +171,47 @@ def test_jaxsph_against_analytic(jax_result):
 
 def test_jaxsph_momentum_balance(jax_result):
     entry = SETS["jax-sph"]
-    for m in measure.measure(entry, jax_result):
-        if m.time >= entry["steady_from"]:
-            assert abs(m.balance_error) <= JAX_BALANCE, (m.time, m.balance_error)
+    # steady files only: where the exact flow's walls carry the body force to 0.2 %
+    steady = [m for m in measure.measure(entry, jax_result) if m.exact_drag / m.body_force > 0.998]
+    assert steady, "no steady JAX-SPH file"
+    for m in steady:
+        assert abs(m.balance_error) <= JAX_BALANCE, (m.time, m.balance_error)
+
+
+USER_TABLE = """\
+name = "my-jax"
+title = "a user's own table for JAX-SPH traj_<step>.vtk files"
+wall_surface_offset_spacings = 0.5
+
+[sniff]
+all_of = ["u", "tag"]
+file_name = '^traj_\\d+\\.vtk$'
+
+[fields]
+velocity = ["u"]
+pressure = ["p"]
+density = ["rho"]
+mass = ["mass"]
+
+[kinds]
+field = "tag"
+fluid = [0]
+wall = [1, 2, 3]
+dummy = []
+"""
 
 
 def test_jaxsph_with_a_user_table(tmp_path):
-    """``--schema PATH.toml``: the user's own copy of the table reads the same files the same way."""
+    """``--schema PATH.toml`` / ``schema=PATH``: a user's own alias table reads the files as they came."""
     import mpsshear
 
     entry = SETS["jax-sph"]
-    table = HERE.parent / "data_schemas" / "solvers" / "jax-sph.toml"
     user = tmp_path / "my-jax.toml"
-    user.write_text(table.read_text().replace('name = "jax-sph"', 'name = "my-jax"'))
+    user.write_text(USER_TABLE)
     ds = mpsshear.open_series(entry["folder"], case=str(entry["case"]), schema=str(user))
-    kind = ds["kind"].isel(time=-1).values
     kinds = dict(zip(ds["kind"].attrs["flag_meanings"].split(), ds["kind"].attrs["flag_values"]))
+    kind = ds["kind"].isel(time=-1).values
+    assert int((kind == kinds["fluid"]).sum()) == entry["counts"]["fluid"]
     assert int((kind == kinds["wall"]).sum()) == entry["counts"]["wall"]
+    run = _cli("info", str(entry["folder"]), "--case", str(entry["case"]), "--schema", str(user))
+    assert run.returncode == 0, run.stderr
