@@ -11,7 +11,13 @@ module docstrings:
 - ``linear``: first order from the nearest fluid layer (a baseline);
 - ``weighted``: kernel-weighted quadratic least squares;
 - ``lsq2d``: quadratic in normal and tangential coordinates (flows varying along the wall);
-- ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline).
+- ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline);
+- ``compatible``: ``quadratic`` with its d^2 term from the wall momentum balance (pressure
+  gradient, body force, wall acceleration), which frees a cubic term (developing flows).
+
+A module with ``USES_CONTEXT = True`` also gets ``context={"case", "viscosity", "pressure"}``
+(``pressure``: the fluid's (n_fluid,) [Pa] in scene order, or None) and may return
+``variables`` (name -> ((M,) or (M, d-1) tangential components, attrs)) and ``attrs`` for the result.
 """
 
 from __future__ import annotations
@@ -26,8 +32,9 @@ import xarray as xr
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
-from mpsshear.estimators.scene import build_scene
-from mpsshear.neighbors import make_box, nearest_distance, pairs_within
+from mpsshear.estimators.auto_radius import AutoRadius
+from mpsshear.estimators.scene import apply_scene_flags, build_scene, check_radius
+from mpsshear.neighbors import fluid_spacing, make_box, pairs_within
 
 __all__ = ["wall_shear", "METHODS", "method_module", "DEFAULT_METHOD"]
 
@@ -39,6 +46,7 @@ METHODS = {
     "weighted": "mpsshear.estimators.weighted",
     "lsq2d": "mpsshear.estimators.lsq2d",
     "wall_force": "mpsshear.estimators.wall_force",
+    "compatible": "mpsshear.estimators.compatible",
 }
 DEFAULT_METHOD = "quadratic"
 _DEFAULT = object()
@@ -84,21 +92,13 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
     spacing = case.get("spacing")
     if spacing:
         return float(spacing)
-    kind = ds["kind"].isel(time=0).values
-    pos = ds["position"].isel(time=0).values
-    # wall rows are usually regular even where the fluid is not: their spacing first
-    for mask in (kind == 1, kind == 0, np.ones(len(kind), bool)):
-        if mask.sum() > 1:
-            spacing = nearest_distance(pos[mask], box=box)
-            break
-    if not np.isfinite(spacing) or spacing <= 0:
-        raise EstimatorError("the particle spacing cannot be found from the particles: set 'spacing' (m) in the case")
-    return spacing
+    # from the fluid (neighbors.fluid_spacing): boundary rows may be packed differently
+    return fluid_spacing(ds, box)
 
 
 def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
                radius_spacings=None, wall_offset=None, fallback=_DEFAULT, intercept=None,
-               max_condition=None, neighbors=None, spacing=None) -> xr.Dataset:
+               max_condition=None, neighbors=None, spacing=None, pressure_gradient=None) -> xr.Dataset:
     """Wall shear stress at every wall particle facing the fluid, for every snapshot of ``ds``.
 
     Parameters
@@ -109,17 +109,22 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     viscosity : dynamic viscosity [Pa s]; overrides the case's.
     method : one of :data:`METHODS` (default ``"quadratic"``).
     radius : search radius [m]; default the method's ``DEFAULT_RADIUS`` spacings (or
-        ``radius_spacings`` spacings).
+        ``radius_spacings`` spacings); ``"auto"``: chosen per body from the data among 1-2.25 times
+        that radius (:mod:`mpsshear.estimators.auto_radius`; the chosen radius is the ``radius``
+        variable, the criterion in attrs ``radius_auto``).
     wall_offset : [m] distance from the wall-particle centres to the wall surface, toward the fluid,
         for walls without a declared surface (default ``ds.attrs['wall_surface_offset_spacings']``
         spacings, else 0: the MPS convention).
     fallback : chain of ``"radius"`` / ``("radius", factor)`` / ``"constrained"`` steps for fits that
         fail (default: the method's ``DEFAULT_FALLBACK``; ``()`` for none).
     intercept : ``"free"`` (default) or ``"no_slip"`` for the regression methods.
-    max_condition : fits with a larger condition number are rank deficient (default 1e4).
+    max_condition : fits with a larger condition number (of the design in distances / radius) are
+        rank deficient, NaN (default :data:`mpsshear.estimators.profile.MAX_CONDITION`, 500, measured).
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
     spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
-        of the wall particles, else of the fluid).
+        of the fluid particles, :func:`mpsshear.neighbors.fluid_spacing`).
+    pressure_gradient : ``compatible`` only: ``"auto"`` (default), ``"field"`` or ``"periodic"``, where
+        the tangential pressure gradient of the wall momentum balance comes from (see its module).
 
     Returns
     -------
@@ -139,11 +144,17 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     dim = int(ds.sizes["axis"])
     box = make_box(case.get("periodic"), dim)
     spacing = float(spacing) if spacing else _spacing(case, ds, box)
-    if radius is None:
+    auto = isinstance(radius, str) and radius == "auto"
+    if isinstance(radius, str) and not auto:
+        raise EstimatorError(f"wall_shear radius {radius!r} is unknown: give a length in m or 'auto'")
+    if auto and method == "wall_force":
+        raise EstimatorError("wall_shear radius='auto' is for the fit methods; wall_force sums a kernel: give its radius")
+    if radius is None or auto:
         radius = (radius_spacings if radius_spacings is not None else module.DEFAULT_RADIUS) * spacing
     radius = float(radius)
     if not radius > 0:
         raise EstimatorError(f"wall_shear radius {radius!r} must be a positive length in m")
+    check_radius(radius, spacing)
     if wall_offset is None:
         wall_offset = float(ds.attrs.get("wall_surface_offset_spacings", 0.0)) * spacing
     fallback = module.DEFAULT_FALLBACK if fallback is _DEFAULT else (fallback or ())
@@ -151,18 +162,54 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
 
     steps = parse_fallback(fallback)
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
+    fit_radius = radius
+    if auto:
+        fit_radius = AutoRadius(radius, spacing)
+        reach *= float(max(fit_radius.candidates) / radius)
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
     per_time = []
+    # --- surfaces hook (mpsshear.surfaces): walls given as geometry (no wall particles, or a mesh) are
+    # estimated at surface sample points; wall particles go through build_scene as before
+    from mpsshear import surfaces
+
+    files = ds.attrs.get("files")
+    files = json.loads(files) if isinstance(files, str) and files.startswith("[") else files
+    said: set = set()  # each geometry-wall warning once per call
     for it in range(ds.sizes["time"]):
         snap = ds.isel(time=it)
-        scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
-                            spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
-                            source=str(source), neighbors=neighbors or pairs_within)
-        out = module.estimate(scene, radius=radius, fallback=fallback, intercept=intercept,
-                              max_condition=max_condition)
+        pressure = snap["pressure"].values if "pressure" in snap else None
+
+        def estimate(sc, pressure=pressure):
+            extra = {}
+            if getattr(module, "USES_CONTEXT", False):
+                extra["context"] = {"case": case, "viscosity": mu,
+                                    "pressure": None if pressure is None else pressure[sc.fluid_particle],
+                                    "pressure_gradient": pressure_gradient}
+            return module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
+                                   max_condition=max_condition, **extra)
+
+        scene, out = surfaces.estimate_snapshot(
+            snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
+            build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
+                                                 wall_offset=float(wall_offset), source=str(source),
+                                                 neighbors=neighbors or pairs_within),
+            estimate=estimate,
+            method=method, spacing=spacing, box=box, radius=radius, search_radius=reach + spacing,
+            neighbors=neighbors or pairs_within, said=said,
+            frame_file=str(files[it]).split(" + ")[0] if isinstance(files, list) and it < len(files) else None)
+        # --- end of the surfaces hook
         per_time.append((scene, out))
-    return _result(ds, per_time, mu, dim, method, radius, case)
+    # the scene's own flags (off_surface, bad_input; no_curvature where nothing corrects a curved wall:
+    # a particle-centred fit, as paper's, ignores the wall's curvature)
+    spec = getattr(module, "SPEC", None)
+    aware = spec is None or (spec.centre == "surface" and spec.curved)
+    per_time = [(scene, apply_scene_flags(scene, out, curvature_aware=aware)) for scene, out in per_time]
+    res = _result(ds, per_time, mu, dim, method, radius, case)
+    if auto:
+        res.attrs["radius_mode"] = "auto"
+        res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
+    return res
 
 
 def _body_names(per_time, nt: int, nw: int) -> np.ndarray:
@@ -180,6 +227,29 @@ def _body_names(per_time, nt: int, nw: int) -> np.ndarray:
     for it, ((scene, _), names) in enumerate(zip(per_time, tables)):
         body[it, :scene.n_walls] = names[scene.body]
     return body
+
+
+def _extra_variables(res: xr.Dataset, per_time, nt: int, nw: int, dim: int) -> None:
+    """A method's own per-wall ``variables`` (tangential components: scalars in 2D, vectors in 3D) and
+    ``attrs`` (the last snapshot's) into ``res``."""
+    names = dict.fromkeys(k for _, out in per_time for k in out.get("variables", {}))
+    for name in names:
+        vector = dim == 3 and any(np.ndim(out["variables"][name][0]) == 2 for _, out in per_time
+                                  if name in out.get("variables", {}))
+        arr = np.full((nt, nw, dim) if vector else (nt, nw), np.nan)
+        attrs = {}
+        for it, (scene, out) in enumerate(per_time):
+            if name not in out.get("variables", {}):
+                continue
+            values, attrs = out["variables"][name]
+            m = scene.n_walls
+            if np.ndim(values) == 2:
+                arr[it, :m] = np.einsum("mk,mkd->md", values, scene.tangents) if vector else values[:, 0]
+            else:
+                arr[it, :m] = values if not vector else values[:, None] * scene.normal
+        res[name] = (("time", "wall", "axis") if vector else ("time", "wall"), arr, attrs)
+    for _, out in per_time:
+        res.attrs.update(out.get("attrs", {}))
 
 
 def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
@@ -246,6 +316,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
         },
         coords={"time": ds["time"].values, "axis": axes},
     )
+    _extra_variables(res, per_time, nt, nw, dim)
     res["time"].attrs.update(ds["time"].attrs)
     res.attrs.update(method=method, radius=float(radius), viscosity=float(mu), dimension=dim,
                      case=json.dumps(case))
