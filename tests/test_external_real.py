@@ -178,6 +178,15 @@ def test_jaxsph_momentum_balance(jax_result):
         assert abs(m.balance_error) <= JAX_BALANCE, (m.time, m.balance_error)
 
 
+def test_jaxsph_default_no_worse_than_quadratic(jax_result):
+    """Issue 10: on external solvers' output the default method is no worse than ``quadratic``."""
+    entry = SETS["jax-sph"]
+    quadratic = measure.measure(entry, measure.analyse(entry, method="quadratic"))
+    for m, q in zip(measure.measure(entry, jax_result), quadratic):
+        for wall in entry["walls"]:
+            assert abs(m.error(wall)) <= abs(q.error(wall)) + 1e-12, (m.time, wall, m.error(wall), q.error(wall))
+
+
 USER_TABLE = """\
 name = "my-jax"
 title = "a user's own table for JAX-SPH traj_<step>.vtk files"

@@ -78,11 +78,18 @@ def _in_window(position: np.ndarray, window: dict | None) -> np.ndarray:
     return keep
 
 
-def analyse(entry: dict, *, method: str | None = None, radius_spacings: float | None = None):
-    """``mpsshear.analyze`` on the dataset's folder as it came (no outputs written)."""
+def analyse(entry: dict, *, method: str | None = None, radius_spacings=None):
+    """``mpsshear.analyze`` on the dataset's folder as it came (no outputs written).
+
+    ``radius_spacings``: None (the method's default), a number of spacings, or ``"auto"``."""
     import mpsshear
 
-    options = {} if radius_spacings is None else {"radius_spacings": float(radius_spacings)}
+    if radius_spacings is None:
+        options = {}
+    elif radius_spacings == "auto":
+        options = {"radius": "auto"}
+    else:
+        options = {"radius_spacings": float(radius_spacings)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return mpsshear.analyze(entry["folder"], case=str(entry["case"]), method=method,
@@ -136,11 +143,10 @@ def methods() -> list[str]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--radii", type=float, nargs="*", default=[None],
-                        help="fit radii in spacings (default: each method's own)")
+    parser.add_argument("--radii", nargs="*", default=[None],
+                        help="fit radii in spacings, or auto (default: each method's own)")
     parser.add_argument("--methods", nargs="*", default=None)
     parser.add_argument("--datasets", nargs="*", default=None)
-    parser.add_argument("--per-snapshot", action="store_true", help="one line per snapshot (default: also)")
     args = parser.parse_args(argv)
     table = datasets()
     print("dataset        method     radius  t[s]     wall    n  bad  tau_mean[Pa]  tau_exact[Pa]  err_exact  "
@@ -156,7 +162,7 @@ def main(argv=None) -> int:
                     print(f"{name:14s} {method:10s} {radius!s:6s}  FAILS: {type(exc).__name__}: "
                           f"{str(exc).splitlines()[0][:150]}")
                     continue
-                label = f"{radius:.1f}" if radius else "dflt"
+                label = str(radius) if radius else "dflt"
                 for m in rows:
                     for wall in entry["walls"]:
                         print(f"{name:14s} {method:10s} {label:6s}  {m.time:<8.4g} {wall:7s} {m.wall_points[wall]:4d} "
