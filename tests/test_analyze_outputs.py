@@ -271,7 +271,8 @@ def test_help_shows_every_case_flag_grammar():
     text = cli.build_parser("analyze")._subparsers._group_actions[0].choices["analyze"].format_help()
     for piece in ("wall=1,2", "poiseuille:accel=A,height=H[,y0=Y0]", "couette:speed=U,height=H[,y0=Y0]",
                   "stokes_first:speed=U[,y0=Y0]", "taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]",
-                  "--periodic x=0:0.4", "bottom:point=0,0:normal=0,1", "--region"):
+                  "--periodic x=0:0.4", "bottom:point=0,0:normal=0,1", "--region", "--wall-mesh NAME:PATH",
+                  "--body-force GX,GY[,GZ]"):
         assert piece in text, piece
 
 

@@ -306,8 +306,11 @@ HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
       e.g. bottom:point=0,0:normal=0,1   normal into the fluid (repeat for more walls)
   --wall-cylinder NAME:center=X,Y:radius=R[:omega=W][:velocity=U,V][:axis=AX,AY,AZ]
       e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1)
+  --wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]
+      e.g. body:rb_data_0_1.vtk          a wall given as a mesh (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D)
   --kinds FIELD:fluid=C,wall=C[,dummy=C]
       e.g. type:fluid=0,wall=1,2,dummy=3 (several codes per kind: wall=1,2)
+  --body-force GX,GY[,GZ]                the body force per unit mass, m s-2, e.g. 0.5,0
   --reference FLOW:key=value,...         the exact flow to compare with:
       poiseuille:accel=A,height=H[,y0=Y0]          body force A [m s-2] along x, walls at y0 and y0+H
       couette:speed=U,height=H[,y0=Y0]             top wall moving at U along x
