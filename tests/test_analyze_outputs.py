@@ -328,3 +328,33 @@ def test_rows_of_surface_sample_points_particle_minus_1_go_through_every_output(
     _, meshes = _read_pvd(tmp_path / "out" / "shear.pvd")
     assert all((mesh["particle"] == -1).all() and mesh.n_points == 32 for mesh in meshes)
     assert {"particle_map.png", "shear_along_wall.png"} <= set(atomic.read_marker(tmp_path / "out")["files"])
+
+
+def test_a_wall_given_only_as_a_plane_goes_through_analyze_end_to_end(tmp_path):
+    """Couette: the bottom wall keeps its particles, the top one is only its declared plane (sample points)."""
+    from mpsshear import analytic
+    from mpsshear.datamodel import FLUID
+
+    snaps = []
+    for t in (0.5, 1.0):
+        ds = synthetic.couette_channel(20, speed=0.1, t=t)
+        kind = ds["kind"].isel(time=0).values
+        y = ds["position"].isel(time=0).values[:, 1]
+        snaps.append(ds.isel(particle=np.flatnonzero((kind == FLUID) | (y < 0.1))))
+    run = write_series(tmp_path / "run", snaps)
+    result = quiet_analyze(run, out=tmp_path / "out")
+    top = result["wall_body"].values[0] == "top"
+    assert top.sum() == 16 and (result["particle"].values[0][top] == -1).all()
+    errors = pd.read_csv(tmp_path / "out" / "errors.csv")
+    case = json.loads(result.attrs["case"])
+    tau = errors[(errors["quantity"] == "wall_shear_stress") & (errors["body"] == "top")]
+    assert len(tau) == 2
+    for i, row in enumerate(tau.sort_values("time").itertuples()):
+        assert row.analytic == pytest.approx(analytic.wall_shear_stress(case, "top", row.time), rel=1e-9)
+        assert row.estimate == pytest.approx(result["wall_shear_stress"].values[i][top].mean(), rel=1e-9)
+        # the start-up layer at the moving wall is steep at resolution 20 (12 % at t = 0.5 s, 7 % at 1 s as
+        # measured): a loose bound on the estimator; the exact check above is the pipeline's
+        assert row.relative_error < 0.15
+    _, meshes = _read_pvd(tmp_path / "out" / "shear.pvd")
+    assert all((mesh["particle"] == -1).sum() == 16 for mesh in meshes)
+    assert {"particle_map.png", "shear_along_wall.png"} <= set(atomic.read_marker(tmp_path / "out")["files"])
