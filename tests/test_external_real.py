@@ -1,7 +1,7 @@
 """Real output of independent solvers, analysed as it came from the solver (issue 9, acceptance 1).
 
 The files under ``tests/data/external/`` were written by the solvers themselves (SPlisHSPlasH
-2.19.0, JAX-SPH 0.1.0; how, with which parameters, at which times: ``tests/data/external/README.md``)
+2.19.0, JAX-SPH 0.1.0, PySPH 1.0b2; how, with which parameters, at which times: ``tests/data/external/README.md``)
 and are read here with no conversion: ``mpsshear.analyze`` on each folder, the walls declared as
 planes in the dataset's case file (``tests/data/external/cases/``).
 
@@ -10,6 +10,8 @@ planes in the dataset's case file (``tests/data/external/cases/``).
   estimates at surface sample points (``particle`` = -1), and the mesh is set aside.
 - JAX-SPH writes fluid and wall particles (``tag`` 0 and 1) in one pyvista PolyData per step; its
   own alias table reads ``u`` as the velocity.
+- PySPH (``pysph dump_vtk`` of its stock ``poiseuille`` example) writes one VTU per particle array,
+  ``poiseuille_fluid_<n>.vtu`` and ``poiseuille_channel_<n>.vtu`` (5 wall rows).
 
 Each dataset is compared (a) with the analytic plane-Poiseuille wall shear at the file's time and
 (b) with the run's own momentum balance over a window: the body force on the fluid in the window,
@@ -55,14 +57,18 @@ SETS = measure.datasets()
 SPLASH_PER_SNAPSHOT = 0.57
 SPLASH_MEAN = 0.33
 SPLASH_WALLS_AGREE = 0.01
-# JAX-SPH: periodic, wall particles on a lattice, float64; its snapshots hardly scatter. Measured
-# with the default (quadratic, 3.6 spacings) on the run's files at t = 1-9 ms: -0.78 % at 1 ms (the
-# developing profile), -0.35 % at 4 ms, the same on both walls to 1e-12. The bound is 1 % on the
-# steady files (issue 10: the default must stay no worse than quadratic), 1.5 % at 1 ms. The balance
-# holds in steady flow only (at 1 ms the walls carry 70 % of the body force): 1 % there.
-JAX_STEADY = 0.01
-JAX_BALANCE = 0.01
-JAX_STARTUP = 0.015
+# JAX-SPH and PySPH: periodic, wall particles on a lattice, float64; their snapshots hardly scatter.
+# Measured with the default (quadratic, 3.6 spacings) on all files of the runs (README "Measured"):
+# JAX-SPH -0.80 % at 1 ms (developing profile), -0.33 % at 10 ms; PySPH -0.13 % at t = 10 s,
+# +0.34 % at 60 s; both walls equal to 1e-12. The bound is 1 % on steady files (issue 10: the
+# default must stay no worse than quadratic; paper's +2 % on these fails it), 1.5 % during start-up.
+# The balance holds in steady flow only (at one time constant the walls carry 70 % of the body
+# force): 1 % on files whose exact flow is steady to 0.3 % (measured 0.33 % and 0.12 %).
+PARTICLE_SETS = ["jax-sph", "pysph"]
+STEADY_BOUND = 0.01
+BALANCE_BOUND = 0.01
+STARTUP_BOUND = 0.015
+STEADY_TO = 0.997  # exact drag / body force above this: a steady file
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "mpsshear.cli", *args], capture_output=True, text=True, timeout=600)
@@ -73,9 +79,10 @@ def splash_result():
     return measure.analyse(SETS["splishsplash"])
 
 
-@pytest.fixture(scope="module")
-def jax_result():
-    return measure.analyse(SETS["jax-sph"])
+@pytest.fixture(scope="module", params=PARTICLE_SETS)
+def particle_set(request):
+    """(name, result of the default analysis) for each dataset written with wall particles."""
+    return request.param, measure.analyse(SETS[request.param])
 
 
 # --- SPlisHSPlasH: fluid particles only, walls as planes --------------------------------------
@@ -137,54 +144,63 @@ def test_splishsplash_momentum_balance(splash_result):
 # --- JAX-SPH: fluid and wall particles, its own table ------------------------------------------
 
 
-def test_jaxsph_read_by_its_own_table():
+@pytest.mark.parametrize("name", PARTICLE_SETS)
+def test_particle_set_read_by_its_own_table(name):
+    """JAX-SPH by the jax-sph table (``u`` a 3-vector velocity, ``tag`` kinds), PySPH by its own
+    (``<case>_<array>_<n>.vtu`` pairs of one time): fluid and wall counts as the solver wrote them."""
     import mpsshear
 
-    entry = SETS["jax-sph"]
+    entry = SETS[name]
     ds = mpsshear.open_series(entry["folder"], case=str(entry["case"]))
-    assert ds.attrs.get("solver") == "jax-sph"
+    assert ds.attrs.get("solver") == name
     kinds = dict(zip(ds["kind"].attrs["flag_meanings"].split(), ds["kind"].attrs["flag_values"]))
     kind = ds["kind"].isel(time=-1).values
     assert int((kind == kinds["fluid"]).sum()) == entry["counts"]["fluid"]
     assert int((kind == kinds["wall"]).sum()) == entry["counts"]["wall"]
-    assert ds.sizes["axis"] == 2
-    # u is the velocity: steady centre-line speed a H^2 / (8 nu) = 1.25 within the solver's error
+    assert ds.sizes["axis"] == 2 and ds.sizes["time"] == len(entry["times"])
+    # the velocity is the solver's: steady centre-line speed a H^2 / (8 nu) within 1 %
+    case = measure.case_dict(entry)
+    u_max = entry["body_force"][0] * entry["channel_height"] ** 2 * case["fluid"]["density"] / (8 * case["fluid"]["viscosity"])
     u = ds["velocity"].isel(time=-1).values[kind == kinds["fluid"], 0]
-    assert abs(u.max() / 1.25 - 1.0) < 0.05, u.max()
+    assert abs(u.max() / u_max - 1.0) < 0.01, (u.max(), u_max)
 
 
-def test_jaxsph_info_exit_zero():
-    entry = SETS["jax-sph"]
+@pytest.mark.parametrize("name", PARTICLE_SETS)
+def test_particle_set_info_exit_zero(name):
+    entry = SETS[name]
     run = _cli("info", str(entry["folder"]), "--case", str(entry["case"]))
     assert run.returncode == 0, run.stderr
-    assert "jax-sph" in run.stdout
+    assert name in run.stdout
 
 
-def test_jaxsph_against_analytic(jax_result):
-    entry = SETS["jax-sph"]
-    for m in measure.measure(entry, jax_result):
-        bound = JAX_STEADY if m.time >= entry["steady_from"] else JAX_STARTUP
+def test_particle_set_against_analytic(particle_set):
+    name, result = particle_set
+    entry = SETS[name]
+    assert np.all(np.asarray(result["particle"].values) >= 0)  # estimated at the wall particles
+    for m in measure.measure(entry, result):
+        bound = STEADY_BOUND if m.exact_drag / m.body_force > STEADY_TO else STARTUP_BOUND
         for wall in entry["walls"]:
             assert m.wall_bad[wall] == 0, (m.time, wall, m.wall_bad)
-            assert abs(m.error(wall)) <= bound, (m.time, wall, m.error(wall))
+            assert abs(m.error(wall)) <= bound, (name, m.time, wall, m.error(wall))
 
 
-def test_jaxsph_momentum_balance(jax_result):
-    entry = SETS["jax-sph"]
-    # steady files only: where the exact flow's walls carry the body force to 0.2 %
-    steady = [m for m in measure.measure(entry, jax_result) if m.exact_drag / m.body_force > 0.998]
-    assert steady, "no steady JAX-SPH file"
+def test_particle_set_momentum_balance(particle_set):
+    name, result = particle_set
+    entry = SETS[name]
+    steady = [m for m in measure.measure(entry, result) if m.exact_drag / m.body_force > STEADY_TO]
+    assert steady, f"no steady {name} file"
     for m in steady:
-        assert abs(m.balance_error) <= JAX_BALANCE, (m.time, m.balance_error)
+        assert abs(m.balance_error) <= BALANCE_BOUND, (name, m.time, m.balance_error)
 
 
-def test_jaxsph_default_no_worse_than_quadratic(jax_result):
+def test_particle_set_default_no_worse_than_quadratic(particle_set):
     """Issue 10: on external solvers' output the default method is no worse than ``quadratic``."""
-    entry = SETS["jax-sph"]
+    name, result = particle_set
+    entry = SETS[name]
     quadratic = measure.measure(entry, measure.analyse(entry, method="quadratic"))
-    for m, q in zip(measure.measure(entry, jax_result), quadratic):
+    for m, q in zip(measure.measure(entry, result), quadratic):
         for wall in entry["walls"]:
-            assert abs(m.error(wall)) <= abs(q.error(wall)) + 1e-12, (m.time, wall, m.error(wall), q.error(wall))
+            assert abs(m.error(wall)) <= abs(q.error(wall)) + 1e-12, (name, m.time, wall, m.error(wall), q.error(wall))
 
 
 USER_TABLE = """\

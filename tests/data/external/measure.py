@@ -109,12 +109,11 @@ def measure(entry: dict, result) -> list[Measurement]:
     if result.sizes["time"] != len(times):
         raise AssertionError(f"{entry['folder']}: {result.sizes['time']} snapshots analysed, "
                              f"{len(times)} files listed in datasets.json")
-    names = np.asarray(result["body"].values).astype(str)
-    if names.ndim == 2:
-        names = names[0]
+    per_wall = "wall_body" if "wall_body" in result else "body"  # the wall's body name, (time, wall)
     out = []
     for k, t in enumerate(times):
         snap = result.isel(time=k)
+        names = np.asarray(snap[per_wall].values).astype(str)
         pos = np.asarray(snap["position"].values, float)
         tau = np.asarray(snap["wall_shear_stress"].values, float)
         tangent = np.asarray(snap["tangent"].values, float)
