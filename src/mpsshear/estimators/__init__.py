@@ -33,8 +33,8 @@ from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
-from mpsshear.estimators.scene import build_scene
-from mpsshear.neighbors import make_box, nearest_distance, pairs_within
+from mpsshear.estimators.scene import apply_scene_flags, build_scene, check_radius
+from mpsshear.neighbors import fluid_spacing, make_box, pairs_within
 
 __all__ = ["wall_shear", "METHODS", "method_module", "DEFAULT_METHOD"]
 
@@ -92,16 +92,8 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
     spacing = case.get("spacing")
     if spacing:
         return float(spacing)
-    kind = ds["kind"].isel(time=0).values
-    pos = ds["position"].isel(time=0).values
-    # wall rows are usually regular even where the fluid is not: their spacing first
-    for mask in (kind == 1, kind == 0, np.ones(len(kind), bool)):
-        if mask.sum() > 1:
-            spacing = nearest_distance(pos[mask], box=box)
-            break
-    if not np.isfinite(spacing) or spacing <= 0:
-        raise EstimatorError("the particle spacing cannot be found from the particles: set 'spacing' (m) in the case")
-    return spacing
+    # from the fluid (neighbors.fluid_spacing): boundary rows may be packed differently
+    return fluid_spacing(ds, box)
 
 
 def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
@@ -130,7 +122,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
         rank deficient, NaN (default :data:`mpsshear.estimators.profile.MAX_CONDITION`, 500, measured).
     neighbors : a callable like :func:`mpsshear.neighbors.pairs_within` to replace the search.
     spacing : particle spacing l0 [m] (default: the case's, else the median nearest-neighbour distance
-        of the wall particles, else of the fluid).
+        of the fluid particles, :func:`mpsshear.neighbors.fluid_spacing`).
     pressure_gradient : ``compatible`` only: ``"auto"`` (default), ``"field"`` or ``"periodic"``, where
         the tangential pressure gradient of the wall momentum balance comes from (see its module).
 
@@ -162,6 +154,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     radius = float(radius)
     if not radius > 0:
         raise EstimatorError(f"wall_shear radius {radius!r} must be a positive length in m")
+    check_radius(radius, spacing)
     if wall_offset is None:
         wall_offset = float(ds.attrs.get("wall_surface_offset_spacings", 0.0)) * spacing
     fallback = module.DEFAULT_FALLBACK if fallback is _DEFAULT else (fallback or ())
@@ -176,19 +169,42 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     source = (ds.attrs.get("files") or ["snapshot"])[0] if ds.attrs.get("files") else "snapshot"
 
     per_time = []
+    # --- surfaces hook (mpsshear.surfaces): walls given as geometry (no wall particles, or a mesh) are
+    # estimated at surface sample points; wall particles go through build_scene as before
+    from mpsshear import surfaces
+
+    files = ds.attrs.get("files")
+    files = json.loads(files) if isinstance(files, str) and files.startswith("[") else files
+    said: set = set()  # each geometry-wall warning once per call
     for it in range(ds.sizes["time"]):
         snap = ds.isel(time=it)
-        scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
-                            spacing=spacing, box=box, search_radius=reach + spacing, wall_offset=float(wall_offset),
-                            source=str(source), neighbors=neighbors or pairs_within)
-        extra = {}
-        if getattr(module, "USES_CONTEXT", False):
-            pressure = snap["pressure"].values[scene.fluid_particle] if "pressure" in snap else None
-            extra["context"] = {"case": case, "viscosity": mu, "pressure": pressure,
-                                "pressure_gradient": pressure_gradient}
-        out = module.estimate(scene, radius=fit_radius, fallback=fallback, intercept=intercept,
-                              max_condition=max_condition, **extra)
+        pressure = snap["pressure"].values if "pressure" in snap else None
+
+        def estimate(sc, pressure=pressure):
+            extra = {}
+            if getattr(module, "USES_CONTEXT", False):
+                extra["context"] = {"case": case, "viscosity": mu,
+                                    "pressure": None if pressure is None else pressure[sc.fluid_particle],
+                                    "pressure_gradient": pressure_gradient}
+            return module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
+                                   max_condition=max_condition, **extra)
+
+        scene, out = surfaces.estimate_snapshot(
+            snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
+            build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
+                                                 wall_offset=float(wall_offset), source=str(source),
+                                                 neighbors=neighbors or pairs_within),
+            estimate=estimate,
+            method=method, spacing=spacing, box=box, radius=radius, search_radius=reach + spacing,
+            neighbors=neighbors or pairs_within, said=said,
+            frame_file=str(files[it]).split(" + ")[0] if isinstance(files, list) and it < len(files) else None)
+        # --- end of the surfaces hook
         per_time.append((scene, out))
+    # the scene's own flags (off_surface, bad_input; no_curvature where nothing corrects a curved wall:
+    # a particle-centred fit, as paper's, ignores the wall's curvature)
+    spec = getattr(module, "SPEC", None)
+    aware = spec is None or (spec.centre == "surface" and spec.curved)
+    per_time = [(scene, apply_scene_flags(scene, out, curvature_aware=aware)) for scene, out in per_time]
     res = _result(ds, per_time, mu, dim, method, radius, case)
     if auto:
         res.attrs["radius_mode"] = "auto"
