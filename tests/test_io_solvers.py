@@ -82,6 +82,24 @@ def test_splishsplash_fluid_file(tmp_path):
     np.testing.assert_allclose(ds["density"].values[0], 998.0)
 
 
+def test_fluid_only_file_read_when_every_wall_is_geometry(tmp_path):
+    """Real SPlisHSPlasH output has no wall particles: fine when the case gives every wall as a
+    plane/cylinder/mesh (estimated at surface sample points); refused when one wall is not."""
+    pos, vel = _set(9)
+    path = T.write_splishsplash(tmp_path, "Fluid", 12, dict(position=pos, velocity=vel, density=np.full(9, 998.0)))
+    plane = {"plane": {"point": [0.0, 0.0], "normal": [0.0, 1.0]}}
+    geometric = {"dimension": 2, "walls": [{"name": "bottom", "surface": plane},
+                                           {"name": "disc", "surface": {"cylinder": {"center": [0.5, 0.5], "radius": 0.1}}},
+                                           {"name": "box", "surface": {"mesh": str(tmp_path / "box.vtk")}}]}
+    ds = open_snapshot(path, case=geometric)
+    assert int((ds["kind"] == 0).sum()) == 9 and int((ds["kind"] == 1).sum()) == 0
+    message = r"ParticleData_Fluid_12\.vtk: no wall particles \(kinds found: \{'fluid': 9\}\); include the wall files"
+    for walls in ([], [{"name": "bottom", "surface": plane}, {"name": "top"}],
+                  [{"name": "bottom", "surface": plane}, {"name": "top", "surface": None}]):
+        with pytest.raises(InputError, match=message):
+            open_snapshot(path, case={"dimension": 2, "walls": walls})
+
+
 def test_sphinxsys_bodies_and_time_value(tmp_path):
     water, wall = _set(10), _set(6)
     for seq, t in ((0, 0.0), (200, 0.4), (100, 0.2)):

@@ -330,8 +330,6 @@ def test_wall_flags_on_fluid_only_files(tmp_path):
             assert (np.abs(w["shear_rate"].values / exact - 1) <= tol).all()
 
 
-@pytest.mark.xfail(reason="io: read_snapshot(check=True) rejects snapshots without wall particles even when the "
-                          "case gives the walls as geometry (src/mpsshear/io/solvers.py, owned by io)")
 def test_solver_without_wall_particles_end_to_end(tmp_path, capsys):
     """The same from the command line: ``mpsshear analyze`` with the wall flags."""
     import xarray as xr

@@ -370,6 +370,16 @@ def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
     return out
 
 
+def walls_as_geometry(case: dict | None) -> bool:
+    """True when the case declares walls and every one as geometry (``surface``: plane, cylinder
+    or mesh), so a snapshot needs no wall particles (fluid-only output, e.g. SPlisHSPlasH)."""
+    walls = (case or {}).get("walls") or []
+    return bool(walls) and all(
+        isinstance(w.get("surface"), dict) and any(k in w["surface"] for k in ("plane", "cylinder", "mesh"))
+        for w in walls
+    )
+
+
 def build_snapshot(
     parts: list[Part],
     table: dict,
@@ -382,8 +392,9 @@ def build_snapshot(
 ) -> xr.Dataset:
     """Merge the parts of one time step into a one-snapshot data-model Dataset.
 
-    With ``check`` a snapshot without fluid or without wall particles is an InputError; a
-    snapshot with no particles always is. NaN/inf values are kept, counted in the attrs
+    With ``check`` a snapshot without fluid or without wall particles is an InputError (no wall
+    particles is fine when :func:`walls_as_geometry` holds for the case); a snapshot with no
+    particles always is. NaN/inf values are kept, counted in the attrs
     (``nonfinite_counts``, JSON) and reported with a warning.
     """
     merged = _merge(parts)
@@ -404,6 +415,8 @@ def build_snapshot(
     kind = merged.kind
     if check:
         for code, label in ((FLUID, "fluid"), (WALL, "wall")):
+            if code == WALL and walls_as_geometry(case):
+                continue  # estimated at surface sample points (mpsshear.surfaces), no particles needed
             if not np.any(kind == code):
                 counts = {k: int(np.sum(kind == c)) for k, c in KIND_CODES.items() if np.any(kind == c)}
                 raise InputError(
