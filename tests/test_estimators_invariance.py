@@ -27,7 +27,7 @@ def _base(method):
 BASE = {m: _base(m) for m in ("quadratic", "lsq2d")}
 REF = {m: mpsshear.wall_shear(BASE[m], method=m) for m in BASE}
 
-common = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+common = settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 
 @common

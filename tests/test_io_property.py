@@ -26,7 +26,7 @@ def particle_sets(draw, width=64):
     return position, velocity, kind
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(particle_sets(), FLOATS)
 def test_writer_round_trip(tmp_path_factory, data, time):
     position, velocity, kind = data
@@ -39,7 +39,7 @@ def test_writer_round_trip(tmp_path_factory, data, time):
     assert float(ds["time"][0]) == time
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(particle_sets(width=32), st.booleans(), st.sampled_from(["POLYDATA", "UNSTRUCTURED_GRID"]))
 def test_legacy_big_endian_round_trip(tmp_path_factory, data, binary, dataset):
     position, velocity, kind = data

@@ -298,3 +298,80 @@ def require_consistent_appended(path: str) -> None:
         if fh is not None:
             data.close()
             fh.close()
+
+
+def _padded(text: bytes, nbytes: int) -> bool:
+    """True when ``text`` (base64 of ``nbytes`` bytes) holds '=' exactly as its padding."""
+    pad = (3 - nbytes % 3) % 3
+    return text.count(b"=") == pad and (pad == 0 or text.endswith(b"=" * pad))
+
+
+_NPOINTS_ANY = re.compile(rb"\bNumberOfPoints\s*=\s*[\"']([^\"']*)[\"']")
+
+
+def require_consistent_inline(path: str) -> None:
+    """Check each uncompressed inline ``format="binary"`` DataArray (base64 of a size header and
+    the data, encoded together or one after the other) against what can be checked without a
+    checksum: the header's byte count must be the array's (points x components x type size, in
+    ``<Points>``/``<PointData>``), and the number of base64 characters must be exactly what that
+    count encodes, with ``=`` only as padding. A base64 character lost, added or turned into a
+    blank or ``=`` shifts or cuts every value after it; these checks catch that. One character
+    turned into another base64 character cannot be detected (it changes at most 2 data bytes).
+    Any XML file: ``NumberOfPoints`` must be a whole number."""
+    import base64
+    import binascii
+    import struct
+
+    fh, data = _mapped(path)
+    try:
+        piece = data.find(b"<Piece")
+        head = data[: data.find(b">", piece) + 1] if piece >= 0 else b""
+        for value in _NPOINTS_ANY.findall(head):
+            if not value.strip().isdigit():  # VTK reads "1=" as 1 point and drops the rest silently
+                raise InputError(f"{path}: NumberOfPoints {value.decode(errors='replace')!r} is not a whole "
+                                 "number; the file is damaged, re-export it")
+        if b"compressor" in data[:piece if piece >= 0 else 0] or not _INLINE_BINARY.search(data):
+            return
+        wide = (_HEADER_TYPE.search(head) or [None, b"UInt32"])[1] == b"UInt64"
+        hsize, fmt = (8, "<Q") if wide else (4, "<I")
+        if b'byte_order="BigEndian"' in head or b"byte_order='BigEndian'" in head:
+            fmt = ">" + fmt[1]
+        points = _NPOINTS.findall(data)
+        n = int(points[0]) if len(points) == 1 else None
+        for match in _INLINE_BINARY.finditer(data):
+            tag = match.group(0)[: match.group(0).find(b">") + 1]
+            name = _XML_ARRAY.match(tag)
+            name = name.group(1).decode(errors="replace") if name else "Points"
+            text = re.sub(rb"\s+", b"", match.group(1))
+            hchars = _b64_chars(hsize)
+            try:
+                header = base64.b64decode(text[:hchars], validate=True)[:hsize]
+            except (binascii.Error, ValueError):
+                header = b""
+            length = struct.unpack(fmt, header)[0] if len(header) == hsize else -1
+            opened = [m.group(1) for m in _SECTIONS.finditer(data, 0, match.start())][-1:]
+            vtype = _TYPE.search(tag)
+            size = _TYPE_SIZES.get(vtype.group(1)) if vtype else None
+            if n is not None and opened and not opened[0].startswith(b"/") and size is not None:
+                want = n * max(_components(tag), 1) * size
+                if length != want:
+                    raise InputError(
+                        f"{path}: inline array {name!r} declares {length} bytes in its header where it needs "
+                        f"{want} (points x components x type size); the file is damaged, re-export it"
+                    )
+            together, apart = _b64_chars(hsize + length), hchars + _b64_chars(length)
+            padded_once = len(text) == together and _padded(text, hsize + length)
+            padded_twice = len(text) == apart and _padded(text[:hchars], hsize) and _padded(text[hchars:], length)
+            if length >= 0 and len(text) in (together, apart) and not (padded_once or padded_twice):
+                raise InputError(f"{path}: inline array {name!r} holds base64 padding '=' inside its data"
+                                 "; the file is damaged, re-export it")
+            if length < 0 or not (padded_once or padded_twice):
+                raise InputError(
+                    f"{path}: inline array {name!r} has {len(text)} base64 characters where its header's "
+                    f"{length} bytes take {together}" + (f" (or {apart}, header encoded apart)" if apart != together else "")
+                    + "; the file is damaged, re-export it"
+                )
+    finally:
+        if fh is not None:
+            data.close()
+            fh.close()

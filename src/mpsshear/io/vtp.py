@@ -34,6 +34,7 @@ def read(path: str) -> RawSnapshot:
     """Read one ``.vtp`` file: points, point arrays and FieldData."""
     require_nonempty(path)
     _scan.require_consistent_appended(path)
+    _scan.require_consistent_inline(path)
     from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
 
     from mpsshear.io._vtk import read_with

@@ -47,6 +47,7 @@ def read(path: str) -> RawSnapshot:
     """Read one ``.vtu`` file: points, point arrays and FieldData."""
     require_nonempty(path)
     _scan.require_consistent_appended(path)
+    _scan.require_consistent_inline(path)
     from meshio._exceptions import CorruptionError
 
     try:
