@@ -321,8 +321,8 @@ In key=value lists ':' and ',' both separate items; an item without '=' continue
 
 
 def add_reading_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--case``, ``--schema`` and ``--times`` for a command that reads snapshots (``info``;
-    ``analyze`` is to use it too once its velocity-profile flag no longer takes the name ``--times``).
+    """``--case``, ``--schema`` and ``--times`` for a command that reads snapshots (``info``,
+    ``analyze``).
 
     ``--schema`` is a solver table's name or the path of a user's TOML alias table; ``--times`` a
     file of snapshot times [s] (one per snapshot, or ``number,time`` rows; see ``mpsshear.io.times``).

@@ -22,8 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"output folder (default ./{DEFAULT_OUT_ROOT}/<name of PATH>); a re-run overwrites its "
              "outputs cleanly, an interrupted run leaves the previous ones untouched",
     )
-    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
-    parser.add_argument("--schema", metavar="S", help="solver field-alias table to read with (default: sniffed)")
+    case_flags.add_reading_arguments(parser)  # --case, --schema, --times (as for info)
     parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: the estimators' default, quadratic)")
     parser.add_argument("--radius", type=float, metavar="R", help="search radius, m (default: the method's)")
     parser.add_argument("--jobs", type=int, metavar="N", help="analyse snapshots on N local dask workers")
@@ -47,6 +46,7 @@ def main(args: argparse.Namespace) -> int:
     overrides = case_flags.case_from_flags(args)
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
+        times=args.snapshot_times,
         method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
         figures=not args.no_figures, profile_times=_parse_times(args.profile_times), quiet=args.quiet,
         region=parse_region(args.region) if args.region else None,

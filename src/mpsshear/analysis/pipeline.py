@@ -32,6 +32,7 @@ def analyze(
     case: str | os.PathLike | dict | None = None,
     case_overrides: dict | None = None,
     schema: str | None = None,
+    times: str | os.PathLike | None = None,
     method: str | None = None,
     radius: float | None = None,
     viscosity: float | None = None,
@@ -49,6 +50,8 @@ def analyze(
 
     ``case``: a case file or dict (default: what the reader finds next to the snapshots);
     ``case_overrides``: a partial case dict laid over it (what the command-line case flags give);
+    ``schema``/``times``: a solver table (name or TOML path) and a times file, as for
+    :func:`mpsshear.io.list_snapshots`;
     ``method``/``radius`` [m]/``viscosity`` [Pa s]/``estimator_options`` go to
     :func:`mpsshear.wall_shear`. ``region`` (``{"x": (lo, hi), ...}`` [m], see :mod:`mpsshear.region`)
     restricts the summary, the error table and the drag to the wall points inside it; the
@@ -71,7 +74,7 @@ def analyze(
     if not path.exists():
         raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
     out_dir = (outputs.check_out(out) if out is not None else outputs.default_out(path)) if write else None
-    refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema)
+    refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
     _require_viscosity(path, case_dict, viscosity)
     options = dict(estimator_options or {})
     if method:
@@ -125,7 +128,7 @@ def _report_warnings(outcomes, skipped: list[str], *, quiet: bool) -> list[str]:
     return notes
 
 
-def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
+def resolve(path: Path, *, case=None, case_overrides=None, schema=None, times=None):
     """The snapshot refs under ``path``, the case dict to use (file, found, flags laid over) and the
     reference keys as stated (before defaults).
 
@@ -146,7 +149,7 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None):
             merged["dimension"] = _data_dimension(path, found, schema)
         found = load_case(place_reference(merged, stated))
     found = place_reference(found, stated)
-    refs = io.list_snapshots(path, case=found, schema=schema)
+    refs = io.list_snapshots(path, case=found, schema=schema, times=times)
     if not refs:
         raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
     return refs, found, stated
@@ -235,7 +238,25 @@ def run_snapshots(refs, case, options, *, jobs=None, scheduler=None, client=None
     else:
         outcomes = [analyse_snapshot(ref, case, options, i)
                     for i, ref in enumerate(progress.progress(refs, total=len(refs), desc="snapshots"))]
-    return sorted(outcomes, key=lambda o: (math.inf if o.time is None else o.time, o.index))
+    return _skip_duplicate_times(sorted(outcomes, key=lambda o: (math.inf if o.time is None else o.time, o.index)), refs)
+
+
+def _skip_duplicate_times(outcomes: list[Outcome], refs) -> list[Outcome]:
+    """The rule of :func:`mpsshear.io.iter_snapshots`: of snapshots read with the same time (e.g. a
+    repeated FieldData TimeValue), the first in file order is kept, the later ones are skipped."""
+    seen: dict[float, str] = {}
+    out = []
+    for o in outcomes:
+        if o.result is not None:
+            file = refs[o.index].files[0]
+            if o.time in seen:
+                reason = (f"{file}: the same time {o.time:g} as {seen[o.time]} (a duplicate time step); "
+                          "remove one of them")
+                o = Outcome(o.index, o.time, None, reason, 0.0, o.time_source)
+            else:
+                seen[o.time] = file
+        out.append(o)
+    return out
 
 
 @contextlib.contextmanager

@@ -133,8 +133,8 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
 
 #: ``time_source`` values of snapshots whose time is not physical (the file number, or nothing)
 UNPHYSICAL_TIME_SOURCES = ("file_number", "none")
-STEADY_NOTE = ("times come from file numbers: compared with the steady state; give a .pvd or times "
-               "for start-up comparisons")
+STEADY_NOTE = ("times come from file numbers: compared with the steady state; give a .pvd or the times "
+               "(--times FILE) for start-up comparisons")
 
 
 def times_are_physical(result: xr.Dataset) -> bool:
