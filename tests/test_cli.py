@@ -34,7 +34,28 @@ def test_user_error_is_one_line_with_exit_2(tmp_path):
 def test_warnings_are_one_line(tmp_path, capsys, monkeypatch):
     import warnings
 
-    monkeypatch.setattr(warnings, "formatwarning", warnings.formatwarning)  # restored afterwards
-    assert cli.main(["info", str(tmp_path / "missing")]) == 2
-    text = warnings.formatwarning("files ignored", UserWarning, "x.py", 3)
-    assert text == "mpsshear: warning: files ignored\n"
+    from importlib import import_module
+
+    seen = []
+    module = import_module(cli.SUBCOMMANDS["info"][0])
+    monkeypatch.setattr(module, "main", lambda args: seen.append(
+        warnings.formatwarning("files ignored", UserWarning, "x.py", 3)) or 0)
+    assert cli.main(["info", str(tmp_path / "missing")]) == 0
+    assert seen == ["mpsshear: warning: files ignored\n"]  # while the command runs
+
+
+@pytest.mark.parametrize("argv", [["--version"], [], ["info", "/no/such/folder"]])
+def test_warning_format_is_restored_after_main(argv, capsys):
+    """cli.main sets its one-line warning format only while it runs (also on SystemExit from argparse),
+    so in-process CLI tests do not change the format for the rest of a pytest run."""
+    import warnings
+
+    from mpsshear import cli
+
+    before = warnings.formatwarning
+    try:
+        cli.main(argv)
+    except SystemExit:
+        pass
+    assert warnings.formatwarning is before
+    assert warnings.formatwarning is not cli._one_line_warning

@@ -71,8 +71,18 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; warnings print as one line during it (the previous format is restored on
+    return or exit, so in-process callers such as tests keep theirs)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    previous = warnings.formatwarning
     warnings.formatwarning = _one_line_warning
+    try:
+        return _run(argv)
+    finally:
+        warnings.formatwarning = previous
+
+
+def _run(argv: list[str]) -> int:
     parser = build_parser(_command_in(argv))
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
