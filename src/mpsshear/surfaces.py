@@ -32,6 +32,7 @@ the declared one; none declared (and no particles to fit it from): at rest, with
 from __future__ import annotations
 
 import dataclasses
+import json
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -245,9 +246,42 @@ def concat_results(parts: list[tuple[Scene, dict]]) -> tuple[Scene, dict]:
                    fluid_particle=first.fluid_particle, solid_position=first.solid_position,
                    solid_velocity=first.solid_velocity, solid_body=first.solid_body,
                    solid_particle=first.solid_particle, neighbors=first.neighbors, **fields)
-    keys = set.intersection(*[set(out) for _, out in parts])
-    out = {key: np.concatenate([o[key] for _, o in parts]) for key in keys}
-    return merged, out
+    return merged, _concat_outputs([out for _, out in parts], [s.n_walls for s, _ in parts])
+
+
+def _concat_outputs(outs: list[dict], counts: list[int]) -> dict:
+    """The estimates of several scenes (``counts`` wall points each) as one.
+
+    Per-wall arrays (the keys every part has) are concatenated; a method's per-wall ``variables``
+    (name -> (values (M,) or (M, k), attrs)) too, NaN where a part lacks one; per-body dicts
+    (``auto_report``: body name -> report) are merged; ``attrs`` are merged, and an attribute holding a
+    JSON object per body (``balance_sources``) has its objects merged (the parts' bodies differ)."""
+    arrays = set.intersection(*[{k for k, v in o.items() if isinstance(v, np.ndarray)} for o in outs])
+    out = {key: np.concatenate([o[key] for o in outs]) for key in arrays}
+    names = dict.fromkeys(name for o in outs for name in o.get("variables", {}))
+    if names:
+        variables = {}
+        for name in names:
+            have = [o["variables"][name] for o in outs if name in o.get("variables", {})]
+            like, attrs = np.asarray(have[0][0]), have[0][1]
+            variables[name] = (np.concatenate([
+                np.asarray(o["variables"][name][0]) if name in o.get("variables", {})
+                else np.full((m,) + like.shape[1:], np.nan) for o, m in zip(outs, counts)]), attrs)
+        out["variables"] = variables
+    for key in dict.fromkeys(k for o in outs for k, v in o.items() if isinstance(v, dict) and k != "variables"):
+        if key == "attrs":
+            continue
+        out[key] = {name: value for o in outs for name, value in (o.get(key) or {}).items()}
+    if any("attrs" in o for o in outs):
+        attrs = {}
+        for o in outs:
+            for name, value in (o.get("attrs") or {}).items():
+                before = attrs.get(name)
+                if isinstance(value, str) and isinstance(before, str) and value.startswith("{") and before.startswith("{"):
+                    value = json.dumps({**json.loads(before), **json.loads(value)})
+                attrs[name] = value
+        out["attrs"] = attrs
+    return out
 
 
 # ----------------------------------------------------------------------------------------------

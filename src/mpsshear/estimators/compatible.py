@@ -206,6 +206,7 @@ def balance(scene, context: dict, radius: float) -> dict:
         a_term = np.where(acc == 0, 0.0, rho_v * acc)
     forcing = (dpds - g_term + a_term) / mu
     sources = {}
+    declared = {w.get("name"): w.get("motion") is not None for w in case.get("walls") or []}
     for b, body in enumerate(scene.bodies):
         mine = scene.body == b
         if not mine.any():
@@ -217,12 +218,21 @@ def balance(scene, context: dict, radius: float) -> dict:
         sources[body.name] = {
             "body_force": g_source,
             "pressure_gradient": src_p,
-            "wall_acceleration": ("fitted motion, taken as constant" if body.motion_fitted
-                                  else "declared motion (constant)"),
+            "wall_acceleration": _motion_source(body, declared),
             "density": "case fluid.density" if rho is not None else "unknown (needed only for non-zero forcing)",
         }
     return {"curvature": forcing, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
             "body_force": body_force, "wall_acceleration": acc, "sources": sources}
+
+
+def _motion_source(body, declared: dict) -> str:
+    """Where a body's motion (and so its wall acceleration) came from."""
+    if body.motion_fitted:
+        return "fitted motion, taken as constant"
+    if declared.get(body.name, True):
+        return "declared motion (constant)"
+    # a geometry wall (surface sample points) with no motion declared and no particles to fit it from
+    return "none declared and no wall particles: at rest"
 
 
 def _at_rest(scene) -> bool:
