@@ -85,3 +85,34 @@ def test_auto_radius_is_refused_where_it_has_no_meaning():
         mpsshear.wall_shear(ds, method="wall_force", radius="auto")
     with pytest.raises(EstimatorError, match="give a length in m or 'auto'"):
         mpsshear.wall_shear(ds, radius="big")
+
+
+def test_analyze_command_line_radius_auto(tmp_path, capsys):
+    """``mpsshear analyze --radius auto``: exit 0, shear.nc says auto (dataset and ``radius`` attrs)."""
+    import sys
+    from pathlib import Path
+
+    import xarray as xr
+
+    from mpsshear.cli import main as cli_main
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_analyze import write_series
+
+    run = write_series(tmp_path / "run", [_noisy(synthetic.poiseuille_channel(20, t=1.0), 0.01, 0)])
+    out = tmp_path / "out"
+    code = cli_main(["analyze", str(run), "--out", str(out), "--quiet", "--no-figures", "--method", "compatible",
+                     "--radius", "auto"])
+    assert code == 0, capsys.readouterr().err
+    with xr.open_dataset(out / "shear.nc") as res:
+        assert res.attrs["radius_mode"] == "auto" and res["radius"].attrs["radius_mode"] == "auto"
+        report = json.loads(res.attrs["radius_auto"])[0]
+        assert set(report) == {"bottom", "top"}
+        l0 = 0.2 / 20
+        for wall, rep in report.items():
+            sel = res["wall_body"].values[0] == wall
+            assert np.unique(np.round(res["radius"].values[0][sel] / l0, 6)).tolist() == [rep["chosen_spacings"]]
+    with pytest.raises(SystemExit) as exit_:  # argparse's own exit for a bad flag value: status 2, one line
+        cli_main(["analyze", str(run), "--out", str(out), "--radius", "big"])
+    assert exit_.value.code == 2
+    assert "--radius: 'big': give a positive length in m, e.g. 0.036, or auto" in capsys.readouterr().err

@@ -25,7 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
     parser.add_argument("--schema", metavar="S", help="solver field-alias table to read with (default: sniffed)")
     parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: the estimators' default, quadratic)")
-    parser.add_argument("--radius", type=float, metavar="R", help="search radius, m (default: the method's)")
+    parser.add_argument("--radius", type=_radius, metavar="R|auto",
+                        help="search radius, m (default: the method's); auto: chosen per wall from the data")
     parser.add_argument("--jobs", type=int, metavar="N", help="analyse snapshots on N local dask workers")
     parser.add_argument("--scheduler", metavar="ADDR", help="analyse on an existing dask.distributed scheduler")
     parser.add_argument("--profile-times", metavar="T,T", help="times [s] of the velocity profiles (nearest snapshots; "
@@ -47,7 +48,8 @@ def main(args: argparse.Namespace) -> int:
     overrides = case_flags.case_from_flags(args)
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
-        method=args.method, radius=args.radius, jobs=args.jobs, scheduler=args.scheduler,
+        method=args.method, radius=None if args.radius == "auto" else args.radius, jobs=args.jobs,
+        scheduler=args.scheduler, estimator_options={"radius": "auto"} if args.radius == "auto" else None,
         figures=not args.no_figures, profile_times=_parse_times(args.profile_times), quiet=args.quiet,
         region=parse_region(args.region) if args.region else None,
     )
@@ -56,6 +58,19 @@ def main(args: argparse.Namespace) -> int:
         print(f"analysed {result.sizes['time']} snapshot(s); skipped {len(skipped_snapshots(result))}")
         print(f"report: {out / 'report.md'}")
     return 0
+
+
+def _radius(text: str) -> float | str:
+    """``--radius``: a positive length [m] or ``auto`` (:mod:`mpsshear.estimators.auto_radius`)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a positive length in m, e.g. 0.036, or auto")
+    return value
 
 
 def _parse_times(text: str | None) -> list[float] | None:

@@ -208,6 +208,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     res = _result(ds, per_time, mu, dim, method, radius, case)
     if auto:
         res.attrs["radius_mode"] = "auto"
+        res["radius"].attrs.update(radius_mode="auto", long_name="search radius used, chosen per wall from the "
+                                                                 "data (attrs radius_auto)")
         res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
     return res
 
