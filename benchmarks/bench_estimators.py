@@ -328,18 +328,26 @@ def plot(table):
         ax.set_ylim(min(lo, 1e-4), max(hi, 1.0))
     ax = axes.ravel()[-1]
     ax.axis("off")
-    ax.text(0.0, 0.95, "Error against cost of every method on exact fields\n"
-            "(errors below 1e-13 are drawn at 1e-13: exact to round-off)\n\n"
-            "quadratic (default): free intercept, exact surface distance,\n"
-            "rigid wall motion, curvature-aware profile on cylinders\n"
-            "paper: the source paper's fit (rank-deficient fits flagged)\n"
-            "compatible: d^2 term from the wall momentum balance\n"
-            "linear: nearest layer through the no-slip point\n"
+    # short lines: the panel is a third of the figure wide, and text is not clipped to it
+    ax.text(0.0, 1.0, "Error against cost of every method\n"
+            "on exact fields (errors below 1e-13 are\n"
+            "drawn at 1e-13: exact to round-off)\n\n"
+            "quadratic (default): free intercept,\n"
+            "  exact surface distance, rigid wall\n"
+            "  motion, curvature-aware on cylinders\n"
+            "paper: the source paper's fit\n"
+            "  (rank-deficient fits flagged)\n"
+            "compatible: d^2 term from the wall\n"
+            "  momentum balance\n"
+            "linear: nearest layer, no-slip point\n"
             "weighted: Wendland-weighted quadratic\n"
-            "lsq2d: quadratic in normal and tangential coordinates\n"
-            "wall_force: summed MPS viscous-Laplacian interactions\n\n"
-            "time: whole wall_shear call / facing wall particles\n"
-            "(small scenes: fixed costs dominate)", fontsize=8.5, va="top", family="monospace")
+            "lsq2d: quadratic in normal and\n"
+            "  tangential coordinates\n"
+            "wall_force: summed MPS viscous-\n"
+            "  Laplacian interactions\n\n"
+            "time: whole wall_shear call / facing\n"
+            "wall particles (small scenes: fixed\n"
+            "costs dominate)", fontsize=8.5, va="top", family="monospace", transform=ax.transAxes)
     fig.tight_layout()
     PNG.parent.mkdir(parents=True, exist_ok=True)
     tmp = PNG.with_name(PNG.name + f".tmp-{os.getpid()}.png")
