@@ -232,20 +232,47 @@ def _committed_tables():
     return [p for p in (root / "study_table.csv", root / "quick" / "study_table.csv") if p.is_file()]
 
 
-@pytest.mark.xfail(reason="WIP: docs/study re-made after the estimators merge", strict=False)
-@pytest.mark.parametrize("path", _committed_tables(), ids=lambda p: p.parent.name)
-def test_no_ok_estimate_in_the_committed_study_is_more_than_half_off(path):
+#: methods that break the rule in the committed study, with what was measured (2026-12-16, quick
+#: and full); the estimators flag no under-resolved layer yet (a report for the lead, not a tolerance)
+KNOWN_OVER_HALF = {
+    "paper": "Poiseuille res 20 at t = 0.1 s (start-up layer one spacing thick): 55 %",
+    "quadratic": "Taylor-Couette res 15 outer wall at t = 0.25 s (the front arriving): 106 %",
+    "linear": "Taylor-Couette res 15 outer wall at t = 0.25 s: 110 %",
+    "weighted": "Taylor-Couette res 15 outer wall at t = 0.25 s: 118 %",
+    "lsq2d": "Taylor-Couette res 15 outer wall at t = 0.25 s: 122 %",
+    "wall_force": "Taylor-Couette res 15 outer wall at t = 0.25 s: 113 %",
+}
+
+
+def _table_methods():
+    out = []
+    for path in _committed_tables():
+        for column in pd.read_csv(path, nrows=0).columns:
+            if column.endswith("_ok_max_error"):
+                method = column[: -len("_ok_max_error")]
+                marks = [pytest.mark.xfail(reason=KNOWN_OVER_HALF[method], strict=False)] if method in KNOWN_OVER_HALF else []
+                out.append(pytest.param(path, method, marks=marks, id=f"{path.parent.name}-{method}"))
+    return out
+
+
+def test_the_committed_study_has_the_per_particle_check():
+    assert _committed_tables()
+    for path in _committed_tables():
+        table = pd.read_csv(path)
+        assert any(c.endswith("_ok_max_error") for c in table.columns), f"{path} predates the per-particle check: re-make it"
+        assert set(table["scheme"]) == {"default", "paper"}
+
+
+@pytest.mark.parametrize("path, method", _table_methods())
+def test_no_ok_estimate_in_the_committed_study_is_more_than_half_off(path, method):
     """Issue 11: over the study's records of the paper's matrix (both solver schemes, every wall,
     every snapshot after the start whose analytic value is at least 10 % of the wall's largest),
     no wall particle's estimate with status ok is more than 50 % off. The Fig. 6 runs to t = 8 s
-    are not held to it: there the solver's own error (issue 12) is measured, not the estimator's."""
+    are reported in study.md, not held to it: there the solver's own error (issue 12) is measured."""
     table = pd.read_csv(path)
-    columns = [c for c in table.columns if c.endswith("_ok_max_error")]
-    assert columns, "the committed study predates the per-particle check: re-make it"
-    assert set(table["scheme"]) == {"default", "paper"}
     matrix = table[np.isclose(table["t_end"], table["case"].map(study.T_END))]
-    worst = {c[: -len("_ok_max_error")]: float(matrix[c].max()) for c in columns}
-    assert all(not np.isfinite(v) or v <= 0.5 for v in worst.values()), worst
+    worst = matrix[f"{method}_ok_max_error"].max()
+    assert not np.isfinite(worst) or worst <= 0.5, f"{method}: {100 * worst:.1f} %"
 
 
 def test_analyses_only_runs_no_solver_and_lists_the_unrun(tmp_path, monkeypatch):

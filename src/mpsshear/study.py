@@ -201,7 +201,7 @@ _ANALYSIS_EXCLUDED = {"study.py", "demo.py", "progress.py", "case_flags.py", "cl
 #: per-particle errors count at snapshots whose reference is at least this fraction of its largest magnitude
 REFERENCE_FLOOR = 0.1
 #: the version of what :func:`method_record` keeps: records of another version are redone
-RECORD_VERSION = 2
+RECORD_VERSION = 3
 
 
 def code_fingerprints() -> dict[str, str]:
@@ -348,10 +348,11 @@ def lab_frame_slope(case: dict, body: str, t: float) -> float:
     return float(case["fluid"]["viscosity"]) * float(tangent @ grad @ wall.normal)
 
 
-def _particle_errors(result, body: str, times: np.ndarray, reference: np.ndarray) -> dict:
+def _particle_errors(result, body: str, times: np.ndarray, reference: np.ndarray, late_from: float = 0.0) -> dict:
     """Largest relative error of the per-particle estimates of ``body`` against ``reference``
     (T,) [Pa] at ``times`` [s]: among status ``ok`` and among trusted (soft-flagged) estimates,
-    and how many ``ok`` ones are more than 50 % off. Counted are the snapshots whose reference is
+    and how many ``ok`` ones are more than 50 % off; ``late_max``: the largest ``ok`` error at
+    t >= ``late_from`` [s]. Counted are the snapshots whose reference is
     at least REFERENCE_FLOOR of its largest magnitude in the run (a relative error against a
     wall the start-up has not reached yet, e.g. the outer cylinder at t = 0.05 s, measures nothing)."""
     from mpsshear.estimators.status import FAILED, OK
@@ -377,8 +378,9 @@ def _particle_errors(result, body: str, times: np.ndarray, reference: np.ndarray
 
     worst_time = (float(result["time"].values[np.nanargmax(np.nanmax(np.where(np.isfinite(ok), ok, -1.0), axis=1))])
                   if np.isfinite(ok).any() else float("nan"))
+    late = result["time"].values >= late_from - 1e-9
     return {"max": largest(ok), "trusted_max": largest(trusted), "over_half": int(np.sum(ok > 0.5)),
-            "ok_count": int(np.isfinite(ok).sum()), "max_time": worst_time}
+            "ok_count": int(np.isfinite(ok).sum()), "max_time": worst_time, "late_max": largest(ok[late])}
 
 
 def method_record(result, analysis_dir: Path) -> dict:
@@ -413,7 +415,8 @@ def method_record(result, analysis_dir: Path) -> dict:
                 slope = np.array([lab_frame_slope(case, body, float(t)) for t in e["time"]])  # per snapshot, not particle
                 rel = np.abs(estimate - exact) / np.where(exact != 0, np.abs(exact), np.nan)
                 rel_slope = np.abs(estimate - slope) / np.where(slope != 0, np.abs(slope), np.nan)
-                ok = _particle_errors(result, body, e["time"].to_numpy(float), exact)
+                late_from = LATE_FRACTION * float(e["time"].max())
+                ok = _particle_errors(result, body, e["time"].to_numpy(float), exact, late_from)
                 ok_slope = _particle_errors(result, body, e["time"].to_numpy(float), slope)
                 entry.update(time_last=float(e["time"].iloc[-1]), analytic=float(exact[-1]), estimate=float(estimate[-1]),
                              trusted=bool(trusted[-1]), relative_error=float(rel[-1]),
@@ -423,7 +426,8 @@ def method_record(result, analysis_dir: Path) -> dict:
                              relative_error_dudr_series=rel_slope.tolist(),
                              analytic_series=exact.tolist(), analytic_rate_series=(exact / viscosity).tolist(),
                              analytic_dudr_rate_series=(slope / viscosity).tolist(),
-                             ok_max_error=ok["max"], ok_max_time=ok["max_time"], trusted_max_error=ok["trusted_max"],
+                             ok_max_error=ok["max"], ok_max_time=ok["max_time"], ok_max_error_late=ok["late_max"],
+                             trusted_max_error=ok["trusted_max"],
                              ok_over_half=ok["over_half"], ok_count=ok["ok_count"],
                              ok_max_error_dudr=ok_slope["max"])
         out["bodies"][body] = entry
@@ -478,6 +482,7 @@ def study_table(records: list[dict], methods) -> pd.DataFrame:
                 row[f"{method}_failed"] = entry.get("n_failed_last", 0) / max(1, entry.get("n_wall_last", 1))
                 row[f"{method}_ok_max_error"] = num("ok_max_error")
                 row[f"{method}_ok_max_time"] = num("ok_max_time")
+                row[f"{method}_ok_max_error_late"] = num("ok_max_error_late")
                 row[f"{method}_trusted_max_error"] = num("trusted_max_error")
                 row[f"{method}_ok_over_half"] = int(entry.get("ok_over_half", 0))
                 row[f"{method}_s_per_snapshot"] = num("seconds_per_snapshot", rec["methods"].get(method, {}))
@@ -671,18 +676,31 @@ def late_markdown(table: pd.DataFrame, methods) -> str:
 
 
 def ok_check(table: pd.DataFrame, methods) -> pd.DataFrame:
-    """Per method, over every case, wall and snapshot of the study: the largest per-particle
-    relative error of an ``ok`` and of a trusted estimate, and how many ``ok`` estimates are more
-    than 50 % off."""
+    """Per method: the largest per-particle relative error of an ``ok`` estimate over the paper's
+    matrix (both schemes) at every snapshot and at the late ones (t >= LATE_FRACTION t_end), with
+    the time of the worst, how many ``ok`` estimates are more than 50 % off, the largest trusted
+    error, and the largest ``ok`` error of the Fig. 6 runs to late times."""
     rows = []
+    matrix_rows = table[np.isclose(table["t_end"], table["case"].map(T_END))] if len(table) else table
+    late_runs = table[~table.index.isin(matrix_rows.index)]
     for m in methods:
         if f"{m}_ok_max_error" not in table:
             continue
-        ok = table[f"{m}_ok_max_error"].to_numpy(float)
-        trusted = table[f"{m}_trusted_max_error"].to_numpy(float)
-        rows.append({"method": m, "largest ok error": np.nanmax(ok) if np.isfinite(ok).any() else np.nan,
-                     "largest trusted error": np.nanmax(trusted) if np.isfinite(trusted).any() else np.nan,
-                     "ok estimates > 50 % off": int(table[f"{m}_ok_over_half"].sum())})
+        ok = matrix_rows[f"{m}_ok_max_error"].to_numpy(float)
+        worst = int(np.nanargmax(ok)) if np.isfinite(ok).any() else None
+        where = "" if worst is None else (f"{matrix_rows['case'].iloc[worst]} res {matrix_rows['resolution'].iloc[worst]:g} "
+                                          f"{matrix_rows['parameter'].iloc[worst]} {matrix_rows['scheme'].iloc[worst]} scheme "
+                                          f"{matrix_rows['wall'].iloc[worst]}, t = {matrix_rows[f'{m}_ok_max_time'].iloc[worst]:g} s")
+
+        def top(frame, col):
+            v = frame[col].to_numpy(float) if col in frame else np.array([])
+            return float(np.nanmax(v)) if np.isfinite(v).any() else np.nan
+
+        rows.append({"method": m, "largest ok error": top(matrix_rows, f"{m}_ok_max_error"), "where": where,
+                     "ok estimates > 50 % off": int(matrix_rows[f"{m}_ok_over_half"].sum()),
+                     "largest ok error, t >= t_end/2": top(matrix_rows, f"{m}_ok_max_error_late"),
+                     "largest trusted error": top(matrix_rows, f"{m}_trusted_max_error"),
+                     "largest ok error, Fig. 6 runs": top(late_runs, f"{m}_ok_max_error")})
     return pd.DataFrame(rows)
 
 
@@ -853,9 +871,12 @@ def study_markdown(kind: str, table: pd.DataFrame, orders: pd.DataFrame, figs: l
     check = ok_check(table, methods)
     if len(check):
         lines += ["## Per-particle check: no `ok` estimate more than 50 % off", "",
-                  "Over every case (both schemes, the late runs), wall and snapshot with a non-zero analytic value: "
-                  "the largest relative error of one wall particle's estimate with status `ok`, and with any "
-                  "trusted status.", "", markdown_table(check, {"largest ok error": _pct, "largest trusted error": _pct}), ""]
+                  "The largest relative error of one wall particle's estimate with status `ok` against the analytic "
+                  "wall stress, over the paper's matrix (both solver schemes, every wall), at every snapshot after the "
+                  f"start whose analytic value is at least {REFERENCE_FLOOR:g} of the wall's largest, and at the late "
+                  "ones only; beside it the largest error of any trusted (soft-flagged) estimate, and of `ok` estimates "
+                  "in the Fig. 6 runs to late times (where the solver's own error, issue 12, is measured too).", "",
+                  markdown_table(check, {c: _pct for c in check.columns if c.startswith("largest")}), ""]
     lines += ["## Error table", "", table_markdown(table, methods), ""]
     shown = orders[orders["method"].isin(MAIN_METHODS) & np.isfinite(orders["observed_order"])]
     if len(shown):
