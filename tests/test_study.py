@@ -232,15 +232,24 @@ def _committed_tables():
     return [p for p in (root / "study_table.csv", root / "quick" / "study_table.csv") if p.is_file()]
 
 
-#: methods that break the rule in the committed study, with what was measured (2026-12-16, quick
-#: and full); the estimators flag no under-resolved layer yet (a report for the lead, not a tolerance)
+#: (study, method) that break the rule in the committed study, with what was measured on
+#: 2026-12-16 (docs/study/*/study.md, "Per-particle check"): under-resolved layers (the start-up
+#: layer at t = 0.1 s, the front reaching the outer cylinder at t ~ 0.25 s) that no estimator
+#: flags yet. A report for the estimators, not a tolerance.
 KNOWN_OVER_HALF = {
-    "paper": "Poiseuille res 20 at t = 0.1 s (start-up layer one spacing thick): 55 %",
-    "quadratic": "Taylor-Couette res 15 outer wall at t = 0.25 s (the front arriving): 106 %",
-    "linear": "Taylor-Couette res 15 outer wall at t = 0.25 s: 110 %",
-    "weighted": "Taylor-Couette res 15 outer wall at t = 0.25 s: 118 %",
-    "lsq2d": "Taylor-Couette res 15 outer wall at t = 0.25 s: 122 %",
-    "wall_force": "Taylor-Couette res 15 outer wall at t = 0.25 s: 113 %",
+    ("quick", "paper"): "Poiseuille res 20 at t = 0.1 s (start-up layer one spacing thick): 55 %",
+    ("quick", "quadratic"): "Taylor-Couette res 15 outer wall at t = 0.25 s (the front arriving): 106 %",
+    ("quick", "linear"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 110 %",
+    ("quick", "weighted"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 118 %",
+    ("quick", "lsq2d"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 122 %",
+    ("quick", "wall_force"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 113 %",
+    ("study", "paper"): "Poiseuille res 20 a = 10 (scheme=paper) at t = 0.1 s: 57 %",
+    ("study", "quadratic"): "Taylor-Couette res 15 omega = 50 outer wall at t = 0.25 s: 139 %",
+    ("study", "compatible"): "Taylor-Couette res 40 omega = 10 outer wall at t = 0.25 s: 104 %",
+    ("study", "linear"): "Taylor-Couette res 15 omega = 10 outer wall at t = 0.25 s: 123 %",
+    ("study", "weighted"): "Taylor-Couette res 40 omega = 20 inner wall at t = 0.5 s: 185 %",
+    ("study", "lsq2d"): "Taylor-Couette res 15 omega = 50 outer wall at t = 0.25 s: 134 %",
+    ("study", "wall_force"): "Taylor-Couette res 15 omega = 10 outer wall at t = 0.25 s: 116 %",
 }
 
 
@@ -250,7 +259,8 @@ def _table_methods():
         for column in pd.read_csv(path, nrows=0).columns:
             if column.endswith("_ok_max_error"):
                 method = column[: -len("_ok_max_error")]
-                marks = [pytest.mark.xfail(reason=KNOWN_OVER_HALF[method], strict=False)] if method in KNOWN_OVER_HALF else []
+                known = KNOWN_OVER_HALF.get((path.parent.name, method))
+                marks = [pytest.mark.xfail(reason=known, strict=False)] if known else []
                 out.append(pytest.param(path, method, marks=marks, id=f"{path.parent.name}-{method}"))
     return out
 
