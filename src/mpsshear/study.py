@@ -166,9 +166,10 @@ def cost_model(records: list[dict]) -> tuple[float, float]:
     return DEFAULT_STEP_COST, DEFAULT_COST_PER_PARTICLE_STEP
 
 
-def plan(cases: list[StudyCase], work: Path, methods=METHODS) -> pd.DataFrame:
+def plan(cases: list[StudyCase], work: Path, methods=METHODS, solve: bool = True) -> pd.DataFrame:
     """The plan table: case, particles, steps, done (record complete) and predicted seconds (solver,
-    from :func:`cost_model`, unless its run is already made by this solver code, plus the analyses)."""
+    from :func:`cost_model`, unless its run is already made by this solver code, plus the analyses;
+    with ``solve=False`` a case without a finished run is predicted 0: it is not run)."""
     records = [r for r in (read_record(work, c, any_code=True) for c in cases) if r]
     c0, c1 = cost_model(records)
     solver_code = code_fingerprints()["solver"]
@@ -180,6 +181,8 @@ def plan(cases: list[StudyCase], work: Path, methods=METHODS) -> pd.DataFrame:
         ran = _solver_state(work, case)
         solver_done = ran is not None and ran.get("complete") and ran.get("code") == solver_code
         predicted = (0.0 if solver_done else steps * (c0 + c1 * particles)) + snapshots * len(methods) * DEFAULT_ANALYSIS_COST
+        if not (solve or solver_done):
+            predicted = 0.0
         rows.append({"case": case.case_id, "particles": particles, "steps": steps, "done": bool(done),
                      "predicted_s": 0.0 if done else predicted})
     return pd.DataFrame(rows)
@@ -729,7 +732,7 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
         kind = "custom"
     cases = list(cases) if cases is not None else matrix(kind, t_end=t_end)
     methods = available_methods(methods)
-    the_plan = plan(cases, work, methods)
+    the_plan = plan(cases, work, methods, solve)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     todo = the_plan[~the_plan["done"]]
     say(f"study {kind}: {len(cases)} cases ({len(cases) - len(todo)} done), methods {', '.join(methods)}; "
