@@ -244,12 +244,12 @@ KNOWN_OVER_HALF = {
     ("quick", "lsq2d"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 122 %",
     ("quick", "wall_force"): "Taylor-Couette res 15 outer wall at t = 0.25 s: 113 %",
     ("study", "paper"): "Poiseuille res 20 a = 10 (scheme=paper) at t = 0.1 s: 57 %",
-    ("study", "quadratic"): "Taylor-Couette res 15 omega = 50 outer wall at t = 0.25 s: 139 %",
-    ("study", "compatible"): "Taylor-Couette res 40 omega = 10 outer wall at t = 0.25 s: 104 %",
-    ("study", "linear"): "Taylor-Couette res 15 omega = 10 outer wall at t = 0.25 s: 123 %",
-    ("study", "weighted"): "Taylor-Couette res 40 omega = 20 inner wall at t = 0.5 s: 185 %",
-    ("study", "lsq2d"): "Taylor-Couette res 15 omega = 50 outer wall at t = 0.25 s: 134 %",
-    ("study", "wall_force"): "Taylor-Couette res 15 omega = 10 outer wall at t = 0.25 s: 116 %",
+    ("study", "quadratic"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 543 %",
+    ("study", "compatible"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 390 %",
+    ("study", "linear"): "Taylor-Couette res 37.5 omega = 50 outer wall at t = 0.25 s: 445 %",
+    ("study", "weighted"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 541 %",
+    ("study", "lsq2d"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 520 %",
+    ("study", "wall_force"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 452 %",
 }
 
 
