@@ -306,8 +306,11 @@ HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
       e.g. bottom:point=0,0:normal=0,1   normal into the fluid (repeat for more walls)
   --wall-cylinder NAME:center=X,Y:radius=R[:omega=W][:velocity=U,V][:axis=AX,AY,AZ]
       e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1)
+  --wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]
+      e.g. body:rb_data_0_1.vtk          a wall given as a mesh (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D)
   --kinds FIELD:fluid=C,wall=C[,dummy=C]
       e.g. type:fluid=0,wall=1,2,dummy=3 (several codes per kind: wall=1,2)
+  --body-force GX,GY[,GZ]                the body force per unit mass, m s-2, e.g. 0.5,0
   --reference FLOW:key=value,...         the exact flow to compare with:
       poiseuille:accel=A,height=H[,y0=Y0]          body force A [m s-2] along x, walls at y0 and y0+H
       couette:speed=U,height=H[,y0=Y0]             top wall moving at U along x
@@ -315,3 +318,17 @@ HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
       taylor_couette:omega=W,inner_radius=R1,outer_radius=R2[,center=X,Y]   inner cylinder turning at W
       all: [start=T0] (default 0); y0, height, center and the radii default to the declared walls
 In key=value lists ':' and ',' both separate items; an item without '=' continues the value before it."""
+
+
+def add_reading_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--case``, ``--schema`` and ``--times`` for a command that reads snapshots (``info``;
+    ``analyze`` is to use it too once its velocity-profile flag no longer takes the name ``--times``).
+
+    ``--schema`` is a solver table's name or the path of a user's TOML alias table; ``--times`` a
+    file of snapshot times [s] (one per snapshot, or ``number,time`` rows; see ``mpsshear.io.times``).
+    """
+    parser.add_argument("--case", metavar="FILE", help="case metadata (JSON); default: the case.json next to the snapshots")
+    parser.add_argument("--schema", metavar="NAME|PATH.toml",
+                        help="solver field-alias table: a known name (e.g. dualsphysics) or your own TOML table")
+    parser.add_argument("--times", metavar="FILE", dest="snapshot_times",
+                        help="snapshot times [s]: one per line in file order, or number,time rows (file number, time)")

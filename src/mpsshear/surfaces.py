@@ -31,6 +31,8 @@ the declared one; none declared (and no particles to fit it from): at rest, with
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,13 +46,16 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators.scene import Body, Scene
 from mpsshear.neighbors import Box, _frame, _tree_coordinates, finite_rows, near_mask, take_rows
 
-__all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "surface_scene", "estimate_snapshot",
-           "concat_results", "BEHIND_TOLERANCE"]
+__all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "reached", "surface_scene", "estimate_snapshot",
+           "concat_results", "BEHIND_TOLERANCE", "NO_CURVATURE_MIN"]
 
 #: [spacings] fluid this far behind a geometry wall still enters its fits (flagged behind_wall)
 BEHIND_TOLERANCE = 0.5
 #: [spacings] solid particles this close to a wall mesh belong to it (set aside: the mesh is sampled)
 MESH_PARTICLE_BAND = 4.0
+#: a 3D mesh sample whose normals turn by more than this over the search radius is flagged no_curvature
+#: (the threshold of the estimated 3D walls')
+NO_CURVATURE_MIN = 0.01
 #: per-wall arrays of a Scene, concatenated by :func:`concat_results`
 _WALL_FIELDS = ("particle", "wall_position", "wall_velocity", "point", "normal", "tangents", "element",
                 "normal_quality", "normal_estimated", "bad", "circle_center", "circle_radius", "circle_side")
@@ -226,14 +231,57 @@ def concat_results(parts: list[tuple[Scene, dict]]) -> tuple[Scene, dict]:
         body.append(np.where(scene.body >= 0, scene.body + len(bodies), -1))
         bodies.extend(scene.bodies)
     fields = {name: np.concatenate([getattr(s, name) for s, _ in parts]) for name in _WALL_FIELDS}
+    # optional per-wall fields (None where a part has none): concatenated, the missing parts filled with
+    # their neutral value (0 / False / NaN)
+    for f in dataclasses.fields(Scene):
+        values = [getattr(s, f.name) for s, _ in parts]
+        if f.name in _WALL_FIELDS or f.default is not None or all(v is None for v in values):
+            continue
+        like = next(v for v in values if v is not None)
+        fill = np.nan if like.dtype.kind == "f" else 0
+        fields[f.name] = np.concatenate([v if v is not None else np.full((s.n_walls,) + like.shape[1:], fill, like.dtype)
+                                         for v, (s, _) in zip(values, parts)])
     merged = Scene(first.dimension, first.spacing, first.box, bodies, body=np.concatenate(body),
                    fluid_position=first.fluid_position, fluid_velocity=first.fluid_velocity,
                    fluid_particle=first.fluid_particle, solid_position=first.solid_position,
                    solid_velocity=first.solid_velocity, solid_body=first.solid_body,
                    solid_particle=first.solid_particle, neighbors=first.neighbors, **fields)
-    keys = set.intersection(*[set(out) for _, out in parts])
-    out = {key: np.concatenate([o[key] for _, o in parts]) for key in keys}
-    return merged, out
+    return merged, _concat_outputs([out for _, out in parts], [s.n_walls for s, _ in parts])
+
+
+def _concat_outputs(outs: list[dict], counts: list[int]) -> dict:
+    """The estimates of several scenes (``counts`` wall points each) as one.
+
+    Per-wall arrays (the keys every part has) are concatenated; a method's per-wall ``variables``
+    (name -> (values (M,) or (M, k), attrs)) too, NaN where a part lacks one; per-body dicts
+    (``auto_report``: body name -> report) are merged; ``attrs`` are merged, and an attribute holding a
+    JSON object per body (``balance_sources``) has its objects merged (the parts' bodies differ)."""
+    arrays = set.intersection(*[{k for k, v in o.items() if isinstance(v, np.ndarray)} for o in outs])
+    out = {key: np.concatenate([o[key] for o in outs]) for key in arrays}
+    names = dict.fromkeys(name for o in outs for name in o.get("variables", {}))
+    if names:
+        variables = {}
+        for name in names:
+            have = [o["variables"][name] for o in outs if name in o.get("variables", {})]
+            like, attrs = np.asarray(have[0][0]), have[0][1]
+            variables[name] = (np.concatenate([
+                np.asarray(o["variables"][name][0]) if name in o.get("variables", {})
+                else np.full((m,) + like.shape[1:], np.nan) for o, m in zip(outs, counts)]), attrs)
+        out["variables"] = variables
+    for key in dict.fromkeys(k for o in outs for k, v in o.items() if isinstance(v, dict) and k != "variables"):
+        if key == "attrs":
+            continue
+        out[key] = {name: value for o in outs for name, value in (o.get(key) or {}).items()}
+    if any("attrs" in o for o in outs):
+        attrs = {}
+        for o in outs:
+            for name, value in (o.get("attrs") or {}).items():
+                before = attrs.get(name)
+                if isinstance(value, str) and isinstance(before, str) and value.startswith("{") and before.startswith("{"):
+                    value = json.dumps({**json.loads(before), **json.loads(value)})
+                attrs[name] = value
+        out["attrs"] = attrs
+    return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -257,7 +305,7 @@ def _motion(cfg: dict, dim: int, said: set | None) -> dict:
 
 
 def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *, spacing, box, radius,
-                   search_radius, neighbors, said, frame_file) -> Scene:
+                   search_radius, neighbors, said) -> Scene:
     """The scene of sample points of one declared (plane, cylinder) or mesh wall."""
     dim = fluid_pos.shape[1]
     mesh = surface["kind"] == "mesh"
@@ -277,7 +325,9 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     wet = (dist > 0) & (dist <= radius)
     wet_pos = take_rows(fluid_pos, side[wet])
     if mesh:
-        samples = surfaces_mesh.mesh_samples(surface, spacing)
+        samples = surface["samples"]
+    elif not len(wet_pos):  # no fluid within reach: no extent to take from it, and no samples anyway
+        samples = SurfaceSamples(np.zeros((0, dim)), np.zeros((0, dim)), np.zeros(0))
     elif surface["kind"] == "plane":
         samples = plane_samples(surface, spacing, box, wet_pos, ((cfg.get("surface") or {}).get("plane") or {})
                                 .get("extent"))
@@ -297,6 +347,25 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
         at = np.searchsorted(fluid_idx[side], scene.fluid_particle)  # both ascending
         surface["fluid_distance"], surface["fluid_normal"] = dist[at], take_rows(foot, at)
     return scene
+
+
+def _flag_uncorrected_curvature(scene: Scene, out: dict, search_radius: float, box: Box) -> dict:
+    """``no_curvature`` (soft: the number is kept) on the samples of a 3D mesh that curves within the
+    search radius (|n_i - n_j| / |x_i - x_j| over samples closer than it, times the radius, above
+    NO_CURVATURE_MIN): the 3D fit has no curvature correction there."""
+    from mpsshear.estimators import status as st
+    from mpsshear.neighbors import pairs_within
+
+    pairs = pairs_within(scene.point, scene.point, search_radius, box=box)
+    other = np.flatnonzero(pairs.index != pairs.query)
+    q, j = pairs.query[other], pairs.index[other]
+    turn = np.linalg.norm(scene.normal[q] - scene.normal[j], axis=1) / np.asarray(pairs.distance)[other]
+    curvature = np.zeros(scene.n_walls)
+    np.maximum.at(curvature, q, turn)
+    status = np.asarray(out["status"])
+    curving = (curvature * search_radius > NO_CURVATURE_MIN) & (status < st.FAILED)
+    out["status"] = np.where(curving, np.maximum(status, st.NO_CURVATURE), status).astype(np.int8)
+    return out
 
 
 def _mesh_path(path: str, frame_file: str | None) -> str:
@@ -354,11 +423,14 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     geometric = []
     if solid.any():
         scene = build(position, velocity, kind, particle_case)
-        counts = np.bincount(scene.solid_body[scene.solid_body >= 0], minlength=len(scene.bodies))
         names = [b.name for b in scene.bodies]
-        for i, w in enumerate(walls):
-            if declared[i] and counts[names.index(w["name"])] == 0:
-                geometric.append(i)
+        named = getattr(scene, "geometry_walls", None)  # a scene that names its particle-less walls itself
+        if named is not None:
+            index = {w["name"]: i for i, w in enumerate(walls)}
+            geometric = [index[names[b]] for b in named if names[b] in index]
+        else:
+            counts = np.bincount(scene.solid_body[scene.solid_body >= 0], minlength=len(scene.bodies))
+            geometric = [i for i, w in enumerate(walls) if declared[i] and counts[names.index(w["name"])] == 0]
         parts.append((scene, estimate(scene)))
     else:
         geometric = [i for i in range(len(walls)) if declared[i]]
@@ -372,7 +444,9 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     for i in sorted(geometric):
         surface = meshes[i] if i in meshes else geometry.parse_surface(walls[i]["surface"], dim, walls[i]["name"])
         scene = _geometry_wall(walls[i], surface, fluid_pos, fluid_vel, fluid_idx, spacing=spacing, box=box,
-                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said,
-                               frame_file=frame_file)
-        parts.append((scene, estimate(scene)))
+                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said)
+        out = estimate(scene)
+        if i in meshes and dim == 3:
+            out = _flag_uncorrected_curvature(scene, out, search_radius, box)
+        parts.append((scene, out))
     return concat_results(parts)

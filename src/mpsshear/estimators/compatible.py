@@ -33,8 +33,8 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   Taylor-Couette: none); else unknown. ``rho`` is the case's ``fluid.density`` (needed only when the
   body force or the wall acceleration is not zero);
 - tangential pressure gradient: zero where the wall is periodic along the tangent (the case's
-  ``periodic`` axes, or the azimuth of a declared cylinder: the flow is taken as invariant along a
-  periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
+  ``periodic`` axes, or the azimuth of a declared cylinder when the case's reference flow is
+  Taylor-Couette: the flow is taken as invariant along a periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
   the fluid pressure around the wall point, quadratic in the normal and tangential coordinates,
   over 1.5 times the radius (its standard error is returned as ``balance_pressure_gradient_std``);
   else unknown. ``wall_shear(..., pressure_gradient="field")`` fits the pressure everywhere,
@@ -48,7 +48,13 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   centre and on translating walls).
 
 Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
-``balance_unknown`` (never a silent guess).
+``balance_unknown`` (never a silent guess). So is every wall particle of a snapshot where the
+fluid and the walls are exactly at rest (the first snapshot of a start-up: the force has just been
+switched on, the shear is zero, and the balance's curvature appears only once the fluid moves;
+the fit would give about 9 % of the steady stress there).
+
+The known curvature is ``F / mu``, so unlike the other fit methods the shear RATE depends on the
+viscosity given (a wrong viscosity biases it, as it biases every stress).
 
 When it fits: developing (start-up) flows next to walls, where the quadratic's three-layer stencil
 carries the profile's cubic term as a truncation error; and noisy data, since the known curvature
@@ -104,19 +110,22 @@ def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
 
 
 def _periodic_tangent(scene, case: dict) -> np.ndarray:
-    """(M, k) bool: the wall is periodic along tangent k (the tangent has no component on a
-    non-periodic axis, or it is the azimuth of a declared cylinder)."""
+    """(M, k) bool: the flow is invariant along tangent k of the wall: the tangent has no component on
+    a non-periodic axis, or it is the azimuth of a declared cylinder in a Taylor-Couette case."""
     from mpsshear.datamodel import AXES
 
     periodic = set((case.get("periodic") or {}).keys())
     t = scene.tangents  # (M, k, d)
     across = [c for c, name in enumerate(AXES[:scene.dimension]) if name not in periodic]
     out = np.all(np.abs(t[:, :, across]) < _TOL, axis=2) if across else np.ones(t.shape[:2], bool)
+    # the azimuth of a cylinder is closed, but the flow is invariant along it only when the case says so
+    # (a Taylor-Couette reference); past a body the azimuthal pressure gradient is the flow itself
+    axisymmetric = ((case.get("reference") or {}).get("flow") == "taylor_couette")
     for b, body in enumerate(scene.bodies):
-        if body.surface is not None and body.surface["kind"] == "cylinder":
+        if axisymmetric and body.surface is not None and body.surface["kind"] == "cylinder":
             mine = scene.body == b
-            axis = np.asarray(body.surface.get("axis") or [0.0, 0.0, 1.0], dtype=float)[:scene.dimension] \
-                if scene.dimension == 3 else None
+            axis = body.surface.get("axis")
+            axis = None if scene.dimension == 2 else np.asarray([0.0, 0.0, 1.0] if axis is None else axis, dtype=float)
             if axis is None:
                 out[mine] = True  # 2D: the only tangent is the azimuth, closed on itself
             else:
@@ -197,6 +206,7 @@ def balance(scene, context: dict, radius: float) -> dict:
         a_term = np.where(acc == 0, 0.0, rho_v * acc)
     forcing = (dpds - g_term + a_term) / mu
     sources = {}
+    declared = {w.get("name"): w.get("motion") is not None for w in case.get("walls") or []}
     for b, body in enumerate(scene.bodies):
         mine = scene.body == b
         if not mine.any():
@@ -208,12 +218,28 @@ def balance(scene, context: dict, radius: float) -> dict:
         sources[body.name] = {
             "body_force": g_source,
             "pressure_gradient": src_p,
-            "wall_acceleration": ("fitted motion, taken as constant" if body.motion_fitted
-                                  else "declared motion (constant)"),
+            "wall_acceleration": _motion_source(body, declared),
             "density": "case fluid.density" if rho is not None else "unknown (needed only for non-zero forcing)",
         }
     return {"curvature": forcing, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
             "body_force": body_force, "wall_acceleration": acc, "sources": sources}
+
+
+def _motion_source(body, declared: dict) -> str:
+    """Where a body's motion (and so its wall acceleration) came from."""
+    if body.motion_fitted:
+        return "fitted motion, taken as constant"
+    if declared.get(body.name, True):
+        return "declared motion (constant)"
+    # a geometry wall (surface sample points) with no motion declared and no particles to fit it from
+    return "none declared and no wall particles: at rest"
+
+
+def _at_rest(scene) -> bool:
+    """Whether every fluid particle and every wall is exactly at rest (a start-up's t = 0)."""
+    if scene.fluid_velocity.size and np.any(scene.fluid_velocity):
+        return False
+    return not any(np.any(b.motion["velocity"]) or np.any(b.motion["angular_velocity"]) for b in scene.bodies)
 
 
 def spec_for(intercept=None, max_condition=None, known=None):
@@ -227,6 +253,12 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         raise EstimatorError("method 'compatible' needs the case and viscosity: call it through mpsshear.wall_shear")
     terms = balance(scene, context, radius)
     known = np.all(np.isfinite(terms["curvature"]), axis=1) & ~scene.bad
+    if _at_rest(scene):
+        # the instant a force is switched on (a start-up's first snapshot): the fluid is at rest and
+        # accelerates, its wall shear is zero; the balance's curvature appears only once it moves
+        known[:] = False
+        for src in terms["sources"].values():
+            src["note"] = "fluid and walls at rest: the balance does not fix the curvature yet; quadratic used"
     walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
     out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
               walls=walls_c)
