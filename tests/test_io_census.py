@@ -373,3 +373,16 @@ def test_info_spacing_is_the_fluids_not_the_walls(tmp_path):
     write_xml_vtk(tmp_path / "s_1.vtu", pos2, {"velocity": vel2, "kind": kind2})
     lines = describe(tmp_path)
     assert "spacing:    0.1 m (median nearest-neighbour distance of the fluid)" in lines
+
+
+def test_kind_array_named_by_the_user_and_missing_is_refused(tmp_path):
+    """`--kinds knd:...` (a typo) must not fall back silently to the sniffed table's `kind` array."""
+    path = _vtu(tmp_path / "s_1.vtu")
+    case = {"schema": "mpsshear-case/1", "dimension": 2, "kinds": {"field": "knd", "fluid": [0], "wall": [1]}}
+    with pytest.raises(InputError) as info:
+        open_snapshot(path, case=case)
+    _one_line(str(info.value), path)
+    assert "the kind array 'knd' named by the case/--kinds is missing" in str(info.value)
+    assert "kind" in str(info.value).split("arrays found:")[1]
+    ok = open_snapshot(path, case={**case, "kinds": {"field": "kind", "fluid": [0], "wall": [1]}})
+    assert int((ok["kind"] == 1).sum()) == 6

@@ -197,6 +197,13 @@ def _map_kind(values: np.ndarray, spec: dict) -> np.ndarray:
 
 def _kind(raw: RawSnapshot, table: dict, prefix: str, case_kinds: dict | None) -> tuple[np.ndarray, str | None]:
     """Kind codes (N,) int8 and the array they came from (None when from the file name)."""
+    named = (case_kinds or {}).get("field")
+    if named and named not in raw.arrays and (table.get("kinds") or {}).get("field") in raw.arrays:
+        # the user named a kind array this file lacks: never fall back silently to the table's
+        raise InputError(
+            f"{raw.path}: the kind array {named!r} named by the case/--kinds is missing (arrays found: "
+            f"{raw.describe_arrays()}); name one of them in 'kinds' (--kinds FIELD:fluid=C,wall=C)"
+        )
     for spec in (case_kinds, table.get("kinds")):
         if spec and spec.get("field") in raw.arrays:
             return _map_kind(raw.arrays[spec["field"]], spec), spec["field"]
