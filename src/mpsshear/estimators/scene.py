@@ -41,6 +41,13 @@ CURVATURE_MIN_T = 4.0
 OFF_SURFACE_SPACINGS = 1.5
 #: [degrees] a declared plane whose facing wall particles lie along a plane this much tilted from it is refused
 PLANE_ANGLE_DEGREES = 2.0
+#: [spacings] a declared surface from which the median facing wall particle (of those within the off_surface
+#: band) lies this much farther or nearer than the solver's wall offset is refused: a whole row off (the
+#: surface one spacing off, dummy rows taken as the wall). Measured |median - expected| <= 4e-5 spacings on
+#: every layout the tests use (MPS rows on the surface, SPH rows half a spacing inside, the real JAX-SPH and
+#: PySPH data); above a half spacing, so that a surface at the particle centres with offset 0.5 (or the
+#: reverse) is not refused on float noise
+ROW_OFFSET_SPACINGS = 0.75
 #: an estimated 3D wall whose facing row curves by more than this over the search radius (largest
 #: principal curvature x radius) is flagged no_curvature: 3D estimated walls get no curvature correction
 NO_CURVATURE_MIN = 0.01
@@ -333,6 +340,30 @@ def _check_declared(bodies, w_body, w_pos, off, fluid_pos, reach, spacing, sourc
     return geometry_walls
 
 
+def _check_row_offset(bodies, w_body, w_dist, off, spacing, wall_offset, source) -> None:
+    """Refuse a declared surface whose facing wall row lies a systematic distance off it: the median
+    signed distance [m] of its facing wall particles within the off_surface band, against the expected
+    ``-wall_offset`` (particle centres that far behind the surface), beyond :data:`ROW_OFFSET_SPACINGS`."""
+    for b, body in enumerate(bodies):
+        on = (w_body == b) & ~off & np.isfinite(w_dist)
+        if body.surface is None or not on.any():
+            continue
+        measured = float(np.median(w_dist[on]))
+        if abs(measured + wall_offset) <= ROW_OFFSET_SPACINGS * spacing:
+            continue
+        where = f"{source}: case walls[{body.name}].surface"
+        side = "in front of" if measured > 0 else "behind"
+        fix = "correct the surface"
+        if body.surface["kind"] == "plane":
+            moved = body.surface["point"] + (measured + wall_offset) * body.surface["normal"]
+            fix = f"move the plane's point to {np.round(moved, 6).tolist()}"
+        expected = "on it (the solver's wall offset is 0)" if wall_offset == 0 else \
+            f"{wall_offset:.3g} m behind it (the solver's wall offset, {wall_offset / spacing:.3g} spacings)"
+        raise EstimatorError(f"{where}: its facing wall row lies {abs(measured):.3g} m ({abs(measured) / spacing:.3g} "
+                             f"spacings) {side} it, expected {expected}: {fix}, or check the kinds (--kinds, the case's "
+                             "'kinds': dummy rows taken as the wall?)")
+
+
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
                 box: Box, search_radius: float, wall_offset: float, source: str = "snapshot",
                 neighbors=pairs_within) -> Scene:
@@ -485,6 +516,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     band = OFF_SURFACE_SPACINGS * spacing + abs(wall_offset)
     off = np.abs(w_dist) > band  # NaN (estimated walls) compares False
     geometry_walls = _check_declared(bodies, w_body, w_pos, off, fluid_pos_all, search_radius, spacing, source)
+    _check_row_offset(bodies, w_body, w_dist, off, spacing, wall_offset, source)  # after the tilt check
     if off.any():
         flag[off] = st.OFF_SURFACE
         _warn_off_surface(bodies, w_body, w_dist, w_pos, off, band, source)
