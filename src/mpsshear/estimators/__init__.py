@@ -142,6 +142,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             raise EstimatorError(f"the snapshot Dataset has no {name!r} variable: read it with mpsshear.io or build "
                                  "it with mpsshear.datamodel.snapshot_dataset")
     dim = int(ds.sizes["axis"])
+    if dim == 3:
+        _check_3d_extent(ds["position"].values)
     box = make_box(case.get("periodic"), dim)
     spacing = float(spacing) if spacing else _spacing(case, ds, box)
     auto = isinstance(radius, str) and radius == "auto"
@@ -210,6 +212,19 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
         res.attrs["radius_mode"] = "auto"
         res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
     return res
+
+
+def _check_3d_extent(position: np.ndarray) -> None:
+    """Refuse 3D data whose particles all share one coordinate (time, particle, 3) [m]: their surface
+    elements would be 3D areas of a 2D slice, a drag wrong by orders of magnitude."""
+    pos = position.reshape(-1, position.shape[-1])
+    pos = pos[np.isfinite(pos).all(axis=1)]
+    if len(pos) < 2:
+        return
+    extent = pos.max(axis=0) - pos.min(axis=0)
+    for k in np.flatnonzero(extent <= 1e-12 * max(float(extent.max()), 1e-300)):
+        raise EstimatorError(f"dimension 3 but every particle has {AXES[k]} = {pos[0, k]:g}: the data are 2D; "
+                             "set dimension 2 (--dimension 2 or 'dimension': 2 in the case file)")
 
 
 def _body_names(per_time, nt: int, nw: int) -> np.ndarray:

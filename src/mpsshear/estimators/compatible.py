@@ -69,7 +69,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from mpsshear.errors import EstimatorError
+from mpsshear.errors import CaseError, EstimatorError
 from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
@@ -96,10 +96,17 @@ _TOL = 1e-6  # |tangent component| below which a tangent lies across an axis
 def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
     """The body force [m/s^2] (dim,) of the case, and where it came from ('unknown': None)."""
     dim = int(case.get("dimension") or 2)
-    if case.get("body_force") is not None:
-        return np.asarray(case["body_force"], dtype=float), "case body_force"
     ref = case.get("reference") or {}
     flow = ref.get("flow")
+    if case.get("body_force") is not None:
+        g = np.asarray(case["body_force"], dtype=float)
+        if flow == "poiseuille" and ref.get("accel") is not None:
+            accel = float(ref["accel"])
+            if abs(g[0] - accel) > 1e-9 * max(abs(g[0]), abs(accel)):
+                raise CaseError(f"the case's body_force x = {g[0]:g} m/s^2 disagrees with its reference poiseuille "
+                                f"accel = {accel:g} m/s^2 (the force along x that drives the flow): make them equal "
+                                "or drop body_force (--body-force)")
+        return g, "case body_force"
     if flow == "poiseuille" and ref.get("accel") is not None:
         g = np.zeros(dim)
         g[0] = float(ref["accel"])

@@ -106,7 +106,7 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
     last_t = summary["time"].max()
     last = summary[summary["time"] == last_t]
     cols = [c for c in ("body", "n_wall", "n_flagged", "n_failed", "wall_shear_stress_mean", "wall_shear_stress_min",
-                        "wall_shear_stress_max", "drag_force_x", "drag_force_y", "torque") if c in last]
+                        "wall_shear_stress_max", "drag_force_x", "drag_force_y", "drag_force_z", "torque") if c in last]
     lines += [f"## Last snapshot ({when(last_t)})", "", markdown_table(last[cols]), "",
               "Stress columns: the mean, min and max over the trusted estimates, in Pa; "
               + ("signed along the wall tangent t = (n_y, -n_x)." if dim == 2 else

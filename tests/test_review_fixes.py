@@ -1,0 +1,87 @@
+"""Defects found by a new-user review, each pinned by its exact message, flag or number."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mpsshear import synthetic
+from mpsshear.datamodel import snapshot_dataset
+from mpsshear.errors import EstimatorError
+from mpsshear.estimators import wall_shear
+
+
+def _as_3d_slice(ds):
+    """A 2D snapshot written as 3D with every z = 0 (as a 2D solver's VTK files are)."""
+    pos = ds["position"].values[0]
+    vel = ds["velocity"].values[0]
+    pos3 = np.column_stack([pos, np.zeros(len(pos))])
+    vel3 = np.column_stack([vel, np.zeros(len(vel))])
+    case = dict(ds.attrs["case"]) if isinstance(ds.attrs.get("case"), dict) else None
+    return snapshot_dataset(pos3, vel3, ds["kind"].values[0], 0.0), case
+
+
+def test_dimension_3_on_2d_data_is_refused():
+    ds = synthetic.poiseuille_channel(10)
+    ds3, _ = _as_3d_slice(ds)
+    with pytest.raises(EstimatorError) as err:
+        wall_shear(ds3, case={"dimension": 3, "fluid": {"viscosity": 1e-3}}, viscosity=1e-3)
+    assert str(err.value) == ("dimension 3 but every particle has z = 0: the data are 2D; set dimension 2 "
+                              "(--dimension 2 or 'dimension': 2 in the case file)")
+
+
+def _write(folder, ds, name="flow"):
+    from reference_solver.writer import SeriesWriter
+
+    from mpsshear.datamodel import case_of
+
+    writer = SeriesWriter(folder, name=name, case=case_of(ds))
+    for it in range(ds.sizes["time"]):
+        snap = ds.isel(time=it)
+        writer.write(float(ds["time"].values[it]), snap["position"].values,
+                     {"velocity": snap["velocity"].values, "kind": snap["kind"].values.astype(np.int32)})
+    return folder
+
+
+def test_3d_report_shows_every_drag_component(tmp_path):
+    import pandas as pd
+
+    from mpsshear import analyze
+
+    run = _write(tmp_path / "pipe", synthetic.pipe_flow(10))
+    out = tmp_path / "out"
+    analyze(run, out=out, figures=False)
+    summary = pd.read_csv(out / "summary.csv")
+    drag_z = float(summary["drag_force_z"].iloc[-1])
+    assert drag_z == pytest.approx(1.187, rel=5e-3)
+    report = (out / "report.md").read_text()
+    header = next(line for line in report.splitlines() if line.startswith("| body"))
+    row = report.splitlines()[report.splitlines().index(header) + 2]  # after the |---| line
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    names = [c.strip() for c in header.strip("|").split("|")]
+    assert float(cells[names.index("drag_force_z")]) == pytest.approx(drag_z, rel=1e-3)
+
+
+def test_body_force_disagreeing_with_poiseuille_accel_is_refused():
+    import json
+
+    from mpsshear.datamodel import case_of
+    from mpsshear.errors import CaseError
+
+    ds = synthetic.poiseuille_channel(20)
+    case = case_of(ds)
+    case["body_force"] = [5.0, 0.0]
+    with pytest.raises(CaseError) as err:
+        wall_shear(ds, case=case, method="compatible")
+    assert str(err.value) == ("the case's body_force x = 5 m/s^2 disagrees with its reference poiseuille accel = "
+                              "0.5 m/s^2 (the force along x that drives the flow): make them equal or drop "
+                              "body_force (--body-force)")
+    case["body_force"] = [0.5 * (1 + 1e-12), 0.0]  # equal within 1e-9: accepted
+    assert (wall_shear(ds, case=case, method="compatible")["status"].values == 0).all()
+    # a body force across the channel only (no reference forcing along x): the balance shows it, zero
+    # along the tangent
+    case["reference"] = None
+    case["body_force"] = [0.0, 0.5]
+    case.setdefault("fluid", {})["density"] = 1000.0
+    res = wall_shear(ds, case=case, method="compatible")
+    assert json.loads(res.attrs["balance_sources"])["bottom"]["body_force"] == "case body_force"
+    assert np.abs(res["balance_body_force"].values[0][res["particle"].values[0] >= 0]).max() == 0.0
