@@ -85,3 +85,40 @@ def test_body_force_disagreeing_with_poiseuille_accel_is_refused():
     res = wall_shear(ds, case=case, method="compatible")
     assert json.loads(res.attrs["balance_sources"])["bottom"]["body_force"] == "case body_force"
     assert np.abs(res["balance_body_force"].values[0][res["particle"].values[0] >= 0]).max() == 0.0
+
+
+JAX_SPH = __import__("pathlib").Path(__file__).parent / "data" / "external" / "jax-sph"
+
+
+def test_reference_height_from_the_found_walls_on_jax_sph(tmp_path):
+    import pandas as pd
+
+    from mpsshear.cli import main as cli_main
+
+    out = tmp_path / "out"
+    with __import__("warnings").catch_warnings():
+        __import__("warnings").simplefilter("ignore")
+        rc = cli_main([
+            "analyze", str(JAX_SPH), "--kinds", "tag:fluid=0,wall=1,2", "--periodic", "x=0:0.4",
+            "--reference", "poiseuille:accel=1000", "--viscosity", "100", "--density", "1", "--out", str(out)])
+    assert rc == 0
+    errors = pd.read_csv(out / "errors.csv")
+    tau = errors[errors["quantity"] == "wall_shear_stress"]
+    # rho a H / 2 with H = 1 m, the channel between the walls found from the particles
+    assert sorted(tau["analytic"].abs().round(9).unique()) == [500.0]
+    assert sorted(tau["body"].unique()) == ["wall0", "wall1"]
+
+
+def test_reference_height_no_walls_to_determine_it():
+    from mpsshear.analysis.reference import place_reference_on_found_walls
+    from mpsshear.case import load_case
+    from mpsshear.errors import CaseError
+
+    case = load_case({"dimension": 2, "walls": [{"name": "bottom", "surface": {"plane": {
+        "point": [0, 0], "normal": [0, 1]}}}], "reference": {"flow": "poiseuille", "accel": 0.5}})
+    with pytest.raises(CaseError) as err:
+        place_reference_on_found_walls(case, {"flow": "poiseuille", "accel": 0.5}, None)
+    assert str(err.value) == (
+        "reference poiseuille: key 'reference.height' is not given and the declared walls do not determine it "
+        "(two plane walls normal to y, or two cylinders about one centre): give height=VALUE in --reference "
+        "(or the case file) or declare the walls")

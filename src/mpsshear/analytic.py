@@ -360,7 +360,7 @@ def reference_wall(case: dict, wall_name: str, *, near=None) -> ReferenceWall:
     spin = float(np.atleast_1d(motion.get("angular_velocity", 0.0))[-1])
     surface = wall.get("surface") or {}
     if ref["flow"] == "taylor_couette":
-        r1, r2 = float(ref["inner_radius"]), float(ref["outer_radius"])
+        r1, r2 = _need(ref, "inner_radius", "outer_radius")
         center = _center(ref)
         declared = (surface.get("cylinder") or {}).get("radius")
         if declared is None and near is not None:
@@ -377,7 +377,7 @@ def reference_wall(case: dict, wall_name: str, *, near=None) -> ReferenceWall:
         normal = np.array([1.0, 0.0]) if inner else np.array([-1.0, 0.0])
         return ReferenceWall(wall_name, center + [radius, 0.0], normal, spin, "cylinder", radius, center)
     y0 = float(ref.get("y0", 0.0))
-    walls_y = [y0] if ref["flow"] == "stokes_first" else [y0, y0 + float(ref["height"])]
+    walls_y = [y0] if ref["flow"] == "stokes_first" else [y0, y0 + _need(ref, "height")[0]]
     plane = surface.get("plane")
     if plane is not None:
         declared_y = float(plane["point"][1])

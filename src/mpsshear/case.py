@@ -156,7 +156,7 @@ def _normalise_reference(case: dict, source: str) -> None:
     for key, default in _REFERENCE_DEFAULTS[ref["flow"]].items():
         ref.setdefault(key, copy.deepcopy(default))
     if ref["flow"] == "taylor_couette":
-        if not ref["inner_radius"] < ref["outer_radius"]:
+        if "inner_radius" in ref and "outer_radius" in ref and not ref["inner_radius"] < ref["outer_radius"]:
             _fail(source, "key 'reference.inner_radius' must be smaller than 'reference.outer_radius'; swap or fix them")
         if len(ref["center"]) != 2:
             _fail(source, "key 'reference.center' must have 2 components (Taylor-Couette is 2D here); give [x, y]")

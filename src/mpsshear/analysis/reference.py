@@ -126,7 +126,25 @@ def found_walls(result) -> list[dict]:
 def place_reference_on_found_walls(case: dict | None, stated: dict, result) -> dict | None:
     """For a case that declares no walls: the reference's unstated wall positions from the walls found
     from the particles (see :func:`found_walls`); the case's walls stay undeclared."""
-    if not case or not case.get("reference") or case.get("walls"):
+    if not case or not case.get("reference"):
         return case
+    if case.get("walls"):
+        return require_placed(case, "the declared walls")
     placed = place_reference({**case, "walls": found_walls(result)}, stated, what="walls found from the particles")
-    return {**case, "reference": placed["reference"]}
+    return require_placed({**case, "reference": placed["reference"]}, "the walls found from the particles")
+
+
+#: the wall-position keys each reference flow needs, which the walls may give
+PLACED_KEYS = {"poiseuille": ("height",), "couette": ("height",), "taylor_couette": ("inner_radius", "outer_radius")}
+
+
+def require_placed(case: dict, what: str) -> dict:
+    """``case`` unchanged when its reference states or was given every key of :data:`PLACED_KEYS`; else a
+    CaseError naming the first missing key (``what`` walls were looked at, for the message)."""
+    ref = case["reference"]
+    for key in PLACED_KEYS.get(ref["flow"], ()):
+        if ref.get(key) is None:
+            raise CaseError(f"reference {ref['flow']}: key 'reference.{key}' is not given and {what} do not "
+                            f"determine it (two plane walls normal to y, or two cylinders about one centre): "
+                            f"give {key}=VALUE in --reference (or the case file) or declare the walls")
+    return case
