@@ -122,3 +122,26 @@ def test_reference_height_no_walls_to_determine_it():
         "reference poiseuille: key 'reference.height' is not given and the declared walls do not determine it "
         "(two plane walls normal to y, or two cylinders about one centre): give height=VALUE in --reference "
         "(or the case file) or declare the walls")
+
+
+@pytest.mark.parametrize("reference", [{"flow": "poiseuille", "accel": 0.5, "heigth": 0.2},
+                                       {"flow": "poiseuille", "heigth": 0.2}])
+def test_reference_unknown_key_is_named(reference):
+    from mpsshear.case import load_case
+    from mpsshear.errors import CaseError
+
+    with pytest.raises(CaseError) as err:
+        load_case({"dimension": 2, "reference": reference})
+    assert str(err.value) == ("case: key 'reference.heigth' is not allowed here; remove or rename it (see "
+                              "data_schemas/case.schema.json); known keys: flow, start, accel, height, y0")
+
+
+def test_reference_flag_unknown_key_is_named(tmp_path, capsys):
+    from mpsshear.cli import main as cli_main
+
+    rc = cli_main(["analyze", str(JAX_SPH), "--reference", "poiseuille:accel=0.5,heigth=0.2", "--out",
+                   str(tmp_path / "out")])
+    assert rc == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "mpsshear analyze: error: case: key 'reference.heigth' is not allowed here; remove or rename it (see "
+        "data_schemas/case.schema.json); known keys: flow, start, accel, height, y0")

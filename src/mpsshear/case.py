@@ -51,7 +51,9 @@ def _schema_message(error) -> str:
     while error.validator in ("oneOf", "anyOf") and error.context:
         # "null or object" alternatives: the null branch's complaint says nothing useful
         useful = [e for e in error.context if not (e.validator == "type" and e.validator_value == "null")]
-        error = best_match(useful or error.context)
+        # an unknown key of a reference flow first: a misspelt key also reads as a required one missing
+        unknown = [e for e in useful if e.validator == "additionalProperties" and list(e.absolute_path) == ["reference"]]
+        error = unknown[0] if unknown else best_match(useful or error.context)
     where = list(error.absolute_path)
     if error.validator == "required":
         missing = error.message.split("'")[1] if "'" in error.message else error.message
@@ -59,7 +61,9 @@ def _schema_message(error) -> str:
     if error.validator == "additionalProperties":
         extra = sorted(set(error.instance) - set(error.schema.get("properties", {})))
         names = ", ".join(f"'{_key_path(where + [e])}'" for e in extra)
-        return f"key {names} is not allowed here; remove or rename it (see data_schemas/case.schema.json)"
+        known = [k for k in error.schema.get("properties", {})]
+        return (f"key {names} is not allowed here; remove or rename it (see data_schemas/case.schema.json)"
+                + (f"; known keys: {', '.join(known)}" if where == ["reference"] else ""))
     if error.validator in ("enum", "const"):
         allowed = error.schema.get("enum", [error.schema.get("const")])
         return f"key '{_key_path(where)}' is {error.instance!r}; use one of {allowed}"
