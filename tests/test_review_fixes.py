@@ -145,3 +145,24 @@ def test_reference_flag_unknown_key_is_named(tmp_path, capsys):
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         "mpsshear analyze: error: case: key 'reference.heigth' is not allowed here; remove or rename it (see "
         "data_schemas/case.schema.json); known keys: flow, start, accel, height, y0")
+
+
+def test_flipped_normal_warned_once_per_call():
+    import warnings
+
+    import xarray as xr
+
+    from mpsshear.datamodel import case_of
+
+    ds = xr.concat([synthetic.poiseuille_channel(10, t=t) for t in (1.0, 2.0, 3.0, 4.0)], dim="time")
+    case = case_of(synthetic.poiseuille_channel(10))
+    case["walls"][0]["surface"]["plane"]["normal"] = [0.0, -1.0]
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        res = wall_shear(ds, case=case)
+    flips = [str(w.message) for w in said if "points away from the fluid" in str(w.message)]
+    assert len(flips) == 1
+    assert flips[0].startswith("case walls[bottom].surface.plane.normal [0.0, -1.0] points away from the fluid")
+    assert res.sizes["time"] == 4
+    bottom = res["body"].values == "bottom"
+    assert np.allclose(res["normal"].values[..., 1][bottom], 1.0)

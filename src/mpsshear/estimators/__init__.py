@@ -195,7 +195,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
             build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
                                                  wall_offset=float(wall_offset), source=str(source),
-                                                 neighbors=neighbors or pairs_within),
+                                                 neighbors=neighbors or pairs_within, said=said),
             estimate=estimate,
             method=method, spacing=spacing, box=box, radius=radius, search_radius=reach + spacing,
             neighbors=neighbors or pairs_within, said=said,

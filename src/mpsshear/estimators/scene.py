@@ -228,11 +228,12 @@ def check_periodic(positions: list, box: Box, spacing: float, source: str) -> No
 
 
 def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray, solid_pos: np.ndarray,
-                   solid_body: np.ndarray, reach: float, spacing: float, source: str) -> None:
+                   solid_body: np.ndarray, reach: float, spacing: float, source: str, said: set | None = None) -> None:
     """Make every declared plane's normal point into the fluid within ``reach`` [m] of it (and within
     ``reach`` of the bounding box of the wall's own solid particles, when it has any: a finite wall
     around whose end the fluid flows): flipped with a warning when that fluid lies entirely on the
-    other side, refused when it lies on both."""
+    other side, refused when it lies on both. The flip's warning names the case, not the snapshot, and is
+    given once per wall in ``said`` (the wall_shear call's set of warnings given)."""
     if not len(fluid_pos):
         return
     for i, surface in enumerate(surfaces):
@@ -250,8 +251,13 @@ def _orient_planes(walls_cfg: list[dict], surfaces: list, fluid_pos: np.ndarray,
             continue
         if front == 0:
             surface["normal"] = -surface["normal"]
-            warnings.warn(f"{where} points away from the fluid ({back} fluid particles within {reach:.3g} m, all "
-                          "behind it): flipped; give the normal into the fluid", stacklevel=4)
+            message = (f"case walls[{name}].surface.plane.normal {np.round(-surface['normal'], 6).tolist()} points "
+                       f"away from the fluid (the fluid within {reach:.3g} m of it lies behind it): flipped; give "
+                       "the normal into the fluid")
+            if said is None or message not in said:
+                warnings.warn(message, stacklevel=4)
+                if said is not None:
+                    said.add(message)
         elif min(front, back) > 0.05 * (front + back):
             raise EstimatorError(f"{where}: the fluid within {reach:.3g} m of the plane lies on both sides ({front} in "
                                  f"front, {back} behind): declare the plane where the fluid is on one side, with the "
@@ -335,12 +341,13 @@ def _check_declared(bodies, w_body, w_pos, off, fluid_pos, reach, spacing, sourc
 
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
                 box: Box, search_radius: float, wall_offset: float, source: str = "snapshot",
-                neighbors=pairs_within) -> Scene:
+                neighbors=pairs_within, said: set | None = None) -> Scene:
     """Prepare one snapshot: ``position``/``velocity`` (N, d), ``kind`` (N,) data-model codes.
 
     ``search_radius`` [m] is the largest radius any later query uses (fluid farther than that from
     every wall is dropped before the neighbour search); ``wall_offset`` [m] moves the surface of
-    walls without a declared surface from the particle centres toward the fluid.
+    walls without a declared surface from the particle centres toward the fluid; ``said``: the warnings
+    already given by this wall_shear call (a flipped plane normal is said once).
     """
     dim = position.shape[1]
     finite = finite_rows(position)
@@ -356,7 +363,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     fluid_pos_all = take_rows(position, fluid_all)
     check_periodic([fluid_pos_all, solid_pos], box, spacing, source)
     solid_body, surfaces = _assign(walls_cfg, solid_pos, fluid_pos_all, spacing, box, dim, source)
-    _orient_planes(walls_cfg, surfaces, fluid_pos_all, solid_pos, solid_body, search_radius, spacing, source)
+    _orient_planes(walls_cfg, surfaces, fluid_pos_all, solid_pos, solid_body, search_radius, spacing, source, said)
 
     bodies = []
     for b, cfg in enumerate(walls_cfg):
