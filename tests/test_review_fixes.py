@@ -166,3 +166,17 @@ def test_flipped_normal_warned_once_per_call():
     assert res.sizes["time"] == 4
     bottom = res["body"].values == "bottom"
     assert np.allclose(res["normal"].values[..., 1][bottom], 1.0)
+
+
+def test_periodic_axis_shorter_than_the_fluid_is_named():
+    from mpsshear.datamodel import case_of
+
+    ds = synthetic.poiseuille_channel(10)
+    case = case_of(ds)
+    case["periodic"]["y"] = [0.0, 0.07]
+    case["spacing"] = None  # found from the fluid: the wrapped rows used to overlap, the spacing ~0
+    with pytest.raises(EstimatorError) as err:
+        wall_shear(ds, case=case)
+    assert str(err.value) == ("case periodic.y = [0, 0.07] but the fluid particles span y = 0.02 to 0.18: set "
+                              "periodic.y (--periodic y=LO:HI) to the period of the data, or remove it if the flow "
+                              "is not periodic along y")

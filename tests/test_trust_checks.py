@@ -87,7 +87,7 @@ def test_normal_pointing_away_from_the_fluid_is_flipped_with_a_warning():
     case = case_of(ds)
     case["walls"][1]["surface"]["plane"]["normal"] = [0.0, 1.0]  # top wall, pointing out of the fluid
     with pytest.warns(UserWarning, match=r"case walls\[top\]\.surface\.plane\.normal \[0\.0, 1\.0\] points away from "
-                                         r"the fluid \(\d+ fluid particles within .* all behind it\): flipped"):
+                                         r"the fluid \(the fluid within .* m of it lies behind it\): flipped"):
         res = mpsshear.wall_shear(_with_case(ds, case))
     np.testing.assert_array_equal(res["wall_shear_stress"].values, good["wall_shear_stress"].values)
     assert (res["status"].values == st.OK).all()

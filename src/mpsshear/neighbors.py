@@ -435,8 +435,25 @@ def fluid_spacing(data, box: Box | None = None) -> float:
     else:
         points = np.asarray(data, dtype=float)
     points = points[finite_rows(points)] if len(points) else points
+    if box is not None and np.any(box.periodic) and len(points) > 1:
+        _check_box_fits(points, box, nearest_distance(points))
     spacing = nearest_distance(points, box=box) if len(points) > 1 else float("nan")
     if not (np.isfinite(spacing) and spacing > 0):
         raise EstimatorError(f"the particle spacing cannot be found from the fluid particles ({len(points)} with "
                              "finite positions): set 'spacing' (m) in the case or pass --spacing")
     return spacing
+
+
+def _check_box_fits(points: np.ndarray, box: Box, spacing: float) -> None:
+    """Refuse a periodic axis shorter than the fluid's extent (``points`` (N, d) [m], ``spacing`` the
+    non-periodic median nearest distance [m]): wrapped, the particles would overlap and the spacing
+    come out near zero, blamed on no axis."""
+    for k in np.flatnonzero(box.periodic):
+        lo, hi = float(box.lower[k]), float(box.lower[k] + box.length[k])
+        low, high = float(points[:, k].min()), float(points[:, k].max())
+        if low < lo - spacing or high > hi + spacing:
+            name = "xyz"[k]
+            raise EstimatorError(f"case periodic.{name} = [{lo:.6g}, {hi:.6g}] but the fluid particles span {name} = "
+                                 f"{low:.6g} to {high:.6g}: set periodic.{name} (--periodic {name}=LO:HI) to the "
+                                 "period of the data, or remove it if the flow is not periodic along "
+                                 f"{name}")
