@@ -180,3 +180,14 @@ def test_periodic_axis_shorter_than_the_fluid_is_named():
     assert str(err.value) == ("case periodic.y = [0, 0.07] but the fluid particles span y = 0.02 to 0.18: set "
                               "periodic.y (--periodic y=LO:HI) to the period of the data, or remove it if the flow "
                               "is not periodic along y")
+
+
+def test_dimension_3_flag_on_2d_files_exits_2(tmp_path, capsys):
+    from mpsshear.cli import main as cli_main
+
+    rc = cli_main(["analyze", str(JAX_SPH), "--kinds", "tag:fluid=0,wall=1,2", "--periodic", "x=0:0.4",
+                   "--viscosity", "100", "--dimension", "3", "--out", str(tmp_path / "out")])
+    assert rc == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "mpsshear analyze: error: dimension 3 but every particle has z = 0: the data are 2D; set dimension 2 "
+        "(--dimension 2 or 'dimension': 2 in the case file)")
