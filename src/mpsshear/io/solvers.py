@@ -197,6 +197,13 @@ def _map_kind(values: np.ndarray, spec: dict) -> np.ndarray:
 
 def _kind(raw: RawSnapshot, table: dict, prefix: str, case_kinds: dict | None) -> tuple[np.ndarray, str | None]:
     """Kind codes (N,) int8 and the array they came from (None when from the file name)."""
+    named = (case_kinds or {}).get("field")
+    if named and named not in raw.arrays and (table.get("kinds") or {}).get("field") in raw.arrays:
+        # the user named a kind array this file lacks: never fall back silently to the table's
+        raise InputError(
+            f"{raw.path}: the kind array {named!r} named by the case/--kinds is missing (arrays found: "
+            f"{raw.describe_arrays()}); name one of them in 'kinds' (--kinds FIELD:fluid=C,wall=C)"
+        )
     for spec in (case_kinds, table.get("kinds")):
         if spec and spec.get("field") in raw.arrays:
             return _map_kind(raw.arrays[spec["field"]], spec), spec["field"]
@@ -370,6 +377,16 @@ def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
     return out
 
 
+def walls_as_geometry(case: dict | None) -> bool:
+    """True when the case declares walls and every one as geometry (``surface``: plane, cylinder
+    or mesh), so a snapshot needs no wall particles (fluid-only output, e.g. SPlisHSPlasH)."""
+    walls = (case or {}).get("walls") or []
+    return bool(walls) and all(
+        isinstance(w.get("surface"), dict) and any(k in w["surface"] for k in ("plane", "cylinder", "mesh"))
+        for w in walls
+    )
+
+
 def build_snapshot(
     parts: list[Part],
     table: dict,
@@ -382,8 +399,9 @@ def build_snapshot(
 ) -> xr.Dataset:
     """Merge the parts of one time step into a one-snapshot data-model Dataset.
 
-    With ``check`` a snapshot without fluid or without wall particles is an InputError; a
-    snapshot with no particles always is. NaN/inf values are kept, counted in the attrs
+    With ``check`` a snapshot without fluid or without wall particles is an InputError (no wall
+    particles is fine when :func:`walls_as_geometry` holds for the case); a snapshot with no
+    particles always is. NaN/inf values are kept, counted in the attrs
     (``nonfinite_counts``, JSON) and reported with a warning.
     """
     merged = _merge(parts)
@@ -404,6 +422,8 @@ def build_snapshot(
     kind = merged.kind
     if check:
         for code, label in ((FLUID, "fluid"), (WALL, "wall")):
+            if code == WALL and walls_as_geometry(case):
+                continue  # estimated at surface sample points (mpsshear.surfaces), no particles needed
             if not np.any(kind == code):
                 counts = {k: int(np.sum(kind == c)) for k, c in KIND_CODES.items() if np.any(kind == c)}
                 raise InputError(
