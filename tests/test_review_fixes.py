@@ -77,11 +77,9 @@ def test_body_force_disagreeing_with_poiseuille_accel_is_refused():
                               "body_force (--body-force)")
     case["body_force"] = [0.5 * (1 + 1e-12), 0.0]  # equal within 1e-9: accepted
     assert (wall_shear(ds, case=case, method="compatible")["status"].values == 0).all()
-    # a body force across the channel only (no reference forcing along x): the balance shows it, zero
-    # along the tangent
-    case["reference"] = None
+    # a body force across the channel only (none along x: a pressure-driven channel): accepted, the
+    # balance shows it, zero along the tangent
     case["body_force"] = [0.0, 0.5]
-    case.setdefault("fluid", {})["density"] = 1000.0
     res = wall_shear(ds, case=case, method="compatible")
     assert json.loads(res.attrs["balance_sources"])["bottom"]["body_force"] == "case body_force"
     assert np.abs(res["balance_body_force"].values[0][res["particle"].values[0] >= 0]).max() == 0.0

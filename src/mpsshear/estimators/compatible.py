@@ -30,7 +30,8 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
 
 - body force: the case's ``body_force`` (acceleration vector, m s^-2); when absent, the one the
   case's reference flow implies (Poiseuille: ``accel`` along x; Couette, Stokes' first problem and
-  Taylor-Couette: none); else unknown. ``rho`` is the case's ``fluid.density`` (needed only when the
+  Taylor-Couette: none); else unknown. A non-zero ``body_force`` x that is not the Poiseuille
+  reference's ``accel`` is a CaseError (x = 0: a pressure-driven channel, allowed). ``rho`` is the case's ``fluid.density`` (needed only when the
   body force or the wall acceleration is not zero);
 - tangential pressure gradient: zero where the wall is periodic along the tangent (the case's
   ``periodic`` axes, or the azimuth of a declared cylinder when the case's reference flow is
@@ -102,7 +103,9 @@ def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
         g = np.asarray(case["body_force"], dtype=float)
         if flow == "poiseuille" and ref.get("accel") is not None:
             accel = float(ref["accel"])
-            if abs(g[0] - accel) > 1e-9 * max(abs(g[0]), abs(accel)):
+            # x = 0 is a pressure-driven channel the reference stands for (the body force across it is
+            # hydrostatic); a different non-zero drive is a contradiction that would give a wrong stress
+            if g[0] != 0 and abs(g[0] - accel) > 1e-9 * max(abs(g[0]), abs(accel)):
                 raise CaseError(f"the case's body_force x = {g[0]:g} m/s^2 disagrees with its reference poiseuille "
                                 f"accel = {accel:g} m/s^2 (the force along x that drives the flow): make them equal "
                                 "or drop body_force (--body-force)")
