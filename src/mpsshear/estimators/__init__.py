@@ -31,6 +31,7 @@ import xarray as xr
 
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
+from mpsshear.estimators import resolution
 from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.scene import apply_scene_flags, build_scene, check_radius
@@ -162,6 +163,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
 
     steps = parse_fallback(fallback)
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
+    reach = max(reach, resolution.RADIUS * spacing)  # the under_resolved check's own fit
     fit_radius = radius
     if auto:
         fit_radius = AutoRadius(radius, spacing)
@@ -186,8 +188,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
                 extra["context"] = {"case": case, "viscosity": mu,
                                     "pressure": None if pressure is None else pressure[sc.fluid_particle],
                                     "pressure_gradient": pressure_gradient}
-            return module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
-                                   max_condition=max_condition, **extra)
+            return resolution.flag(sc, module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
+                                                       max_condition=max_condition, **extra))
 
         scene, out = surfaces.estimate_snapshot(
             snap["position"].values, snap["velocity"].values, snap["kind"].values, case,

@@ -20,15 +20,18 @@ FLAGS = {
     "fallback_constrained": 4,  # a no-slip-constrained intercept was used (after the larger radius failed)
     "balance_unknown": 5,       # `compatible`: a term of the wall momentum balance is unknown; quadratic used
     "no_curvature": 6,          # curved wall estimated without a curvature correction; estimate kept
-    "too_few_neighbors": 7,     # fewer fluid neighbours than fit parameters
-    "rank_deficient": 8,        # the fit is singular or ill conditioned (scale-invariant condition test)
-    "assumption_violated": 9,   # the data contradict the method's assumption (e.g. no-slip at the surface)
-    "no_fluid": 10,             # no fluid particle within reach on the wall's fluid side
-    "off_surface": 11,          # wall particle far from every declared surface (named, not projected)
-    "bad_input": 12,            # the wall particle's own data is not finite, or padding
+    # the profile varies on a scale below the fit stencil (a start-up layer thinner than it): the
+    # slope of any few-spacing fit is off; kept, as the data say so only approximately (estimators.resolution)
+    "under_resolved": 7,
+    "too_few_neighbors": 8,     # fewer fluid neighbours than fit parameters
+    "rank_deficient": 9,        # the fit is singular or ill conditioned (scale-invariant condition test)
+    "assumption_violated": 10,  # the data contradict the method's assumption (e.g. no-slip at the surface)
+    "no_fluid": 11,             # no fluid particle within reach on the wall's fluid side
+    "off_surface": 12,          # wall particle far from every declared surface (named, not projected)
+    "bad_input": 13,            # the wall particle's own data is not finite, or padding
 }
-(OK, BEHIND_WALL, POOR_NORMAL, FALLBACK_RADIUS, FALLBACK_CONSTRAINED, BALANCE_UNKNOWN, NO_CURVATURE, TOO_FEW,
- RANK_DEFICIENT, ASSUMPTION_VIOLATED, NO_FLUID, OFF_SURFACE, BAD_INPUT) = (FLAGS[k] for k in FLAGS)
+(OK, BEHIND_WALL, POOR_NORMAL, FALLBACK_RADIUS, FALLBACK_CONSTRAINED, BALANCE_UNKNOWN, NO_CURVATURE, UNDER_RESOLVED,
+ TOO_FEW, RANK_DEFICIENT, ASSUMPTION_VIOLATED, NO_FLUID, OFF_SURFACE, BAD_INPUT) = (FLAGS[k] for k in FLAGS)
 #: flags from which on the estimate is not trusted
 FAILED = TOO_FEW
 

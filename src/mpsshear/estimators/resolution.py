@@ -1,0 +1,85 @@
+"""The ``under_resolved`` soft flag: the wall profile varies on a scale below the fit stencil.
+
+Every method reads the wall slope from a few spacings of fluid. When the flow's boundary layer is
+thinner than that (a start-up layer about one spacing thick, or the start-up front just arriving
+at a wall at rest, where the velocity is tiny and rises steeply away from the wall), no low-order
+fit of those spacings gives the slope at the wall, and the number looks as right as any other.
+
+Criterion, decided from the data at each wall particle (not from the time or the case), the same
+for every method: a cubic ``u = a + b x + c x^2 + e x^3`` in ``x = d / r`` fitted over
+:data:`RADIUS` spacings (on declared or estimated cylinders in the curvature-aware variables of
+:func:`mpsshear.estimators.profile.fit_once`, in which steady Taylor-Couette flow is linear);
+the indicator is ``|e| / |b|``, the cubic term over the stencil relative to the slope. It is zero
+on every steady exact field (Couette and Taylor-Couette are linear, Poiseuille quadratic in these
+variables) whatever the resolution. Threshold: see :data:`THRESHOLD`.
+
+Measured (2026-12-16, ``benchmarks/measure_under_resolved.py`` on the full study's cached solver
+runs, 53 cases without the Fig. 6 runs, every method's ``ok`` estimates counted as the study counts
+them). Reference-solver Poiseuille (resolutions 20 / 40 / 100, a = 0.1-10, both schemes; 40,544
+``ok`` estimates): the 784 more than 50 % off (resolution 20 at t = 0.1 s, the layer one spacing
+thick; the data agree with the exact start-up field to 1-2 % there) have indicator 0.558 or more,
+the estimates less than 10 % off 0.222 at the 95th and 0.453 at the 99th percentile. At 0.5 the
+flag takes 0.8 % of those good estimates and the largest unflagged error is 41.5 %; at 0.3 it would
+take 2.6 % and leave 26.5 %. Other candidates measured there separate less well (the slope's
+disagreement between 3.6 and 4.6 spacings, the slope's standard error over the slope).
+
+What it does not catch: the Taylor-Couette outer wall at t = 0.25-0.35 s (estimates 100-543 % off).
+There the solver's flow itself is not the axisymmetric start-up: at resolution 40, omega = 50,
+t = 0.25 s its azimuthal velocity 1-2.5 spacings from the outer wall runs from -0.005 to +0.008
+m/s around the ring (exact 0.002 m/s), so the wall stress varies from -4.3 to +4.5 Pa around it
+(exact 0.97 Pa). The local profile is smooth (fits at 3.1-5.4 spacings agree, small standard
+errors) and every method reads it right; no per-particle test of the data can tell it from a real
+non-axisymmetric flow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mpsshear.estimators import status as st
+from mpsshear.estimators.profile import FitSpec, fit_once
+
+#: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
+RADIUS = 4.6
+#: the indicator above which a trusted estimate is ``under_resolved`` (measured: see the module doc;
+#: between the good estimates' 99th percentile, 0.453, and the smallest of the bad, 0.558)
+THRESHOLD = 0.5
+
+
+def basis_cubic(d: np.ndarray, s) -> np.ndarray:
+    """``[1, d, d^2, d^3]`` (P, 4) Fortran-ordered."""
+    out = np.empty((4, len(d))).T
+    out[:, 0] = 1.0
+    out[:, 1] = d
+    np.multiply(d, d, out=out[:, 2])
+    np.multiply(out[:, 2], d, out=out[:, 3])
+    return out
+
+
+SPEC = FitSpec(basis=basis_cubic, slope_column=1, intercept=True)
+
+
+def indicator(scene) -> np.ndarray:
+    """(M,) ``|e| / |b|`` of the cubic fit at every wall particle of ``scene`` (NaN where it does not fit)."""
+    m = scene.n_walls
+    out = np.full(m, np.nan)
+    walls = np.flatnonzero(~scene.bad)
+    if not len(walls):
+        return out
+    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing))
+    coef = res["coefficients"]  # (M, 4, k)
+    b = np.linalg.norm(coef[:, 1, :], axis=-1)
+    e = np.linalg.norm(coef[:, 3, :], axis=-1)
+    good = res["status"] < st.FAILED
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out[walls] = np.where(good, e / b, np.nan)
+    return out
+
+
+def flag(scene, out: dict) -> dict:
+    """``out`` with ``under_resolved`` on its trusted estimates whose :func:`indicator` exceeds
+    :data:`THRESHOLD` (the number kept: a soft flag)."""
+    ratio = indicator(scene)
+    status = out["status"]
+    thin = (ratio > THRESHOLD) & (status < st.FAILED)
+    return {**out, "status": np.where(thin, np.maximum(status, st.UNDER_RESOLVED), status).astype(np.int8)}
