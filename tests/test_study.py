@@ -235,16 +235,17 @@ def _committed_tables():
 #: (study, method) that break the rule in the committed study, with what was measured on
 #: 2026-12-16 (docs/study/*/study.md, "Per-particle check"), after the ``under_resolved`` flag
 #: (estimators/resolution.py) took the thin start-up layers (Poiseuille res 20 at t = 0.1 s: `paper`
-#: now passes, as do `compatible` and `linear` on the quick study). What is left is the Taylor-Couette
-#: outer wall at t = 0.25-0.3 s, where the solver's own flow is not axisymmetric (at res 40, omega = 50,
-#: t = 0.25 s its near-wall azimuthal velocity runs from -0.005 to +0.008 m/s around the ring, exact
-#: 0.002): the estimates follow the data, and no per-particle test of the data flags it. A report for
-#: the solver (issue 12), not a tolerance.
+#: now passes in both, as does `compatible` on the quick study). What is left is the Taylor-Couette
+#: outer wall at t = 0.25 s, where the solver's own flow is not axisymmetric (at res 40, omega = 50,
+#: its near-wall azimuthal velocity runs from -0.005 to +0.008 m/s around the ring, exact 0.002):
+#: the local profile is smooth, the estimates follow the data, and no per-particle test of the data
+#: flags it. A report for the solver (issue 12), not a tolerance.
 KNOWN_OVER_HALF = {
-    ("quick", "quadratic"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.3 s: 75.9 %",
-    ("quick", "weighted"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.3 s: 75.1 %",
-    ("quick", "lsq2d"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.3 s: 68.6 %",
-    ("quick", "wall_force"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.3 s: 53.2 %",
+    ("quick", "quadratic"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 106 %",
+    ("quick", "linear"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 102 %",
+    ("quick", "weighted"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 118 %",
+    ("quick", "lsq2d"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 122 %",
+    ("quick", "wall_force"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 110 %",
     ("study", "quadratic"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 516 %",
     ("study", "compatible"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 380 %",
     ("study", "linear"): "Taylor-Couette res 37.5 omega = 50 outer wall at t = 0.25 s: 445 %",

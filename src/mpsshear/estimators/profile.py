@@ -196,7 +196,10 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray)
     status[n == 0] = st.NO_FLUID
     behind = np.bincount(g[d < -1e-6 * scene.spacing], minlength=m) > 0
     return {"shear_rate": slope, "std_error": std, "condition": fit.condition, "n_neighbors": n,
-            "status": status, "behind": behind, "coefficients": fit.coef}  # (M, p, k) in the fit's variables
+            "status": status, "behind": behind,
+            # (M, p, k) in the fit's variables, and their standard errors from the residuals
+            "coefficients": fit.coef,
+            "coefficient_std": np.sqrt(np.maximum(np.einsum("mpp->mp", fit.cov_shape)[:, :, None] * fit.sigma2[:, None, :], 0.0))}
 
 
 def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarray, radius: np.ndarray,

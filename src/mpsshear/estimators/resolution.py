@@ -11,7 +11,10 @@ for every method: a cubic ``u = a + b x + c x^2 + e x^3`` in ``x = d / r`` fitte
 :func:`mpsshear.estimators.profile.fit_once`, in which steady Taylor-Couette flow is linear);
 the indicator is ``|e| / |b|``, the cubic term over the stencil relative to the slope. It is zero
 on every steady exact field (Couette and Taylor-Couette are linear, Poiseuille quadratic in these
-variables) whatever the resolution. Threshold: see :data:`THRESHOLD`.
+variables) whatever the resolution. Threshold: see :data:`THRESHOLD`. Not counted: a cubic term
+within :data:`SIGNIFICANCE` standard errors of zero (noise), wall particles whose geometry is in
+doubt (``poor_normal``, an uncorrected curved 3D wall: their own flag says so), and the surface
+sample points of geometry walls (unmeasured: see :func:`flag`).
 
 Measured (2026-12-16, ``benchmarks/measure_under_resolved.py`` on the full study's cached solver
 runs, 53 cases without the Fig. 6 runs, every method's ``ok`` estimates counted as the study counts
@@ -38,12 +41,15 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.profile import FitSpec, fit_once
+from mpsshear.estimators.scene import POOR_NORMAL_QUALITY
 
 #: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
 RADIUS = 4.6
 #: the indicator above which a trusted estimate is ``under_resolved`` (measured: see the module doc;
 #: between the good estimates' 99th percentile, 0.453, and the smallest of the bad, 0.558)
 THRESHOLD = 0.5
+#: a cubic term smaller than this many of its standard errors (from the residuals) does not count
+SIGNIFICANCE = 3.0
 
 
 def basis_cubic(d: np.ndarray, s) -> np.ndarray:
@@ -60,7 +66,9 @@ SPEC = FitSpec(basis=basis_cubic, slope_column=1, intercept=True)
 
 
 def indicator(scene) -> np.ndarray:
-    """(M,) ``|e| / |b|`` of the cubic fit at every wall particle of ``scene`` (NaN where it does not fit)."""
+    """(M,) ``|e| / |b|`` of the cubic fit at every wall particle of ``scene``; 0 where it does not fit,
+    where ``e`` is within :data:`SIGNIFICANCE` standard errors of zero, and where the geometry is in
+    doubt (``poor_normal``, an uncorrected curved 3D wall: those flags say so)."""
     m = scene.n_walls
     out = np.full(m, np.nan)
     walls = np.flatnonzero(~scene.bad)
@@ -70,9 +78,16 @@ def indicator(scene) -> np.ndarray:
     coef = res["coefficients"]  # (M, 4, k)
     b = np.linalg.norm(coef[:, 1, :], axis=-1)
     e = np.linalg.norm(coef[:, 3, :], axis=-1)
-    good = res["status"] < st.FAILED
+    e_std = np.linalg.norm(res["coefficient_std"][:, 3, :], axis=-1)
+    # a cubic term within SIGNIFICANCE standard errors of zero is noise, not a thin layer (noisy SPH data)
+    good = (res["status"] < st.FAILED) & (e > SIGNIFICANCE * e_std)
+    # where the geometry is in doubt (a corner, an uncorrected curved 3D wall) its own flag says so
+    if scene.normal_estimated is not None:
+        good &= ~(scene.normal_estimated[walls] & (scene.normal_quality[walls] > POOR_NORMAL_QUALITY))
+    if scene.curvature_uncorrected is not None:
+        good &= ~scene.curvature_uncorrected[walls]
     with np.errstate(divide="ignore", invalid="ignore"):
-        out[walls] = np.where(good, e / b, np.nan)
+        out[walls] = np.where(good, e / b, 0.0)
     return out
 
 
@@ -81,5 +96,9 @@ def flag(scene, out: dict) -> dict:
     :data:`THRESHOLD` (the number kept: a soft flag)."""
     ratio = indicator(scene)
     status = out["status"]
-    thin = (ratio > THRESHOLD) & (status < st.FAILED)
+    # wall particles only: the threshold is measured on wall-particle data; at the surface sample points
+    # of geometry walls (mpsshear.surfaces, particle -1) real SPH data without wall particles (the
+    # SPlisHSPlasH set, wall means 8-28 % off) give indicators about 1 from the kernel's near-wall
+    # deficiency, not from a thin layer: unmeasured there, so not flagged
+    thin = (ratio > THRESHOLD) & (status < st.FAILED) & (np.asarray(scene.particle) >= 0)
     return {**out, "status": np.where(thin, np.maximum(status, st.UNDER_RESOLVED), status).astype(np.int8)}
