@@ -386,3 +386,19 @@ def test_kind_array_named_by_the_user_and_missing_is_refused(tmp_path):
     assert "kind" in str(info.value).split("arrays found:")[1]
     ok = open_snapshot(path, case={**case, "kinds": {"field": "kind", "fluid": [0], "wall": [1]}})
     assert int((ok["kind"] == 1).sum()) == 6
+
+
+def test_damaged_lookup_table_line_is_refused(tmp_path):
+    """A NUL in place of the blank of `LOOKUP_TABLE default` made VTK shift the values after it (10 kinds
+    changed, no error): the walker refuses a LOOKUP_TABLE line that is not two printable tokens."""
+    pos, vel, kind = _lattice()
+    path = write_legacy_vtk(tmp_path / "s_1.vtk", pos, {"velocity": vel, "kind": kind})
+    data = bytearray(path.read_bytes())
+    at = data.find(b"LOOKUP_TABLE default")
+    assert at > 0
+    data[at + len(b"LOOKUP_TABLE")] = 0
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError) as info:
+        open_snapshot(path)
+    assert str(info.value) == (f"{path}: the LOOKUP_TABLE line of array 'kind' is damaged "
+                               "(b'LOOKUP_TABLE\\x00default'); re-export it")

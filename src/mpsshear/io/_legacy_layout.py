@@ -273,6 +273,10 @@ def _walk(path: str, data) -> Layout:
                     comps = _int(tokens[3], path, text) if len(tokens) > 3 else 1
                     following = w.peek() or b""
                     if following.upper().startswith(b"LOOKUP_TABLE"):
+                        if len(following.split()) != 2 or not all(32 < c < 127 for c in b"".join(following.split())):
+                            # VTK reads the table name as a C string: a damaged byte here shifts the values after it
+                            raise InputError(f"{path}: the LOOKUP_TABLE line of array {name!r} is damaged "
+                                             f"({following[:40]!r}); re-export it")
                         w.line()
                 else:
                     comps = {b"TENSORS": 9, b"TENSORS6": 6}.get(key, 3)
