@@ -423,14 +423,10 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     geometric = []
     if solid.any():
         scene = build(position, velocity, kind, particle_case)
+        # the scene names its declared walls that have no wall particles but fluid within reach
         names = [b.name for b in scene.bodies]
-        named = getattr(scene, "geometry_walls", None)  # a scene that names its particle-less walls itself
-        if named is not None:
-            index = {w["name"]: i for i, w in enumerate(walls)}
-            geometric = [index[names[b]] for b in named if names[b] in index]
-        else:
-            counts = np.bincount(scene.solid_body[scene.solid_body >= 0], minlength=len(scene.bodies))
-            geometric = [i for i, w in enumerate(walls) if declared[i] and counts[names.index(w["name"])] == 0]
+        index = {w["name"]: i for i, w in enumerate(walls)}
+        geometric = [index[names[b]] for b in scene.geometry_walls if names[b] in index]
         parts.append((scene, estimate(scene)))
     else:
         geometric = [i for i in range(len(walls)) if declared[i]]
