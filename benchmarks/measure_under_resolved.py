@@ -20,7 +20,6 @@ folder of WORK except the ``_t8`` Fig. 6 runs). About 40 s on the full study's 5
 from __future__ import annotations
 
 import collections
-import json
 import sys
 from pathlib import Path
 

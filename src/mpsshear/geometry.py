@@ -16,7 +16,6 @@ found from the fluid particles (:func:`cylinder_side`).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from mpsshear.errors import CaseError
 from mpsshear.neighbors import Box, displacements, finite_rows, minimum_image, nearest_k, pairs_within

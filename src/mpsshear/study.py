@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time as _time
 from dataclasses import asdict, dataclass
 from pathlib import Path
