@@ -71,7 +71,7 @@ def main() -> None:
         extra = channel_diagnostics(sim, built.case, x, v, exact) if scene != "taylor_couette" else ""
         print(f"  t {sim.t:6.3f} s, {sim.steps:7d} steps: error {100 * err:6.2f} %, disorder {100 * sim.disorder():5.2f} %"
               f"{extra}; {time.process_time() - c0:6.1f} s CPU", flush=True)
-    print(f"worst error {100 * worst:.2f} %, {sim.steps} steps, {time.process_time() - c0:.1f} s CPU")
+    print(f"worst error {100 * worst:.2f} %, {sim.steps} steps, {sim.remeshes} remeshes, {time.process_time() - c0:.1f} s CPU")
 
 
 if __name__ == "__main__":

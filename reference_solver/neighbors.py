@@ -53,15 +53,10 @@ class Box:
         return dx
 
 
-def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
-    """All unordered pairs closer than ``r_cut`` [m], as an (M, 2) int array with i < j.
-
-    Periodic axes use cKDTree's ``boxsize``; non-periodic axes are shifted into a box wider
-    than the data by ``2 r_cut`` so that no false image pair can appear.
-    """
-    points = np.asarray(points, dtype=float)
-    if not box.periodic.any():
-        return cKDTree(points, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
+def _box_coordinates(points: np.ndarray, box: Box, pad: float) -> tuple[np.ndarray, np.ndarray]:
+    """``points`` (N, d) [m] moved into ``[0, size)`` per axis, and ``size`` (d,) [m]: a periodic
+    axis its box, a non-periodic one wider than the data by ``pad`` [m], so that cKDTree's
+    ``boxsize`` sees no false image within ``pad``."""
     shifted = np.empty_like(points)
     size = np.empty(points.shape[1])
     for k in range(points.shape[1]):
@@ -71,9 +66,34 @@ def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
         else:
             low = points[:, k].min()
             shifted[:, k] = points[:, k] - low
-            size[k] = shifted[:, k].max() + 2.0 * r_cut + 1e-12
+            size[k] = shifted[:, k].max() + pad + 1e-12
     # mod can return exactly L for tiny negative inputs; cKDTree wants [0, L)
     np.minimum(shifted, np.nextafter(size, 0.0), out=shifted)
+    return shifted, size
+
+
+def nearest(points: np.ndarray, queries: np.ndarray, box: Box) -> np.ndarray:
+    """Index (M,) into ``points`` (N, d) [m] of the nearest point to each of ``queries`` (M, d) [m]
+    (minimum image on periodic axes)."""
+    both = np.concatenate([np.asarray(points, dtype=float), np.asarray(queries, dtype=float)])
+    if not box.periodic.any():
+        return cKDTree(both[:len(points)], **TREE_OPTIONS).query(both[len(points):])[1]
+    # a non-periodic axis padded by the data's whole extent: no image is nearer than the point itself
+    shifted, size = _box_coordinates(both, box, pad=2.0 * float(np.ptp(both, axis=0).max()))
+    tree = cKDTree(shifted[:len(points)], boxsize=size, **TREE_OPTIONS)
+    return tree.query(shifted[len(points):])[1]
+
+
+def query_pairs(points: np.ndarray, r_cut: float, box: Box) -> np.ndarray:
+    """All unordered pairs closer than ``r_cut`` [m], as an (M, 2) int array with i < j.
+
+    Periodic axes use cKDTree's ``boxsize``; non-periodic axes are shifted into a box wider
+    than the data by ``2 r_cut`` so that no false image pair can appear.
+    """
+    points = np.asarray(points, dtype=float)
+    if not box.periodic.any():
+        return cKDTree(points, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
+    shifted, size = _box_coordinates(points, box, pad=2.0 * r_cut)
     return cKDTree(shifted, boxsize=size, **TREE_OPTIONS).query_pairs(r_cut, output_type="ndarray")
 
 

@@ -37,6 +37,7 @@ CHOICES = {
     "exact_geometry": ("star", "start"),
     "exact_solve": ("blend", "gmres"),
     "exact_density": ("source", "positions"),
+    "remesh_transfer": ("gradient", "streamwise", "none"),
 }
 
 
@@ -93,7 +94,7 @@ def _coerce(scene: str, key: str, value, default):
         out = type(default)(value)
     except (TypeError, ValueError):
         raise SolverError(f"{scene}: parameter {key}={value!r} is not a number: give --param {key}=<number>.") from None
-    if not math.isfinite(out) or (out <= 0 and key not in ("compressibility", "gamma", "shifting", "exact_beta", "exact_repulsion", "exact_adjoint")) or out < 0:
+    if not math.isfinite(out) or (out <= 0 and key not in ("compressibility", "gamma", "shifting", "exact_beta", "exact_repulsion", "exact_adjoint", "remesh", "remesh_disorder")) or out < 0:
         raise SolverError(f"{scene}: parameter {key}={value!r} is out of range: give a positive --param {key}.")
     return out
 

@@ -41,7 +41,7 @@ SCHEME_DEFAULTS = {
     "gamma": 0.05,  # weight of the number-density term in the mixed source
     "gradient": "min",  # min | own
     "corrective": True,  # Khayyer & Gotoh corrective matrix on the pressure gradient
-    "corrective_divergence": False,  # the same matrix on the divergence of the mixed source
+    "corrective_divergence": True,  # the same matrix on the divergence of the mixed source
     "shifting": 0.0,  # A of the Fickian particle shifting (0: off; Lind et al. 2012 use 1-6)
     "wall_velocity": "extrapolate",  # mirror | extrapolate | rigid
     "closure": "project",  # project | compressibility
@@ -52,9 +52,9 @@ SCHEME_DEFAULTS = {
     "density_low": 0.5,  # blow-up if a fluid n_i/n0_i leaves [density_low, density_high]
     "density_high": 1.5,
     "laplacian": "mps",  # viscous Laplacian: mps (Koshizuka & Oka) | consistent (first-order, viscous.py)
-    "residual_min": False,  # min-form repulsion of the pressure minus its local linear fit (gradient.py)
-    "repulsion": 1.0,  # strength of that repulsion (1: the min form's)
-    "gradient_at_start": False,  # pressure gradient on the step's start geometry, not x* (gradient.py)
+    "residual_min": True,  # min-form repulsion of the pressure minus its local linear fit (gradient.py)
+    "repulsion": 3.0,  # strength of that repulsion (1: the min form's)
+    "gradient_at_start": True,  # pressure gradient on the step's start geometry, not x* (gradient.py)
     "density_positions": False,  # mixed source: the density term's pressure moves positions, not velocities
     "projection": "approximate",  # approximate (PPE matrix: MPS Laplacian) | exact (-D G of the operators used, projection.py)
     "exact_beta": 0.1,  # projection=exact: weight of the MPS Laplacian in the blended matrix (null-mode stabiliser)
@@ -65,6 +65,9 @@ SCHEME_DEFAULTS = {
     "exact_solve": "blend",  # projection=exact: solve the blend (blend) or -D G itself by GMRES, the blend preconditioning (gmres)
     "exact_density": "source",  # projection=exact etc.: the density term in the source (source) or moving the positions only (positions)
     "exact_repulsion": 0.0,  # projection=exact: strength of the residual min-form repulsion added to G (gradient.py)
+    "remesh": 0,  # every this many steps the fluid is put back on its initial layout (remesh.py; 0: off)
+    "remesh_disorder": 0.004,  # remesh when std(n/n0) over the fluid exceeds this after a step (0: off)
+    "remesh_transfer": "streamwise",  # remesh: the velocity carried to the node by the gradient along the stream (streamwise), all of it (gradient) or none
 }
 
 #: The source paper's own configuration (``--param scheme=paper``).
@@ -72,6 +75,12 @@ PAPER_SCHEME = {
     "source": "standard",
     "gradient": "min",
     "corrective": False,
+    "corrective_divergence": False,
+    "residual_min": False,
+    "repulsion": 1.0,
+    "gradient_at_start": False,
+    "remesh": 0,
+    "remesh_disorder": 0.0,
     "wall_velocity": "mirror",
     "n0_reference": "lattice",
     "closure": "compressibility",

@@ -32,15 +32,16 @@ default ``diffusion = 0.2`` keeps a factor 1.7.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .boundary import mirror_points, mls_values, wall_velocity
 from .kernel import lattice_constants
-from .neighbors import query_pairs
+from .neighbors import nearest, query_pairs
 from .gradient import residual_min_gradient
-from .operators import PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, separations
+from .operators import (PairGeometry, corrective_matrix, divergence, gradient, laplacian, number_density, separations,
+                        velocity_gradient)
 from .pressure import PPEPattern, PressureSolver, assemble
 from .projection import ExactProjection, ExactSolver
+from .remesh import remeshed_velocity
 from .shifting import shift_particles
 from .viscous import consistent_laplacian
 
@@ -93,6 +94,7 @@ class Simulation:
         self.pressure = np.zeros(self.N)
         self.number_density = n_init
         self.steps = 0
+        self.remeshes = 0
 
     # ------------------------------------------------------------------ set-up helpers
     def _dummy_partners(self) -> np.ndarray:
@@ -104,15 +106,7 @@ class Simulation:
             sel = s.wall_of[self.dummy_idx] == k
             if not sel.any():
                 continue
-            pts = s.box.wrap(s.pos[w_idx])
-            q = s.box.wrap(s.pos[self.dummy_idx[sel]])
-            if s.box.periodic.any():
-                size = np.where(s.box.periodic, s.box.length, np.ptp(np.vstack([pts, q]), axis=0) * 3 + 1.0)
-                lo = np.where(s.box.periodic, s.box.lo, np.minimum(pts.min(0), q.min(0)))
-                tree = cKDTree(np.minimum(pts - lo, np.nextafter(size, 0)), boxsize=size)
-                _, j = tree.query(np.minimum(q - lo, np.nextafter(size, 0)))
-            else:
-                _, j = cKDTree(pts).query(q)
+            j = nearest(s.pos[w_idx], s.pos[self.dummy_idx[sel]], s.box)
             partner[sel] = w_idx[j]
         return partner
 
@@ -213,7 +207,15 @@ class Simulation:
         return float(min(dts))
 
     def step(self, dt: float) -> None:
-        """Advance the state by ``dt`` [s] (one MPS step)."""
+        """Advance the state by ``dt`` [s] (one MPS step), then remesh every ``remesh`` steps."""
+        self._advance(dt)
+        self.steps += 1
+        o = self.o
+        if (o["remesh"] and self.steps % o["remesh"] == 0) or (o["remesh_disorder"] and self.disorder() > o["remesh_disorder"]):
+            self.remesh()
+
+    def _advance(self, dt: float) -> None:
+        """One MPS step of ``dt`` [s]: the state (positions, velocities, pressure, time) advanced."""
         s, o = self.scene, self.o
         F = self.fluid
         rho = s.density
@@ -294,7 +296,20 @@ class Simulation:
         self.pressure = p
         self.number_density = n_star
         self.t = t_new
-        self.steps += 1
+
+    def remesh(self) -> None:
+        """Put the fluid back on its initial positions, each node taking the velocity of its nearest
+        fluid particle carried over as ``remesh_transfer`` says (remesh.py)."""
+        F, s = self.fluid, self.scene
+        self._ensure_pairs(self.pos, self.t)
+        self.boundary_velocity(self.pos, self.vel, self.t)  # the dummies' no-slip values enter the gradient
+        g = PairGeometry.at(self.I, self.J, self.pos, s.box, self.r_e)
+        grad = velocity_gradient(g, self.vel, self.n0, corrective_matrix(g, self.n0))
+        self.vel[F] = remeshed_velocity(s.pos[F], self.pos[F], self.vel[F], grad[F], s.box, transfer=self.o["remesh_transfer"])
+        self.pos[F] = s.pos[F]
+        self._ensure_pairs(self.pos, self.t)
+        self.number_density = number_density(PairGeometry.at(self.I, self.J, self.pos, s.box, self.r_e))
+        self.remeshes += 1
 
     def _exact_correction(self, dt: float, gs: PairGeometry, u_star: np.ndarray, x_star: np.ndarray,
                           n_ref: np.ndarray, A_mps, geometry_positions: np.ndarray | None = None,
@@ -377,7 +392,6 @@ class Simulation:
         self.pressure = p
         self.number_density = n_star if n_star is not None else number_density(gs)
         self.t = self.t + dt
-        self.steps += 1
 
     def check(self) -> str | None:
         """The reason the state is unusable (NaN, blow-up, particle through a wall), or None."""

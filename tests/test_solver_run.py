@@ -147,11 +147,17 @@ def test_resume_of_a_run_recorded_before_an_option_existed(tmp_path):
         rs.run_scene("couette", resolution=8, t_end=0.4, dt_out=0.1, out_dir=part, resume=True, progress=False)
 
 
+PRE_REMESH = {"gradient_at_start": False, "residual_min": False, "repulsion": 1.0, "corrective_divergence": False,
+              "remesh_disorder": 0.0}
+
+
 def test_blow_up_stops_with_time_and_cause_and_keeps_snapshots(tmp_path):
     out = tmp_path / "blow"
     # an explicit-viscosity step 9x past its stability limit: the run must stop, not print numbers
     with pytest.raises(rs.SolverError) as info:
-        rs.run_scene("couette", resolution=8, params={"diffusion": 3.0, "courant": 100.0}, t_end=20.0, dt_out=1.0, out_dir=out, progress=False)
+        # (the scheme before remeshing: the default now meets a singular pressure equation first, a separate error)
+        rs.run_scene("couette", resolution=8, params={"diffusion": 3.0, "courant": 100.0, **PRE_REMESH}, t_end=20.0,
+                     dt_out=1.0, out_dir=out, progress=False)
     message = str(info.value)
     assert message.startswith("couette: the run blew up at t = 2 s: ")
     assert "crossed a wall" in message or "NaN" in message or "speed" in message or "number density" in message

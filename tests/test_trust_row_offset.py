@@ -30,14 +30,14 @@ def _analyze(run_p, out, *extra):
     return cli_main(["analyze", str(run_p), "--out", str(out), "--no-figures", "--quiet", *extra])
 
 
-def test_readme_run_with_the_right_plane_gives_33_54_pa_ok(run_p, tmp_path, capsys):
-    """The default (compatible) at t = 2 s: 33.542 Pa against the exact start-up 33.587 Pa (-0.13 %; quadratic's
-    32.097 Pa is -4.4 %)."""
+def test_readme_run_with_the_right_plane_is_within_0_3_percent_ok(run_p, tmp_path, capsys):
+    """The default (compatible) at t = 2 s against the exact start-up 33.587 Pa: measured 33.639 Pa
+    (+0.15 %; -0.13 % with the solver's scheme before remeshing; quadratic's is about -4.4 %)."""
     assert _analyze(run_p, tmp_path / "a", *FLAGS, "--wall-plane", "bottom:point=0,0:normal=0,1") == 0, \
         capsys.readouterr().err
     summary = pd.read_csv(tmp_path / "a" / "summary.csv")
     last = summary[summary["time"] == summary["time"].max()].set_index("body")
-    assert last.loc["bottom", "wall_shear_stress_mean"] == pytest.approx(33.5424, abs=5e-4)
+    assert last.loc["bottom", "wall_shear_stress_mean"] == pytest.approx(33.587, rel=0.003)
     assert (last["n_ok"] == last["n_wall"]).all() and (last["n_flagged"] == 0).all()
 
 
