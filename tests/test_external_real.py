@@ -25,6 +25,7 @@ from __future__ import annotations
 import importlib.util
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +58,8 @@ SETS = measure.datasets()
 SPLASH_PER_SNAPSHOT = 0.57
 SPLASH_MEAN = 0.33
 SPLASH_WALLS_AGREE = 0.01
+#: the exact steady wall shear of the SPlisHSPlasH channel, rho a H / 2 [Pa]
+EXACT_SPLASH = 1000.0 * 9.81 * 1.0 / 2
 # JAX-SPH and PySPH: periodic, wall particles on a lattice, float64; their snapshots hardly scatter.
 # Measured with quadratic (3.6 spacings) on all files of the runs (README "Measured"):
 # JAX-SPH -0.80 % at 1 ms (developing profile), -0.33 % at 10 ms; PySPH -0.13 % at t = 10 s,
@@ -143,6 +146,25 @@ def test_splishsplash_momentum_balance(splash_result):
     balance = np.array([m.balance_error for m in rows])
     assert np.all(np.abs(balance) <= SPLASH_PER_SNAPSHOT), balance
     assert abs(balance.mean()) <= SPLASH_MEAN, balance
+
+
+def test_splishsplash_particle_map_colours_the_wall_not_its_outliers(splash_result):
+    """The slab-end fits (measured up to 7.3e4 Pa at t = 2 s, 24 of 322 trusted points beyond the
+    fence) no longer set the colour range: it is 9.9e3 Pa, about twice the exact 4905 Pa, so the
+    window's 3-6e3 Pa show as colours, and the label counts what is clipped."""
+    import mpsshear
+    from mpsshear.report import figures
+
+    entry = SETS["splishsplash"]
+    last = sorted(entry["times"], key=entry["times"].get)[-1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        snapshot = mpsshear.open_snapshot(Path(entry["folder"]) / last, case=str(entry["case"]))
+    fig = figures.particle_map_figure(snapshot, splash_result.isel(time=[-1]))
+    vmin, vmax = fig.axes[0].collections[-1].get_clim()
+    assert vmax == -vmin and EXACT_SPLASH < vmax < 2.5 * EXACT_SPLASH, vmax
+    label = fig.axes[-1].get_xlabel()
+    assert label.startswith("wall shear stress [Pa]; 24 outlier(s) up to 7.34e+04 clipped to ±"), label
 
 
 # --- JAX-SPH: fluid and wall particles, its own table ------------------------------------------

@@ -105,3 +105,60 @@ def test_report_shows_n_a_for_the_drag_of_a_wall_whose_estimates_all_failed():
                            case=None)
     top_row = next(line for line in text.splitlines() if line.startswith("| top |"))
     assert top_row.split(" | ")[-3:] == ["n/a", "n/a", "n/a |"]  # drag_force_x, drag_force_y, torque
+
+
+def _channel_with_outliers(strip_length=None):
+    """A steady lattice channel and its wall shear, two wall particles per wall given 20 times the
+    wall stress (as the slab-end fits of SPlisHSPlasH: about +-7e4 Pa against 4905 Pa)."""
+    import mpsshear
+
+    ds = synthetic.poiseuille_channel(20, accel=0.5, strip_length=strip_length)
+    res = mpsshear.wall_shear(ds)
+    tau = res["wall_shear_stress"].values[0]
+    wall_value = float(np.abs(tau).max())
+    for body in ("bottom", "top"):
+        where = np.flatnonzero(res["body"].values == body)[:2]
+        tau[where] *= 20.0
+    return ds, res, wall_value
+
+
+def test_stress_colour_range_ignores_a_few_outliers_and_says_so():
+    from mpsshear.report.colour_range import stress_range
+
+    rng = np.random.default_rng(0)
+    wall = np.concatenate([rng.normal(4905, 500, 150), -rng.normal(4905, 500, 150)])
+    plain = stress_range(wall)
+    assert plain.clipped == 0 and plain.limit == pytest.approx(np.abs(wall).max())
+    assert plain.label() == "wall shear stress [Pa]"
+    spiked = stress_range(np.concatenate([wall, [7.3e4, -7.3e4, 4.8e4, -4.8e4]]))
+    assert 4905 < spiked.limit < 2 * 4905 and spiked.clipped == 4 and spiked.largest == 7.3e4
+    assert spiked.label() == f"wall shear stress [Pa]; 4 outlier(s) up to 7.3e+04 clipped to ±{spiked.limit:.3g}"
+    # a uniform wall (IQR 0) is not clipped by round-off; hard-flagged (untrusted) values do not set the range
+    uniform = stress_range(np.r_[np.full(20, 33.6), 33.6 * (1 + 1e-12)])
+    assert uniform.clipped == 0
+    status = np.r_[np.zeros(20, int), 11]
+    assert stress_range(np.r_[np.full(20, 33.6), 1e6], status).limit < 50.0
+    assert stress_range(np.full(3, np.nan)).limit == 1.0
+
+
+def test_particle_map_colour_range_is_robust_and_its_bars_clear_the_labels():
+    ds, res, wall_value = _channel_with_outliers(strip_length=2.0)  # a long channel: 10 x its height
+    fig = figures.particle_map_figure(ds, res)
+    ax = fig.axes[0]
+    walls = ax.collections[-1]
+    vmin, vmax = walls.get_clim()
+    assert vmax == -vmin and wall_value <= vmax < 1.5 * wall_value  # not the outliers' 20 x
+    bars = fig.axes[1:]
+    labels = [b.get_xlabel() or b.get_ylabel() for b in bars]
+    assert labels == ["speed [m/s]", f"wall shear stress [Pa]; 4 outlier(s) up to {20 * wall_value:.3g} "
+                                     f"clipped to ±{vmax:.3g}"]
+    assert walls.colorbar.extend == "both"  # the clipped ends drawn as arrows
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    texts = [ax.xaxis.label, ax.title, *ax.get_xticklabels()]
+    for bar in bars:
+        box = bar.get_tightbbox(renderer)
+        for text in texts:
+            assert not box.overlaps(text.get_window_extent(renderer)), (bar.get_xlabel(), text.get_text())

@@ -18,6 +18,8 @@ from mpsshear.errors import CaseError
 
 #: at most this many particles are scattered per snapshot in a profile plot
 MAX_SCATTER = 6000
+#: a particle map whose height/width is below this puts its speed colour bar below the axes too
+WIDE_ASPECT = 0.25
 OK = 0
 
 
@@ -273,14 +275,25 @@ def _scalar_stress(result: xr.Dataset) -> np.ndarray:
 
 def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figure:
     """Particles at one time: fluid coloured by speed [m/s], wall particles by wall shear stress [Pa]
-    (when ``result``, the wall-shear result at the same time, is given), others grey. 2D (x, y)."""
+    (when ``result``, the wall-shear result at the same time, is given), others grey. 2D (x, y).
+
+    The stress colour range is robust (:func:`mpsshear.report.colour_range.stress_range`): outliers
+    beyond it are drawn at the bar's ends (arrows) and counted in the bar's label. Constrained layout
+    keeps both colour bars clear of the axis labels.
+    """
+    from mpsshear.report.colour_range import stress_range
+
     t, pos, vel, kind = _snapshot_arrays(snapshot)
-    fig = Figure(figsize=(9.0, 5.0))
-    ax = fig.add_subplot()
     span = np.ptp(pos[:, :2], axis=0) if len(pos) else np.ones(2)
     aspect = float(span[1] / span[0]) if span[0] > 0 else 1.0
-    fig.set_size_inches(9.0, float(np.clip(9.0 * aspect * 0.8 + 1.2, 3.0, 9.0)))
-    size = _marker_size(pos, fig, span)
+    wide = aspect < WIDE_ASPECT  # a long channel: its axes are too low for an upright speed bar
+    bars_below = int(wide) + int(result is not None)
+    # the axes box [in]: 7.2 wide, or 7.5 high for a tall domain (the figure then narrower)
+    box_h = float(np.clip(7.2 * aspect, 0.5, 7.5))
+    box_w = min(7.2, box_h / aspect) if aspect > 0 else 7.2
+    fig = Figure(figsize=(float(np.clip(box_w + 2.5, 5.0, 9.0)), box_h + 1.0 + 0.9 * bars_below), layout="constrained")
+    ax = fig.add_subplot()
+    size = _marker_size(pos, max(box_w, box_h), span)
     fluid = kind == FLUID
     speed = np.linalg.norm(vel[fluid], axis=1)
     rest = ~fluid
@@ -291,16 +304,20 @@ def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figu
         rest[wall_idx[valid].astype(int)] = False
     ax.scatter(pos[rest, 0], pos[rest, 1], s=size, c="0.75", lw=0)
     sc = ax.scatter(pos[fluid, 0], pos[fluid, 1], s=size, c=speed, cmap="viridis", lw=0)
-    fig.colorbar(sc, ax=ax, label="speed [m/s]", fraction=0.04, pad=0.01)
+    if wide:
+        fig.colorbar(sc, ax=ax, label="speed [m/s]", location="bottom", fraction=0.05, pad=0.02, shrink=0.6, aspect=40)
+    else:
+        fig.colorbar(sc, ax=ax, label="speed [m/s]", location="right", fraction=0.04, pad=0.01)
     if result is not None:
         shown = np.isfinite(res["position"].values).all(axis=1)  # wall particles and surface sample points
         tau = _scalar_stress(res)[shown]
         wpos = res["position"].values[shown]
-        limit = float(np.nanmax(np.abs(tau))) if np.isfinite(tau).any() else 1.0
-        sw = ax.scatter(wpos[:, 0], wpos[:, 1], s=size * 1.6, c=tau, cmap="coolwarm", vmin=-limit, vmax=limit,
-                        lw=0.2, edgecolors="k", plotnonfinite=True)
-        fig.colorbar(sw, ax=ax, label="wall shear stress [Pa]", orientation="horizontal", fraction=0.05, pad=0.08,
-                     shrink=0.8)
+        bounds = stress_range(tau, res["status"].values[shown])
+        sw = ax.scatter(wpos[:, 0], wpos[:, 1], s=size * 1.6, c=tau, cmap="coolwarm", vmin=-bounds.limit,
+                        vmax=bounds.limit, lw=0.2, edgecolors="k", plotnonfinite=True)
+        fig.colorbar(sw, ax=ax, label=bounds.label(), location="bottom", fraction=0.05, pad=0.02,
+                     shrink=0.6 if wide else 0.8, aspect=40 if wide else 20,
+                     extend="both" if bounds.clipped else "neither")
     else:
         ax.scatter(pos[kind == WALL, 0], pos[kind == WALL, 1], s=size, c="k", lw=0)
     ax.set_aspect("equal")
@@ -310,8 +327,9 @@ def particle_map_figure(snapshot: xr.Dataset, result: xr.Dataset | None) -> Figu
     return fig
 
 
-def _marker_size(pos: np.ndarray, fig: Figure, span: np.ndarray) -> float:
-    """A marker area [pt^2] that makes neighbouring particles about touch."""
+def _marker_size(pos: np.ndarray, long_side: float, span: np.ndarray) -> float:
+    """A marker area [pt^2] that makes neighbouring particles about touch, on axes whose longer
+    side, ``long_side`` [in], shows the larger extent ``span.max()`` [m] of ``pos`` (N, d) [m]."""
     if len(pos) < 2:
         return 10.0
     from scipy.spatial import cKDTree
@@ -319,6 +337,5 @@ def _marker_size(pos: np.ndarray, fig: Figure, span: np.ndarray) -> float:
     sample = pos[:: max(1, len(pos) // 2000), :2]
     distance, _ = cKDTree(pos[:, :2]).query(sample, k=2)
     spacing = float(np.median(distance[:, 1]))
-    width_pt = fig.get_size_inches()[0] * 72 * 0.8
-    diameter = spacing / max(float(span.max()), 1e-300) * width_pt
+    diameter = spacing / max(float(span.max()), 1e-300) * long_side * 72
     return float(np.clip(diameter**2, 0.5, 60.0))
