@@ -162,3 +162,58 @@ def test_particle_map_colour_range_is_robust_and_its_bars_clear_the_labels():
         box = bar.get_tightbbox(renderer)
         for text in texts:
             assert not box.overlaps(text.get_window_extent(renderer)), (bar.get_xlabel(), text.get_text())
+
+
+_VIEW_CODE = """
+import json, sys
+import numpy as np
+from mpsshear.report import render
+data = dict(np.load(sys.argv[1]))
+plotter = render.build_plotter(data)
+points = np.vstack([render._as3d(data["position"]), render._as3d(data["wall_position"])])
+print(json.dumps(render.projected_box(plotter, points).tolist()))
+plotter.close()
+"""
+
+
+@pytest.mark.parametrize("shape", ["tall 2D", "long 2D", "3D"])
+def test_render_camera_centres_the_particles_left_of_the_colour_bars(tmp_path, monkeypatch, shape):
+    """The particles' box, as the camera shows it, is centred in the free part of the window (left of the
+    colour bars, below the title) and inside it; before, the camera centred it in the whole window
+    (the Poiseuille demo's 0.07 m wide strip sat at 700 px of 1400, 120 px from the speed bar)."""
+    import json
+    import subprocess
+    import sys
+
+    monkeypatch.setattr(render, "_probe_result", None)
+    monkeypatch.delenv("MPSSHEAR_PYVISTA", raising=False)
+    ok, reason = render.probe()
+    if not ok:
+        pytest.skip(f"no off-screen rendering here: {reason}")
+    if shape == "3D":
+        ds = synthetic.poiseuille_channel(10, accel=0.5, t=1.0, dimension=3, depth_layers=3)
+    else:
+        ds = synthetic.poiseuille_channel(20, accel=0.5, t=1.0, strip_length=None if shape == "tall 2D" else 3.0)
+    snap = ds.isel(time=0)
+    kind, pos = snap["kind"].values, snap["position"].values
+    npz = tmp_path / "p.npz"
+    np.savez(npz, position=pos[kind == 0], speed=np.linalg.norm(snap["velocity"].values[kind == 0], axis=1),
+             wall_position=pos[kind == 1], wall_stress=pos[kind == 1][:, 0], title=np.array("t"),
+             stress_limit=np.array(np.nan))
+    proc = subprocess.run([sys.executable, "-c", _VIEW_CODE, str(npz)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-500:]
+    x0, y0, x1, y1 = json.loads(proc.stdout.strip().splitlines()[-1])
+    w, h = render.WINDOW
+    rx0, ry0, rx1, ry1 = np.asarray(render.FREE_REGION) * [w, h, w, h]
+    assert (x0 + x1) / 2 == pytest.approx((rx0 + rx1) / 2, abs=1.0)
+    assert (y0 + y1) / 2 == pytest.approx((ry0 + ry1) / 2, abs=1.0)
+    assert rx0 <= x0 and x1 <= rx1 and ry0 <= y0 and y1 <= ry1
+    # the tighter direction is filled to FILL of the region
+    assert max((x1 - x0) / (rx1 - rx0), (y1 - y0) / (ry1 - ry0)) == pytest.approx(render.FILL, abs=0.01)
+
+
+def test_render_stress_range_is_clipped_to_the_robust_limit():
+    stress = np.r_[np.full(10, 4905.0), -np.full(10, 4905.0), 7.3e4]
+    assert render._stress_range(stress) == (-7.3e4, 7.3e4)
+    assert render._stress_range(stress, 9.9e3) == (-9.9e3, 9.9e3)
+    assert render._stress_range(np.r_[np.full(10, 30.0), 600.0], 45.0) == (30.0, 45.0)  # one sign: data range

@@ -32,6 +32,7 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
     ``{"figures": [(file, caption)], "notes": [...]}``."""
     from mpsshear import io
     from mpsshear.report import atomic, figures, render
+    from mpsshear.report.colour_range import stress_range
 
     made, notes = [], []
     if summary is None:
@@ -76,9 +77,14 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
             pos = snap["position"].values[0]
             speed = np.linalg.norm(snap["velocity"].values[0], axis=1)
             tau = figures._scalar_stress(res)[valid]
+            bounds = stress_range(tau, res["status"].values[valid])
+            title = figures.time_label(res, float(res["time"].values))
+            if bounds.clipped:
+                title += (f" (wall stress colours clipped to ±{bounds.limit:.3g} Pa: "
+                          f"{bounds.clipped} outlier(s) up to {bounds.largest:.3g})")
             path, reason = render.render_particles_safe(
                 run.path("render.png"), pos[kind == 0], speed[kind == 0], res["position"].values[valid], tau,
-                title=figures.time_label(res, float(res["time"].values)))
+                title=title, stress_limit=bounds.limit if bounds.clipped else None)
             if path is not None:
                 made.append(("render.png", "pyvista render: fluid by speed, wall by shear stress"))
         if not ok or reason != "ok":

@@ -87,13 +87,16 @@ def render_particles(
     wall_stress: np.ndarray,
     *,
     title: str = "",
+    stress_limit: float | None = None,
     timeout: float = RENDER_TIMEOUT,
 ) -> tuple[Path | None, str]:
     """Render fluid particles coloured by speed [m s-1] and wall particles by stress [Pa] to a PNG.
 
-    ``position`` (N, 2|3) [m], ``speed`` (N,), ``wall_position`` (M, 2|3), ``wall_stress`` (M,).
-    Works for 2D (seen from +z) and 3D (isometric) data. Returns ``(path, "ok")``, or
-    ``(None, reason)`` when this machine cannot render; the PNG is written atomically.
+    ``position`` (N, 2|3) [m], ``speed`` (N,), ``wall_position`` (M, 2|3), ``wall_stress`` (M,);
+    ``stress_limit`` [Pa]: the stress colours are clipped to +-it (None: the data's range; see
+    :mod:`mpsshear.report.colour_range`). Works for 2D (seen from +z) and 3D (isometric) data, the
+    particles centred in the window's part left of the colour bars (:func:`fit_view`). Returns
+    ``(path, "ok")``, or ``(None, reason)`` when this machine cannot render; the PNG is written atomically.
     """
     ok, reason = probe()
     if not ok:
@@ -105,7 +108,7 @@ def render_particles(
         npz = Path(tmp) / "particles.npz"
         np.savez(npz, position=np.asarray(position, float), speed=np.asarray(speed, float),
                  wall_position=np.asarray(wall_position, float), wall_stress=np.asarray(wall_stress, float),
-                 title=np.array(title))
+                 title=np.array(title), stress_limit=np.array(np.nan if stress_limit is None else stress_limit))
         with atomic_path(path) as out:
             out_png = out.with_name(out.name + ".png")  # VTK picks the writer by extension
             ok, reason = _run([sys.executable, "-m", "mpsshear.report.render", str(npz), str(out_png)], timeout)
@@ -138,15 +141,25 @@ def _as3d(points: np.ndarray) -> np.ndarray:
     return np.column_stack([points, np.zeros(len(points))])
 
 
-def _draw(npz: str, png: str) -> None:
-    """The subprocess side: draw the particles of ``npz`` into ``png``."""
+#: the window [pixels]
+WINDOW = (1400, 800)
+#: the part of the window the particles are fitted into, (x0, y0, x1, y1) as fractions of its
+#: width and height from the lower left: left of the colour bars (from 0.69 with their titles),
+#: below the title
+FREE_REGION = (0.02, 0.04, 0.67, 0.93)
+#: the particles' bounding box fills at most this fraction of the free region's width and height
+FILL = 0.92
+
+
+def build_plotter(data) -> "pyvista.Plotter":  # noqa: F821 - pyvista is imported in the subprocess only
+    """The off-screen plotter of the arrays in ``data`` (a mapping as written by
+    :func:`render_particles`), its camera fitted by :func:`fit_view`."""
     import pyvista as pv
 
     pv.OFF_SCREEN = True
-    data = np.load(npz)
     position, wall_position = data["position"], data["wall_position"]
     dim = position.shape[1] if position.ndim == 2 else 2
-    plotter = pv.Plotter(off_screen=True, window_size=(1400, 800))
+    plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
     plotter.set_background("white")
     fluid = pv.PolyData(_as3d(position))
     fluid["speed [m/s]"] = data["speed"]
@@ -154,10 +167,12 @@ def _draw(npz: str, png: str) -> None:
     plotter.add_mesh(fluid, scalars="speed [m/s]", cmap="viridis", point_size=max(2.0, 420.0 * spacing / _extent(position)),
                      render_points_as_spheres=True,
                      scalar_bar_args={**_BAR, "title": "speed [m/s]", "position_x": 0.70})
+    limit = float(data["stress_limit"]) if "stress_limit" in data else float("nan")
     if len(wall_position):
         wall = pv.PolyData(_as3d(wall_position))
         wall["wall shear stress [Pa]"] = data["wall_stress"]
-        plotter.add_mesh(wall, scalars="wall shear stress [Pa]", cmap="coolwarm", clim=_stress_range(data["wall_stress"]),
+        plotter.add_mesh(wall, scalars="wall shear stress [Pa]", cmap="coolwarm",
+                         clim=_stress_range(data["wall_stress"], limit if np.isfinite(limit) else None),
                          point_size=max(3.0, 560.0 * spacing / _extent(position)), render_points_as_spheres=True,
                          nan_color="black",
                          scalar_bar_args={**_BAR, "title": "wall shear stress [Pa]", "position_x": 0.84})
@@ -166,12 +181,55 @@ def _draw(npz: str, png: str) -> None:
         plotter.add_text(title, position="upper_edge", font_size=12, color="black")
     if dim == 2:
         plotter.view_xy()
+        plotter.enable_parallel_projection()
     else:
         plotter.view_isometric()
-    plotter.reset_camera()
-    plotter.camera.zoom(0.85)
+    points = np.vstack([_as3d(position), _as3d(wall_position)]) if len(wall_position) else _as3d(position)
+    fit_view(plotter, points[np.isfinite(points).all(axis=1)])
+    return plotter
+
+
+def _draw(npz: str, png: str) -> None:
+    """The subprocess side: draw the particles of ``npz`` into ``png``."""
+    plotter = build_plotter(np.load(npz))
     plotter.screenshot(png)
     plotter.close()
+
+
+def projected_box(plotter, points: np.ndarray) -> np.ndarray:
+    """``(x0, y0, x1, y1)`` [pixels from the lower left] of the corners of the bounding box of
+    ``points`` (N, 3) [m] as the plotter's camera shows them."""
+    renderer = plotter.renderer
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    shown = []
+    for corner in corners:  # 8 corners
+        renderer.SetWorldPoint(*corner, 1.0)
+        renderer.WorldToDisplay()
+        shown.append(renderer.GetDisplayPoint()[:2])
+    shown = np.asarray(shown)
+    return np.r_[shown.min(axis=0), shown.max(axis=0)]
+
+
+def fit_view(plotter, points: np.ndarray) -> None:
+    """Centre the camera on ``points`` (N, 3) [m]: their bounding box, as seen, centred in
+    :data:`FREE_REGION` and filling :data:`FILL` of it in the tighter direction. The view
+    direction is kept; the zoom and the window centre (a shift of the image) are set."""
+    camera = plotter.camera
+    camera.SetWindowCenter(0.0, 0.0)
+    plotter.reset_camera()
+    if not len(points):
+        return
+    size = np.asarray(WINDOW, float)
+    region = np.asarray(FREE_REGION) * np.r_[size, size]
+    box = projected_box(plotter, points)
+    extent = np.maximum(box[2:] - box[:2], 1e-9)
+    camera.zoom(float(FILL * np.min((region[2:] - region[:2]) / extent)))
+    box = projected_box(plotter, points)
+    # a window centre (wx, wy) moves the image by (-wx, -wy) in normalised viewport units ([-1, 1])
+    centre = (box[:2] + box[2:]) / size - 1.0
+    target = (region[:2] + region[2:]) / size - 1.0
+    camera.SetWindowCenter(*(centre - target))
 
 
 #: the colour bars: vertical, inside the window with their titles (1400 x 800 pixels)
@@ -179,10 +237,13 @@ _BAR = {"color": "black", "vertical": True, "position_y": 0.15, "height": 0.7, "
         "fmt": "%.3g", "title_font_size": 16, "label_font_size": 14}
 
 
-def _stress_range(stress: np.ndarray) -> tuple[float, float] | None:
+def _stress_range(stress: np.ndarray, limit: float | None = None) -> tuple[float, float] | None:
     """Colour range [Pa] of the wall stress: symmetric about 0 when it has both signs, so that the
-    diverging map's white is zero stress (and the middle label is 0, not a round-off 1e-10)."""
+    diverging map's white is zero stress (and the middle label is 0, not a round-off 1e-10);
+    within +-``limit`` [Pa] when given (outliers then show at the ends of the bar)."""
     finite = np.asarray(stress, float)[np.isfinite(stress)]
+    if limit is not None:
+        finite = np.clip(finite, -limit, limit)
     if not len(finite):
         return None
     lo, hi = float(finite.min()), float(finite.max())
