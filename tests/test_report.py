@@ -217,3 +217,30 @@ def test_render_stress_range_is_clipped_to_the_robust_limit():
     assert render._stress_range(stress) == (-7.3e4, 7.3e4)
     assert render._stress_range(stress, 9.9e3) == (-9.9e3, 9.9e3)
     assert render._stress_range(np.r_[np.full(10, 30.0), 600.0], 45.0) == (30.0, 45.0)  # one sign: data range
+
+
+def test_shear_along_wall_legend_says_what_is_drawn():
+    """A wall with no ok estimate has no "estimate (ok)" entry: its legend's title says all are
+    flagged; a flag without a value says where its markers are drawn."""
+    import mpsshear
+    from mpsshear.estimators import status as st
+
+    ds = synthetic.poiseuille_channel(20, accel=0.5, t=1.0)
+    res = mpsshear.wall_shear(ds)
+    body = res["body"].values.reshape(-1)
+    status = res["status"].values[0]
+    status[body == "top"] = st.BALANCE_UNKNOWN
+    bottom = np.flatnonzero(body == "bottom")
+    status[bottom[0]] = st.RANK_DEFICIENT
+    res["wall_shear_stress"].values[0, bottom[0]] = np.nan
+    fig = figures.shear_along_wall_figure(res, case_of(ds))
+    legends = {ax.get_title().split(",")[0]: ax.get_legend() for ax in fig.axes}
+    texts = {name: [t.get_text() for t in leg.get_texts()] for name, leg in legends.items()}
+    n_bottom, n_top = len(bottom), int((body == "top").sum())
+    mean_ok = float(np.mean(res["wall_shear_stress"].values[0, bottom[1:]]))
+    assert texts["bottom"][:2] == [f"estimate (ok: {n_bottom - 1})",
+                                   f"flagged: rank_deficient (1; no value, drawn at {mean_ok:.3g} Pa)"]
+    assert legends["bottom"].get_title().get_text() == ""
+    assert texts["top"][0] == f"flagged: balance_unknown ({n_top})"
+    assert not any(t.startswith("estimate") for t in texts["top"])
+    assert legends["top"].get_title().get_text() == f"no estimate ok: all {n_top} flagged"
