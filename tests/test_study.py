@@ -518,3 +518,37 @@ def test_where_an_ok_estimate_is_more_than_half_off_the_exact_field_is_within_ha
         assert (~np.isfinite(kept) | (kept <= 0.5)).all(), (m, kept)
         there = bad.loc[bad["resolution"] > 15, f"{m}_over_half_exact_field_max"].to_numpy(float)
         assert np.isfinite(there).all() and (there <= 0.5).all(), (m, there)
+
+
+#: the quick study as measured on this 2-core machine (24 Dec 2026, 2 jobs, a third process on the
+#: cores): per case (solver seconds, analyses seconds of the 7 methods), and the wall time of the
+#: whole study with 2 jobs
+QUICK_MEASURED = {
+    "poiseuille_r20_accel0p5": (0.17, 2.4), "poiseuille_r20_accel5": (3.9, 1.8),
+    "poiseuille_r20_accel0p5_paper": (0.32, 1.7), "poiseuille_r20_accel5_paper": (2.18, 1.7),
+    "taylor_couette_r15_omega5": (1.65, 3.2), "taylor_couette_r15_omega20": (9.63, 3.1),
+    "poiseuille_r20_accel0p5_t8": (13.8, 5.1), "poiseuille_r20_accel5_t8": (80.32, 5.3),
+}
+QUICK_WALL_2_JOBS = 93.7
+
+
+def test_quick_plan_predicts_the_measured_time_with_no_records(tmp_path):
+    """With no record to fit, the plan's first guesses predict the quick study as measured: the one-
+    worker sum within 10 % (the old guess said 12.6 min against 2.3), the 2-job wall time within 15 %,
+    every case within a factor 1.6 (the solver fit's spread on the small runs)."""
+    table = study.plan(study.matrix("quick"), tmp_path, study.available_methods(study.METHODS))
+    predicted = dict(zip(table["case"], table["predicted_s"]))
+    assert set(predicted) == set(QUICK_MEASURED)
+    for case, (solver, analyses) in QUICK_MEASURED.items():
+        assert 1 / 1.6 < predicted[case] / (solver + analyses) < 1.6, (case, predicted[case])
+    one_worker = sum(s + a for s, a in QUICK_MEASURED.values()) + 2.7
+    assert study.wall_time(table["predicted_s"], 1) == pytest.approx(one_worker, rel=0.10)
+    assert study.wall_time(table["predicted_s"], 2) == pytest.approx(QUICK_WALL_2_JOBS, rel=0.15)
+
+
+def test_wall_time_hands_the_longest_case_out_first():
+    fixed, start = study.STUDY_FIXED_COST, study.DASK_START_COST
+    assert study.wall_time([10.0, 1.0, 2.0], 1) == 13.0 + fixed
+    assert study.wall_time([10.0, 1.0, 2.0, 3.0], 2) == 10.0 + fixed + start  # 10 | 3 + 2 + 1
+    assert study.wall_time([4.0, 4.0, 3.0, 3.0, 2.0], 2) == 9.0 + fixed + start  # 4 + 3 + 2 | 4 + 3
+    assert study.wall_time([0.0, 0.0], 2) == 0.0

@@ -71,11 +71,25 @@ LATE_FRACTION = 0.5
 #: the reference solver's schemes the study runs (``scheme=paper``: the paper's boundary treatment)
 SCHEMES = ("default", "paper")
 
-#: a first guess of the solver's cost per step, c0 + c1 * particles [s], replaced by a fit to the records
-DEFAULT_STEP_COST = 3e-3
-DEFAULT_COST_PER_PARTICLE_STEP = 2e-5
-#: a first guess of one analysis [s per snapshot and method]
-DEFAULT_ANALYSIS_COST = 0.05
+#: the solver's cost per step, c0 + c1 * particles [s], before any record is made (then refitted to
+#: the records, :func:`cost_model`): the fit to the quick study's 8 runs on this 2-core machine (24 Dec
+#: 2026, 2 jobs, a third process on the cores; 175 and 2200 particles, 125-89236 steps, 0.17-80.3 s).
+#: The per-step overhead fits to 0; per case the fit is within -36 % / +45 % (the 2 s runs), 1 % on the
+#: longest. (The first guess before, 3e-3 + 2e-5 n, was 4-7x the solver's measured cost.)
+DEFAULT_STEP_COST = 0.0
+DEFAULT_COST_PER_PARTICLE_STEP = 5.65e-6
+#: one ``analyze`` call of a case's run: ANALYSIS_CALL_COST + snapshots * (ANALYSIS_SNAPSHOT_COST +
+#: ANALYSIS_PARTICLE_COST * particles) [s], per method; the case's exact-field analyses included.
+#: Measured on the same quick study (``--analyses-only``, 7 methods): 1.7-2.4 s a case of 11 snapshots
+#: of 175 particles, 5.1-5.3 s of 41 snapshots, 3.1-3.2 s of 11 snapshots of 2200 particles.
+ANALYSIS_CALL_COST = 0.084
+ANALYSIS_SNAPSHOT_COST = 0.0145
+ANALYSIS_PARTICLE_COST = 8.5e-6
+#: the study's own cost beyond its cases [s]: start, tables and figures (measured 2.7 s on the quick
+#: study's records), and the dask workers' start and hand-over when it runs ``jobs`` > 1 (the quick
+#: study took 93.7 s with 2 jobs: its longest case 85.6 s, solver and analyses, + 2.7 s, + 5.4 s)
+STUDY_FIXED_COST = 3.0
+DASK_START_COST = 5.0
 
 
 @dataclass(frozen=True)
@@ -181,12 +195,34 @@ def plan(cases: list[StudyCase], work: Path, methods=METHODS, solve: bool = True
         snapshots = int(round(case.t_end / case.dt_out)) + 1
         ran = _solver_state(work, case)
         solver_done = ran is not None and ran.get("complete") and ran.get("code") == solver_code
-        predicted = (0.0 if solver_done else steps * (c0 + c1 * particles)) + snapshots * len(methods) * DEFAULT_ANALYSIS_COST
+        predicted = (0.0 if solver_done else steps * (c0 + c1 * particles)) + analysis_cost(snapshots, particles, len(methods))
         if not (solve or solver_done):
             predicted = 0.0
         rows.append({"case": case.case_id, "particles": particles, "steps": steps, "done": bool(done),
                      "predicted_s": 0.0 if done else predicted})
     return pd.DataFrame(rows)
+
+
+def analysis_cost(snapshots: int, particles: int, methods: int) -> float:
+    """Predicted seconds of a case's analyses: ``methods`` ``analyze`` calls over ``snapshots``
+    snapshots of ``particles`` particles (see :data:`ANALYSIS_CALL_COST`)."""
+    return methods * (ANALYSIS_CALL_COST + snapshots * (ANALYSIS_SNAPSHOT_COST + ANALYSIS_PARTICLE_COST * particles))
+
+
+def wall_time(predicted_s, jobs: int | None = None) -> float:
+    """Predicted wall-clock seconds of running cases of ``predicted_s`` seconds each on ``jobs``
+    workers: longest first, each to the worker free first (as :func:`run_study` hands them out),
+    plus :data:`STUDY_FIXED_COST` (and :data:`DASK_START_COST` with more than one job)."""
+    costs = sorted((float(c) for c in predicted_s if c > 0), reverse=True)
+    if not costs:
+        return 0.0
+    jobs = max(1, int(jobs or 1))
+    if jobs == 1 or len(costs) == 1:
+        return sum(costs) + STUDY_FIXED_COST
+    workers = [0.0] * jobs
+    for cost in costs:
+        workers[workers.index(min(workers))] += cost
+    return max(workers) + STUDY_FIXED_COST + DASK_START_COST
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1051,7 +1087,8 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     todo = the_plan[~the_plan["done"]]
     say(f"study {kind}: {len(cases)} cases ({len(cases) - len(todo)} done), methods {', '.join(methods)}; "
-        f"predicted time {todo['predicted_s'].sum() / 60:.1f} min")
+        f"predicted time {wall_time(todo['predicted_s'], jobs if run else 1) / 60:.1f} min"
+        + (f" with {jobs} jobs" if run and jobs and jobs > 1 else ""))
     for row in the_plan.itertuples(index=False):
         say(f"  {row.case:<40s} {row.particles:>7d} particles {row.steps:>7d} steps  "
             + ("done" if row.done else f"~{row.predicted_s:.0f} s"))
@@ -1290,7 +1327,9 @@ def main(args: argparse.Namespace) -> int:
         work = Path(args.work) if args.work else DEFAULT_WORK
         table = plan(matrix(args.kind, t_end=t_end), work, available_methods(methods))
         print(table.to_string(index=False))
-        print(f"predicted time: {table['predicted_s'].sum() / 60:.1f} min on one worker")
+        print(f"predicted time: {wall_time(table['predicted_s'], 1) / 60:.1f} min on one worker"
+              + (f", {wall_time(table['predicted_s'], args.jobs) / 60:.1f} min with {args.jobs} jobs"
+                 if args.jobs and args.jobs > 1 else ""))
         return 0
     run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs,
               run=not args.tables_only, solve=not args.analyses_only)

@@ -214,7 +214,9 @@ def wall_coordinate(position: np.ndarray, case: dict | None, body: str) -> tuple
 
 def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanings: dict[int, str] | None = None) -> Figure:
     """Wall shear stress of every wall particle along its wall at one time (one panel per body);
-    flagged particles (status not ok) are marked with their flag, the analytic value is a line.
+    flagged particles (status not ok) are marked with their flag (those without a value at the ok
+    estimates' mean, or 0, as their legend entry says), the analytic value is a line. A panel without
+    an ok estimate says so in its legend's title.
 
     ``result``: the wall-shear result at one time (dims ``wall``, ``axis``), 2D stresses.
     """
@@ -235,12 +237,16 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
         tau = stress[sel]
         st = status[sel]
         ok = st == OK
-        ax.plot(coord[ok], tau[ok], ".", ms=4, color="tab:blue", label="estimate (ok)")
+        if ok.any():
+            ax.plot(coord[ok], tau[ok], ".", ms=4, color="tab:blue", label=f"estimate (ok: {int(ok.sum())})")
         for j, code in enumerate(sorted(set(st[~ok].tolist()))):
             these = st == code
-            shown = np.where(np.isfinite(tau[these]), tau[these], np.nanmean(tau[ok]) if ok.any() else 0.0)
+            placeholder = float(np.nanmean(tau[ok])) if ok.any() else 0.0
+            finite = np.isfinite(tau[these])
+            shown = np.where(finite, tau[these], placeholder)
+            note = "" if finite.all() else f"; no value, drawn at {placeholder:.3g} Pa"
             ax.plot(coord[these], shown, markers[j % len(markers)], ms=6, color="tab:red", mfc="none",
-                    label=f"flagged: {meanings.get(int(code), code)} ({int(these.sum())})")
+                    label=f"flagged: {meanings.get(int(code), code)} ({int(these.sum())}{note})")
         if _reference(case) and math.isfinite(t):
             value = analytic_stress_curve(case, name, np.array([t]))[0]
             if math.isfinite(value):
@@ -249,7 +255,8 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
         ax.set_ylabel("stress [Pa]")
         ax.set_title(f"{name}, {time_label(result, t)}", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, title=None if ok.any() else f"no estimate ok: all {int(sel.sum())} flagged",
+                  title_fontsize=7)
     fig.tight_layout()
     return fig
 
