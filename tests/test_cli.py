@@ -59,3 +59,26 @@ def test_warning_format_is_restored_after_main(argv, capsys):
         pass
     assert warnings.formatwarning is before
     assert warnings.formatwarning is not cli._one_line_warning
+
+
+CHOICES = "paper, quadratic, linear, weighted, lsq2d, wall_force, compatible"
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["analyze", "{data}", "--case", "{case}", "--method", "nonsense"],
+     "mpsshear analyze: error: command line --method 'nonsense': unknown estimator name; choose from " + CHOICES),
+    (["study", "paper", "--plan", "--methods", "paper,nonsense,foo"],
+     "mpsshear study: error: command line --methods 'nonsense,foo': unknown estimator names; choose from " + CHOICES),
+])
+def test_an_unknown_method_names_the_option_and_the_choices(argv, line, tmp_path):
+    """Worded for the command line (the option, not wall_shear's keyword), one line, exit 2, and
+    refused before any file is read or plan printed."""
+    from pathlib import Path
+
+    data = Path(__file__).parent / "data" / "external"
+    argv = [a.format(data=data / "jax-sph", case=data / "cases" / "jax-sph.json") for a in argv]
+    run = subprocess.run([sys.executable, "-m", "mpsshear.cli", *argv, "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert run.returncode == 2
+    assert run.stderr.splitlines() == [line] and run.stdout == ""
+    assert not (tmp_path / "o").exists()

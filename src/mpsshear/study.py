@@ -1322,6 +1322,10 @@ def main(args: argparse.Namespace) -> int:
     if args.quiet:
         progress.set_quiet(True)  # for this process: a CLI run
     methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
+    if args.methods:
+        from mpsshear.analysis.command import check_methods
+
+        check_methods("--methods", list(methods))
     t_end = parse_t_end(args.t_end)
     if args.plan:
         work = Path(args.work) if args.work else DEFAULT_WORK

@@ -45,6 +45,7 @@ def main(args: argparse.Namespace) -> int:
     """Run ``analyze`` from parsed arguments; print where the report is."""
     if args.quiet:
         progress.set_quiet(True)  # for this process: a CLI run
+    check_methods("--method", [args.method] if args.method else [])
     overrides = case_flags.case_from_flags(args)
     result = analyze(
         args.path, out=args.out, case=args.case, case_overrides=overrides, schema=args.schema,
@@ -59,6 +60,18 @@ def main(args: argparse.Namespace) -> int:
         print(f"analysed {result.sizes['time']} snapshot(s); skipped {len(skipped_snapshots(result))}")
         print(f"report: {out / 'report.md'}")
     return 0
+
+
+def check_methods(option: str, names: list[str]) -> None:
+    """Refuse a command-line estimator name the registry does not know, naming the ``option`` and the
+    choices (an :class:`InputError`: one line, exit status 2), before any file is read."""
+    from mpsshear.estimators import METHODS
+
+    unknown = [n for n in names if n not in METHODS]
+    if unknown:
+        names = "name" if len(unknown) == 1 else "names"
+        raise InputError(f"command line {option} {','.join(unknown)!r}: unknown estimator {names}; "
+                         f"choose from {', '.join(METHODS)}")
 
 
 def _radius(text: str) -> float | str:
