@@ -260,6 +260,61 @@ def test_a_wrong_spacing_is_refused_when_the_first_snapshot_is_damaged(run_dir, 
     assert err.startswith(f"mpsshear analyze: error: {second}: case spacing {spacing / 2:g} m but the fluid particles'")
 
 
+def _bad_series(folder, cause):
+    """Three snapshots whose case is wrong the same way in every one (``cause``)."""
+    if cause == "3D files, 2D case":
+        snaps = [synthetic.poiseuille_channel(10, t=t, dimension=3, depth_layers=3) for t in (1.0, 2.0, 3.0)]
+    else:
+        snaps = poiseuille_snapshots(times=(1.0, 2.0, 3.0))
+    write_series(folder, snaps)
+    case = json.loads((folder / "case.json").read_text())
+    if cause == "missing kind array":
+        case["kinds"] = {"field": "type", "fluid": [0], "wall": [1]}
+    elif cause == "3D files, 2D case":
+        case["dimension"] = 2
+        case["periodic"].pop("z")
+        for wall in case["walls"]:
+            plane = wall["surface"]["plane"]
+            plane["point"], plane["normal"] = plane["point"][:2], plane["normal"][:2]
+    else:
+        case["viscosty"] = 1.0
+    (folder / "case.json").write_text(json.dumps(case))
+    return folder
+
+
+@pytest.mark.parametrize("cause, why", [
+    ("missing kind array", "the kind array 'type' named by the case/--kinds is missing"),
+    ("3D files, 2D case", "the case says dimension 2 but the particles spread along x, y and z"),
+])
+def test_a_case_error_in_every_snapshot_is_one_stderr_line(tmp_path, cause, why):
+    """As the user sees it (a real process's stderr), serially and on 2 dask workers: the one error line
+    (the first snapshot's reason, how many more), no warning per snapshot before it."""
+    run = _bad_series(tmp_path / "run", cause)
+    for jobs in ([], ["--jobs", "2"]):
+        proc = subprocess.run([sys.executable, "-m", "mpsshear.cli", "analyze", str(run), "--out", str(tmp_path / "o"),
+                               "--no-figures", *jobs], capture_output=True, text=True, timeout=300)
+        lines = proc.stderr.splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, (jobs, proc.stderr)
+        assert lines[0].startswith(f"mpsshear analyze: error: {run}: no snapshot could be analysed ({run / 'flow_0000.vtu'}: ")
+        assert why in lines[0] and lines[0].endswith("; 2 more skipped); check the files or the case")
+
+
+def test_an_unknown_case_key_is_warned_once_not_per_snapshot(tmp_path):
+    """It was warned three times: on loading the file, on listing the snapshots, and once more counted
+    over the snapshots ("case: ... (in 3 snapshots)"); now once, naming the file, and listed in the report."""
+    run = _bad_series(tmp_path / "run", "unknown key")
+    said = f"{run / 'case.json'}: unknown top-level key(s) ['viscosty'] kept but not used; check their spelling"
+    for extra in ([], ["--jobs", "2", "--viscosity", "1.412"], ["--quiet"]):
+        proc = subprocess.run([sys.executable, "-m", "mpsshear.cli", "analyze", str(run), "--out", str(tmp_path / "o"),
+                               "--no-figures", *extra], capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stderr.splitlines() == [f"mpsshear: warning: {said}"], (extra, proc.stderr)
+        assert (tmp_path / "o" / "report.md").read_text().count("viscosty") == 1
+    info = subprocess.run([sys.executable, "-m", "mpsshear.cli", "info", str(run), "--viscosity", "2"],
+                          capture_output=True, text=True, timeout=300)
+    assert info.returncode == 0 and info.stderr.splitlines() == [f"mpsshear: warning: {said}"]
+
+
 # ---------------------------------------------------------------------------------------------- numbers
 
 def test_no_relative_error_where_the_analytic_value_is_zero_at_the_flows_scale():

@@ -17,7 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from mpsshear.errors import CaseError
+from mpsshear.errors import CaseError, CaseWarning
 
 SCHEMA_ID = "mpsshear-case/1"
 #: Top-level keys the schema knows; others are kept but warned about (likely typos).
@@ -264,7 +264,8 @@ def load_case(path_or_dict) -> dict:
         _fail(source, _schema_message(best_match(errors)))
     unknown = [k for k in case if k not in KNOWN_KEYS]
     if unknown:
-        warnings.warn(f"{source}: unknown top-level key(s) {unknown} kept but not used; check their spelling", stacklevel=2)
+        warnings.warn(f"{source}: unknown top-level key(s) {unknown} kept but not used; check their spelling",
+                      CaseWarning, stacklevel=2)
     dim = case["dimension"]
     case.setdefault("schema", SCHEMA_ID)
     fluid = case.setdefault("fluid", {})
@@ -329,6 +330,6 @@ def resolve_case(case: Any, path) -> dict | None:
         data = None  # load_case names the problem
     if isinstance(data, dict) and not any(key in data for key in KNOWN_KEYS):
         warnings.warn(f"{found}: not an mpsshear case file (no 'schema' key and none of ours), so it is ignored; "
-                      "give your case with --case FILE", stacklevel=2)
+                      "give your case with --case FILE", CaseWarning, stacklevel=2)
         return None
     return load_case(found)

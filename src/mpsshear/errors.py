@@ -23,3 +23,9 @@ class EstimatorError(MpsshearError):
 
 class SolverError(MpsshearError):
     """The reference solver stopped: a NaN, a blow-up or a bad parameter."""
+
+
+class CaseWarning(UserWarning):
+    """A warning about the case metadata itself (an unknown key, a foreign case.json), given when the
+    case is first loaded. Commands load the same case again (merged with flags, per snapshot) and
+    silence this category there, so that the user reads it once, not once per snapshot."""

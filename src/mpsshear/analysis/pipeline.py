@@ -18,7 +18,7 @@ import xarray as xr
 from mpsshear import case_flags, progress
 from mpsshear.analysis.combine import combine, merge_totals
 from mpsshear.analysis.reference import place_reference_on_found_walls
-from mpsshear.errors import CaseError, InputError, MpsshearError
+from mpsshear.errors import CaseError, CaseWarning, InputError, MpsshearError
 from mpsshear.region import check_region
 
 #: how long to wait for a dask scheduler given by address
@@ -74,7 +74,12 @@ def analyze(
     if not path.exists():
         raise InputError(f"{path}: no such file or folder; give a snapshot folder, a .pvd series or a snapshot file")
     out_dir = (outputs.check_out(out) if out is not None else outputs.default_out(path)) if write else None
-    refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
+    for warning in said:  # given on, and the case's own kept for the report (the snapshots do not repeat them)
+        warnings.warn(warning.message, stacklevel=2)
+    case_notes = [str(w.message) for w in said if issubclass(w.category, CaseWarning)]
     _require_viscosity(path, case_dict, viscosity)
     options = dict(estimator_options or {})
     if method:
@@ -92,7 +97,7 @@ def analyze(
             first = skipped[0] if skipped else "no snapshot"
             more = f"; {len(skipped) - 1} more skipped" if len(skipped) > 1 else ""
             raise InputError(f"{path}: no snapshot could be analysed ({first}{more}); check the files or the case")
-        notes = _report_warnings(outcomes, skipped, quiet=quiet)
+        notes = case_notes + _report_warnings(outcomes, skipped, quiet=quiet)
         result = combine([o.result for o in good])
         if region is not None:
             region = check_region(region, axes=[str(a) for a in result["axis"].values])
@@ -141,16 +146,18 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None, times=No
     from mpsshear.analysis.reference import place_reference, stated_reference
     from mpsshear.case import load_case, resolve_case
 
-    found = resolve_case(case, path)  # the case given, else the case.json beside the data
+    found = resolve_case(case, path)  # the case given, else the case.json beside the data; its warnings here
     stated = ((case_overrides or {}).get("reference") or stated_reference(case, path, found)) if (
         case_overrides or found) else {}
-    if case_overrides:
-        merged = case_flags.merge_case(found, case_overrides)
-        if "dimension" not in merged:
-            merged["dimension"] = _data_dimension(path, found, schema)
-        found = load_case(place_reference(merged, stated))
-    found = place_reference(found, stated)
-    refs = io.list_snapshots(path, case=found, schema=schema, times=times)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CaseWarning)  # the same case again: warned about once, above
+        if case_overrides:
+            merged = case_flags.merge_case(found, case_overrides)
+            if "dimension" not in merged:
+                merged["dimension"] = _data_dimension(path, found, schema)
+            found = load_case(place_reference(merged, stated))
+        found = place_reference(found, stated)
+        refs = io.list_snapshots(path, case=found, schema=schema, times=times)
     if not refs:
         raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
     return refs, found, stated
@@ -215,6 +222,7 @@ def analyse_snapshot(ref, case: dict | None, options: dict, index: int = 0, spac
     label = ", ".join(getattr(ref, "files", ()) or ()) or str(ref)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        warnings.simplefilter("ignore", CaseWarning)  # the case's own warnings were given once, by resolve
         try:
             ds = io.read_snapshot(ref)
         except (InputError, OSError, ValueError, KeyError) as error:

@@ -18,6 +18,7 @@ import numpy as np
 
 from mpsshear import case_flags
 from mpsshear.datamodel import KIND_CODES
+from mpsshear.errors import CaseWarning
 from mpsshear.io.series import iter_snapshots, list_snapshots
 
 
@@ -47,7 +48,9 @@ def resolve(path, *, case=None, case_overrides=None, schema=None, times=None) ->
                 merged["dimension"] = int(first.attrs.get("dimension", 2))
             except (MpsshearError, OSError, ValueError, StopIteration):
                 pass
-    return load_case(merged)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CaseWarning)  # the same case again: warned about once, above
+        return load_case(merged)
 
 
 def spacing_used(ds, case: dict | None) -> tuple[float, str]:
@@ -103,7 +106,9 @@ def _time_line(times: list[float], source: str) -> str:
 def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -> list[str]:
     """The lines ``mpsshear info`` prints for ``path``."""
     case = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
-    refs = list_snapshots(path, case=case, schema=schema, times=times)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CaseWarning)  # resolve warned about the case once
+        refs = list_snapshots(path, case=case, schema=schema, times=times)
     values, totals, formats, sources = [], [], set(), []
     kind_counts = {k: [] for k in KIND_CODES}
     bad: dict[str, list[int]] = {}
