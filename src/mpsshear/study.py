@@ -53,8 +53,10 @@ def default_method() -> str:
 
     return estimators.DEFAULT_METHOD
 
-#: simulated time [s] and output interval [s] per flow
-T_END = {"poiseuille": 1.0, "taylor_couette": 0.5}
+#: simulated time [s] and output interval [s] per flow; Taylor-Couette to the paper's Fig. 9 (its
+#: velocity profiles; the time axis is lost with the figure): 1.2 s is 2.3 of the slowest decay
+#: time (R2 - R1)^2 / (pi^2 nu) = 0.51 s, as Fig. 6's 8 s is of the channel's
+T_END = {"poiseuille": 1.0, "taylor_couette": 1.2}
 DT_OUT = {"poiseuille": 0.1, "taylor_couette": 0.05}
 
 #: the paper's Fig. 6: wall shear rate against time, Poiseuille a = 0.5 and 5 m s-2, run on to late
