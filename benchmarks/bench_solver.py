@@ -10,7 +10,9 @@
 
 With ``--compare K=V,...`` (e.g. ``--compare laplacian=consistent``), item 1 is measured for the
 default scheme and for the scheme with those options side by side (interleaved, twice each,
-the faster of the two kept) and the ratio new/old is printed per size.
+the faster of the two kept) and the ratio new/old is printed per size. ``--compare previous``
+times the scheme before remeshing (:data:`PREVIOUS_DEFAULT`, issue 12) as "old" against today's
+default as "new", and the cost of one remesh in steps of the same run.
 
 With ``--matrix`` (not part of the default run, a few minutes): the solver's own velocity error
 over the paper's matrix at the cheap resolutions (Poiseuille res 20 and 40, a = 0.1 ... 10, to
@@ -33,6 +35,9 @@ from reference_solver.scenes import BUILDERS, SCENES, SCHEME_DEFAULTS  # noqa: E
 from reference_solver.solver import Simulation  # noqa: E402
 
 PYSPH_US = 4.3  # PySPH's compiled serial solver, its 1,680-particle Poiseuille example
+#: the default scheme before issue 12's remeshing and rotation options became the default
+PREVIOUS_DEFAULT = {"gradient_at_start": False, "residual_min": False, "repulsion": 1.0,
+                    "corrective_divergence": False, "remesh_disorder": 0.0}
 
 
 def strip(resolution: int, target: int, options: dict | None = None) -> Simulation:
@@ -53,21 +58,30 @@ def parse_options(text: str) -> dict:
     return {k: scheme[k] for k in given}
 
 
-def compare(targets: list[int], options: dict) -> None:
-    """Per particle-step, default scheme against ``options``, side by side in this run."""
-    print(f"side by side: default scheme (old) against {options} (new); CPU us per particle-step, "
-          "interleaved old/new/old/new, the faster of each pair")
+def compare(targets: list[int], options: dict, baseline: dict | None = None) -> None:
+    """Per particle-step, the scheme ``baseline`` (None: the default) against ``options``, side by
+    side in this run; with the new scheme's remeshing on, also one remesh's cost in its steps."""
+    old_name = "default scheme" if baseline is None else f"{baseline}"
+    print(f"side by side: {old_name} (old) against {options or 'the default scheme'} (new); CPU us per "
+          "particle-step, interleaved old/new/old/new, the faster of each pair")
     for target in targets:
         resolution = {1000: 20, 1680: 20, 10000: 50, 100000: 100}.get(target, 40)
         best = {}
         for _ in range(2):
-            for name, opts in (("old", None), ("new", options)):
+            for name, opts in (("old", baseline), ("new", options)):
                 sim = strip(resolution, target, opts)
                 steps = max(3, min(60, int(3e5 // sim.N)))
                 cpu, _, _ = per_step(sim, steps)
                 best[name] = min(best.get(name, np.inf), cpu / sim.N * 1e6)
+                if name == "new" and (sim.o["remesh"] or sim.o["remesh_disorder"]):
+                    c0 = time.process_time()
+                    for _ in range(3):
+                        sim.remesh()
+                    best["remesh"] = min(best.get("remesh", np.inf), (time.process_time() - c0) / 3 / sim.N * 1e6)
+        remesh = (f"; one remesh = {best['remesh'] / best['new']:.2f} steps of the new scheme"
+                  if "remesh" in best else "")
         print(f"  N = {sim.N:6d} (resolution {resolution}): old {best['old']:6.2f}, new {best['new']:6.2f} us/particle-step: "
-              f"new/old = {best['new'] / best['old']:.3f}")
+              f"new/old = {best['new'] / best['old']:.3f}{remesh}")
 
 
 def per_step(sim: Simulation, steps: int) -> tuple[float, float, float]:
@@ -170,13 +184,15 @@ def main() -> None:
     ap.add_argument("--sizes", default="1e3,1680,1e4,1e5", help="particle counts (1680: the size of PySPH's example)")
     ap.add_argument("--skip-steady", action="store_true")
     ap.add_argument("--matrix", action="store_true", help="only the paper-matrix velocity errors")
-    ap.add_argument("--compare", default="", help="scheme options K=V,... timed side by side with the default scheme")
+    ap.add_argument("--compare", default="", help="scheme options K=V,... timed side by side with the default scheme, or 'previous'")
     args = ap.parse_args()
     if args.matrix:
         matrix()
         return
     targets = [int(float(v)) for v in args.sizes.split(",")]
-    if args.compare:
+    if args.compare == "previous":
+        compare(targets, {}, PREVIOUS_DEFAULT)
+    elif args.compare:
         compare(targets, parse_options(args.compare))
     print("reference solver speed (CPU time of this process; wall time in brackets)")
     for target in targets:

@@ -1,10 +1,11 @@
-"""Taylor-Couette accuracy of the reference solver's rotation scheme (issue 12), behind ``-m slow``.
+"""Taylor-Couette accuracy of the reference solver's default scheme (issue 12), behind ``-m slow``.
 
-The scheme of reference_solver/gradient.py (``ROTATION``: the pressure gradient on the step's
-start geometry, the min-form repulsion about the local linear pressure, the corrected
-divergence) against the start-up solution; relative L2 error of the fluid velocity vectors.
-Measured figures (and the default scheme's) are in reference_solver/README.md, section
-"Rotation: the pressure gradient".
+The default scheme now holds the rotation options of reference_solver/gradient.py (the pressure
+gradient on the step's start geometry, the min-form repulsion about the local linear pressure,
+the corrected divergence) and remeshes when the disorder std(n/n0) passes 0.4 %
+(reference_solver/remesh.py), against the start-up solution; relative L2 error of the fluid
+velocity vectors. Measured figures are in reference_solver/README.md, sections "Rotation: the
+pressure gradient" and "Remeshing".
 """
 
 import json
@@ -19,14 +20,14 @@ from mpsshear import analytic  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
-ROTATION = {"gradient_at_start": True, "residual_min": True, "repulsion": 3.0, "corrective_divergence": True}
+#: the scheme before (issue 12's rotation options off, no remeshing), for the side-by-side easy cases
+PREVIOUS = {"gradient_at_start": False, "residual_min": False, "repulsion": 1.0, "corrective_divergence": False,
+            "remesh_disorder": 0.0}
 
-# bounds from the measurements of 2026-12-16 (README), with a margin for the run-to-run spread
-OMEGA50_BOUND = 0.035  # measured 2.14 / 2.75 / 2.61 / 2.52 % at t = 0.25 ... 1 s (default: 5.9 % at 1 s)
-SPREAD_BOUND = 0.0065  # m/s; measured max |u_theta - exact| 0.0057 (default, issue 11: 0.007)
-OMEGA5_BOUND = 0.005  # issue 12's 0.5 %; measured 0.47 %
-POISEUILLE_BOUND = 0.0025  # measured 0.18 % (the default, same command: 0.66 %)
-TC15_BOUND = 0.0094  # the README's best default figure; measured 0.70 % (default today 1.18 %)
+# bounds: issue 12's, and measured figures (2026-12-24, measure_late.py, snapshots every 0.1 s) with a margin
+OMEGA50_BOUND = 0.015  # issue 12's 1.5 % at every snapshot; measured 0.41-0.65 % (the scheme before: 5.9 % at 1 s)
+SPREAD_BOUND = 0.0065  # m/s; the rotation options alone measured max |u_theta - exact| 0.0057 (issue 11: 0.007)
+OMEGA5_BOUND = 0.005  # issue 12's 0.5 % at t = 1 s; measured 0.47 % (no remesh needed: disorder <= 0.36 %)
 
 
 def history(out):
@@ -63,7 +64,7 @@ def outer_ring_spread(out, t, resolution):
 def omega50(tmp_path_factory):
     """Taylor-Couette omega = 50 rad/s, resolution 40 (13,194 particles, about 6,700 steps) to t = 1 s."""
     out = tmp_path_factory.mktemp("tc50") / "run"
-    return rs.run_scene("taylor_couette", resolution=40, params={"omega": 50.0, **ROTATION}, t_end=1.0, dt_out=0.25,
+    return rs.run_scene("taylor_couette", resolution=40, params={"omega": 50.0}, t_end=1.0, dt_out=0.25,
                         out_dir=out, progress=False)
 
 
@@ -71,13 +72,8 @@ def test_omega50_resolution40_error_and_disorder_stay_bounded_to_1s(omega50):
     rows = history(omega50)
     assert [round(t, 6) for t, _, _ in rows] == [0.25, 0.5, 0.75, 1.0]
     errors = [e for _, e, _ in rows]
-    assert max(errors) < OMEGA50_BOUND, errors
-    assert max(d for _, _, d in rows) < 0.03
-
-
-@pytest.mark.xfail(strict=False, reason="issue 12's 1.5 % is not reached: measured error at t = 1 s in reference_solver/README.md (ring mixing near the inner cylinder)")
-def test_omega50_resolution40_meets_issue12_accuracy_at_1s(omega50):
-    assert history(omega50)[-1][1] <= 0.015
+    assert max(errors) <= OMEGA50_BOUND, errors
+    assert max(d for _, _, d in rows) < 0.01
 
 
 def test_omega50_outer_ring_is_nearly_axisymmetric_at_quarter_second(omega50):
@@ -87,15 +83,18 @@ def test_omega50_outer_ring_is_nearly_axisymmetric_at_quarter_second(omega50):
 
 
 def test_omega5_resolution40_error_at_1s(tmp_path):
-    out = rs.run_scene("taylor_couette", resolution=40, params={"omega": 5.0, **ROTATION}, t_end=1.0, dt_out=0.5,
+    out = rs.run_scene("taylor_couette", resolution=40, params={"omega": 5.0}, t_end=1.0, dt_out=0.5,
                        out_dir=tmp_path / "tc5", progress=False)
     assert history(out)[-1][1] <= OMEGA5_BOUND
 
 
-def test_easy_cases_no_worse_than_the_default(tmp_path):
-    p = rs.run_scene("poiseuille", resolution=20, params={"accel": 0.5, **ROTATION}, t_end=1.0, dt_out=0.5,
-                     out_dir=tmp_path / "p", progress=False)
-    assert history(p)[-1][1] <= POISEUILLE_BOUND
-    tc = rs.run_scene("taylor_couette", resolution=15, params={"omega": 5.0, **ROTATION}, t_end=0.5, dt_out=0.25,
-                      out_dir=tmp_path / "tc", progress=False)
-    assert history(tc)[-1][1] <= TC15_BOUND
+def test_easy_cases_no_worse_than_the_scheme_before(tmp_path):
+    """Poiseuille a = 0.5 (resolution 20, t = 1 s) and Taylor-Couette omega = 5 (resolution 15,
+    t = 0.5 s), each run with the default and with the scheme before, side by side: measured
+    0.17 / 0.73 % against 0.60 / 1.18 %."""
+    for scene, res, params, t_end in (("poiseuille", 20, {"accel": 0.5}, 1.0), ("taylor_couette", 15, {"omega": 5.0}, 0.5)):
+        now = rs.run_scene(scene, resolution=res, params=params, t_end=t_end, dt_out=t_end / 2,
+                           out_dir=tmp_path / f"{scene}_now", progress=False)
+        before = rs.run_scene(scene, resolution=res, params={**params, **PREVIOUS}, t_end=t_end, dt_out=t_end / 2,
+                              out_dir=tmp_path / f"{scene}_before", progress=False)
+        assert history(now)[-1][1] <= history(before)[-1][1], scene
