@@ -840,6 +840,7 @@ def reproduction_table(table: pd.DataFrame, default: str) -> pd.DataFrame:
     tc = main_matrix(table[table["case"] == "taylor_couette"])
     if len(tc):
         finest = tc[tc["resolution"] == tc["resolution"].max()]
+        tc_end = float(finest["t_end"].max())
         for row in finest.sort_values(["param_value", "wall"]).itertuples(index=False):
             r = row._asdict()
             to_slope, to_strain = r.get("paper_error_dudr", np.nan), r.get("paper_error", np.nan)
@@ -849,8 +850,8 @@ def reproduction_table(table: pd.DataFrame, default: str) -> pd.DataFrame:
             rows.append({
                 "flow": "taylor_couette", "case": f"Taylor-Couette res {r['resolution']:g}, {r['parameter']}, {r['wall']}",
                 "paper reported": _tc_reported(r["param_value"]),
-                "paper vs du/dr, t = 0.5 s": to_slope, "paper vs wall stress, t = 0.5 s": to_strain,
-                f"{default} vs wall stress, t = 0.5 s": r.get(f"{default}_error", np.nan), "note": note})
+                f"paper vs du/dr, t = {tc_end:g} s": to_slope, f"paper vs wall stress, t = {tc_end:g} s": to_strain,
+                f"{default} vs wall stress, t = {tc_end:g} s": r.get(f"{default}_error", np.nan), "note": note})
     return pd.DataFrame(rows)
 
 
