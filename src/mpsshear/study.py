@@ -925,7 +925,8 @@ def late_markdown(table: pd.DataFrame, methods) -> str:
 
 def _late_note() -> str:
     return ("The estimator's own error (the default on the exact field at the same particles) falls with time and "
-            "resolution; the late error beyond it is the solver's (at a = 5 its departure from the laminar flow, issue 12).")
+            "resolution; the late error beyond it is the solver's (compare its near-wall velocity error; before the solver "
+            "remeshed, issue 12, the a = 5 runs left the laminar flow after t ~ 3 s and ended 10-44 % off).")
 
 
 #: issue 10's bar: below this error where the solver's near-wall velocity error is below it too
