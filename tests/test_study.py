@@ -254,31 +254,11 @@ def _committed_tables():
     return [p for p in (root / "study_table.csv", root / "quick" / "study_table.csv") if p.is_file()]
 
 
-#: (study, method) that break the rule in the committed study, with what was measured on
-#: 2026-12-22 (with noise_dominated; quick: compatible and paper hold it) (docs/study/*/study.md, "Per-particle check"). Every failure is on Taylor-Couette: the outer
-#: wall at t = 0.25-0.3 s (every resolution and omega) and, in the full study, the inner wall at resolution
-#: 37.5 / 40 with omega = 20 / 50. On the exact field at the same particles every method but wall_force keeps
-#: every ok estimate within 50 % (test_on_the_exact_field_...), and above resolution 15 each method is within
-#: 50 % at every particle where its solver-field ok estimate is more than 50 % off (quadratic 9.1 % at the
-#: worst, compatible 0.25 %; test_where_an_ok_estimate_...). The solver's near-wall velocity error there is
-#: 17-185 % (res 40, omega = 50, outer, t = 0.25 s: rms 0.0055 m/s against an exact 0.0030 m/s, the
-#: fluid's mean velocity off by 0.0047 m/s, a mode-1 pattern of 3.55 Pa around the ring on a 0.93 Pa mean).
-#: At resolution 15 the exact outer layer at t = 0.25 s is thinner than the stencil: flagged under_resolved
-#: on the exact field, hidden by the solver's 25 % velocity error. A report for the solver (issue 12), not a
-#: tolerance.
-KNOWN_OVER_HALF = {
-    ("quick", "quadratic"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.35 s: 61 %",
-    ("quick", "linear"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 97 %",
-    ("quick", "weighted"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.3 s: 73 %",
-    ("quick", "lsq2d"): "Taylor-Couette res 15 omega = 5 outer wall at t = 0.25 s: 70 %",
-    ("quick", "wall_force"): "Taylor-Couette res 15 omega = 20 outer wall at t = 0.25 s: 110 %",
-    ("study", "quadratic"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 516 %",
-    ("study", "compatible"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 380 %",
-    ("study", "linear"): "Taylor-Couette res 37.5 omega = 50 outer wall at t = 0.25 s: 445 %",
-    ("study", "weighted"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 513 %",
-    ("study", "lsq2d"): "Taylor-Couette res 40 omega = 50 outer wall at t = 0.25 s: 464 %",
-    ("study", "wall_force"): "Taylor-Couette res 37.5 omega = 50 outer wall at t = 0.25 s: 448 %",
-}
+#: (study, method) that break the rule in the committed study. None since the solver remeshes (24 Dec
+#: 2026): in the full study the largest ok error is 25.1 % (compatible) to 48.4 % (wall_force); before,
+#: every failure was on the Taylor-Couette outer wall at t = 0.25-0.3 s (up to 516 %), where the solver's
+#: near-wall velocity error was 17-185 %.
+KNOWN_OVER_HALF: dict = {}
 
 
 def _table_methods():
@@ -440,15 +420,16 @@ def test_the_committed_study_tells_estimator_and_solver_apart():
         assert (total[ok] <= (own + share + tol)[ok]).all() and (total[ok] >= (np.abs(own - share) - tol)[ok]).all(), m
 
 
-#: measured on the committed study (2026-12-22, default `compatible`): of the 20 walls at resolution 100 whose
-#: near-wall velocity error is below 1 %, the rule holds on 12 and fails on 8, and not for the estimator: the
-#: default on the exact field at the same particles is 0.0002 % on every one of them; the solver's share is
-#: 1.05-1.63 % from a velocity error of 0.45-0.84 % (default scheme a = 0.1 / 0.2 / 1: totals 1.52 / 1.63 /
-#: 1.09 %; scheme=paper a = 0.2: 1.05 %). A 1 % velocity error does not bound the stress error by 1 %: the
-#: slope of a fit over three or four layers weighs the velocity error by its shape, not its size
-#: (docs/study/study.md). The solver's (issue 12).
-FINEST_RULE_FAILS = ("8 of 20 walls at resolution 100: the solver's share is 1.05-1.63 % from near-wall velocity "
-                     "errors of 0.45-0.84 %; the default on the exact field is 0.0002 % there (the solver's, issue 12)")
+#: measured on the committed study (2026-12-24, default `compatible`, the solver remeshing): of the 25 walls
+#: at the finest resolution whose near-wall velocity error is below 1 %, the rule holds on 16 and fails on 9,
+#: and not for the estimator: the default on the exact field at the same particles is below 0.005 % on every
+#: one of them; the solver's share is 1.03-1.26 % from a velocity error of 0.46-0.77 % (resolution 100,
+#: default scheme a = 0.1 / 0.2 / 1: 1.26 / 1.15 / 1.03 %; scheme=paper a = 0.2: 1.05 %; Taylor-Couette
+#: resolution 40, omega = 20, inner: 1.26 %). A 1 % velocity error does not bound the stress error by 1 %:
+#: the slope of a fit over three or four layers weighs the velocity error by its shape, not its size
+#: (docs/study/study.md). The solver's.
+FINEST_RULE_FAILS = ("9 of 25 walls at the finest resolution: the solver's share is 1.03-1.26 % from near-wall "
+                     "velocity errors of 0.46-0.77 %; the default on the exact field is below 0.005 % there")
 
 
 @pytest.mark.xfail(reason=FINEST_RULE_FAILS, strict=False)
@@ -487,8 +468,7 @@ def _exact_field_methods():
     path = Path(__file__).resolve().parents[1] / "docs" / "study" / "study_table.csv"
     columns = pd.read_csv(path, nrows=0).columns if path.is_file() else []
     methods = [c[: -len("_exact_field_ok_max_error")] for c in columns if c.endswith("_exact_field_ok_max_error")]
-    known = {"wall_force": "the classical wall-force method on the exact field: two ok estimates up to 51.25 % off "
-                           "(Taylor-Couette): the estimator's own"}
+    known: dict = {}  # none: wall_force's largest on the exact field is 45.1 % (51.25 % before the solver remeshed)
     return [pytest.param(m, marks=[pytest.mark.xfail(reason=known[m], strict=False)] if m in known else [], id=m)
             for m in methods] or [pytest.param("quadratic", id="no-table")]
 
@@ -520,16 +500,18 @@ def test_where_an_ok_estimate_is_more_than_half_off_the_exact_field_is_within_ha
         assert np.isfinite(there).all() and (there <= 0.5).all(), (m, there)
 
 
-#: the quick study as measured on this 2-core machine (24 Dec 2026, 2 jobs, a third process on the
-#: cores): per case (solver seconds, analyses seconds of the 7 methods), and the wall time of the
-#: whole study with 2 jobs
+#: the quick study as measured on this 2-core machine (24 Dec 2026, the solver's remeshing default and
+#: Taylor-Couette to 1.2 s; 2 jobs, nothing else running): per case (solver seconds from the records;
+#: analyses seconds of the 7 methods, exact field included, timed case by case in a serial
+#: ``--analyses-only`` of the same records, the first case less the 2.2 s of the study's start), and
+#: the wall time of the whole study with 2 jobs (from its files' times, +-5 s)
 QUICK_MEASURED = {
-    "poiseuille_r20_accel0p5": (0.17, 2.4), "poiseuille_r20_accel5": (3.9, 1.8),
-    "poiseuille_r20_accel0p5_paper": (0.32, 1.7), "poiseuille_r20_accel5_paper": (2.18, 1.7),
-    "taylor_couette_r15_omega5": (1.65, 3.2), "taylor_couette_r15_omega20": (9.63, 3.1),
-    "poiseuille_r20_accel0p5_t8": (13.8, 5.1), "poiseuille_r20_accel5_t8": (80.32, 5.3),
+    "poiseuille_r20_accel0p5": (0.31, 2.4), "poiseuille_r20_accel5": (2.6, 2.5),
+    "poiseuille_r20_accel0p5_paper": (0.25, 2.4), "poiseuille_r20_accel5_paper": (1.78, 2.55),
+    "taylor_couette_r15_omega5": (4.57, 8.9), "taylor_couette_r15_omega20": (23.8, 8.65),
+    "poiseuille_r20_accel0p5_t8": (10.8, 6.0), "poiseuille_r20_accel5_t8": (120.0, 7.1),
 }
-QUICK_WALL_2_JOBS = 93.7
+QUICK_WALL_2_JOBS = 135.0
 
 
 def test_quick_plan_predicts_the_measured_time_with_no_records(tmp_path):

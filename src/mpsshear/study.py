@@ -74,22 +74,26 @@ LATE_FRACTION = 0.5
 SCHEMES = ("default", "paper")
 
 #: the solver's cost per step, c0 + c1 * particles [s], before any record is made (then refitted to
-#: the records, :func:`cost_model`): the fit to the quick study's 8 runs on this 2-core machine (24 Dec
-#: 2026, 2 jobs, a third process on the cores; 175 and 2200 particles, 125-89236 steps, 0.17-80.3 s).
-#: The per-step overhead fits to 0; per case the fit is within -36 % / +45 % (the 2 s runs), 1 % on the
-#: longest. (The first guess before, 3e-3 + 2e-5 n, was 4-7x the solver's measured cost.)
+#: the records, :func:`cost_model`): the least-squares fit through zero to the quick study's 8 runs on
+#: this 2-core machine (24 Dec 2026, the remeshing default scheme, 2 jobs; 175 and 2200 particles,
+#: 250-89236 steps, 0.25-120 s); per case the fit is within -14 % / +89 % (the 2 s runs), 0 % on the
+#: longest. (Before the remeshing default: 5.65e-6; the first guess before that, 3e-3 + 2e-5 n, was
+#: 4-7x the solver's measured cost.)
 DEFAULT_STEP_COST = 0.0
-DEFAULT_COST_PER_PARTICLE_STEP = 5.65e-6
+DEFAULT_COST_PER_PARTICLE_STEP = 7.7e-6
 #: one ``analyze`` call of a case's run: ANALYSIS_CALL_COST + snapshots * (ANALYSIS_SNAPSHOT_COST +
 #: ANALYSIS_PARTICLE_COST * particles) [s], per method; the case's exact-field analyses included.
 #: Measured on the same quick study (``--analyses-only``, 7 methods): 1.7-2.4 s a case of 11 snapshots
-#: of 175 particles, 5.1-5.3 s of 41 snapshots, 3.1-3.2 s of 11 snapshots of 2200 particles.
+#: of 175 particles, 5.1-5.3 s of 41 snapshots, 3.1-3.2 s of 11 snapshots of 2200 particles
+#: (re-measured on 24 Dec with Taylor-Couette to 1.2 s: 2.4-2.55 s, 6.0-7.1 s, and 8.7-8.9 s of 25
+#: snapshots of 2200 particles; tests/test_study.py holds the figures the plan is checked against).
 ANALYSIS_CALL_COST = 0.084
 ANALYSIS_SNAPSHOT_COST = 0.0145
 ANALYSIS_PARTICLE_COST = 8.5e-6
 #: the study's own cost beyond its cases [s]: start, tables and figures (measured 2.7 s on the quick
 #: study's records), and the dask workers' start and hand-over when it runs ``jobs`` > 1 (the quick
-#: study took 93.7 s with 2 jobs: its longest case 85.6 s, solver and analyses, + 2.7 s, + 5.4 s)
+#: study took 93.7 s with 2 jobs: its longest case 85.6 s, solver and analyses, + 2.7 s, + 5.4 s;
+#: with the remeshing default, 135 s against a longest case of 127 s)
 STUDY_FIXED_COST = 3.0
 DASK_START_COST = 5.0
 
