@@ -3,9 +3,11 @@
 Poiseuille a = 10 m/s^2 at resolution 40 (about 10^4 steps, ~10 s) and Taylor-Couette
 omega = 50 rad/s at resolution 40 (about 6,700 steps of 13,194 particles, ~6 min on a quiet
 2-core machine), both to t = 1 s: no blow-up, a bounded particle disorder (the spread of the
-number density) and a velocity error against the start-up solution. Measured (2026-12-15):
-Poiseuille error 0.34 %, disorder 0.34 %; Taylor-Couette error 5.9 % (3.8 % at t = 0.5 s),
-disorder 1.1 % (the azimuthal velocity runs low mid-gap, see reference_solver/README.md).
+number density) and a velocity error against the start-up solution. Measured (2026-12-15, the
+scheme before remeshing): Poiseuille error 0.34 %, disorder 0.34 %; Taylor-Couette error 5.9 %
+(3.8 % at t = 0.5 s), disorder 1.1 %. With the remeshing default (2026-12-24, snapshots every
+0.1 s) Taylor-Couette is 0.41 % at t = 1 s; tests/test_solver_rotation.py asserts issue 12's 1.5 %
+on that run, these bounds stay the stability check.
 """
 
 import json
