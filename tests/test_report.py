@@ -219,6 +219,22 @@ def test_render_stress_range_is_clipped_to_the_robust_limit():
     assert render._stress_range(np.r_[np.full(10, 30.0), 600.0], 45.0) == (30.0, 45.0)  # one sign: data range
 
 
+def test_shear_along_wall_axis_ignores_a_few_outliers_and_says_so():
+    """Two fits per wall at 20 times the wall's stress: the stress axis spans the wall's values (not
+    the outliers'), the title counts what is off the axis; a wall without outliers keeps matplotlib's
+    own range."""
+    ds, res, wall_value = _channel_with_outliers()
+    fig = figures.shear_along_wall_figure(res, case_of(ds))
+    for ax in fig.axes:
+        lo, hi = ax.get_ylim()
+        assert max(abs(lo), abs(hi)) < 1.5 * wall_value, ax.get_title()
+        assert ax.get_title().endswith(f"(2 outlier(s) up to {20 * wall_value:.3g} Pa off the axis)")
+    import mpsshear
+
+    plain = figures.shear_along_wall_figure(mpsshear.wall_shear(ds), case_of(ds))
+    assert not any("outlier" in ax.get_title() for ax in plain.axes)
+
+
 def test_shear_along_wall_legend_says_what_is_drawn():
     """A wall with no ok estimate has no "estimate (ok)" entry: its legend's title says all are
     flagged; a flag without a value says where its markers are drawn."""

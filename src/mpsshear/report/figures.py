@@ -216,10 +216,15 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
     """Wall shear stress of every wall particle along its wall at one time (one panel per body);
     flagged particles (status not ok) are marked with their flag (those without a value at the ok
     estimates' mean, or 0, as their legend entry says), the analytic value is a line. A panel without
-    an ok estimate says so in its legend's title.
+    an ok estimate says so in its legend's title. The stress axis spans the robust range of the
+    panel's values (:func:`mpsshear.report.colour_range.stress_range`) where a few outliers lie far
+    beyond it (SPlisHSPlasH's slab ends: about 7e4 Pa against 4905 Pa); the title says how many are
+    off the axis.
 
     ``result``: the wall-shear result at one time (dims ``wall``, ``axis``), 2D stresses.
     """
+    from mpsshear.report.colour_range import stress_range
+
     result = result.isel(time=0) if "time" in result.dims else result
     t = float(result["time"].values) if "time" in result.coords else float("nan")
     body = _wall_body(result).values.astype(str)
@@ -253,7 +258,15 @@ def shear_along_wall_figure(result: xr.Dataset, case: dict | None, status_meanin
                 ax.axhline(value, color="k", lw=1.0, label=f"analytic {value:.4g} Pa")
         ax.set_xlabel(label)
         ax.set_ylabel("stress [Pa]")
-        ax.set_title(f"{name}, {time_label(result, t)}", fontsize=9)
+        title = f"{name}, {time_label(result, t)}"
+        robust = stress_range(tau, st)
+        if robust.clipped:
+            inside = tau[np.isfinite(tau) & (np.abs(tau) <= robust.limit)]
+            lo, hi = float(inside.min(initial=-robust.limit)), float(inside.max(initial=robust.limit))
+            pad = 0.05 * max(hi - lo, robust.limit)
+            ax.set_ylim(lo - pad, hi + pad)
+            title += f" ({robust.clipped} outlier(s) up to {robust.largest:.3g} Pa off the axis)"
+        ax.set_title(title, fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, title=None if ok.any() else f"no estimate ok: all {int(sel.sum())} flagged",
                   title_fontsize=7)
