@@ -19,7 +19,7 @@ import numpy as np
 from . import feasibility
 from .errors import SolverError
 from .pressure import SingularPressure
-from .scenes import BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS
+from .scenes import ABSENT_MEANS, BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS
 from .solver import Simulation
 
 #: Choices of the string-valued scheme options.
@@ -184,8 +184,9 @@ def run_scene(
     settings_path = out_dir / "solver.json"
     if resume and settings_path.exists():
         old = json.loads(settings_path.read_text(encoding="utf-8"))
-        if isinstance(old.get("scheme"), dict):  # options added since that run behave as their defaults did
-            old["scheme"] = {**{k: v for k, v in SCHEME_DEFAULTS.items() if k not in old["scheme"]}, **old["scheme"]}
+        if isinstance(old.get("scheme"), dict):  # options added since that run: as that code behaved
+            added = {k: ABSENT_MEANS.get(k, v) for k, v in SCHEME_DEFAULTS.items() if k not in old["scheme"]}
+            old["scheme"] = {**added, **old["scheme"]}
         if old != json.loads(json.dumps(settings)):
             raise SolverError(f"cannot resume: {settings_path} records other settings than this run's: repeat the original --resolution and --param values, or start without --resume.")
     sim = Simulation(built, scheme)

@@ -70,6 +70,11 @@ SCHEME_DEFAULTS = {
     "remesh_transfer": "streamwise",  # remesh: the velocity carried to the node by the gradient along the stream (streamwise), all of it (gradient) or none
 }
 
+#: What an option's absence means in a solver.json written before the option existed: the value
+#: that reproduces how that code behaved, where it is not the option's default (remeshing was added
+#: on by default; the runs before it never remeshed).
+ABSENT_MEANS = {"remesh": 0, "remesh_disorder": 0.0}
+
 #: The source paper's own configuration (``--param scheme=paper``).
 PAPER_SCHEME = {
     "source": "standard",

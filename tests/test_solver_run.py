@@ -147,6 +147,29 @@ def test_resume_of_a_run_recorded_before_an_option_existed(tmp_path):
         rs.run_scene("couette", resolution=8, t_end=0.4, dt_out=0.1, out_dir=part, resume=True, progress=False)
 
 
+def test_a_solver_json_from_before_remeshing_resumes_only_without_remeshing(tmp_path):
+    """A record without the remesh options was made by code that never remeshed: a paper-scheme run
+    (remeshing off) resumes; a run resumed with the remeshing default is refused, not mixed."""
+    import json
+
+    for params, resumes in (({"scheme": "paper"}, True), ({}, False)):
+        part = tmp_path / ("paper" if params else "default")
+        rs.run_scene("couette", resolution=8, params=params, t_end=0.2, dt_out=0.1, out_dir=part, progress=False)
+        path = part / "solver.json"
+        settings = json.loads(path.read_text())
+        for key in ("remesh", "remesh_disorder", "remesh_transfer"):
+            del settings["scheme"][key]
+        path.write_text(json.dumps(settings))
+        if resumes:
+            rs.run_scene("couette", resolution=8, params=params, t_end=0.3, dt_out=0.1, out_dir=part, resume=True,
+                         progress=False)
+            assert mpsshear.open_series(part).sizes["time"] == 4
+        else:
+            with pytest.raises(rs.SolverError, match=r"^cannot resume: .*solver.json records other settings"):
+                rs.run_scene("couette", resolution=8, params=params, t_end=0.3, dt_out=0.1, out_dir=part,
+                             resume=True, progress=False)
+
+
 PRE_REMESH = {"gradient_at_start": False, "residual_min": False, "repulsion": 1.0, "corrective_divergence": False,
               "remesh_disorder": 0.0}
 
