@@ -75,9 +75,9 @@ def _box_coordinates(points: np.ndarray, box: Box, pad: float) -> tuple[np.ndarr
 def nearest(points: np.ndarray, queries: np.ndarray, box: Box) -> np.ndarray:
     """Index (M,) into ``points`` (N, d) [m] of the nearest point to each of ``queries`` (M, d) [m]
     (minimum image on periodic axes)."""
-    both = np.concatenate([np.asarray(points, dtype=float), np.asarray(queries, dtype=float)])
     if not box.periodic.any():
-        return cKDTree(both[:len(points)], **TREE_OPTIONS).query(both[len(points):])[1]
+        return cKDTree(points, **TREE_OPTIONS).query(queries)[1]
+    both = np.concatenate([np.asarray(points, dtype=float), np.asarray(queries, dtype=float)])
     # a non-periodic axis padded by the data's whole extent: no image is nearer than the point itself
     shifted, size = _box_coordinates(both, box, pad=2.0 * float(np.ptp(both, axis=0).max()))
     tree = cKDTree(shifted[:len(points)], boxsize=size, **TREE_OPTIONS)
