@@ -22,7 +22,11 @@ typically every one to three steps, at ``x*``):
    of ``gradient`` (``"min"``: Koshizuka et al. 1998, ``phat_i = min_j p_j``; ``"own"``:
    ``phat_i = p_i``), optionally through the corrective matrix of Khayyer & Gotoh (2011, J.
    Comput. Phys. 230) (``corrective=True``), which makes the gradient exact for linear fields on
-   a disordered or truncated neighbourhood.
+   a disordered or truncated neighbourhood (by default on the step's start geometry, with the
+   repulsion about the local linear pressure: ``gradient_at_start``, ``residual_min``, gradient.py);
+5. after the step, a remesh (remesh.py) when the disorder std(n/n0) over the fluid exceeds
+   ``remesh_disorder`` (default 0.4 %) or every ``remesh`` steps: the fluid back on its initial
+   layout, each node with its nearest particle's velocity carried along the stream.
 
 The step size: ``dt = min(courant l0 / max|u|, diffusion l0^2 / nu, 0.25 sqrt(l0 / |a|))``; the
 explicit-viscosity stability limit of this Laplacian on the lattice is ``0.35 l0^2/nu``, so the
