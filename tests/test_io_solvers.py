@@ -147,18 +147,26 @@ def test_unknown_layout_lists_arrays_and_names_the_fix(tmp_path):
     np.testing.assert_array_equal(ds["kind"].values[0], [0, 0, 0, 1, 1])
 
 
-def test_ambiguous_layout_and_schema_override(tmp_path):
+def test_ambiguous_layout_takes_one_says_so_and_schema_overrides(tmp_path):
+    """Issue 19.1: a tie between two tables was an error; now the first by name is taken, with one warning
+    naming both and --schema (the scores: 4 per required array, 1 per array explained)."""
     pos, vel = _set(5)
-    # arrays of both PolyMPS (Velocity, pressure) and SPHinXsys (SortedParticle_ID...) with equal scores
+    # arrays of both PolyMPS (Velocity, pressure: 2 required + 2 explained = 10) and SPHinXsys
+    # (SortedParticle_ID required + 6 explained = 10)
     arrays = {"Velocity": vel, "pressure": np.zeros(5), "SortedParticle_ID": np.arange(5, dtype=np.int32),
-              "Density": np.ones(5), "NormalDirection": vel, "VolumetricMeasure": np.ones(5)}
+              "Density": np.ones(5), "NormalDirection": vel, "VolumetricMeasure": np.ones(5),
+              "OriginalID": np.arange(5, dtype=np.int32)}
     tables = load_tables()
     names = list(arrays)
-    assert score(tables["polymps"], names, "x.vtu") == score(tables["sphinxsys"], names, "x.vtu") > 0
+    assert score(tables["polymps"], names, "x.vtu") == score(tables["sphinxsys"], names, "x.vtu") == 10
     path = T.write_xml_vtk(tmp_path / "x_1.vtu", pos, arrays)
-    with pytest.raises(InputError, match=r"fits several solvers \(\w+, \w+; arrays found: 'Velocity'\(3\), 'pressure'\(1\), 'SortedParticle_ID'\(1\), "
-                       r"'Density'\(1\), 'NormalDirection'\(3\), 'VolumetricMeasure'\(1\)\); choose one with schema=/--schema"):
-        list_snapshots(path)
+    with pytest.warns(UserWarning) as said:
+        refs = list_snapshots(path)
+    assert refs[0].schema == "polymps"
+    assert [str(w.message) for w in said] == [
+        f"{path}: the layout fits polymps and sphinxsys equally (score 10; arrays found: 'Velocity'(3), 'pressure'(1), "
+        "'SortedParticle_ID'(1), 'Density'(1), 'NormalDirection'(3), 'VolumetricMeasure'(1), 'OriginalID'(1)); "
+        "read as polymps; choose with --schema polymps|sphinxsys"]
     with pytest.raises(InputError, match="schema='nope' is not a known solver table; use one of dualsphysics, generic"):
         list_snapshots(path, schema="nope")
     assert list_snapshots(path, schema="sphinxsys")[0].schema == "sphinxsys"

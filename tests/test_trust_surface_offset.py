@@ -57,16 +57,20 @@ def test_mps_bottom_plane_half_a_spacing_below_the_row_flags_that_wall_only_and_
     assert not np.allclose(shear[body == "bottom"], right["wall_shear_stress"].values[0][body == "bottom"], rtol=0.01)
 
 
-def test_sph_plane_at_the_row_centres_is_flagged_with_the_solver_offset():
-    """SPH rows half a spacing inside: a plane put through the particle centres is half a spacing off."""
+def test_sph_plane_at_the_row_centres_is_the_other_convention_used_as_declared():
+    """Issue 19.2: SPH rows half a spacing inside, a plane put through the particle centres: that is where
+    Akinci-style boundary particles put the surface, one of the two conventions (0 and 0.5 spacings). It was
+    flagged surface_offset on every point with advice to move the plane; now it is used as declared, nothing
+    flagged, one line saying which convention it is."""
     ds = synthetic.poiseuille_channel(10, wall_style="sph")
-    right_point = case_of(ds)["walls"][0]["surface"]["plane"]["point"]
-    res, said = _run(_shifted(ds, 0, -0.5)[0])
-    assert said == [f"case walls[bottom].surface: its facing wall row lies 0 m (0 spacings) behind it, expected "
-                    f"0.01 m behind it (the solver's wall offset, 0.5 spacings): its estimates are biased, flagged "
-                    f"surface_offset; move the plane's point to {np.round(right_point, 6).tolist()}"]
-    body, status = res["body"].values[0], res["status"].values[0]
-    assert (status[body == "bottom"] == st.SURFACE_OFFSET).all()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = mpsshear.wall_shear(_shifted(ds, 0, -0.5)[0])
+    said = [str(w.message) for w in caught if "walls[bottom].surface" in str(w.message)]
+    assert said == ["case walls[bottom].surface: its facing wall row lies 0 spacings behind it: wall particles on the "
+                    "surface (MPS, Akinci-style boundary particles), not the solver table's 0.5; the surface is used "
+                    "as declared"]
+    assert not (res["status"].values == st.SURFACE_OFFSET).any()
 
 
 def test_taylor_couette_inner_radius_off_names_the_radius_the_particles_imply():

@@ -88,8 +88,11 @@ def _run(argv: list[str]) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    from mpsshear import messages
+
     try:
-        return int(import_module(args._module).main(args) or 0)
+        with messages.to_stderr():  # the commands' messages, whatever the warnings filter (PYTHONWARNINGS)
+            return int(import_module(args._module).main(args) or 0)
     except _user_errors() as error:
         print(f"mpsshear {args.command}: error: {error}", file=sys.stderr)
         return 2

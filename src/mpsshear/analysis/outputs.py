@@ -7,12 +7,12 @@ from __future__ import annotations
 import contextlib
 import os
 import time as _time
-import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
 import xarray as xr
 
+from mpsshear import messages
 from mpsshear.analysis.paraview import write_paraview
 from mpsshear.analysis.plots import make_figures
 from mpsshear.analysis.tables import error_table, summary_table
@@ -71,7 +71,7 @@ def _say_what_is_replaced(out_dir: Path, input_path: str) -> None:
 
     old = atomic.read_marker(out_dir) or {}
     if old.get("input") and old["input"] != input_path:
-        warnings.warn(f"{out_dir}: replacing the analysis of {old['input']} (finished {old.get('finished', '?')}) "
+        messages.tell(f"{out_dir}: replacing the analysis of {old['input']} (finished {old.get('finished', '?')}) "
                       f"by that of {input_path}; give --out to keep both", stacklevel=4)
 
 
@@ -87,7 +87,7 @@ def write_outputs(out_dir: Path, result: xr.Dataset, case: dict | None, *, refs:
     summary = summary_table(result)
     errors = error_table(result, case, summary=summary) if (case or {}).get("reference") else None
     for note in list(errors.attrs.get("notes", [])) if errors is not None else []:
-        warnings.warn(note, stacklevel=3)
+        messages.tell(note, stacklevel=3)
     try:
         return _write(out_dir, result, case, summary, errors, refs=refs, figures=figures,
                       profile_times=profile_times, facts={**facts, "input": input_path})

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from mpsshear import case_flags, progress
+from mpsshear import case_flags, messages, progress
 from mpsshear.analysis.combine import combine, merge_totals
 from mpsshear.analysis.reference import place_reference_on_found_walls
 from mpsshear.errors import CaseError, CaseWarning, InputError, MpsshearError
@@ -78,7 +78,7 @@ def analyze(
         warnings.simplefilter("always")
         refs, case_dict, stated = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
     for warning in said:  # given on, and the case's own kept for the report (the snapshots do not repeat them)
-        warnings.warn(warning.message, stacklevel=2)
+        messages.tell(warning.message, stacklevel=2)
     case_notes = [str(w.message) for w in said if issubclass(w.category, CaseWarning)]
     _require_viscosity(path, case_dict, viscosity)
     options = dict(estimator_options or {})
@@ -126,11 +126,11 @@ def _report_warnings(outcomes, skipped: list[str], *, quiet: bool) -> list[str]:
             counts[message] = counts.get(message, 0) + 1
     notes = [f"{m} (in {n} snapshots)" if n > 1 else m for m, n in counts.items()]
     if quiet and (skipped or notes):
-        warnings.warn(f"{len(skipped)} snapshot(s) skipped and {len(notes)} distinct per-snapshot warning(s), "
+        messages.tell(f"{len(skipped)} snapshot(s) skipped and {len(notes)} distinct per-snapshot warning(s), "
                       "silenced by --quiet: they are listed in report.md (and the result's attrs)", stacklevel=3)
     elif not quiet:
         for message in [f"skipped snapshot {reason}" for reason in skipped] + notes:
-            warnings.warn(message, stacklevel=3)
+            messages.tell(message, stacklevel=3)
     return notes
 
 

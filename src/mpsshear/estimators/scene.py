@@ -20,6 +20,7 @@ from mpsshear import geometry
 from mpsshear.datamodel import DUMMY, FLUID, WALL
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
+from mpsshear.io import wall_offset as wall_offset_convention
 from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
 
 #: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
@@ -406,6 +407,14 @@ def _surface_fix(surface: dict, shift: float) -> str:
     return "correct the surface"
 
 
+def _say_other_convention(body, verdict, table_offset: float) -> None:
+    """One line per wall (named by the case: said once) when the declared surface sits where the other
+    wall-row convention puts it, not the table's: used as declared, nothing flagged."""
+    warnings.warn(f"case walls[{body.name}].surface: its facing wall row lies {round(verdict.offset, 3) + 0.0:g} spacings behind it: "
+                  f"{wall_offset_convention.describe_convention(verdict.convention)}, not the solver table's "
+                  f"{table_offset:g}; the surface is used as declared", stacklevel=5)
+
+
 def _check_row_offset(bodies, w_body, w_dist, off, spacing, wall_offset, source) -> np.ndarray:
     """A declared surface whose facing wall row lies a systematic distance off it: the median signed
     distance [m] of its facing wall particles within the off_surface band, against the expected
@@ -418,15 +427,19 @@ def _check_row_offset(bodies, w_body, w_dist, off, spacing, wall_offset, source)
         if body.surface is None or not on.any():
             continue
         measured = float(np.median(w_dist[on]))
-        shift = measured + wall_offset
-        if abs(shift) <= SURFACE_OFFSET_SPACINGS * spacing:
+        verdict = wall_offset_convention.judge(measured, spacing, wall_offset / spacing)
+        shift = verdict.shift
+        if verdict.verdict == "other_convention":  # measured, not assumed: both conventions are used as such
+            _say_other_convention(body, verdict, wall_offset / spacing)
+            continue
+        if verdict.verdict == "ok":
             continue
         where = f"{source}: case walls[{body.name}].surface"
         side = "in front of" if measured > 0 else "behind"
         expected = "on it (the solver's wall offset is 0)" if wall_offset == 0 else \
             f"{wall_offset:.3g} m behind it (the solver's wall offset, {wall_offset / spacing:.3g} spacings)"
         lies = f"its facing wall row lies {abs(measured):.3g} m ({abs(measured) / spacing:.3g} spacings) {side} it"
-        if abs(shift) <= ROW_OFFSET_SPACINGS * spacing:
+        if verdict.verdict == "flag":
             soft |= (w_body == b) & ~off
             # named by the case, not the snapshot: the same line from every snapshot is said once
             warnings.warn(f"case walls[{body.name}].surface: {lies}, expected {expected}: its estimates are "

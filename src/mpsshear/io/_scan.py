@@ -39,10 +39,11 @@ def xml_point_array_names(path: str) -> list[str]:
 
 
 def xml_is_mesh(path: str) -> bool:
-    """True when the file opens like an XML VTK dataset with points and no point arrays."""
+    """True when the file is a complete XML VTK dataset with points and no point arrays (a file cut
+    short is damaged, not a mesh: its arrays may be in the part that is missing)."""
     with open(path, "rb") as fh:
         head = fh.read(4096)
-    return b"<VTKFile" in head and b"<Piece" in head and not xml_point_arrays(path)
+    return b"<VTKFile" in head and b"<Piece" in head and not xml_point_arrays(path) and xml_ends_complete(path)
 
 
 def _components(tag: bytes) -> int:

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mpsshear import case_flags
+from mpsshear import case_flags, messages
 from mpsshear.datamodel import KIND_CODES
 from mpsshear.errors import CaseWarning
+from mpsshear.io import table_choice
 from mpsshear.io.series import iter_snapshots, list_snapshots
 
 
@@ -103,12 +104,29 @@ def _time_line(times: list[float], source: str) -> str:
     return f"time:       {min(times):g} .. {max(times):g} s (from {source})"
 
 
+def _choice(ds, schema) -> str:
+    """Why the solver table was taken for the first snapshot read: the scores of
+    :mod:`mpsshear.io.table_choice` on its files' arrays, or the ``--schema`` given."""
+    from mpsshear.io import solvers
+    from mpsshear.io.series import _components_of, _names_of
+
+    if schema is not None:
+        return f"{ds.attrs['solver']} (given with --schema)"
+    files = tuple(ds.attrs["files"])
+    ranked = solvers.rank_tables(_names_of(files), Path(files[0]).name, _components_of(files))
+    return table_choice.summary(ranked)
+
+
 def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -> list[str]:
     """The lines ``mpsshear info`` prints for ``path``."""
-    case = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", CaseWarning)  # resolve warned about the case once
-        refs = list_snapshots(path, case=case, schema=schema, times=times)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        case = resolve(path, case=case, case_overrides=case_overrides, schema=schema, times=times)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", CaseWarning)  # resolve warned about the case once
+            refs = list_snapshots(path, case=case, schema=schema, times=times)
+    for text in dict.fromkeys(str(w.message) for w in said):  # to the user (messages.tell), each once
+        messages.tell(next(w.message for w in said if str(w.message) == text), stacklevel=2)
     values, totals, formats, sources = [], [], set(), []
     kind_counts = {k: [] for k in KIND_CODES}
     bad: dict[str, list[int]] = {}
@@ -143,7 +161,9 @@ def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -
         f"path:       {path}",
         f"format:     {', '.join(sorted(formats))}",
         f"solver:     {first.attrs['solver']} (wall surface offset {first.attrs['wall_surface_offset_spacings']:g} spacings)",
-        f"snapshots:  {len(values)} of {len(refs)} listed" + (f", {len(last_skipped)} skipped" if last_skipped else ""),
+        f"chosen:     {_choice(first, schema)}",
+        f"snapshots:  {len(values)} of {len(refs)} listed" + (f", {len(last_skipped)} skipped" if last_skipped else "")
+        + (f" ({len(values)} good)" if last_skipped else ""),
         _time_line(values, source),
         f"dimension:  {first.attrs['dimension']} (file axes {first.attrs['file_axes']})",
         f"particles:  {span(totals)} per snapshot: "

@@ -181,26 +181,24 @@ def _components_of(files: tuple[str, ...]) -> dict[str, int]:
 
 
 def _set_aside_meshes(groups, where: str) -> tuple[list, list[SetAside]]:
-    """Drop the streams (files sharing a name prefix) whose first file has no point arrays: meshes
-    (SPlisHSPlasH ``rb_data_<body>_<frame>.vtk``) and other outputs, never merged into a frame."""
-    streams: dict[str, str] = {}
+    """Drop the files without point arrays: meshes (SPlisHSPlasH ``rb_data_<body>_<frame>.vtk``) and
+    other outputs, never merged into a frame. Each file is judged alone: a damaged file (cut short,
+    unreadable) is not a mesh and sets no other file aside; it is named when it is read."""
+    meshes: set[str] = set()
     for files, _, _ in groups:
         for f in files:
-            streams.setdefault(file_prefix(f), f)
-    meshes = set()
-    for prefix, first in streams.items():
-        try:
-            if Path(first).is_file() and registry.reader_for(first).is_mesh(first):
-                meshes.add(prefix)
-        except (OSError, ValueError, InputError):
-            continue  # an unreadable file is reported when it is read
-    if not meshes or len(streams) == len(meshes) == 1 and len(groups) == 1:
+            try:
+                if Path(f).is_file() and registry.reader_for(f).is_mesh(f):
+                    meshes.add(f)
+            except (OSError, ValueError, InputError):
+                continue  # an unreadable file is reported when it is read
+    every = [f for files, _, _ in groups for f in files]
+    if not meshes or len(every) == len(meshes) == 1:
         return groups, []
     aside, kept = [], []
     for files, number, time in groups:
-        keep = tuple(f for f in files if file_prefix(f) not in meshes)
-        aside += [SetAside(f, number, "no point data (a mesh or other output, not particles)")
-                  for f in files if file_prefix(f) in meshes]
+        keep = tuple(f for f in files if f not in meshes)
+        aside += [SetAside(f, number, "no point data (a mesh or other output, not particles)") for f in files if f in meshes]
         if keep:
             kept.append((keep, number, time))
     return kept, aside
@@ -295,24 +293,45 @@ def list_snapshots(path, *, case=None, schema: str | None = None, times=None) ->
     aside += meshes
     _warn_set_aside(p, aside)
     kinds = case_dict.get("kinds") if case_dict else None
-    table = forced
-    if table is None:
-        for files, _, _ in groups:
-            if all(Path(f).is_file() for f in files):
-                names = _names_of(files)
-                if names:
-                    table = solvers.choose_table(names, Path(files[0]).name, files[0], schema=None, case_kinds=kinds,
-                                                 components=_components_of(files))
-                    break
-    table = table or solvers.get_table("generic")
+    chosen = [forced] * len(groups) if forced is not None else _tables_of(groups, kinds)
+    known = [t for t in chosen if t is not None]
+    table = known[0] if known else solvers.get_table("generic")  # the run log's and the times' table
     had_times = any(t is not None for _, _, t in groups)
     groups, source = _apply_times(groups, times, table, p)
     source = source or ("pvd" if had_times else None)
     _require_distinct_times(groups, times or p)
-    user_table = table if table.get("source_path") else None
-    refs = [SnapshotRef(files, time, number, table["name"], case_dict, source if time is not None else None, user_table)
-            for files, number, time in groups]
+    refs = [SnapshotRef(files, time, number, None if t is None else t["name"], case_dict,
+                        source if time is not None else None, t if t is not None and t.get("source_path") else None)
+            for (files, number, time), t in zip(groups, chosen)]
     return SnapshotList(refs, aside)
+
+
+def _tables_of(groups, kinds: dict | None) -> list[dict | None]:
+    """The solver table of each group, from its own files' array names (cheap scans, one choice per
+    distinct layout and stream): the first file never types the others. None where a group's files
+    cannot be scanned (damaged: named when read) or fit no table while others do; when no group gets
+    a table, the first group's reason is raised."""
+    cache: dict[tuple, dict] = {}
+    out: list[dict | None] = []
+    first_error = None
+    for files, _, _ in groups:
+        names = _names_of(files) if all(Path(f).is_file() for f in files) else []
+        if not names:
+            out.append(None)
+            continue
+        components = _components_of(files)
+        key = (tuple(names), tuple(sorted(components.items())), tuple(file_prefix(f) for f in files))
+        if key not in cache:
+            try:
+                cache[key] = solvers.choose_table(names, Path(files[0]).name, files[0], schema=None,
+                                                  case_kinds=kinds, components=components)
+            except InputError as error:
+                first_error = first_error or error
+                cache[key] = None
+        out.append(cache[key])
+    if first_error is not None and all(t is None for t in out):
+        raise first_error
+    return out
 
 
 class DamagedFileError(InputError):
@@ -410,6 +429,9 @@ def iter_snapshots(path, *, case=None, schema: str | None = None, check: bool = 
         ds.attrs["skipped"] = list(skipped)
         yield ds
         del ds  # hold no snapshot while reading the next
+    if first is None and not skipped:
+        aside = "; ".join(f"{Path(a.path).name} ({a.reason})" for a in refs.set_aside[:3]) or "none"
+        raise InputError(f"{path}: no snapshots to read (set aside: {aside}); point mpsshear at the particle files")
     if first is None:
         raise InputError(f"{path}: none of the {len(refs)} snapshots can be read; the first fails with: {skipped[0]}")
 

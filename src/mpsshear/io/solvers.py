@@ -1,7 +1,7 @@
 """Solver conventions as data: the alias tables of ``data_schemas/solvers/*.toml`` and their use.
 
-``choose_table`` sniffs which solver wrote a file from its array names and file name (scores, no
-array read); ``extract`` applies one table to a :class:`RawSnapshot` (velocity, kind, standard
+``choose_table`` takes the solver table the evidence of a file's array names and file name favours
+(:mod:`mpsshear.io.table_choice`, no array read); ``extract`` applies one table to a :class:`RawSnapshot` (velocity, kind, standard
 names); ``build_snapshot`` merges the parts of one time step and makes the data-model Dataset.
 Every rule lives in the tables; this module only interprets them.
 """
@@ -21,6 +21,7 @@ import xarray as xr
 
 from mpsshear.datamodel import DUMMY, FLUID, KIND_CODES, OTHER, WALL, snapshot_dataset
 from mpsshear.errors import InputError
+from mpsshear.io import table_choice
 from mpsshear.io.raw import RawSnapshot
 
 #: FieldData names that hold the snapshot time [s], in order of preference.
@@ -112,55 +113,62 @@ def fits(table: dict, names: list[str], components: dict[str, int] | None) -> bo
 
 
 def score(table: dict, names: list[str], file_name: str) -> int:
-    """How well ``names`` (array names) and ``file_name`` fit ``table``; 0 means not at all."""
-    sniff = table.get("sniff", {})
-    if not sniff.get("enabled", True):
-        return 0
-    present = set(names)
-    if any(n not in present for n in sniff.get("all_of", [])) or any(n in present for n in sniff.get("none_of", [])):
-        return 0
-    value = 4 * len(sniff.get("all_of", [])) + sum(n in present for n in sniff.get("any_of", []))
-    kinds = table.get("kinds", {})
-    if kinds.get("field") in present:
-        value += 2
-    if value and sniff.get("file_name") and re.search(sniff["file_name"], file_name):
-        value += 3
-    return value
+    """How well ``names`` (array names) and ``file_name`` fit ``table``; 0 means not at all
+    (:func:`mpsshear.io.table_choice.assess`, shapes not judged)."""
+    return table_choice.assess(table, names, file_name).score
+
+
+def rank_tables(names: list[str], file_name: str, components: dict[str, int] | None = None) -> list:
+    """Every known table scored for a file (:class:`~mpsshear.io.table_choice.Candidate`, best first)."""
+    tables = load_tables()
+    misfits = {n: misfit(t, components) for n, t in tables.items()} if components else {}
+    return table_choice.rank(tables, names, file_name, misfits)
 
 
 def choose_table(names: list[str], file_name: str, path: str, *, schema: str | None, case_kinds: dict | None,
                  components: dict[str, int] | None = None) -> dict:
-    """The table for a file with array ``names``: ``schema`` if given, else the best sniff among
-    the tables whose fields fit the arrays' ``components`` (per name, when known).
+    """The table for a file with array ``names``: ``schema`` if given, else the best score among the
+    tables (:mod:`mpsshear.io.table_choice`: the arrays each explains, its kind field, file-name
+    pattern, required arrays; shapes fitting the arrays' ``components`` per name, when known).
 
-    No match falls back to the ``generic`` table when the case names the kinds; otherwise, like
-    a tie between tables, it is an InputError that lists the arrays and names the fix.
+    Tables tied at the best score: the first by name, with a warning naming the others and
+    ``--schema``. No table: the ``generic`` table when the case names the kinds; otherwise an
+    InputError that lists the arrays and names the fix (the kind-like array, when one is there).
     """
     if schema:
         return get_table(schema)
-    scores = sorted(((score(t, names, file_name) if fits(t, names, components) else 0, n)
-                     for n, t in load_tables().items()), reverse=True)
-    best = [n for s, n in scores if s and s == scores[0][0]]
+    ranked = rank_tables(names, file_name, components)
+    best = table_choice.winners(ranked)
     if components:
         found = ", ".join(f"{n!r}({components.get(n, '?')})" for n in names) or "none"
     else:
         found = ", ".join(repr(n) for n in names) or "none"
-    if len(best) == 1:
-        return load_tables()[best[0]]
+    if len(best) > 1:
+        if case_kinds:
+            return load_tables()["generic"]
+        others = [c.name for c in best[1:]]
+        warnings.warn(
+            f"{path}: the layout fits {best[0].name} and {', '.join(others)} equally (score {best[0].score}; arrays "
+            f"found: {found}); read as {best[0].name}; choose with --schema {'|'.join([best[0].name] + others)}",
+            stacklevel=3)
+    if best:
+        return load_tables()[best[0].name]
     if case_kinds:
         return load_tables()["generic"]
     known = ", ".join(sorted(n for n in load_tables() if n != "generic"))
     by_name = sorted(((score(t, names, file_name), n) for n, t in load_tables().items()), reverse=True)
-    if not best and components and by_name[0][0] and [s for s, _ in by_name].count(by_name[0][0]) == 1:
+    if components and by_name[0][0] and [s for s, _ in by_name].count(by_name[0][0]) == 1:
         name = by_name[0][1]
         raise InputError(
             f"{path}: the array names fit {name} but not their shapes: {misfit(load_tables()[name], components)}; "
             "export the velocity vector (NumberOfComponents 3) or give your own table with --schema PATH.toml"
         )
-    if best:
+    marks = table_choice.kind_like(names)
+    if marks:
         raise InputError(
-            f"{path}: the layout fits several solvers ({', '.join(best)}; arrays found: {found}); "
-            "choose one with schema=/--schema"
+            f"{path}: the array {marks[0]!r} looks like the particle kinds, but no known solver table reads it "
+            f"(arrays found: {found}); name its codes with --kinds {marks[0]}:fluid=C,wall=C (or the case's 'kinds'), "
+            "or give your own alias table with --schema PATH.toml"
         )
     raise InputError(
         f"{path}: no known solver layout fits the arrays found ({found}, components in brackets); give your own "

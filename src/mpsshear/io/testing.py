@@ -322,3 +322,64 @@ def write_rigid_body_mesh(folder, body: int, frame: int) -> Path:
     path = Path(folder) / f"rb_data_{body}_{frame}.vtk"
     path.write_bytes(b"".join(out))
     return path
+
+
+def write_sph_typed(folder, name: str, number: int, p: dict) -> Path:
+    """One VTU as a user's own SPH export writes it (a PySPH script through meshio/pyvista, base64):
+    ``<name>_<number:04d>.vtu`` with point arrays ``velocity`` (N, 3) [m/s], ``pressure`` [Pa],
+    ``density`` [kg/m3], ``mass`` [kg], ``smoothing_length`` [m], ``particle_volume`` [m2 or m3],
+    ``type`` (int32: 0 fluid, 1 wall) and ``id``. ``p``: ``position`` (N, 3), ``velocity`` (N, 3),
+    ``type`` (N,), optional ``pressure``, ``density``, ``spacing`` [m] (h = 1.3 spacings)."""
+    pos = np.asarray(p["position"], float)
+    n = pos.shape[0]
+    spacing = float(p.get("spacing", 0.01))
+    density = np.asarray(p.get("density", np.full(n, 1000.0)), float)
+    volume = np.full(n, spacing ** 2)
+    arrays = {
+        "velocity": np.asarray(p["velocity"], float),
+        "pressure": np.asarray(p.get("pressure", np.zeros(n)), float),
+        "density": density,
+        "mass": density * volume,
+        "smoothing_length": np.full(n, 1.3 * spacing),
+        "particle_volume": volume,
+        "type": np.asarray(p["type"], np.int32),
+        "id": np.arange(n, dtype=np.int64),
+    }
+    return write_xml_vtk(Path(folder) / f"{name}_{number:04d}.vtu", pos, arrays, encoding="binary")
+
+
+def write_pvd(path, entries) -> Path:
+    """A ParaView collection: ``entries`` is ``[(time [s], file name relative to the .pvd), ...]``."""
+    rows = "".join(f'    <DataSet timestep="{float(t)!r}" group="" part="0" file="{f}"/>\n' for t, f in entries)
+    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+            f"  <Collection>\n{rows}  </Collection>\n</VTKFile>\n")
+    path = Path(path)
+    path.write_text(text)
+    return path
+
+
+def run_out_5_0(rows) -> str:
+    """DualSPHysics 5.0 ``Run.out`` text: the PART table of ``rows`` ``[(part, time [s], steps), ...]``
+    as v5.0 writes it (``Part_0001      0.020003          1768     1768     213.50  16-12-2026 14:32:37``)."""
+    lines = [f"Part_0000        {1768:d} particles successfully stored", "",
+             "PART       PartTime      TotalSteps    Steps    Time/Sec   Finish time",
+             "=========  ============  ============  =======  =========  ===================",]
+    total = 0
+    for part, time, steps in rows:
+        total += steps
+        lines.append(f"Part_{part:04d}  {time:12.6f}  {total:12d}  {steps:7d}  {213.5:9.2f}  16-12-2026 14:32:37")
+    return "\n".join(lines) + "\n"
+
+
+def run_out_5_4(rows, particles: int = 1550, cells: int = 12345) -> str:
+    """DualSPHysics 5.4 ``Run.out`` text: v5.0's table with ``Particles`` and ``Cells`` columns, counts
+    written with thousands separators (``1,550``)."""
+    lines = [f"Part_0000      {particles:,} particles successfully stored", "",
+             "PART       PartTime     Particles       Cells    TotalSteps    Steps    Time/Sec   Finish time",
+             "=========  ===========  ===========  ==========  ============  =======  =========  ===================",]
+    total = 0
+    for part, time, steps in rows:
+        total += steps
+        lines.append(f"Part_{part:04d}  {time:11.6f}  {particles:>11,}  {cells:>10,}  {total:>12,}  {steps:>7,}  "
+                     f"{213.5:9.2f}  16-12-2026 14:32:37")
+    return "\n".join(lines) + "\n"

@@ -90,27 +90,39 @@ def _run_parts_csv(path: Path) -> dict[int, float]:
     return out
 
 
-_RUN_OUT_ROW = re.compile(r"^\s*(\d{4,})\s+([-+0-9.eE]+)\s+\S")
+_RUN_OUT_ROW = re.compile(r"^\s*(?:Part_)?(\d{4,})\s+(\S.*)$")
 _RUN_OUT_FIRST = re.compile(r"^\s*Part_0+\s+.*particles successfully stored")
+#: a count written with thousands separators (DualSPHysics 5.4: ``1,550``)
+_GROUPED = re.compile(r"^[-+]?\d{1,3}(?:,\d{3})+(?:\.\d*)?$")
+
+
+def _run_out_number(cell: str) -> float:
+    """One cell of a ``Run.out`` row as a number (``1,550`` read as 1550)."""
+    return float(cell.replace(",", "")) if _GROUPED.match(cell) else float(cell)
 
 
 def _run_out(path: Path) -> dict[int, float]:
-    """DualSPHysics ``Run.out`` (JSph::SaveData): after the ``PART   PartTime ...`` header, rows
-    ``%05d  PartTime ...``; PART 0 is the line ``Part_0000 ... particles successfully stored``
-    (time 0, the start of a run that is not a restart)."""
+    """DualSPHysics ``Run.out`` (JSph::SaveData): after the ``PART   PartTime ...`` header, one row per
+    PART, the time [s] in the ``PartTime`` column. Rows start ``Part_0001`` (5.0: ``PART PartTime
+    TotalSteps Steps Time/Sec Finish time``; 5.4 adds ``Particles`` and ``Cells``, counts written
+    ``1,550``) or ``00001``; PART 0 is the line ``Part_0000 ... particles successfully stored`` (time 0,
+    the start of a run that is not a restart)."""
     out: dict[int, float] = {}
-    table = False
+    column = None  # index of PartTime among a row's cells after the PART number
     for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
-        if line.lstrip().startswith("PART ") and "PartTime" in line:
-            table = True
+        cells = line.split()
+        if cells[:1] == ["PART"] and "PartTime" in cells:
+            column = cells.index("PartTime") - 1
             continue
         if _RUN_OUT_FIRST.match(line):
             out.setdefault(0, 0.0)
-        match = _RUN_OUT_ROW.match(line) if table else None
+            continue
+        match = _RUN_OUT_ROW.match(line) if column is not None else None
         if match:
+            rest = match.group(2).split()
             try:
-                out[int(match.group(1))] = float(match.group(2))
-            except ValueError:
+                out[int(match.group(1))] = _run_out_number(rest[column])
+            except (ValueError, IndexError):
                 continue
     return out
 
