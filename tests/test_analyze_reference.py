@@ -116,7 +116,8 @@ def test_a_declared_wall_that_cannot_be_matched_is_said_not_skipped(steady_resul
     assert len(notes) == 1 and "'lid'" in notes[0] and "not compared" in notes[0]
 
 
-def test_reader_warnings_are_given_once(tmp_path):
+def test_reader_warnings_are_given_once(tmp_path, capsys):
+    """On the command line they are messages on stderr (issue 19.6: whatever the warnings filter), not warnings."""
     run = write_series(tmp_path / "run", [synthetic.poiseuille_channel(20, accel=0.5, t=8.0)], with_case=False)
     (run / "flow.pvd").unlink()
     first = sorted(run.glob("*.vtu"))[0]
@@ -125,5 +126,6 @@ def test_reader_warnings_are_given_once(tmp_path):
         warnings.simplefilter("always")
         assert cli_main(["analyze", str(run), "--out", str(tmp_path / "out"), "--quiet", "--no-figures",
                          *CASE_FLAGS]) == 0
-    ignored = [str(w.message) for w in caught if "without a snapshot number" in str(w.message)]
-    assert len(ignored) == 1 and "geometry.vtu" in ignored[0]
+    assert not [w for w in caught if "without a snapshot number" in str(w.message)]
+    ignored = [line for line in capsys.readouterr().err.splitlines() if "without a snapshot number" in line]
+    assert len(ignored) == 1 and "geometry.vtu" in ignored[0] and ignored[0].startswith("mpsshear: warning: ")
