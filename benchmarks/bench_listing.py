@@ -1,0 +1,83 @@
+"""What listing a folder costs now that each file is judged alone (issue 19.3), side by side in one run.
+
+For a DualSPHysics-like folder (PartFluid_<n>.vtk + PartBound_<n>.vtk, legacy binary, M frames of N
+particles) prints, best of ``--repeat``:
+- ``list_snapshots`` (every file scanned: is it a mesh, which table fits it);
+- the old way's scan, emulated: the mesh check and the table choice on the first frame only;
+- ``read_snapshot`` of one frame;
+and the ratios: listing per frame / reading one frame (the cost the listing adds to an analysis).
+
+Usage: python benchmarks/bench_listing.py [--frames 200] [--n 20000] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from mpsshear.io import list_snapshots, read_snapshot, registry, solvers
+from mpsshear.io import testing as T
+from mpsshear.io.series import _components_of, _names_of
+
+
+def _best(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _write(folder: Path, frames: int, n: int) -> None:
+    rng = np.random.default_rng(0)
+    nf, nb = int(n * 0.8), n - int(n * 0.8)
+    for k in range(frames):
+        parts = {}
+        for name, m, kind in (("Fluid", nf, 3), ("Bound", nb, 0)):
+            pos = rng.random((m, 3))
+            pos[:, 1] = 0.0
+            parts[name] = {"position": pos, "velocity": rng.normal(size=(m, 3)), "type": np.full(m, kind),
+                           "idp": np.arange(m), "rhop": np.full(m, 1000.0), "press": np.zeros(m)}
+        T.write_dualsphysics(folder, k, parts)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--n", type=int, default=20000, help="particles per frame")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        _write(folder, args.frames, args.n)
+        refs = list_snapshots(folder)
+
+        def first_only():
+            files = refs[0].files
+            for f in files:
+                registry.reader_for(f).is_mesh(f)
+            solvers.choose_table(_names_of(files), Path(files[0]).name, files[0], schema=None, case_kinds=None,
+                                 components=_components_of(files))
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            listing = _best(lambda: list_snapshots(folder), args.repeat)
+            old = _best(first_only, args.repeat)
+            read = _best(lambda: read_snapshot(refs[0]), args.repeat)
+    per_frame = listing / args.frames
+    print(f"{args.frames} frames x {args.n} particles (2 files per frame)")
+    print(f"list_snapshots (each file judged):   {listing:.4f} s ({per_frame * 1e3:.3f} ms per frame)")
+    print(f"first frame only (the old scan):     {old:.4f} s")
+    print(f"read_snapshot of one frame:          {read:.4f} s")
+    print(f"listing per frame / reading a frame: {per_frame / read:.3f}")
+    print(f"listing / the old scan:              {listing / old:.1f}")
+
+
+if __name__ == "__main__":
+    main()
