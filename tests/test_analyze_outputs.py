@@ -214,18 +214,19 @@ def test_quiet_counts_the_per_snapshot_warnings_in_one_line(run_dir, tmp_path, c
     victim = sorted(run.glob("*.vtu"))[0]
     victim.write_bytes(victim.read_bytes()[:300])
     out = tmp_path / "out"
+    # the command line's messages are stderr lines (issue 19.6: whatever the warnings filter), not warnings
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always")
         code, stdout, err = _cli(["analyze", str(run), "--out", str(out), "--quiet", "--no-figures"], capsys)
-    assert (code, stdout, err) == (0, "", "")
-    assert [str(w.message) for w in said] == [
-        "1 snapshot(s) skipped and 0 distinct per-snapshot warning(s), silenced by --quiet: they are listed in "
-        "report.md (and the result's attrs)"]
+    assert (code, stdout) == (0, "") and not said
+    assert err.splitlines() == [
+        "mpsshear: warning: 1 snapshot(s) skipped and 0 distinct per-snapshot warning(s), silenced by --quiet: they "
+        "are listed in report.md (and the result's attrs)"]
     assert victim.name in (out / "report.md").read_text()
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always")
         code, _, err = _cli(["analyze", str(run), "--out", str(out), "--no-figures"], capsys)
-    assert code == 0 and str(said[0].message).startswith(f"skipped snapshot {victim}")
+    assert code == 0 and err.splitlines()[0].startswith(f"mpsshear: warning: skipped snapshot {victim}")
 
 
 def test_a_cause_in_every_snapshot_is_one_error_line_not_a_warning_per_snapshot(run_dir, tmp_path, capsys):
