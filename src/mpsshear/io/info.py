@@ -114,7 +114,10 @@ def _choice(ds, schema) -> str:
         return f"{ds.attrs['solver']} (given with --schema)"
     files = tuple(ds.attrs["files"])
     ranked = solvers.rank_tables(_names_of(files), Path(files[0]).name, _components_of(files))
-    return table_choice.summary(ranked)
+    text = table_choice.summary(ranked)
+    if not text.startswith(ds.attrs["solver"]):  # no table (or a tie) and the case names the kinds
+        return f"{ds.attrs['solver']} (the case's 'kinds' name the kind array; scores: {text})"
+    return text
 
 
 def describe(path, *, case=None, schema=None, case_overrides=None, times=None) -> list[str]:
