@@ -86,11 +86,11 @@ def test_auto_radius_on_taylor_couette_is_near_the_best_fixed_radius(method, lev
 
 
 def test_mean_slope_weights_are_the_fit_itself():
-    """The wall-mean slope is linear in the fluid velocities (auto_radius.mean_weights): a velocity
+    """The wall-mean slope is linear in the fluid velocities (profile.mean_weights): a velocity
     perturbation along each fluid particle's tangent moves the wall-mean slope of compatible's cylinder
     fit by exactly sum_j W_j delta_j (no known term on a cylinder at constant rotation), to round-off."""
     from mpsshear.estimators import compatible
-    from mpsshear.estimators.auto_radius import mean_weights
+    from mpsshear.estimators.profile import mean_weights
     from mpsshear.estimators.scene import build_scene
     from mpsshear.neighbors import make_box
 

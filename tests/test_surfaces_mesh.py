@@ -30,7 +30,7 @@ from mpsshear.datamodel import FLUID, case_of
 from mpsshear.errors import InputError
 from mpsshear.estimators import wall_shear
 from mpsshear.forces import drag
-from mpsshear.surfaces_mesh import frame_mesh
+from mpsshear.geometry.mesh import frame_mesh
 
 EPS32 = 2.0 ** -23
 pytestmark = pytest.mark.filterwarnings("ignore:wall .* has no declared motion")

@@ -19,7 +19,7 @@ weighted by their noise variance (one noisy difference per radius would decide n
 square is taken less four times its own noise variance (``BIAS_SIGNIFICANCE``: where the noise
 dominates the differences their square is noise, not bias; the candidates' differences are correlated,
 nested radii on the same data, and var(C) counts it). The variances are exact for white velocity noise:
-every slope is linear in the fluid velocities, ``b_i = sum_j w_ij u_j`` (:func:`mean_weights`), so the
+every slope is linear in the fluid velocities, ``b_i = sum_j w_ij u_j`` (:func:`mpsshear.estimators.profile.mean_weights`), so the
 wall mean has ``V = sigma^2 sum_j (sum_i w_ij / n)^2``, sigma^2 from the fits' residuals, and the mean
 difference ``b - b+`` likewise, the overlap of neighbouring wall particles' samples counted as it is.
 The body's radius is the candidate with the smallest MSE. Candidates: the method's default radius
@@ -91,35 +91,17 @@ def curved_points(scene) -> np.ndarray:
     """(M,) bool: wall particles fitted in the cylinder variables (declared cylinders, osculating circles)."""
     out = np.isfinite(scene.circle_radius).copy()
     for b, body in enumerate(scene.bodies):
-        if body.surface is not None and body.surface["kind"] == "cylinder":
+        if body.surface is not None and body.surface.fit_circle is not None:
             out[scene.body == b] = True
     return out
 
 
-def mean_weights(scene, spec, walls: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The mean slope over ``walls`` as a linear function of the fluid velocities: its weight per fluid
-    particle (F,) [1/m] (the slope of each wall particle is linear in the data, ``b_i = sum_j w_ij u_j``,
-    so the mean's weights are ``sum_i w_ij / n``), and the fits' mean residual variance (k,) [m^2/s^2]."""
-    from mpsshear.estimators.profile import fit_once  # profile imports this module
+def choose(scene, spec, auto: AutoRadius, fallback, walls, run, weights) -> dict:
+    """Fit at every candidate radius and keep, per body, the one with the smallest estimated MSE.
 
-    fo = fit_once(scene, spec, walls, radius, pair_weights=True)
-    n_fluid = len(scene.fluid_velocity)
-    per_fluid = np.bincount(fo["pair_fluid"], fo["pair_weight"], minlength=n_fluid)[:n_fluid] / max(len(walls), 1)
-    return per_fluid, np.nanmean(fo["sigma2"], axis=0) if len(walls) else np.full(scene.dimension - 1, np.nan)
-
-
-def mean_slope_variance(scene, spec, walls: np.ndarray, radius: np.ndarray) -> float:
-    """Variance [1/s^2] of the mean slope over ``walls`` (summed over the tangential components) under
-    independent velocity noise, ``sigma^2 sum_j (sum_i w_ij / n)^2`` (:func:`mean_weights`), with sigma^2
-    the residual variance of the fits: exact for white noise, the overlap of neighbouring wall particles'
-    samples counted as it is (no assumed number of independent estimates)."""
-    per_fluid, sigma2 = mean_weights(scene, spec, walls, radius)
-    return float(np.sum(sigma2) * np.sum(per_fluid ** 2))
-
-
-def choose(scene, spec, auto: AutoRadius, fallback, walls, run) -> dict:
-    """Fit at every candidate radius and keep, per body, the one with the smallest estimated MSE
-    (``run`` is :func:`mpsshear.estimators.profile.run`)."""
+    The fit is the caller's (this module owns the choice, not the fit): ``run`` is
+    :func:`mpsshear.estimators.profile.run`, ``weights`` :func:`mpsshear.estimators.profile.mean_weights`
+    (the wall-mean slope as weights on the fluid velocities, and the residual variance)."""
     m = scene.n_walls
     all_walls = np.flatnonzero(~scene.bad) if walls is None else np.asarray(walls)
     curved = curved_points(scene)
@@ -156,7 +138,8 @@ def choose(scene, spec, auto: AutoRadius, fallback, walls, run) -> dict:
         for o, p in zip(outs, pluses):
             r = float(np.median(o["radius"][good]))
             radii.append(r)
-            var.append(mean_slope_variance(scene, spec, idx, o["radius"][idx]))
+            per_fluid, sigma2 = weights(scene, spec, idx, o["radius"][idx])
+            var.append(float(np.sum(sigma2) * np.sum(per_fluid ** 2)))  # (profile.mean_slope_variance)
             # the higher-order fit where it is regular (on lattices it needs one more layer than the fit)
             both = good & (p["status"] < st.FAILED)
             nb = int(both.sum())
@@ -171,8 +154,8 @@ def choose(scene, spec, auto: AutoRadius, fallback, walls, run) -> dict:
             diffs.append((o["shear_rate"] - p["shear_rate"])[both].mean(axis=0))
             # the noise variance of that mean difference, exactly: the difference is linear in the data too
             ib = np.flatnonzero(both)
-            w_fit, _ = mean_weights(scene, spec, ib, o["radius"][ib])
-            w_plus, sigma2 = mean_weights(scene, higher_order(spec, int(np.median(order[ib]))), ib, o["radius"][ib])
+            w_fit, _ = weights(scene, spec, ib, o["radius"][ib])
+            w_plus, sigma2 = weights(scene, higher_order(spec, int(np.median(order[ib]))), ib, o["radius"][ib])
             diff_var.append(np.maximum(sigma2 * np.sum((w_fit - w_plus) ** 2), 1e-300))
             deltas.append(w_fit - w_plus)
             scales.append(np.sqrt(np.maximum(sigma2, 0.0)))

@@ -80,7 +80,7 @@ from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
 from mpsshear.estimators.profile import MAX_CONDITION, FitSpec, basis_compatible, basis_tangential, run
-from mpsshear.estimators.scene import gather
+from mpsshear.estimators.gather import gather
 
 DEFAULT_RADIUS = 3.6  # spacings, as quadratic
 DEFAULT_FALLBACK = ("radius", "constrained")

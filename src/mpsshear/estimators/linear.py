@@ -13,7 +13,7 @@ the same wall particles is many standard errors from zero, :func:`~mpsshear.esti
 import numpy as np
 
 from mpsshear.estimators.profile import FitSpec, basis_linear, run
-from mpsshear.estimators.scene import flag_no_slip
+from mpsshear.estimators.scene_flags import flag_no_slip
 
 DEFAULT_RADIUS = 2.1  # spacings
 DEFAULT_FALLBACK = ("radius",)

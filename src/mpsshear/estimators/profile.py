@@ -34,7 +34,8 @@ from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.auto_radius import choose as choose_radius
 from mpsshear.estimators.lsq import batched_lstsq
-from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene, gather
+from mpsshear.estimators.gather import gather
+from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene
 
 #: default factor of a ``"radius"`` fallback step
 RADIUS_FACTOR = 1.5
@@ -170,11 +171,11 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     side = np.ones(m)
     if spec.curved and spec.centre == "surface":
         for b, body in enumerate(scene.bodies):
-            if body.surface is not None and body.surface["kind"] == "cylinder":
+            circle = None if body.surface is None else body.surface.fit_circle
+            if circle is not None:
                 mine = scene.body[walls] == b
                 cyl[mine] = True
-                radius_c[mine] = body.surface["radius"]
-                side[mine] = body.surface["side"]
+                radius_c[mine], side[mine] = circle
         circ = np.isfinite(scene.circle_radius[walls])  # estimated curved walls (osculating circles)
         cyl[circ] = True
         radius_c[circ] = scene.circle_radius[walls][circ]
@@ -238,6 +239,16 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             **extra}
 
 
+def mean_weights(scene, spec, walls: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mean slope over ``walls`` as a linear function of the fluid velocities: its weight per fluid
+    particle (F,) [1/m] (the slope of each wall particle is linear in the data, ``b_i = sum_j w_ij u_j``,
+    so the mean's weights are ``sum_i w_ij / n``), and the fits' mean residual variance (k,) [m^2/s^2]."""
+    fo = fit_once(scene, spec, walls, radius, pair_weights=True)
+    n_fluid = len(scene.fluid_velocity)
+    per_fluid = np.bincount(fo["pair_fluid"], fo["pair_weight"], minlength=n_fluid)[:n_fluid] / max(len(walls), 1)
+    return per_fluid, np.nanmean(fo["sigma2"], axis=0) if len(walls) else np.full(scene.dimension - 1, np.nan)
+
+
 def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarray, radius: np.ndarray,
                cyl: np.ndarray, radius_c: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """``y`` (P, k) minus the known quadratic term of the fitted variable in the fit's coordinate ``x`` (P,).
@@ -264,7 +275,7 @@ def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None 
     ``radius`` (M,) [m] actually used.
     """
     if isinstance(radius, AutoRadius):
-        return choose_radius(scene, spec, radius, fallback, walls, run)
+        return choose_radius(scene, spec, radius, fallback, walls, run, mean_weights)
     m = scene.n_walls
     walls = np.flatnonzero(~scene.bad) if walls is None else np.asarray(walls)[~scene.bad[walls]]
     radii = np.full(m, float(radius))

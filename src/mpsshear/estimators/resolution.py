@@ -97,7 +97,7 @@ def flag(scene, out: dict) -> dict:
     ratio = indicator(scene)
     status = out["status"]
     # wall particles only: the threshold is measured on wall-particle data; at the surface sample points
-    # of geometry walls (mpsshear.surfaces, particle -1) real SPH data without wall particles (the
+    # of geometry walls (mpsshear.estimators.geometry_walls, particle -1) real SPH data without wall particles (the
     # SPlisHSPlasH set, wall means 8-28 % off) give indicators about 1 from the kernel's near-wall
     # deficiency, not from a thin layer: unmeasured there, so not flagged
     thin = (ratio > THRESHOLD) & (status < st.FAILED) & (np.asarray(scene.particle) >= 0)

@@ -42,10 +42,11 @@ from pathlib import Path
 import numpy as np
 
 from mpsshear.errors import InputError
+from mpsshear.geometry.base import Surface, continued_frame
+from mpsshear.geometry.samples import SurfaceSamples
 from mpsshear.neighbors import Box, near_mask, pairs_within
 
-__all__ = ["read_wall_mesh", "mesh_surface", "signed_distance", "frame_mesh", "foot_tangents", "pair_geometry",
-           "ORIENT_BAND", "OTHER_FACE_COS"]
+__all__ = ["read_wall_mesh", "mesh_surface", "MeshSurface", "frame_mesh", "ORIENT_BAND", "OTHER_FACE_COS"]
 
 #: [spacings] the fluid within this distance of a piece's samples decides which side is wet
 ORIENT_BAND = 3.0
@@ -195,13 +196,11 @@ def _orient_signs(sample_point, sample_normal, sample_piece, n_pieces, fluid_pos
     return np.where(score < 0, -1.0, 1.0)
 
 
-def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: float, *, box: Box) -> dict:
-    """A wall mesh in the internal surface form ``{"kind": "mesh", ...}``: oriented into the fluid,
-    with its sample points (``samples``, a :class:`mpsshear.surfaces.SurfaceSamples`) and the VTK
-    triangles (``polydata``) its distances are measured against."""
+def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: float, *, box: Box) -> "MeshSurface":
+    """A wall mesh as a :class:`MeshSurface`: oriented into the fluid, with its sample points
+    (``samples``, a :class:`~mpsshear.geometry.samples.SurfaceSamples`) and the VTK triangles
+    (``polydata``) its distances are measured against."""
     import pyvista as pv
-
-    from mpsshear.surfaces import SurfaceSamples
 
     points, cells = read_wall_mesh(path, dimension)
     if dimension == 3:
@@ -234,11 +233,11 @@ def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: floa
                       circle_side=np.where(np.einsum("kd,kd->k", pts - center, normal) >= 0, 1.0, -1.0))
         poly = _ribbon(points, segs)
         unit = np.column_stack([np.concatenate([unit, unit]), np.zeros(2 * len(unit))])  # per ribbon triangle
-    surface = {"kind": "mesh", "path": str(path), "dimension": dimension, "polydata": poly, "cell_normal": unit}
+    surface = MeshSurface(str(path), dimension, poly, unit)
     target = weight.sum() / spacing ** (dimension - 1)
     if dimension == 3 and len(pts) > (1.0 + CLUSTER_EXCESS) * target:
         pts, normal, weight = _cluster(surface, pts, weight, spacing, target)
-    surface["samples"] = SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)
+    surface.samples = SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)
     return surface
 
 
@@ -271,7 +270,7 @@ def _cluster(surface: dict, pts: np.ndarray, weight: np.ndarray, spacing: float,
     count, label, _ = best
     w = np.bincount(label, weights=weight, minlength=count)
     centre = np.column_stack([np.bincount(label, weights=weight * pts[:, k], minlength=count) for k in range(3)]) / w[:, None]
-    dist, normal = signed_distance(surface, centre)
+    dist, normal = surface.signed_distance(centre)
     return centre - dist[:, None] * normal, normal, w
 
 
@@ -356,63 +355,81 @@ def _wrap(x: np.ndarray, box: Box | None) -> np.ndarray:
     return x
 
 
-def signed_distance(surface: dict, x: np.ndarray, *, box: Box | None = None, normals: bool = True):
-    """Signed distance (N,) [m] of points (N, d) to the oriented mesh (positive in the fluid), by VTK,
-    and the unit normal (N, d) at each point's closest point (None with ``normals=False``); periodic
-    axes wrapped into the box first (the mesh spans the box)."""
-    import pyvista as pv
-    import vtk
+class MeshSurface(Surface):
+    """A wall mesh (see the module doc): ``path``, ``dimension``, the oriented VTK ``polydata`` (a 2D line
+    mesh as its ribbon), ``cell_normal`` (per cell, into the fluid), ``samples`` (its sample points) and,
+    once a scene is built on it, the VTK distance and foot normal of every fluid particle of that scene
+    (``fluid_distance`` (F,), ``fluid_normal`` (F, d), by the scene's fluid index)."""
 
-    dim = surface["dimension"]
-    x = _wrap(np.asarray(x, dtype=float), box)
-    if not len(x):
-        return np.zeros(0), (np.zeros((0, dim)) if normals else None)
-    x3 = x if dim == 3 else np.column_stack([x, np.zeros(len(x))])
-    filt = vtk.vtkDistancePolyDataFilter()
-    filt.SetInputData(0, pv.PolyData(x3))
-    filt.SetInputData(1, surface["polydata"])
-    filt.SignedDistanceOn()
-    filt.ComputeSecondDistanceOff()
-    if normals:
-        filt.ComputeDirectionOn()
-    filt.Update()
-    out = pv.wrap(filt.GetOutput())
-    dist = np.asarray(out.point_data["Distance"], dtype=float).copy()
-    if not normals:
-        return dist, None
-    # the direction points from x to its closest point: into the fluid is its opposite where d > 0
-    n = -np.sign(dist)[:, None] * np.asarray(out.point_data["Direction"], dtype=float)[:, :dim]
-    on = np.flatnonzero(np.abs(dist) <= 1e-12 * max(1.0, float(np.abs(x3).max())))
-    if len(on):  # on the surface the direction is undefined: the closest face's normal
-        n[on] = surface["cell_normal"][np.atleast_1d(surface["polydata"].find_closest_cell(x3[on]))][:, :dim]
-    return dist, n / np.linalg.norm(n, axis=1, keepdims=True)
+    kind = "mesh"
 
+    def __init__(self, path: str, dimension: int, polydata, cell_normal: np.ndarray):
+        self.path = path
+        self._dimension = dimension
+        self.polydata = polydata
+        self.cell_normal = cell_normal
+        self.samples: SurfaceSamples | None = None
+        self.fluid_distance: np.ndarray | None = None
+        self.fluid_normal: np.ndarray | None = None
 
-def foot_tangents(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """Tangent bases (P, d-1, d) at foot normals (P, d), continued from the sample's own bases
-    ``tangents`` (P, d-1, d): 2D ``(n_y, -n_x)``; 3D the sample's ``t1`` made orthogonal to the foot
-    normal, ``t2 = n x t1`` (so the velocity components of every pair are along the same directions
-    as the sample's, whichever coordinate axis its basis was built from)."""
-    if normal.shape[1] == 2:
-        return np.stack([normal[:, 1], -normal[:, 0]], axis=1)[:, None, :]
-    t1 = tangents[:, 0] - np.einsum("pd,pd->p", tangents[:, 0], normal)[:, None] * normal
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    return np.stack([t1, np.cross(normal, t1)], axis=1)
+    @property
+    def dimension(self) -> int:
+        return self._dimension
 
+    def signed_distance(self, x: np.ndarray, *, normals: bool = True, box: Box | None = None):
+        """Signed distance (N,) [m] of points (N, d) to the oriented mesh (positive in the fluid), by VTK,
+        and the unit normal (N, d) at each point's closest point (None with ``normals=False``); periodic
+        axes wrapped into the box first (the mesh spans the box)."""
+        import pyvista as pv
+        import vtk
 
-def pair_geometry(surface: dict, fluid: np.ndarray, offset: np.ndarray, normal: np.ndarray, tangents: np.ndarray):
-    """Distance (P,) [m] and tangent bases (P, d-1, d) of pairs on a mesh wall: the fluid particle's
-    VTK distance and foot normal (``surface["fluid_distance"/"fluid_normal"]`` by ``fluid`` index),
-    except where that foot lies on another face across a corner (foot normal more than 45 degrees
-    from the sample's ``normal`` (P, d)): there the distance to the sample's own tangent plane,
-    ``offset . normal`` (``offset`` (P, d) [m] from the sample point), and the sample's ``tangents``."""
-    d = np.take(surface["fluid_distance"], fluid)
-    foot = np.take(surface["fluid_normal"], fluid, axis=0)
-    other = np.flatnonzero(np.einsum("pd,pd->p", foot, normal) < OTHER_FACE_COS)
-    if len(other):
-        d[other] = np.einsum("pd,pd->p", offset[other], normal[other])
-        foot[other] = normal[other]
-    t = foot_tangents(tangents, foot)
-    if len(other) and foot.shape[1] == 3:
-        t[other] = tangents[other]
-    return d, t
+        dim = self._dimension
+        x = _wrap(np.asarray(x, dtype=float), box)
+        if not len(x):
+            return np.zeros(0), (np.zeros((0, dim)) if normals else None)
+        x3 = x if dim == 3 else np.column_stack([x, np.zeros(len(x))])
+        filt = vtk.vtkDistancePolyDataFilter()
+        filt.SetInputData(0, pv.PolyData(x3))
+        filt.SetInputData(1, self.polydata)
+        filt.SignedDistanceOn()
+        filt.ComputeSecondDistanceOff()
+        if normals:
+            filt.ComputeDirectionOn()
+        filt.Update()
+        out = pv.wrap(filt.GetOutput())
+        dist = np.asarray(out.point_data["Distance"], dtype=float).copy()
+        if not normals:
+            return dist, None
+        # the direction points from x to its closest point: into the fluid is its opposite where d > 0
+        n = -np.sign(dist)[:, None] * np.asarray(out.point_data["Direction"], dtype=float)[:, :dim]
+        on = np.flatnonzero(np.abs(dist) <= 1e-12 * max(1.0, float(np.abs(x3).max())))
+        if len(on):  # on the surface the direction is undefined: the closest face's normal
+            n[on] = self.cell_normal[np.atleast_1d(self.polydata.find_closest_cell(x3[on]))][:, :dim]
+        return dist, n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
+        """The mesh's own samples (area-uniform, made when it was read)."""
+        return self.samples
+
+    def fluid_candidates(self, fluid_position: np.ndarray, search_radius: float, box) -> np.ndarray:
+        """The fluid within ``search_radius`` [m] of a sample (VTK distances are costly)."""
+        return np.flatnonzero(near_mask(fluid_position, self.samples.point, search_radius, box=box))
+
+    def remember_fluid(self, fluid_particle: np.ndarray, distance: np.ndarray, normal: np.ndarray) -> None:
+        self.fluid_distance, self.fluid_normal = distance, normal
+
+    def sample_geometry(self, x, fluid, offset, normal, tangents):
+        """The fluid particle's VTK distance and foot normal (:meth:`remember_fluid`, by ``fluid`` index),
+        except where that foot lies on another face across a corner (foot normal more than 45 degrees from
+        the sample's ``normal``): there the distance to the sample's own tangent plane, ``offset . normal``,
+        and the sample's ``tangents``. Elsewhere the frame continues the sample's (:func:`continued_frame`)."""
+        d = np.take(self.fluid_distance, fluid)
+        foot = np.take(self.fluid_normal, fluid, axis=0)
+        other = np.flatnonzero(np.einsum("pd,pd->p", foot, normal) < OTHER_FACE_COS)
+        if len(other):
+            d[other] = np.einsum("pd,pd->p", offset[other], normal[other])
+            foot[other] = normal[other]
+        t = continued_frame(tangents, foot)
+        if len(other) and foot.shape[1] == 3:
+            t[other] = tangents[other]
+        return d, t

@@ -3,21 +3,17 @@
 Many solvers write fluid particles only (boundary integrals, volume maps, ghost meshes): their
 walls exist as geometry, not as particles. For every declared wall (``plane``, ``cylinder``)
 that has no wall particles in a snapshot, and for every wall named by a mesh
-(``"surface": {"mesh": PATH}``, :mod:`mpsshear.surfaces_mesh`), this module places *surface
+(``"surface": {"mesh": PATH}``, :mod:`mpsshear.geometry.mesh`), this module places *surface
 sample points* on the wall at the particle spacing ``h`` and estimates there, with the same
 estimators and the same result shape as wall particles (``particle`` = -1 for a sample,
 ``surface_element`` = the area [m^2] (3D) or length [m] (2D) the sample stands for).
 
 Where the samples go (the part of the wall the fluid reaches):
 
-- plane: parametrised by the coordinate axes other than the one its normal is most aligned with;
-  on each of them the range is the periodic box's, else the plane's ``extent`` from the case
-  (``[[lo, hi], ...]``: one interval per in-plane axis, or one per axis, the normal's ignored),
-  else the bounding box (+- h/2) of the fluid within the fit radius on the fluid side; a regular
-  grid of cell centres close to ``h`` apart along the plane, each cell's exact area its weight;
-- cylinder: by arc length, ``round(2 pi R / h)`` equal arcs; in 3D the axial range as a plane's
-  (periodic box or fluid bounding box);
-- mesh: see :mod:`mpsshear.surfaces_mesh` (area-uniform on the triangles or segments).
+each surface kind places its own (:meth:`mpsshear.geometry.Surface.sample_points`): a plane a grid of
+cells over the periodic box, its ``extent`` or the fluid's bounding box; a cylinder equal arcs (and
+the axial range as a plane's); a sphere near-equal areas; a mesh area-uniform points on its triangles
+or segments (:mod:`mpsshear.geometry.mesh`).
 
 A sample is kept only when some fluid particle on the fluid side lies within the fit radius
 (exactly, a k-d tree query), so a partially filled channel gets its wetted part. The weights of
@@ -34,20 +30,20 @@ from __future__ import annotations
 import dataclasses
 import json
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from mpsshear import geometry
 from mpsshear.datamodel import DUMMY, FLUID, OTHER, WALL
 from mpsshear.errors import EstimatorError
+from mpsshear.estimators import status as st
 from mpsshear.estimators.scene import Body, Scene
-from mpsshear.neighbors import Box, _frame, _tree_coordinates, finite_rows, near_mask, take_rows
+from mpsshear.geometry import mesh as wall_mesh
+from mpsshear.geometry.samples import SurfaceSamples, reached
+from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
 
-__all__ = ["SurfaceSamples", "plane_samples", "cylinder_samples", "reached", "surface_scene", "estimate_snapshot",
-           "concat_results", "BEHIND_TOLERANCE", "NO_CURVATURE_MIN"]
+__all__ = ["surface_scene", "estimate_snapshot", "concat_results", "BEHIND_TOLERANCE", "NO_CURVATURE_MIN"]
 
 #: [spacings] fluid this far behind a geometry wall still enters its fits (flagged behind_wall)
 BEHIND_TOLERANCE = 0.5
@@ -61,134 +57,6 @@ _WALL_FIELDS = ("particle", "wall_position", "wall_velocity", "point", "normal",
                 "normal_quality", "normal_estimated", "bad", "circle_center", "circle_radius", "circle_side")
 #: methods that need wall particles (not surface samples)
 _PARTICLE_METHODS = ("wall_force",)
-
-
-@dataclass
-class SurfaceSamples:
-    """Sample points on one wall: ``point`` (K, d) [m] on the surface, ``normal`` (K, d) unit into
-    the fluid, ``element`` (K,) [m^2 in 3D, m in 2D] the area (length) each stands for."""
-
-    point: np.ndarray
-    normal: np.ndarray
-    element: np.ndarray
-    circle_center: np.ndarray | None = None  # (K, d) [m] osculating circle of a curved 2D mesh (NaN: flat)
-    circle_radius: np.ndarray | None = None  # (K,) [m]
-    circle_side: np.ndarray | None = None  # (K,) +1 fluid outside the circle, -1 inside
-
-    def __post_init__(self):
-        k, dim = self.point.shape
-        if self.circle_radius is None:
-            self.circle_center = np.full((k, dim), np.nan)
-            self.circle_radius = np.full(k, np.nan)
-            self.circle_side = np.ones(k)
-
-    def take(self, keep: np.ndarray) -> "SurfaceSamples":
-        return SurfaceSamples(take_rows(self.point, keep), take_rows(self.normal, keep), self.element[keep],
-                              take_rows(self.circle_center, keep), self.circle_radius[keep], self.circle_side[keep])
-
-
-# ----------------------------------------------------------------------------------------------
-# Sampling
-
-
-def _fluid_range(coord: np.ndarray, spacing: float) -> tuple[float, float]:
-    """[lo, hi] [m] of fluid coordinates, each particle standing for +- h/2."""
-    if not len(coord):
-        raise EstimatorError("no fluid near a geometry wall: its extent cannot be found from the fluid; give the "
-                             "plane an 'extent' in the case")
-    return float(coord.min()) - 0.5 * spacing, float(coord.max()) + 0.5 * spacing
-
-
-def _cell_centres(lo: float, hi: float, step: float) -> tuple[np.ndarray, float]:
-    """Centres of ``max(1, round((hi - lo) / step))`` equal cells of [lo, hi] and their width."""
-    n = max(1, int(round((hi - lo) / step)))
-    width = (hi - lo) / n
-    return lo + (np.arange(n) + 0.5) * width, width
-
-
-def plane_samples(surface: dict, spacing: float, box: Box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
-    """Samples on a plane (internal form of :func:`mpsshear.geometry.parse_surface`).
-
-    ``near_fluid`` (F, d) [m]: the fluid within the fit radius on the plane's fluid side (for the
-    ranges not given by the periodic box or ``extent``).
-    """
-    n, p = surface["normal"], surface["point"]
-    dim = len(n)
-    k = int(np.argmax(np.abs(n)))
-    axes = [j for j in range(dim) if j != k]
-    if extent is not None:
-        extent = [list(map(float, e)) for e in extent]
-        if len(extent) == dim:
-            extent = [extent[j] for j in axes]
-        if len(extent) != dim - 1:
-            raise EstimatorError(f"a plane's extent has {len(extent)} intervals: give one per in-plane axis "
-                                 f"({dim - 1}) or one per axis ({dim})")
-    grids, widths = [], []
-    for a, j in enumerate(axes):
-        if box.periodic[j]:
-            lo, hi = box.lower[j], box.lower[j] + box.length[j]
-        elif extent is not None:
-            lo, hi = extent[a]
-        else:
-            lo, hi = _fluid_range(near_fluid[:, j], spacing)
-        stretch = np.hypot(1.0, n[j] / n[k])  # length along the plane per unit of coordinate j
-        centres, width = _cell_centres(lo, hi, spacing / stretch)
-        grids.append(centres)
-        widths.append(width)
-    mesh = np.meshgrid(*grids, indexing="ij")
-    pts = np.empty((mesh[0].size, dim))
-    height = np.full(mesh[0].size, p[k])
-    for a, j in enumerate(axes):
-        pts[:, j] = mesh[a].ravel()
-        height -= n[j] / n[k] * (pts[:, j] - p[j])
-    pts[:, k] = height
-    element = np.full(len(pts), float(np.prod(widths)) / abs(n[k]))
-    return SurfaceSamples(pts, np.broadcast_to(n, pts.shape).copy(), element)
-
-
-def _perpendicular_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors (3,) completing ``axis`` to a right-handed orthonormal basis."""
-    ref = np.eye(3)[int(np.argmin(np.abs(axis)))]
-    e1 = ref - (ref @ axis) * axis
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(axis, e1)
-
-
-def cylinder_samples(surface: dict, spacing: float, box: Box, near_fluid: np.ndarray) -> SurfaceSamples:
-    """Samples on a cylinder by arc length (``surface["side"]`` set: +1 fluid outside, -1 inside);
-    3D: the axial range from the periodic box when the axis is a periodic coordinate axis, else
-    from ``near_fluid`` (F, d) [m], the fluid near the cylinder on its fluid side."""
-    c, radius, side = surface["center"], surface["radius"], surface.get("side", 1.0)
-    dim = len(c)
-    theta, arc = _cell_centres(0.0, 2.0 * np.pi * radius, spacing)
-    theta = theta / radius
-    if dim == 2:
-        e_r = np.column_stack([np.cos(theta), np.sin(theta)])
-        return SurfaceSamples(c + radius * e_r, side * e_r, np.full(len(theta), arc))
-    axis = surface["axis"]
-    j = int(np.argmax(np.abs(axis)))
-    if box.periodic[j] and abs(abs(axis[j]) - 1.0) < 1e-12:
-        lo, hi = sorted(((box.lower[j] - c[j]) * axis[j], (box.lower[j] + box.length[j] - c[j]) * axis[j]))
-    else:
-        lo, hi = _fluid_range((near_fluid - c) @ axis, spacing)
-    z, height = _cell_centres(lo, hi, spacing)
-    e1, e2 = _perpendicular_basis(axis)
-    tt, zz = np.meshgrid(theta, z, indexing="ij")
-    e_r = np.cos(tt.ravel())[:, None] * e1 + np.sin(tt.ravel())[:, None] * e2
-    pts = c + radius * e_r + zz.ravel()[:, None] * axis
-    return SurfaceSamples(pts, side * e_r, np.full(len(pts), arc * height))
-
-
-def reached(samples: np.ndarray, fluid: np.ndarray, radius: float, box: Box) -> np.ndarray:
-    """(K,) bool: whether some ``fluid`` point (F, d) lies within ``radius`` [m] of each sample (K, d)
-    (exact: the nearest fluid point by a k-d tree, minimum image on periodic axes)."""
-    if not len(fluid) or not len(samples):
-        return np.zeros(len(samples), bool)
-    origin, span = _frame(fluid, samples)
-    fc, size = _tree_coordinates(fluid, box, origin, span)
-    sc, _ = _tree_coordinates(samples, box, origin, span)
-    dist, _ = cKDTree(fc, boxsize=size).query(sc, k=1, distance_upper_bound=radius)
-    return np.isfinite(dist)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -306,33 +174,23 @@ def _motion(cfg: dict, dim: int, said: set | None) -> dict:
 
 def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *, spacing, box, radius,
                    search_radius, neighbors, said) -> Scene:
-    """The scene of sample points of one declared (plane, cylinder) or mesh wall."""
+    """The scene of sample points of one declared wall (any kind: plane, cylinder, sphere, mesh)."""
     dim = fluid_pos.shape[1]
-    mesh = surface["kind"] == "mesh"
-    if mesh:
-        from mpsshear import surfaces_mesh
-
-        near = np.flatnonzero(near_mask(fluid_pos, surface["samples"].point, search_radius, box=box))
-        dist, foot = surfaces_mesh.signed_distance(surface, take_rows(fluid_pos, near), box=box)
-        ok = np.flatnonzero(dist > -BEHIND_TOLERANCE * spacing)
-        side, dist, foot = near[ok], dist[ok], take_rows(foot, ok)
-    else:
-        if surface["kind"] == "cylinder":
-            surface["side"] = geometry.cylinder_side(surface, fluid_pos, 4 * spacing) if len(fluid_pos) else 1.0
-        dist, _ = geometry.signed_distance(surface, fluid_pos, normals=False)
-        side = np.flatnonzero(dist > -BEHIND_TOLERANCE * spacing)
-        dist = dist[side]
+    surface.orient(fluid_pos, 4 * spacing)
+    # the fluid whose distances are measured (a mesh: near its samples, VTK distances are costly)
+    near = surface.fluid_candidates(fluid_pos, search_radius, box)
+    dist, foot = surface.signed_distance(fluid_pos if near is None else take_rows(fluid_pos, near),
+                                         normals=near is not None, box=box)
+    ok = np.flatnonzero(dist > -BEHIND_TOLERANCE * spacing)
+    side, dist = (ok if near is None else near[ok]), dist[ok]
+    foot = None if near is None else take_rows(foot, ok)
     wet = (dist > 0) & (dist <= radius)
     wet_pos = take_rows(fluid_pos, side[wet])
-    if mesh:
-        samples = surface["samples"]
-    elif not len(wet_pos):  # no fluid within reach: no extent to take from it, and no samples anyway
+    if not len(wet_pos):  # no fluid within reach: no extent to take from it, and no sample reached anyway
         samples = SurfaceSamples(np.zeros((0, dim)), np.zeros((0, dim)), np.zeros(0))
-    elif surface["kind"] == "plane":
-        samples = plane_samples(surface, spacing, box, wet_pos, ((cfg.get("surface") or {}).get("plane") or {})
-                                .get("extent"))
     else:
-        samples = cylinder_samples(surface, spacing, box, wet_pos)
+        samples = surface.sample_points(spacing, box, wet_pos, ((cfg.get("surface") or {}).get("plane") or {})
+                                        .get("extent"))
     samples = samples.take(np.flatnonzero(reached(samples.point, wet_pos, radius, box)))
     if not len(samples.point):
         _warn_once(said, f"wall {cfg.get('name')!r}: no fluid within the fit radius of its surface: no sample "
@@ -341,19 +199,17 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     side_pos, side_vel = take_rows(fluid_pos, side), take_rows(fluid_vel, side)
     scene = surface_scene(body, samples, side_pos, side_vel, fluid_idx[side], spacing=spacing, box=box,
                           search_radius=search_radius, neighbors=neighbors)
-    if mesh:
-        # the distance and foot normal of every fluid particle of the scene (VTK, once per particle), read
-        # by the estimators' samples by fluid index (estimators/scene.py, _curved_samples)
+    if foot is not None:
+        # the distance and foot normal of every fluid particle of the scene (once per particle), read by
+        # the estimators' samples by fluid index (Surface.sample_geometry, from estimators/gather.py)
         at = np.searchsorted(fluid_idx[side], scene.fluid_particle)  # both ascending
-        surface["fluid_distance"], surface["fluid_normal"] = dist[at], take_rows(foot, at)
+        surface.remember_fluid(scene.fluid_particle, dist[at], take_rows(foot, at))
     return scene
 
 
 def _curving_samples(scene: Scene, search_radius: float, box: Box) -> np.ndarray:
     """(M,) bool: the samples of a 3D mesh that curves within the search radius (|n_i - n_j| / |x_i - x_j|
     over samples closer than it, times the radius, above NO_CURVATURE_MIN)."""
-    from mpsshear.neighbors import pairs_within
-
     pairs = pairs_within(scene.point, scene.point, search_radius, box=box)
     other = np.flatnonzero(pairs.index != pairs.query)
     q, j = pairs.query[other], pairs.index[other]
@@ -366,8 +222,6 @@ def _curving_samples(scene: Scene, search_radius: float, box: Box) -> np.ndarray
 def _flag_uncorrected_curvature(scene: Scene, out: dict) -> dict:
     """``no_curvature`` (soft: the number is kept) on the curving samples of a 3D mesh
     (``scene.curvature_uncorrected``, :func:`_curving_samples`): the 3D fit has no curvature correction there."""
-    from mpsshear.estimators import status as st
-
     status = np.asarray(out["status"])
     curving = scene.curvature_uncorrected & (status < st.FAILED)
     out["status"] = np.where(curving, np.maximum(status, st.NO_CURVATURE), status).astype(np.int8)
@@ -405,20 +259,16 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     fluid_pos, fluid_vel = take_rows(position, fluid_idx), take_rows(velocity, fluid_idx)
     meshes = {}
     if any(is_mesh):
-        from mpsshear import surfaces_mesh
-
         for i in np.flatnonzero(is_mesh):
-            path = surfaces_mesh.frame_mesh(_mesh_path(walls[i]["surface"]["mesh"], frame_file), frame_file)
-            meshes[i] = surfaces_mesh.mesh_surface(path, dim, fluid_pos, spacing, box=box)
+            path = wall_mesh.frame_mesh(_mesh_path(walls[i]["surface"]["mesh"], frame_file), frame_file)
+            meshes[i] = wall_mesh.mesh_surface(path, dim, fluid_pos, spacing, box=box)
     solid = ((kind == WALL) | (kind == DUMMY)) & finite
     if meshes and solid.any():
         # wall particles of a meshed wall are the mesh's (it is sampled): set aside from the particle walls
-        from mpsshear import surfaces_mesh
-
         idx = np.flatnonzero(solid)
         own = np.zeros(len(idx), bool)
         for surface in meshes.values():
-            d, _ = surfaces_mesh.signed_distance(surface, take_rows(position, idx), box=box, normals=False)
+            d, _ = surface.signed_distance(take_rows(position, idx), box=box, normals=False)
             own |= np.abs(d) <= MESH_PARTICLE_BAND * spacing
         if own.any():
             kind = kind.copy()

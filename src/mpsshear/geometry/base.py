@@ -1,0 +1,158 @@
+"""The protocol every wall surface kind implements (plane, cylinder, sphere, mesh).
+
+Conventions (docs/ARCHITECTURE.md): normals are unit vectors pointing INTO the fluid; in 2D the
+tangent is ``t = (n_y, -n_x)``; in 3D the tangent plane has the basis ``(t1, t2)`` with
+``t2 = n x t1``. Positions are (N, d) [m].
+
+A surface answers, for points (N, d): the signed distance (positive in the fluid) and the unit
+normal at each point's foot (:meth:`Surface.signed_distance`), the foot point (:meth:`Surface.foot`),
+the tangent frame at a foot normal (:meth:`Surface.frame`), the principal curvatures
+(:meth:`Surface.curvatures`), sample points with surface elements (:meth:`Surface.sample_points`),
+and a check of its wall particles (:meth:`Surface.check_particles`). The scene and the estimators ask
+a surface these and never test which kind it is. A new kind is one module with a subclass and one
+line in :mod:`mpsshear.geometry.kinds`.
+
+``surface["key"]`` reads and writes the attribute ``key`` (``surface["kind"]``, ``surface["side"]``):
+the dict form these surfaces had before they were classes, kept for callers that index them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Surface", "unit", "coordinate_frame", "continued_frame"]
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """Rows (or a vector) of ``v`` scaled to unit length (zero rows stay zero)."""
+    v = np.asarray(v, dtype=float)
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)
+
+
+def coordinate_frame(normal: np.ndarray) -> np.ndarray:
+    """Tangent bases (N, d-1, d) at unit normals (N, d): 2D ``t = (n_y, -n_x)``; 3D ``t1`` the
+    coordinate axis least aligned with ``n`` made orthogonal to it, ``t2 = n x t1``."""
+    normal = np.asarray(normal, dtype=float)
+    if normal.shape[1] == 2:
+        return np.stack([normal[:, 1], -normal[:, 0]], axis=1)[:, None, :]
+    ref = np.eye(3)[np.argmin(np.abs(normal), axis=1)]
+    t1 = unit(ref - np.einsum("ij,ij->i", ref, normal)[:, None] * normal)
+    t2 = np.cross(normal, t1)
+    return np.stack([t1, t2], axis=1)
+
+
+def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Tangent bases (P, d-1, d) at foot normals (P, d), continued from nearby bases ``tangents``
+    (P, d-1, d) (a wall point's): 2D ``(n_y, -n_x)``; 3D that ``t1`` made orthogonal to the foot
+    normal, ``t2 = n x t1`` (so a sample's velocity components are along the same directions as its
+    wall point's, whichever coordinate axis that basis was built from)."""
+    if normal.shape[1] == 2:
+        return np.stack([normal[:, 1], -normal[:, 0]], axis=1)[:, None, :]
+    t1 = tangents[:, 0] - np.einsum("pd,pd->p", tangents[:, 0], normal)[:, None] * normal
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    return np.stack([t1, np.cross(normal, t1)], axis=1)
+
+
+class Surface:
+    """Base of the surface kinds. Subclasses set :attr:`kind` and implement :meth:`signed_distance`
+    (and :meth:`sample_points` where walls of that kind can be given as geometry only)."""
+
+    #: the case key of the kind (``{"plane": {...}}``)
+    kind = ""
+    #: the distance is ``(x - point) . normal`` with one normal (a plane): no per-sample geometry needed
+    flat = False
+    #: the surface curves (every sample needs its own distance and frame; a particle-centred fit ignoring
+    #: curvature is flagged no_curvature there)
+    curved = False
+    #: a wall of this kind may rotate (a plane's rotation is not fitted from its particles)
+    may_rotate = True
+
+    # -- dict-style access (the form of older callers) -----------------------------------------
+    def __getitem__(self, key: str):
+        if key == "kind":
+            return self.kind
+        try:
+            return getattr(self, key)
+        except AttributeError:
+            raise KeyError(key) from None
+
+    def __setitem__(self, key: str, value) -> None:
+        setattr(self, key, value)
+
+    def __contains__(self, key: str) -> bool:
+        return key == "kind" or hasattr(self, key)
+
+    def get(self, key: str, default=None):
+        return self[key] if key in self else default
+
+    # -- the protocol -------------------------------------------------------------------------
+    @property
+    def dimension(self) -> int:
+        raise NotImplementedError
+
+    def signed_distance(self, x: np.ndarray, *, normals: bool = True, box=None):
+        """Signed distance (N,) [m] of points (N, d) (positive in the fluid) and the unit normal (N, d)
+        into the fluid at each point's foot (None with ``normals=False`` where not formed)."""
+        raise NotImplementedError
+
+    def foot(self, x: np.ndarray, *, box=None) -> np.ndarray:
+        """Foot points (N, d) [m] on the surface of points (N, d): ``x - d n``."""
+        d, n = self.signed_distance(x, box=box)
+        return np.asarray(x, dtype=float) - d[:, None] * n
+
+    def frame(self, normal: np.ndarray) -> np.ndarray:
+        """Tangent bases (N, d-1, d) at foot normals (N, d) (:func:`coordinate_frame` unless the kind has
+        a natural one)."""
+        return coordinate_frame(normal)
+
+    def curvatures(self, x: np.ndarray) -> np.ndarray:
+        """Principal curvatures (N, d-1) [1/m] at the feet of points (N, d), positive where the wall is
+        convex toward the fluid (the fluid outside a cylinder or sphere); 0 on a plane."""
+        x = np.asarray(x, dtype=float)
+        return np.zeros((len(x), x.shape[1] - 1))
+
+    @property
+    def fit_circle(self) -> tuple[float, float] | None:
+        """``(radius [m], side)`` where the fits may use the cylinder variables (steady flow across a
+        circular cross-section: ``r^2 tau`` constant), else None."""
+        return None
+
+    def orient(self, fluid_position: np.ndarray, band: float) -> None:
+        """Fix the fluid side from the fluid particles (F, d) within ``band`` [m] (no-op by default)."""
+
+    def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None):
+        """Sample points on the surface (:class:`mpsshear.geometry.samples.SurfaceSamples`) at the
+        particle ``spacing`` [m], over the part reached by ``near_fluid`` (F, d) [m]; ``extent`` a plane's."""
+        raise NotImplementedError(f"a {self.kind} wall cannot be given as geometry only")
+
+    def fluid_candidates(self, fluid_position: np.ndarray, search_radius: float, box) -> np.ndarray | None:
+        """Indices of the fluid (F, d) whose distances a geometry wall measures (None: all)."""
+        return None
+
+    def remember_fluid(self, fluid_particle: np.ndarray, distance: np.ndarray, normal: np.ndarray) -> None:
+        """Keep the distances (F,) [m] and foot normals (F, d) of a scene's fluid particles (F,) where the
+        kind's distances are costly (a mesh); no-op by default."""
+
+    def sample_geometry(self, x: np.ndarray, fluid: np.ndarray, offset: np.ndarray, normal: np.ndarray,
+                        tangents: np.ndarray):
+        """Per fluid sample: its true signed distance (P,) [m] and the tangent frame (P, d-1, d) at its
+        own foot point. ``x`` (P, d) [m] the samples, ``fluid`` (P,) their index in the scene's fluid,
+        ``offset`` (P, d) [m] from their wall point, ``normal`` (P, d) and ``tangents`` (P, d-1, d) the
+        wall point's."""
+        d, n = self.signed_distance(x)
+        return d, self.frame(n)
+
+    def check_particles(self, points: np.ndarray, where: str) -> None:
+        """Refuse (EstimatorError with ``where`` and the fix) a surface its facing wall particles
+        ``points`` (N, d) [m] contradict beyond the distance checks every kind gets (no-op by default)."""
+
+    def shift_hint(self, shift: float) -> str:
+        """How to move the declared surface by ``shift`` [m] along its normal into the fluid."""
+        return "correct the surface"
+
+    def surface_elements(self, point: np.ndarray, element: np.ndarray) -> np.ndarray:
+        """Surface elements (N,) [m or m^2] of foot points ``point`` (N, d) on this surface, from the
+        neighbour-distance ones ``element`` (N,) of :func:`mpsshear.geometry.rows.surface_elements`
+        (2D circles: chords -> arcs; a sphere: its Voronoi cells); unchanged by default."""
+        return element

@@ -1,0 +1,257 @@
+"""The wall surface estimated from wall particles: normals (PCA, oriented to the fluid), local quadrics,
+osculating circles (2D) and cylinders (3D), curvature."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mpsshear.geometry.base import coordinate_frame as tangent_basis
+from mpsshear.geometry.base import unit as _unit
+from mpsshear.geometry.rows import _rowdot_rows
+from mpsshear.neighbors import Box, nearest_k, pairs_within
+
+__all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
+           "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
+
+
+#: fluid particles whose mean displacement orients an estimated normal (nearest first)
+ORIENT_NEIGHBORS = 16
+
+
+def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radius: float, *,
+                     box: Box | None = None, orient_radius: float | None = None):
+    """Normals (N, d) at wall particles from PCA of the wall neighbourhood, oriented toward the fluid.
+
+    The normal is the covariance eigenvector of least variance over the wall particles within
+    ``radius`` [m]; its sign is that of the mean displacement to the fluid within ``orient_radius``
+    (default ``2 radius``). Returns ``(normal, quality, oriented)``: ``quality`` (N,) = smallest /
+    middle covariance eigenvalue (0 on a flat wall, near 1 at corners and in clutter) and
+    ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign. The sign is that
+    of the summed displacement to the :data:`ORIENT_NEIGHBORS` nearest fluid particles within
+    ``orient_radius`` (bounded memory at any particle count).
+    """
+    n, dim = wall_position.shape
+    pairs = pairs_within(wall_position, wall_position, radius, box=box)
+    q, disp = pairs.query, pairs.displacement
+    count = np.maximum(np.bincount(q, minlength=n), 1)
+    mean = np.stack([np.bincount(q, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
+    cov = np.zeros((n, dim, dim))
+    for a in range(dim):
+        for b in range(a, dim):
+            cov[:, a, b] = cov[:, b, a] = np.bincount(q, disp[:, a] * disp[:, b], n) / count - mean[:, a] * mean[:, b]
+    evals, evecs = np.linalg.eigh(cov)
+    normal = evecs[:, :, 0]
+    quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
+    quality = np.where(evals[:, 1] > 0, quality, 1.0)
+    # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
+    # memory O(N k); a fixed-radius search of 12 spacings made 1e8-1e9 pairs at 1e5-1e6 particles)
+    _, fdisp, ffound = nearest_k(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
+                                 box=box)
+    toward = fdisp.sum(axis=1)
+    dot = np.einsum("ij,ij->i", toward, normal)
+    oriented = np.abs(dot) > 0
+    normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
+    return _unit(normal), quality, oriented
+
+
+def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
+    """Covariance eigen-decomposition per query point of the displacements (P, d) of its pairs:
+    ``(evals (n, d) ascending, evecs (n, d, d) columns)``."""
+    dim = disp.shape[1]
+    count = np.maximum(np.bincount(query, minlength=n), 1)
+    mean = np.stack([np.bincount(query, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
+    cov = np.zeros((n, dim, dim))
+    for a in range(dim):
+        for b in range(a, dim):
+            cov[:, a, b] = cov[:, b, a] = (np.bincount(query, disp[:, a] * disp[:, b], n) / count
+                                           - mean[:, a] * mean[:, b])
+    return np.linalg.eigh(cov)
+
+
+def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
+    """Normals (N, d) re-estimated from the facing row itself, with a quality that ignores deeper rows.
+
+    ``position`` (N, d) [m] are the wall particles that face the fluid (one row of a multi-row wall,
+    a curve in 2D, a surface in 3D) and ``normal`` (N, d) their first, rough normals into the fluid.
+    The new normal is the least-variance covariance eigenvector of the facing particles within
+    ``radius`` [m] whose rough normals do not oppose the particle's own (``n_i . n_j > 0``: the two
+    faces of a thin plate stay apart), signed like the rough normal. A straight row gives an exact
+    normal even where its neighbourhood is one-sided (an open wall end). Returns ``(normal,
+    quality)``: ``quality`` (N,) = smallest / middle eigenvalue (0 on a flat row, near 1 at a corner;
+    1 where fewer than two neighbours span the row).
+    """
+    position = np.asarray(position, dtype=float)
+    n, dim = position.shape
+    pairs = pairs_within(position, position, radius, box=box)
+    agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
+    q = pairs.query[agree]
+    evals, evecs = _pca_lines(q, pairs.displacement[agree], n)
+    out = evecs[:, :, 0]
+    spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
+    quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
+    sign = np.where(np.einsum("ij,ij->i", out, normal) < 0, -1.0, 1.0)
+    out = _unit(out * sign[:, None])
+    resid = _quadric_residual(q, pairs.displacement[agree], out, n)
+    return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
+
+
+#: a facing row whose RMS offset from its local quadric (arc) exceeds this fraction of the PCA radius,
+#: times sqrt(0.15) (scene.POOR_NORMAL_QUALITY), is no smooth curve: a corner or clutter
+RESIDUAL_SCALE = 0.05
+
+
+def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int) -> np.ndarray:
+    """RMS residual (n,) [m] of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the
+    normal, s along the tangents) through each point's neighbours (displacements (P, d), sorted by
+    ``query``): 0 on a straight row, a circle's arc to fourth order, a sphere or cylinder patch."""
+    return _quadric_fit(query, disp, normal, n)[1]
+
+
+def osculating_cylinder(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
+                        box: Box | None = None):
+    """The cylinder that osculates a 3D facing wall row at each of its points (N, 3) [m]: the first four
+    entries of :func:`osculating_surfaces`, ``(curvature, axis, largest, cylindrical)``."""
+    out = osculating_surfaces(position, normal, body, radius, box=box)
+    return out["curvature"], out["axis"], out["largest"], out["cylindrical"]
+
+
+#: a 3D wall row is sphere-like where its two principal curvatures share their sign and the smaller is at
+#: least this fraction of the larger (a cylinder's is 0; a sphere's 1)
+SPHERICAL_RATIO = 0.5
+
+
+def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
+                        box: Box | None = None) -> dict:
+    """The cylinder and the sphere that osculate a 3D facing wall row at each of its points (N, 3) [m].
+
+    Over the same-``body`` (N,) points within ``radius`` [m] whose normals (N, 3) do not oppose the
+    point's own, the least-squares quadric ``z = a + b.s + s^T C s`` (z along the normal, s along
+    the tangents) gives the principal curvatures and directions: the cylinder's axis is the direction of
+    least curvature magnitude; in the plane across it the points lie on a circle through the point,
+    centred on its normal line, fitted exactly as in 2D (:func:`local_curvature`): ``c (s^2 + z^2) = -2 z``.
+    The osculating sphere is the same fit with ``s^2`` the whole tangential offset (exact for points on a
+    sphere through the point centred on its normal line). Returns a dict of (N,) arrays: ``curvature``
+    [1/m] of the cylinder (> 0 where the wall is convex toward the fluid), ``axis`` (N, 3), ``largest``
+    [1/m] the quadric's largest principal curvature magnitude (0 on a flat row), ``cylindrical`` (bool:
+    the least curvature below a tenth of the largest), ``sphere_curvature`` [1/m] and ``spherical``
+    (bool: both principal curvatures of one sign, the smaller at least :data:`SPHERICAL_RATIO` of the
+    larger).
+    """
+    position = np.asarray(position, dtype=float)
+    n = len(position)
+    pairs = pairs_within(position, position, radius, box=box)
+    agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
+        (np.take(body, pairs.index) == np.take(body, pairs.query))
+    q, disp = pairs.query[agree], pairs.displacement[agree]
+    coef, _ = _quadric_fit(q, disp, normal, n)
+    sym = np.empty((n, 2, 2))
+    sym[:, 0, 0], sym[:, 1, 1] = coef[:, 3], coef[:, 5]
+    sym[:, 0, 1] = sym[:, 1, 0] = 0.5 * coef[:, 4]
+    evals, evecs = np.linalg.eigh(sym)
+    order = np.argsort(np.abs(evals), axis=1)
+    small = np.take_along_axis(np.abs(evals), order[:, :1], axis=1)[:, 0]
+    largest = 2.0 * np.take_along_axis(np.abs(evals), order[:, 1:], axis=1)[:, 0]
+    v = np.take_along_axis(evecs, order[:, None, :1], axis=2)[:, :, 0]  # (n, 2): the least-curved direction
+    tang = tangent_basis(normal)
+    axis = _unit(v[:, :1] * tang[:, 0] + v[:, 1:] * tang[:, 1])
+    across = _unit(np.cross(axis, normal))
+    z = _rowdot_rows(disp, normal, q)
+    s = _rowdot_rows(disp, across, q)
+    rr = s * s + z * z
+    den = np.bincount(q, rr * rr, n)
+    curvature = np.zeros(n)
+    np.divide(-2.0 * np.bincount(q, z * rr, n), den, out=curvature, where=den > 0)
+    rr3 = np.einsum("pd,pd->p", disp, disp)  # the whole offset: s1^2 + s2^2 + z^2
+    den3 = np.bincount(q, rr3 * rr3, n)
+    sphere = np.zeros(n)
+    np.divide(-2.0 * np.bincount(q, z * rr3, n), den3, out=sphere, where=den3 > 0)
+    same_sign = evals[:, 0] * evals[:, 1] > 0
+    return {"curvature": curvature, "axis": axis, "largest": largest, "cylindrical": small <= 0.1 * 0.5 * largest,
+            "sphere_curvature": sphere, "spherical": same_sign & (small >= SPHERICAL_RATIO * 0.5 * largest)}
+
+
+def axis_tangents(axis: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Tangent bases (N, 2, 3) of a cylinder of axes (N, 3) at unit normals (N, 3): ``t1 = axis x n``
+    (the swirl direction), ``t2 = n x t1`` (along the axis), as :func:`tangent_basis` on a cylinder."""
+    t1 = _unit(np.cross(axis, normal))
+    return np.stack([t1, np.cross(normal, t1)], axis=1)
+
+
+def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
+    """Coefficients (n, p) of the quadric of :func:`_quadric_residual` (2D ``[a, b, c]``, 3D
+    ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]."""
+    dim = disp.shape[1]
+    tang = tangent_basis(normal)
+    z = _rowdot_rows(disp, normal, query)
+    s = [_rowdot_rows(disp, tang[:, k], query) for k in range(dim - 1)]
+    if dim == 2:
+        basis = [np.ones_like(z), s[0], s[0] ** 2]
+    else:
+        basis = [np.ones_like(z), s[0], s[1], s[0] ** 2, s[0] * s[1], s[1] ** 2]
+    p = len(basis)
+    gram = np.empty((n, p, p))
+    rhs = np.empty((n, p))
+    for a in range(p):
+        rhs[:, a] = np.bincount(query, basis[a] * z, n)
+        for b in range(a, p):
+            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
+    count = np.maximum(np.bincount(query, minlength=n), 1)
+    zz = np.bincount(query, z * z, n)
+    ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)
+    coef = np.linalg.solve(gram + ridge, rhs[:, :, None])[:, :, 0]
+    fitted = np.einsum("ij,ij->i", coef, rhs)
+    return coef, np.sqrt(np.maximum(zz - fitted, 0.0) / count)
+
+
+def local_curvature(point: np.ndarray, normal: np.ndarray, tangents: np.ndarray, body: np.ndarray,
+                    radius: float, *, box: Box | None = None, min_t: float | None = None) -> np.ndarray:
+    """Signed curvature (N,) [1/m] of a 2D wall row at each of its points, from its neighbours.
+
+    Fits the circle through the point, centred on its normal line, ``c (s^2 + z^2) = -2 z`` (z along
+    the normal into the fluid, s along the tangent; exact for points on a circle), over the same-body
+    points within ``radius`` [m]: ``c > 0`` where the wall is convex toward the fluid (the fluid
+    outside a cylinder), ``c < 0`` where concave, 0 on a straight row. Zero in 3D and where a point
+    has no neighbours. ``min_t``: also zero where the fitted curvature is not that many standard
+    errors from 0 (a straight row whose particles are jittered: the fit's residual explains ``c``).
+    """
+    n, dim = point.shape
+    out = np.zeros(n)
+    if dim != 2 or n < 3:
+        return out
+    pairs = pairs_within(point, point, radius, box=box)
+    keep = (pairs.index != pairs.query) & (body[pairs.index] == body[pairs.query])
+    q = pairs.query[keep]
+    z = _rowdot_rows(pairs.displacement, normal, pairs.query)[keep]
+    s = _rowdot_rows(pairs.displacement, tangents[:, 0], pairs.query)[keep]
+    rr = s * s + z * z
+    den = np.bincount(q, rr * rr, n)
+    num = np.bincount(q, z * rr, n)
+    np.divide(-2.0 * num, den, out=out, where=den > 0)
+    if min_t is not None:
+        out[~(np.abs(_parabola_t(q, s / radius, z / radius, n)) > min_t)] = 0.0  # (t is scale-free)
+    return out
+
+
+def _parabola_t(query: np.ndarray, s: np.ndarray, z: np.ndarray, n: int) -> np.ndarray:
+    """t statistic (n,) of the curvature term k of ``z = a + b s + k s^2`` fitted to each point's
+    neighbours (offsets ``s``, ``z`` (P,) along its tangent and normal, of order 1: scaled by the
+    search radius; sorted by ``query``) and the point itself. The offset ``a`` is free, so a particle jittered off a straight row does not
+    read as curvature; 0 where fewer than four points."""
+    basis = [np.ones_like(s), s, s * s]
+    gram = np.empty((n, 3, 3))
+    rhs = np.empty((n, 3))
+    for i in range(3):
+        rhs[:, i] = np.bincount(query, basis[i] * z, n)
+        for j in range(i, 3):
+            gram[:, i, j] = gram[:, j, i] = np.bincount(query, basis[i] * basis[j], n)
+    gram[:, 0, 0] += 1.0  # the point itself: s = z = 0
+    dof = np.bincount(query, minlength=n) + 1 - 3
+    ok = (dof > 0) & (np.linalg.det(gram) > 1e-12 * np.einsum("ijj->i", gram) ** 3)
+    t = np.zeros(n)
+    if ok.any():
+        inv = np.linalg.inv(gram[ok])
+        coef = np.einsum("ijk,ik->ij", inv, rhs[ok])
+        sq = np.maximum(np.bincount(query, z * z, n)[ok] - np.einsum("ij,ij->i", coef, rhs[ok]), 0.0)
+        stderr = np.sqrt(sq / dof[ok] * inv[:, 2, 2])
+        t[ok] = np.divide(coef[:, 2], stderr, out=np.full(ok.sum(), np.inf), where=stderr > 0)
+    return t
