@@ -134,6 +134,13 @@ def _normalise_walls(case: dict, source: str) -> None:
                 cyl["axis"] = [c / norm for c in axis]
             elif "axis" in cyl:
                 _fail(source, f"key '{key}.surface.cylinder.axis' is only meaningful in 3D; remove it for dimension 2")
+        elif surface and "sphere" in surface:
+            sphere = surface["sphere"]
+            if dim != 3:
+                _fail(source, f"key '{key}.surface.sphere' is 3D only; declare a cylinder for dimension 2")
+            _check_vector(source, sphere["center"], 3, f"{key}.surface.sphere.center")
+            sphere["center"] = [float(c) for c in sphere["center"]]
+            sphere["radius"] = float(sphere["radius"])
         elif surface and "mesh" in surface and source != "case" and not Path(surface["mesh"]).is_absolute():
             surface["mesh"] = str(Path(source).parent / surface["mesh"])  # relative to the case file
         motion = wall.setdefault("motion", None)

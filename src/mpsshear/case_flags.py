@@ -14,6 +14,8 @@ grammar (values are SI: m, s, Pa s, kg m-3, rad s-1):
     a plane wall, ``normal`` pointing into the fluid, optional translation ``velocity``.
 ``--wall-cylinder NAME:center=0,0:radius=0.05[:omega=50]`` (repeatable)
     a cylinder wall, optional ``omega`` (rad s-1, counter-clockwise) about its centre.
+``--wall-sphere NAME:center=0,0,0:radius=0.1[:velocity=U,V,W]`` (repeatable, 3D)
+    a sphere wall, optional translation ``velocity``.
 ``--kinds type:fluid=0,wall=1,dummy=2``
     the per-particle field holding the kind and the codes of each kind (``wall=1,3`` for two codes).
 ``--reference poiseuille:accel=0.5,height=0.2``
@@ -46,6 +48,7 @@ FLAG_DESTS = {
     "--periodic": "periodic",
     "--wall-plane": "wall_plane",
     "--wall-cylinder": "wall_cylinder",
+    "--wall-sphere": "wall_sphere",
     "--kinds": "kinds",
     "--reference": "reference",
     "--wall-mesh": "wall_mesh",
@@ -55,6 +58,7 @@ FLAG_DESTS = {
 #: keys a wall flag accepts, per surface kind
 _PLANE_KEYS = {"point", "normal", "velocity"}
 _CYLINDER_KEYS = {"center", "radius", "omega", "velocity", "axis"}
+_SPHERE_KEYS = {"center", "radius", "velocity"}
 _KIND_NAMES = ("fluid", "wall", "dummy")
 
 
@@ -77,6 +81,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--wall-cylinder", action="append", metavar="NAME:center=X,Y:radius=R",
         help="a cylinder wall, e.g. inner:center=0,0:radius=0.05:omega=5 (omega in rad s-1)",
+    )
+    group.add_argument(
+        "--wall-sphere", action="append", metavar="NAME:center=X,Y,Z:radius=R",
+        help="a sphere wall (3D), e.g. ball:center=0,0,0:radius=0.1 (optional :velocity=U,V,W)",
     )
     group.add_argument(
         "--kinds", metavar="FIELD:fluid=C,wall=C,dummy=C",
@@ -155,11 +163,11 @@ def parse_periodic(spec: str) -> dict[str, list[float]]:
 
 
 def parse_wall(spec: str, surface: str) -> dict:
-    """One ``--wall-plane``/``--wall-cylinder`` spec -> a case ``walls`` entry."""
+    """One ``--wall-plane``/``--wall-cylinder``/``--wall-sphere`` spec -> a case ``walls`` entry."""
     flag = f"--wall-{surface}"
     name, rest = _head(spec, flag, "NAME")
     pairs = parse_pairs(rest, flag, spec)
-    allowed = _PLANE_KEYS if surface == "plane" else _CYLINDER_KEYS
+    allowed = {"plane": _PLANE_KEYS, "cylinder": _CYLINDER_KEYS, "sphere": _SPHERE_KEYS}[surface]
     unknown = sorted(set(pairs) - allowed)
     if unknown:
         raise CaseError(f"command line {flag} {spec!r}: unknown key {unknown[0]!r}; use {', '.join(sorted(allowed))}")
@@ -172,7 +180,8 @@ def parse_wall(spec: str, surface: str) -> dict:
     else:
         missing = [k for k in ("center", "radius") if k not in pairs]
         if missing:
-            raise CaseError(f"command line {flag} {spec!r}: {missing[0]} is missing; give center=X,Y and radius=R")
+            raise CaseError(f"command line {flag} {spec!r}: {missing[0]} is missing; give center="
+                            f"{'X,Y,Z' if surface == 'sphere' else 'X,Y'} and radius=R")
         geometry = {"center": _vector(pairs["center"], flag, spec, "center"),
                     "radius": _scalar(pairs["radius"], flag, spec, "radius")}
         if "axis" in pairs:
@@ -265,6 +274,7 @@ def case_from_flags(args: argparse.Namespace) -> dict:
             case["periodic"].update(parse_periodic(spec))
     walls = [parse_wall(s, "plane") for s in get("wall_plane") or []]
     walls += [parse_wall(s, "cylinder") for s in get("wall_cylinder") or []]
+    walls += [parse_wall(s, "sphere") for s in get("wall_sphere") or []]
     walls += [parse_wall_mesh(s) for s in get("wall_mesh") or []]
     if walls:
         names = [w["name"] for w in walls]
@@ -305,7 +315,9 @@ HELP_EPILOG = """case flags (values in SI units: m, s, Pa s, kg m-3, rad s-1):
   --wall-plane NAME:point=X,Y:normal=NX,NY[:velocity=U,V]
       e.g. bottom:point=0,0:normal=0,1   normal into the fluid (repeat for more walls)
   --wall-cylinder NAME:center=X,Y:radius=R[:omega=W][:velocity=U,V][:axis=AX,AY,AZ]
-      e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1)
+      e.g. inner:center=0,0:radius=0.05:omega=5   (3D cylinders need axis=0,0,1, any direction)
+  --wall-sphere NAME:center=X,Y,Z:radius=R[:velocity=U,V,W]
+      e.g. ball:center=0,0,0:radius=0.1  a sphere wall (3D only)
   --wall-mesh NAME:PATH[:velocity=U,V][:omega=W:center=X,Y]
       e.g. body:rb_data_0_1.vtk          a wall given as a mesh (VTK/VTP/STL/OBJ; lines in 2D, triangles in 3D)
   --kinds FIELD:fluid=C,wall=C[,dummy=C]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Surface", "unit", "coordinate_frame", "continued_frame"]
+__all__ = ["Surface", "RoundSurface", "unit", "coordinate_frame", "continued_frame"]
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -156,3 +156,36 @@ class Surface:
         neighbour-distance ones ``element`` (N,) of :func:`mpsshear.geometry.rows.surface_elements`
         (2D circles: chords -> arcs; a sphere: its Voronoi cells); unchanged by default."""
         return element
+
+
+class RoundSurface(Surface):
+    """A surface at the distance ``radius`` [m] from a centre set (a cylinder's axis, a sphere's centre):
+    subclasses give :meth:`_radial`; ``side`` is +1 when the fluid is outside, -1 inside (:meth:`orient`)."""
+
+    curved = True
+    radius: float
+    side: float = 1.0
+
+    def _radial(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Offsets (N, d) [m] of points (N, d) from their nearest centre point, and their lengths (N,)."""
+        raise NotImplementedError
+
+    def fluid_side(self, fluid_position: np.ndarray, band: float) -> float:
+        """+1 if the fluid (F, d) within ``band`` [m] of the surface lies outside it, else -1."""
+        _, rho = self._radial(fluid_position)
+        near = np.abs(rho - self.radius) < band
+        gap = rho[near] - self.radius if near.any() else rho - self.radius
+        return 1.0 if np.median(gap) >= 0 else -1.0
+
+    def orient(self, fluid_position: np.ndarray, band: float) -> None:
+        self.side = self.fluid_side(fluid_position, band) if len(fluid_position) else 1.0
+
+    def signed_distance(self, x: np.ndarray, *, normals: bool = True, box=None):
+        """Exact: ``side (rho - radius)`` with ``rho`` the distance from the centre set; the normal the unit
+        offset from it (times ``side``)."""
+        rel, rho = self._radial(x)
+        e_r = rel / np.where(rho > 0, rho, 1.0)[:, None]
+        return self.side * (rho - self.radius), self.side * e_r
+
+    def shift_hint(self, shift: float) -> str:
+        return f"set the {self.kind} radius to {self.radius + self.side * shift:.6g} m"

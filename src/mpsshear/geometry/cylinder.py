@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from mpsshear.errors import CaseError
-from mpsshear.geometry.base import Surface, unit
+from mpsshear.geometry.base import RoundSurface, unit
 from mpsshear.geometry.samples import SurfaceSamples, cell_centres, fluid_range
 
 __all__ = ["Cylinder", "perpendicular_basis"]
@@ -19,13 +19,12 @@ def perpendicular_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, np.cross(axis, e1)
 
 
-class Cylinder(Surface):
+class Cylinder(RoundSurface):
     """A circle of ``radius`` [m] about ``center`` (d,) [m] (2D), a circular cylinder about the line
     through ``center`` along unit ``axis`` (3,) (3D). ``side`` is +1 when the fluid is outside (an inner
     cylinder), -1 inside; found from the fluid particles (:meth:`orient`)."""
 
     kind = "cylinder"
-    curved = True
 
     def __init__(self, center: np.ndarray, radius: float, axis: np.ndarray | None = None, side: float = 1.0):
         self.center = np.asarray(center, dtype=float)
@@ -63,23 +62,6 @@ class Cylinder(Surface):
             rel = rel - (rel @ self.axis)[:, None] * self.axis
         rho = np.linalg.norm(rel, axis=1)
         return rel, rho
-
-    def fluid_side(self, fluid_position: np.ndarray, band: float) -> float:
-        """+1 if the fluid (F, d) within ``band`` [m] of the cylinder lies outside it, else -1."""
-        _, rho = self._radial(fluid_position)
-        near = np.abs(rho - self.radius) < band
-        gap = rho[near] - self.radius if near.any() else rho - self.radius
-        return 1.0 if np.median(gap) >= 0 else -1.0
-
-    def orient(self, fluid_position: np.ndarray, band: float) -> None:
-        self.side = self.fluid_side(fluid_position, band) if len(fluid_position) else 1.0
-
-    def signed_distance(self, x: np.ndarray, *, normals: bool = True, box=None):
-        """Exact: ``side (rho - R)`` with ``rho`` the distance from the axis; the normal the radial unit
-        vector (times ``side``)."""
-        rel, rho = self._radial(x)
-        e_r = rel / np.where(rho > 0, rho, 1.0)[:, None]
-        return self.side * (rho - self.radius), self.side * e_r
 
     def frame(self, normal: np.ndarray) -> np.ndarray:
         """3D: ``t1 = axis x n`` (the swirl direction: neighbouring foot points share an orientation),
@@ -123,9 +105,6 @@ class Cylinder(Surface):
         e_r = np.cos(tt.ravel())[:, None] * e1 + np.sin(tt.ravel())[:, None] * e2
         pts = c + radius * e_r + zz.ravel()[:, None] * axis
         return SurfaceSamples(pts, side * e_r, np.full(len(pts), arc * height))
-
-    def shift_hint(self, shift: float) -> str:
-        return f"set the cylinder radius to {self.radius + self.side * shift:.6g} m"
 
     def surface_elements(self, point: np.ndarray, element: np.ndarray) -> np.ndarray:
         """2D: chords between foot points -> arcs of the circle; 3D unchanged."""

@@ -9,6 +9,7 @@ from mpsshear.errors import CaseError
 from mpsshear.geometry.base import Surface
 from mpsshear.geometry.cylinder import Cylinder
 from mpsshear.geometry.plane import Plane
+from mpsshear.geometry.sphere import Sphere
 
 __all__ = ["KINDS", "parse_surface", "assign_bodies"]
 
@@ -17,6 +18,7 @@ __all__ = ["KINDS", "parse_surface", "assign_bodies"]
 KINDS: dict[str, type[Surface]] = {
     "plane": Plane,
     "cylinder": Cylinder,
+    "sphere": Sphere,
 }
 
 

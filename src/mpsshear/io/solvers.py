@@ -378,11 +378,11 @@ def nonfinite_counts(ds: xr.Dataset) -> dict[str, int]:
 
 
 def walls_as_geometry(case: dict | None) -> bool:
-    """True when the case declares walls and every one as geometry (``surface``: plane, cylinder
+    """True when the case declares walls and every one as geometry (``surface``: plane, cylinder, sphere
     or mesh), so a snapshot needs no wall particles (fluid-only output, e.g. SPlisHSPlasH)."""
     walls = (case or {}).get("walls") or []
     return bool(walls) and all(
-        isinstance(w.get("surface"), dict) and any(k in w["surface"] for k in ("plane", "cylinder", "mesh"))
+        isinstance(w.get("surface"), dict) and any(k in w["surface"] for k in ("plane", "cylinder", "sphere", "mesh"))
         for w in walls
     )
 
@@ -423,7 +423,7 @@ def build_snapshot(
     if check:
         for code, label in ((FLUID, "fluid"), (WALL, "wall")):
             if code == WALL and walls_as_geometry(case):
-                continue  # estimated at surface sample points (mpsshear.surfaces), no particles needed
+                continue  # estimated at surface sample points (mpsshear.estimators.geometry_walls), no particles needed
             if not np.any(kind == code):
                 counts = {k: int(np.sum(kind == c)) for k, c in KIND_CODES.items() if np.any(kind == c)}
                 raise InputError(
