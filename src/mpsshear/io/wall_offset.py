@@ -20,11 +20,14 @@ CONVENTIONS = {
     0.0: "wall particles on the surface (MPS, Akinci-style boundary particles)",
     0.5: "the first wall row half a spacing behind the surface (SPH ghost/dummy rows)",
 }
-#: [spacings] a measured offset this near a convention is that convention (the honest layouts of the
-#: tests measure <= 4e-5 spacings off theirs; a tenth of a spacing off biases the wall shear ~1.5 %)
+#: [spacings] a measured offset this near a convention is that convention: the honest layouts of the tests
+#: (MPS rows on the surface, SPH rows half a spacing inside, the real JAX-SPH and PySPH data) measure
+#: <= 4e-5 spacings off theirs; a surface half a spacing off both gave -7.9 % (Poiseuille), -4 %
+#: (Taylor-Couette inner radius)
 MATCH_SPACINGS = 0.1
-#: [spacings] a measured offset farther than this from the table's own is refused: a whole row off
-#: (above half a spacing, so that the other convention is never refused on float noise)
+#: [spacings] a measured offset farther than this from the table's own is refused: a whole row off (the
+#: surface one spacing off, dummy rows taken as the wall); above half a spacing, so that the other
+#: convention is never refused on float noise
 REFUSE_SPACINGS = 0.75
 
 
