@@ -7,6 +7,11 @@ particles) prints, best of ``--repeat``:
 - ``read_snapshot`` of one frame;
 and the ratios: listing per frame / reading one frame (the cost the listing adds to an analysis).
 
+Measured 2026-12-25 (load average 12-15 on 2 cores, loose): 100 frames x 2e4 particles, listing 0.65-0.79 s
+(6.5-7.9 ms per frame: two header walks per legacy file, the mesh check and the arrays), the first frame's
+scan alone 0.9 ms, reading one frame 30-53 ms: the listing adds 12-27 % of one frame's read per frame,
+well under the estimator's time per snapshot.
+
 Usage: python benchmarks/bench_listing.py [--frames 200] [--n 20000] [--repeat 3]
 """
 
@@ -73,10 +78,10 @@ def main(argv=None) -> None:
     per_frame = listing / args.frames
     print(f"{args.frames} frames x {args.n} particles (2 files per frame)")
     print(f"list_snapshots (each file judged):   {listing:.4f} s ({per_frame * 1e3:.3f} ms per frame)")
-    print(f"first frame only (the old scan):     {old:.4f} s")
+    print(f"the first frame's scan (the old way): {old:.4f} s")
     print(f"read_snapshot of one frame:          {read:.4f} s")
     print(f"listing per frame / reading a frame: {per_frame / read:.3f}")
-    print(f"listing / the old scan:              {listing / old:.1f}")
+    print(f"listing / the first frame's scan:    {listing / old:.1f}")
 
 
 if __name__ == "__main__":

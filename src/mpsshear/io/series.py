@@ -315,11 +315,12 @@ def _tables_of(groups, kinds: dict | None) -> list[dict | None]:
     out: list[dict | None] = []
     first_error = None
     for files, _, _ in groups:
-        names = _names_of(files) if all(Path(f).is_file() for f in files) else []
+        readable = all(Path(f).is_file() for f in files)
+        components = _components_of(files) if readable else {}
+        names = (list(components) or _names_of(files)) if readable else []  # one header walk, not two
         if not names:
             out.append(None)
             continue
-        components = _components_of(files)
         key = (tuple(names), tuple(sorted(components.items())), tuple(file_prefix(f) for f in files))
         if key not in cache:
             try:
