@@ -27,7 +27,7 @@ import numpy as np
 
 from mpsshear.io import list_snapshots, read_snapshot, registry, solvers
 from mpsshear.io import testing as T
-from mpsshear.io.series import _components_of, _names_of
+from mpsshear.io.table_of import components_of, names_of
 
 
 def _best(fn, repeat: int) -> float:
@@ -67,8 +67,8 @@ def main(argv=None) -> None:
             files = refs[0].files
             for f in files:
                 registry.reader_for(f).is_mesh(f)
-            solvers.choose_table(_names_of(files), Path(files[0]).name, files[0], schema=None, case_kinds=None,
-                                 components=_components_of(files))
+            solvers.choose_table(names_of(files), Path(files[0]).name, files[0], schema=None, case_kinds=None,
+                                 components=components_of(files))
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -108,12 +108,12 @@ def _choice(ds, schema) -> str:
     """Why the solver table was taken for the first snapshot read: the scores of
     :mod:`mpsshear.io.table_choice` on its files' arrays, or the ``--schema`` given."""
     from mpsshear.io import solvers
-    from mpsshear.io.series import _components_of, _names_of
+    from mpsshear.io.table_of import components_of, names_of
 
     if schema is not None:
         return f"{ds.attrs['solver']} (given with --schema)"
     files = tuple(ds.attrs["files"])
-    ranked = solvers.rank_tables(_names_of(files), Path(files[0]).name, _components_of(files))
+    ranked = solvers.rank_tables(names_of(files), Path(files[0]).name, components_of(files))
     text = table_choice.summary(ranked)
     if not text.startswith(ds.attrs["solver"]):  # no table (or a tie) and the case names the kinds
         return f"{ds.attrs['solver']} (the case's 'kinds' name the kind array; scores: {text})"

@@ -22,7 +22,7 @@ import xarray as xr
 from mpsshear.case import resolve_case
 from mpsshear.datamodel import OTHER, set_variable_meta
 from mpsshear.errors import InputError
-from mpsshear.io import pvd, registry, solvers
+from mpsshear.io import pvd, registry, solvers, table_of
 
 _NUMBERED = re.compile(r"^(?P<prefix>.*?)(?P<num>\d+(?:\.\d+)?)$")
 
@@ -160,26 +160,6 @@ def _pvd_groups(path: Path) -> list[tuple[tuple[str, ...], int | None, float | N
     return [(tuple(files), _as_number(_split_name(files[0])[1]), time) for time, files in order]
 
 
-def _names_of(files: tuple[str, ...]) -> list[str]:
-    names: list[str] = []
-    for path in files:
-        try:
-            names += registry.reader_for(path).array_names(path)
-        except (OSError, ValueError, InputError):
-            continue
-    return list(dict.fromkeys(names))
-
-
-def _components_of(files: tuple[str, ...]) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for path in files:
-        try:
-            out.update(registry.reader_for(path).array_components(path))
-        except (OSError, ValueError, InputError):
-            continue
-    return out
-
-
 def _set_aside_meshes(groups, where: str) -> tuple[list, list[SetAside]]:
     """Drop the files without point arrays: meshes (SPlisHSPlasH ``rb_data_<body>_<frame>.vtk``) and
     other outputs, never merged into a frame. Each file is judged alone: a damaged file (cut short,
@@ -293,7 +273,7 @@ def list_snapshots(path, *, case=None, schema: str | None = None, times=None) ->
     aside += meshes
     _warn_set_aside(p, aside)
     kinds = case_dict.get("kinds") if case_dict else None
-    chosen = [forced] * len(groups) if forced is not None else _tables_of(groups, kinds)
+    chosen = [forced] * len(groups) if forced is not None else table_of.tables_of(groups, kinds, file_prefix)
     known = [t for t in chosen if t is not None]
     table = known[0] if known else solvers.get_table("generic")  # the run log's and the times' table
     had_times = any(t is not None for _, _, t in groups)
@@ -304,35 +284,6 @@ def list_snapshots(path, *, case=None, schema: str | None = None, times=None) ->
                         source if time is not None else None, t if t is not None and t.get("source_path") else None)
             for (files, number, time), t in zip(groups, chosen)]
     return SnapshotList(refs, aside)
-
-
-def _tables_of(groups, kinds: dict | None) -> list[dict | None]:
-    """The solver table of each group, from its own files' array names (cheap scans, one choice per
-    distinct layout and stream): the first file never types the others. None where a group's files
-    cannot be scanned (damaged: named when read) or fit no table while others do; when no group gets
-    a table, the first group's reason is raised."""
-    cache: dict[tuple, dict] = {}
-    out: list[dict | None] = []
-    first_error = None
-    for files, _, _ in groups:
-        readable = all(Path(f).is_file() for f in files)
-        components = _components_of(files) if readable else {}
-        names = (list(components) or _names_of(files)) if readable else []  # one header walk, not two
-        if not names:
-            out.append(None)
-            continue
-        key = (tuple(names), tuple(sorted(components.items())), tuple(file_prefix(f) for f in files))
-        if key not in cache:
-            try:
-                cache[key] = solvers.choose_table(names, Path(files[0]).name, files[0], schema=None,
-                                                  case_kinds=kinds, components=components)
-            except InputError as error:
-                first_error = first_error or error
-                cache[key] = None
-        out.append(cache[key])
-    if first_error is not None and all(t is None for t in out):
-        raise first_error
-    return out
 
 
 class DamagedFileError(InputError):
