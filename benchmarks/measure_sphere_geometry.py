@@ -7,6 +7,20 @@ of spacing l0 outside the sphere, from one spacing out to 8 spacings out; an MPS
 flow (PHYSICS.md section 7): uniform flow U e_x past a sphere at rest, viscous drag 4 pi mu a U.
 
 Run: ``.venv/bin/python benchmarks/measure_sphere_geometry.py [a/l0 ...]``.
+
+Measured 2026-12-25 (viscous drag error, %, at a/l0 = 5 / 10 / 20; ``compatible`` equals ``quadratic``
+here: without a pressure field its balance is unknown and it falls back to ``quadratic``):
+
+- declared sphere (true distances, frames at each sample's foot, Voronoi elements): -35.2 / -15.6 / -5.5
+- undeclared, estimated osculating spheres (issue 18 item 2):                        -33.9 / -13.3 / -2.6
+- undeclared before (fitted flat, soft no_curvature only):                           -65.5 / -37.2 / -13.4
+
+The wall stress itself is the same declared or estimated (sum of tau_x over sum of the exact, equal
+weights: 0.648 / 0.844 / 0.946 declared, 0.642 / 0.841 / 0.945 estimated); the estimated walls' drag is
+closer only because their neighbour-distance surface elements sum 2.9-3.3 % above 4 pi a^2 (the
+declared sphere's Voronoi cells sum to it exactly). What remains is the profile: a quadratic in the
+true distance follows the Stokes profile f(r) = 1 - 3a/(4r) - a^3/(4r^3) poorly over a few spacings at
+small a/l0 (in e = 1 - a/r it is 1.5 e - 0.75 e^2 + 0.25 e^3, nearly quadratic).
 """
 
 from __future__ import annotations

@@ -4,6 +4,8 @@ Where the default (``compatible``) cannot close its wall momentum balance (an az
 invariant, a tangent along no periodic axis, and no pressure field) it gives quadratic's number, flagged
 ``balance_unknown``."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -109,11 +111,12 @@ def test_undeclared_curved_wall_in_a_short_period_is_flagged_poor_normal():
     assert (res["status"].values[0] == st.POOR_NORMAL).all()
 
 
-def test_undeclared_sphere_like_wall_is_flagged_no_curvature(monkeypatch):
-    """A wall curved both ways (a sphere's cap) is no cylinder: no correction, flagged no_curvature.
-    Most of these fits also leave residuals large against the slope (the uncorrected curvature, and
-    shear near zero where the flow meets the sphere head-on): the more serious ``noise_dominated``
-    shows there (85 % of the points); without it, no_curvature."""
+def test_undeclared_sphere_like_wall_gets_osculating_spheres():
+    """A wall curved both ways (a sphere) without a declared surface: every point gets an osculating sphere
+    (issue 18 item 2; it was fitted flat with a soft no_curvature), and is measured as the declared sphere
+    is: with the along-wall terms this field needs (u = 1e-3 (r - a) e_x varies along the wall), ``lsq2d``
+    is within 3 % of the exact shear rate at the median point (1.5 % measured), estimated and declared
+    alike to 0.2 % of the scale."""
     radius, n = 0.1, 4000  # a Fibonacci sphere, points about 5.6 mm apart
     l0 = np.sqrt(4 * np.pi * radius**2 / n)
     k = np.arange(n) + 0.5
@@ -126,13 +129,22 @@ def test_undeclared_sphere_like_wall_is_flagged_no_curvature(monkeypatch):
     vel = np.zeros_like(pos)
     vel[: len(fluid), 0] = 1e-3 * (np.linalg.norm(fluid, axis=1) - radius)
     from mpsshear.datamodel import snapshot_dataset
-    ds = snapshot_dataset(pos, vel, kind, 0.0, case={"dimension": 3, "fluid": {"density": 1000.0, "viscosity": 1e-3},
-                                                     "spacing": l0, "walls": []})
-    status = mpsshear.wall_shear(ds)["status"].values[0]
-    assert np.isin(status[status < st.FAILED], [st.NO_CURVATURE, st.NOISE_DOMINATED]).all()
-    monkeypatch.setattr(noise, "THRESHOLD", np.inf)
-    status = mpsshear.wall_shear(ds)["status"].values[0]
-    assert (status[status < st.FAILED] == st.NO_CURVATURE).mean() > 0.9
+    case = {"dimension": 3, "fluid": {"density": 1000.0, "viscosity": 1e-3}, "spacing": l0, "walls": []}
+    ds = snapshot_dataset(pos, vel, kind, 0.0, case=case)
+    errors = []
+    for walls in ([], [{"name": "wall0", "surface": {"sphere": {"center": [0, 0, 0], "radius": radius}}}]):
+        res = mpsshear.wall_shear(ds, case={**case, "walls": walls}, method="lsq2d")
+        status = res["status"].values[0]
+        if not walls:
+            assert json.loads(res.attrs["wall_curvature"]) == {"wall0": {
+                "flat": 0, "osculating_cylinder": 0, "osculating_sphere": n, "unestimated": 0}}
+            assert not (status == st.NO_CURVATURE).any()
+        unit = res["position"].values[0] / radius
+        exact = 1e-3 * (np.array([1.0, 0.0, 0.0]) - unit[:, :1] * unit)
+        ok = status < st.FAILED
+        assert ok.mean() > 0.99
+        errors.append(np.median(np.linalg.norm(res["shear_rate"].values[0] - exact, axis=1)[ok]) / 1e-3)
+    assert max(errors) < 0.03 and abs(errors[0] - errors[1]) < 0.002
 
 
 def test_paper_on_a_cylinder_is_flagged_no_curvature(monkeypatch):

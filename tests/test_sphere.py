@@ -135,12 +135,6 @@ def test_declared_sphere_samples_true_distance_and_foot_frame():
     t1_f = t1_w - np.sum(t1_w * n_foot, axis=1)[:, None] * n_foot
     t1_f /= np.linalg.norm(t1_f, axis=1)[:, None]
     np.testing.assert_allclose(smp.u[:, 0], np.sum(v * t1_f, axis=1), rtol=0, atol=1e-12 * np.abs(v).max())
-    # undeclared, the same wall is measured flat: distances along the wall point's normal, off by up to
-    # s^2 / 2a (0.36 spacings at the fit radius, 3 spacings, at a/l0 = 5)
-    flat, _, _, _ = _scene(False)
-    s_flat = gather(flat, 3 * L0)
-    gap = np.abs(s_flat.d - (np.linalg.norm(flat.fluid_position[s_flat.fluid], axis=1) - A))
-    assert gap.max() > 0.2 * L0
 
 
 def test_sphere_given_as_geometry_only():

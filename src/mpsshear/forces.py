@@ -127,6 +127,8 @@ def drag(result: xr.Dataset, case: dict | None = None, region=None) -> xr.Datase
     if dim == 3:
         out["torque_vector"] = (("time", "body", "xyz"), torque_vec, {"units": "N m", "long_name": "torque vector"})
     out.attrs.update(method=result.attrs.get("method", ""), dimension=dim)
+    if "wall_curvature" in result.attrs:  # how each body's curvature entered its fits (wall_shear's trust)
+        out.attrs["wall_curvature"] = result.attrs["wall_curvature"]
     return out
 
 

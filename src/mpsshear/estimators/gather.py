@@ -97,7 +97,10 @@ def _flat_translation(scene: Scene):
                 plane_point[b] = spec.surface.point
     body = np.where(scene.body >= 0, scene.body, n_b - 1)
     plane = plane_body[body]
-    simple = simple_body[body] & (plane | ~np.isfinite(scene.circle_radius))
+    flat = ~np.isfinite(scene.circle_radius)
+    if scene.sphere_radius is not None:
+        flat &= ~np.isfinite(scene.sphere_radius)
+    simple = simple_body[body] & (plane | flat)
     return simple, np.take(velocity, body, axis=0), plane, np.take(plane_point, body, axis=0)
 
 
@@ -247,4 +250,14 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
                 n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
                 t_j[circ] = geometry.tangent_basis(n_j) if scene.dimension == 2 else geometry.axis_tangents(a_c, n_j)
                 rho[mine[circ]] = rho_c
+            ball = np.flatnonzero(np.isfinite(scene.sphere_radius[wall_m])) if scene.sphere_radius is not None \
+                else ()
+            if len(ball):  # estimated sphere-like 3D wall: distance to its osculating sphere, frame at the foot
+                w_s = wall_m[ball]
+                rel_s = x_m[ball] - scene.sphere_center[w_s]
+                r_s = np.linalg.norm(rel_s, axis=1)
+                side = scene.sphere_side[w_s]
+                d[mine[ball]] = side * (r_s - scene.sphere_radius[w_s])
+                n_s = side[:, None] * rel_s / np.where(r_s > 0, r_s, 1.0)[:, None]
+                t_j[ball] = geometry.continued_frame(scene.tangents[w_s], n_s)
         u[mine] = _along(t_j, rel)

@@ -119,6 +119,11 @@ class Scene:
     #: (M,) bool: facing particles of a declared wall whose row lies more than :data:`SURFACE_OFFSET_SPACINGS`
     #: off the surface (soft ``surface_offset``), or None
     surface_offset: np.ndarray | None = None
+    #: (M, 3) [m], (M,) [m], (M,): the osculating sphere of an estimated sphere-like 3D wall (centre, radius
+    #: at the surface, +1 fluid outside / -1 inside; NaN elsewhere), or None
+    sphere_center: np.ndarray | None = None
+    sphere_radius: np.ndarray | None = None
+    sphere_side: np.ndarray | None = None
 
     @property
     def n_walls(self) -> int:
@@ -297,15 +302,22 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             element[mine] = body.surface.surface_elements(point[mine], element[mine])
     uncorrected = np.zeros(len(sel), bool)
     circle_axis = None
+    sphere_center = sphere_radius = sphere_side = None
     if dim == 3 and estimated.any():
         # estimated curved 3D walls: an osculating cylinder where the row is one (d to it, the tangents
-        # turning with it, the swirl fitted curvature-aware); no_curvature where it curves otherwise
+        # turning with it, the swirl fitted curvature-aware), an osculating sphere where it is sphere-like
+        # (d to it, the frame at each sample's foot); no_curvature where it curves otherwise (a saddle, a
+        # corner, a poor normal)
         est = np.flatnonzero(estimated)
-        curv, axis, largest, cylindrical = geometry.osculating_cylinder(
-            take_rows(w_pos, est), take_rows(normal, est), w_body[est], FACING_PCA_RADIUS * spacing, box=box)
+        osc = geometry.osculating_surfaces(take_rows(w_pos, est), take_rows(normal, est), w_body[est],
+                                           FACING_PCA_RADIUS * spacing, box=box)
+        curv, axis, largest, cylindrical = osc["curvature"], osc["axis"], osc["largest"], osc["cylindrical"]
         curving = largest * search_radius > NO_CURVATURE_MIN
         fits = curving & cylindrical & (quality[est] <= POOR_NORMAL_QUALITY) & (np.abs(curv) * search_radius > 1e-6)
-        uncorrected[est[curving & ~fits]] = True
+        k_sphere = osc["sphere_curvature"]
+        round_ = curving & ~fits & osc["spherical"] & (quality[est] <= POOR_NORMAL_QUALITY) & \
+            (np.abs(k_sphere) * search_radius > 1e-6)
+        uncorrected[est[curving & ~fits & ~round_]] = True
         short = box.periodic & (box.length < 2.0 * FACING_PCA_RADIUS * spacing)
         if short.any() and curving.any():
             # the searches see one image of each particle: a neighbourhood longer than the period is
@@ -326,6 +338,16 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             circle_center[rows] = w_pos[rows] - (side * r_rows)[:, None] * normal[rows]
             circle_radius[rows] = r_rows + side * wall_offset
             tangents[rows] = geometry.axis_tangents(axis[fits], normal[rows])
+        rows = est[round_]
+        if len(rows):
+            r_rows = 1.0 / np.abs(k_sphere[round_])
+            side = np.sign(k_sphere[round_])
+            sphere_center = np.full((len(sel), dim), np.nan)
+            sphere_radius = np.full(len(sel), np.nan)
+            sphere_side = np.ones(len(sel))
+            sphere_side[rows] = side
+            sphere_center[rows] = w_pos[rows] - (side * r_rows)[:, None] * normal[rows]
+            sphere_radius[rows] = r_rows + side * wall_offset
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
     flag = np.zeros(len(sel), np.int8)
@@ -365,6 +387,10 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         surface_offset = np.concatenate([surface_offset, np.zeros(len(bad_walls), bool)])
         if circle_axis is not None:
             circle_axis = np.concatenate([circle_axis, nan])
+        if sphere_radius is not None:
+            sphere_center = np.concatenate([sphere_center, nan])
+            sphere_radius = np.concatenate([sphere_radius, np.full(len(bad_walls), np.nan)])
+            sphere_side = np.concatenate([sphere_side, np.ones(len(bad_walls))])
         circle_center = np.concatenate([circle_center, nan])
         circle_radius = np.concatenate([circle_radius, np.full(len(bad_walls), np.nan)])
         circle_side = np.concatenate([circle_side, np.ones(len(bad_walls))])
@@ -372,4 +398,4 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
                  quality, estimated, bad, circle_center, circle_radius, circle_side,
                  fluid_pos, fluid_vel, fluid_idx,
                  solid_pos, solid_vel, solid_body, solid_idx, neighbors, flag, geometry_walls, uncorrected, circle_axis,
-                 surface_offset)
+                 surface_offset, sphere_center, sphere_radius, sphere_side)

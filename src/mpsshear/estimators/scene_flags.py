@@ -9,9 +9,9 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.gather import gather
-from mpsshear.estimators.scene import Scene
+from mpsshear.estimators.scene import NO_CURVATURE_MIN, Scene
 
-__all__ = ["no_slip_test", "flag_no_slip", "curved_walls", "apply_scene_flags"]
+__all__ = ["no_slip_test", "flag_no_slip", "curved_walls", "apply_scene_flags", "wall_curvature"]
 
 
 #: :func:`no_slip_test`: the free intercept of a quadratic fit is this many standard errors from zero...
@@ -112,4 +112,35 @@ def apply_scene_flags(scene: Scene, out: dict, *, curvature_aware: bool = True) 
     for key in ("shear_rate", "std_error"):
         out[key] = np.array(out[key], dtype=float, copy=True)
         out[key][mine] = np.nan
+    return out
+
+
+def wall_curvature(scene: Scene) -> dict:
+    """How each wall's curvature enters the fits, per body name: ``{"declared": kind}`` for a declared
+    surface (its own exact geometry), else the counts of its facing points fitted ``flat`` (no curvature
+    measured), on an ``osculating_circle`` (2D), ``osculating_cylinder`` or ``osculating_sphere`` (3D),
+    and ``unestimated``: curving, but neither cylinder- nor sphere-like (a saddle, a corner, a poor
+    normal), fitted in flat coordinates and flagged ``no_curvature``; with a ``reason`` there."""
+    out = {}
+    round_ = np.isfinite(scene.sphere_radius) if scene.sphere_radius is not None else np.zeros(scene.n_walls, bool)
+    circle = np.isfinite(scene.circle_radius)
+    unestimated = scene.curvature_uncorrected if scene.curvature_uncorrected is not None else \
+        np.zeros(scene.n_walls, bool)
+    for b, body in enumerate(scene.bodies):
+        mine = scene.body == b
+        if body.surface is not None:
+            out[body.name] = {"declared": body.surface.kind}
+            if (mine & unestimated).any():  # a curving 3D mesh (geometry_walls): true distances, no curvature terms
+                out[body.name].update(unestimated=int((mine & unestimated).sum()),
+                                      reason="a curving 3D mesh: true distances and foot frames, but no curvature "
+                                             "terms in the fit; flagged no_curvature")
+            continue
+        counts = {"flat": int((mine & ~circle & ~round_ & ~unestimated).sum()),
+                  ("osculating_circle" if scene.dimension == 2 else "osculating_cylinder"): int((mine & circle).sum()),
+                  "osculating_sphere": int((mine & round_).sum()), "unestimated": int((mine & unestimated).sum())}
+        if counts["unestimated"]:
+            counts["reason"] = ("the wall curves there (largest principal curvature x search radius > "
+                                f"{NO_CURVATURE_MIN}) but is neither cylinder- nor sphere-like, or its normals are "
+                                "poor: fitted in flat coordinates, flagged no_curvature; declare its surface")
+        out[body.name] = counts
     return out

@@ -21,7 +21,7 @@ from mpsshear.estimators.methods import DEFAULT_METHOD, method_module
 from mpsshear.estimators.profile import parse_fallback
 from mpsshear.estimators.scene import build_scene
 from mpsshear.estimators.scene_checks import check_radius
-from mpsshear.estimators.scene_flags import apply_scene_flags
+from mpsshear.estimators.scene_flags import apply_scene_flags, wall_curvature
 from mpsshear.neighbors import check_spacing, fluid_spacing, make_box, pairs_within
 
 __all__ = ["wall_shear"]
@@ -185,12 +185,35 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     aware = spec is None or (spec.centre == "surface" and spec.curved)
     per_time = [(scene, apply_scene_flags(scene, out, curvature_aware=aware)) for scene, out in per_time]
     res = _result(ds, per_time, mu, dim, method, radius, case)
+    res.attrs["wall_curvature"] = json.dumps(_curvature_summary(per_time))
     if auto:
         res.attrs["radius_mode"] = "auto"
         res["radius"].attrs.update(radius_mode="auto", long_name="search radius used, chosen per wall from the "
                                                                  "data (attrs radius_auto)")
         res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
     return res
+
+
+def _curvature_summary(per_time) -> dict:
+    """:func:`~mpsshear.estimators.scene_flags.wall_curvature` over the snapshots (counts summed), and one
+    warning line per wall with curving points whose curvature is not estimated."""
+    import warnings
+
+    total: dict = {}
+    for scene, _ in per_time:
+        for name, entry in wall_curvature(scene).items():
+            if name not in total:
+                total[name] = dict(entry)
+                continue
+            for key, value in entry.items():
+                if isinstance(value, int):
+                    total[name][key] = total[name].get(key, 0) + value
+                else:
+                    total[name].setdefault(key, value)
+    for name, entry in total.items():
+        if entry.get("unestimated") and "declared" not in entry:  # (a 3D mesh is flagged by geometry_walls)
+            warnings.warn(f"wall {name!r}: {entry['unestimated']} facing wall points: {entry['reason']}", stacklevel=3)
+    return total
 
 
 def _check_3d_extent(position: np.ndarray) -> None:
