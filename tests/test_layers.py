@@ -1,0 +1,154 @@
+"""The house as drawn in docs/ARCHITECTURE.md ("Layers"): no import circle between the modules of
+src/mpsshear, and no import from a lower layer up into a higher one.
+
+Every ``import`` and ``from ... import`` of every module is read with ``ast`` (function-level imports
+included: a lazy import is still a dependency), resolved to the module it names (``from pkg import
+name`` is the submodule ``pkg.name`` when there is one, else ``pkg``). ``mpsshear.study`` may be a module
+or a package: the patterns below match both. The reference solver imports nothing of mpsshear.
+"""
+
+from __future__ import annotations
+
+import ast
+import fnmatch
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "mpsshear"
+
+#: the layers from the ground up (docs/ARCHITECTURE.md): a module may import its own layer and those below.
+#: Patterns are fnmatch globs on dotted module names; the first layer whose pattern matches a module owns it.
+LAYERS = [
+    ("data model", ["mpsshear", "mpsshear.errors", "mpsshear.datamodel", "mpsshear.case", "mpsshear.case_flags",
+                    "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.synthetic",
+                    "mpsshear.report.atomic"]),
+    ("neighbours", ["mpsshear.neighbors"]),
+    ("io", ["mpsshear.io", "mpsshear.io.*"]),
+    ("geometry", ["mpsshear.geometry", "mpsshear.geometry.*"]),
+    ("estimators", ["mpsshear.estimators", "mpsshear.estimators.*"]),
+    ("forces", ["mpsshear.forces", "mpsshear.forces.*"]),
+    ("analysis", ["mpsshear.analysis.combine", "mpsshear.analysis.tables", "mpsshear.analysis.reference"]),
+    ("report", ["mpsshear.report", "mpsshear.report.*"]),
+    ("runs", ["mpsshear.analysis", "mpsshear.analysis.*", "mpsshear.study", "mpsshear.study.*", "mpsshear.study_*",
+              "mpsshear.demo", "mpsshear.cli"]),
+]
+
+
+def _modules(src: Path) -> dict[str, Path]:
+    out = {}
+    for path in sorted(src.rglob("*.py")):
+        parts = list(path.relative_to(src.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def _resolve(name: str, modules: dict) -> str | None:
+    while name and name not in modules:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def import_graph(src: Path = SRC, top: str = "mpsshear") -> dict[str, set[str]]:
+    """Module -> the modules of the same top package it imports (anywhere in its body)."""
+    modules = _modules(src)
+    graph = {}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    mod = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    mod = node.module or ""
+                targets = [f"{mod}.{a.name}" if f"{mod}.{a.name}" in modules else mod for a in node.names]
+            else:
+                continue
+            for target in targets:
+                if target == top or target.startswith(top + "."):
+                    resolved = _resolve(target, modules) or target  # (a package other than src's: as named)
+                    if resolved != name:
+                        found.add(resolved)
+        graph[name] = found
+    return graph
+
+
+def layer_of(module: str) -> int:
+    for rank, (_, patterns) in enumerate(LAYERS):
+        if any(fnmatch.fnmatchcase(module, p) for p in patterns):
+            return rank
+    raise AssertionError(f"{module} is in no layer of tests/test_layers.py LAYERS: add it where "
+                         "docs/ARCHITECTURE.md draws it")
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan), each sorted."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_circle():
+    assert cycles(import_graph()) == []
+
+
+def test_no_upward_import():
+    graph = import_graph()
+    upward = [f"{m} ({LAYERS[layer_of(m)][0]}) imports {t} ({LAYERS[layer_of(t)][0]})"
+              for m, targets in sorted(graph.items()) for t in sorted(targets) if layer_of(t) > layer_of(m)]
+    assert upward == []
+
+
+def test_reference_solver_imports_nothing_of_mpsshear():
+    graph = import_graph(ROOT / "reference_solver", top="mpsshear")
+    assert {m: sorted(t) for m, t in graph.items() if t} == {}
+
+
+def test_the_checks_find_what_they_look_for(tmp_path):
+    """The checks themselves: a planted circle and a planted upward import are found."""
+    pkg = tmp_path / "mpsshear"
+    (pkg / "geometry").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "errors.py").write_text("def f():\n    from mpsshear.geometry import a\n")  # function-level, upward
+    (pkg / "geometry" / "__init__.py").write_text("")
+    (pkg / "geometry" / "a.py").write_text("from mpsshear.geometry import b\n")
+    (pkg / "geometry" / "b.py").write_text("from . import a\n")
+    graph = import_graph(pkg)
+    assert cycles(graph) == [["mpsshear.geometry.a", "mpsshear.geometry.b"]]
+    assert graph["mpsshear.errors"] == {"mpsshear.geometry.a"}
+    assert layer_of("mpsshear.geometry.a") > layer_of("mpsshear.errors")
+    assert layer_of("mpsshear.study") == layer_of("mpsshear.study.runs") == LAYERS.index(LAYERS[-1])
+    solver = tmp_path / "reference_solver"
+    solver.mkdir()
+    (solver / "__init__.py").write_text("")
+    (solver / "run.py").write_text("def f():\n    import mpsshear.io\n")
+    assert import_graph(solver, top="mpsshear") == {"reference_solver": set(), "reference_solver.run": {"mpsshear.io"}}
