@@ -137,7 +137,7 @@ def _periodic_tangent(scene, case: dict) -> np.ndarray:
     # (a Taylor-Couette reference); past a body the azimuthal pressure gradient is the flow itself
     axisymmetric = ((case.get("reference") or {}).get("flow") == "taylor_couette")
     for b, body in enumerate(scene.bodies):
-        if axisymmetric and body.surface is not None and body.surface["kind"] == "cylinder":
+        if axisymmetric and body.surface is not None and body.surface.fit_circle is not None:
             mine = scene.body == b
             axis = body.surface.get("axis")
             axis = None if scene.dimension == 2 else np.asarray([0.0, 0.0, 1.0] if axis is None else axis, dtype=float)
