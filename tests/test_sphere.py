@@ -180,3 +180,45 @@ def test_cylinder_along_any_axis_3d():
     length = 2.0 + 0.02  # the fluid's axial extent, each particle standing for +- h/2
     assert samples.element.sum() == pytest.approx(2 * np.pi * 0.3 * length, rel=1e-12)
     np.testing.assert_allclose(s.signed_distance(samples.point)[0], 0, atol=20 * EPS)
+
+
+def test_tilted_pipe_poiseuille_with_wall_particles():
+    """Hagen-Poiseuille flow in a pipe along (1, 2, 2)/3 (not a coordinate axis, not periodic), wall rows on
+    the declared cylinder: u = G (R^2 - rho^2) / 4 mu is quadratic in the true wall distance, so the fit
+    is exact: the shear rate G R / 2 mu along the axis at every wall point away from the open ends, to
+    1e-8 relative (an exact fit: only round-off, eps times the scaled fit's condition number, remains)."""
+    import mpsshear
+    from mpsshear.estimators import status as st
+
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    e1 = np.cross(axis, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    frame = np.column_stack([e1, np.cross(axis, e1), axis])  # local (x', y', z' along the axis) -> global
+    h, R, mu, G = 0.01, 0.08, 1e-3, 0.5
+    g = np.arange(-12, 13) * h
+    local = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    rho = np.linalg.norm(local[:, :2], axis=1)
+    fluid = local[rho <= R - h]
+    rows = []
+    for k in range(3):  # the wall row on the surface, 2 dummy rows outside it
+        r_k = R + k * h
+        n_theta = int(round(2 * np.pi * r_k / h))
+        t, z = np.meshgrid(2 * np.pi * np.arange(n_theta) / n_theta, g, indexing="ij")
+        rows.append(np.column_stack([r_k * np.cos(t.ravel()), r_k * np.sin(t.ravel()), z.ravel()]))
+    pos_local = np.concatenate([fluid] + rows)
+    kind = np.concatenate([np.full(len(fluid), FLUID), np.full(len(rows[0]), WALL),
+                           np.full(len(rows[1]) + len(rows[2]), DUMMY)]).astype(np.int8)
+    vel = np.zeros_like(pos_local)
+    vel[: len(fluid)] = np.outer(G / (4 * mu) * (R ** 2 - np.sum(fluid[:, :2] ** 2, axis=1)), axis)
+    pos = pos_local @ frame.T + np.array([0.3, -0.1, 0.2])
+    case = load_case({"schema": "mpsshear-case/1", "dimension": 3, "fluid": {"viscosity": mu}, "spacing": h,
+                      "walls": [{"name": "pipe", "surface": {"cylinder": {
+                          "center": [0.3, -0.1, 0.2], "radius": R, "axis": (3 * axis).tolist()}}}]})
+    ds = snapshot_dataset(pos, vel, kind, 0.0, case=case)
+    res = mpsshear.wall_shear(ds, case=case, method="quadratic")
+    along = (res["position"].values[0] - [0.3, -0.1, 0.2]) @ axis
+    inner = np.abs(along) < 12 * h - 4.5 * h  # the fit's reach from the open ends
+    rate = res["shear_rate"].values[0][inner]
+    assert inner.sum() > 100 and (res["status"].values[0][inner] < st.FAILED).all()
+    np.testing.assert_allclose(rate, np.outer(np.full(inner.sum(), G * R / (2 * mu)), axis), rtol=0,
+                               atol=1e-8 * G * R / (2 * mu))
