@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import fnmatch
+from functools import lru_cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,12 +118,17 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
+@lru_cache(maxsize=1)
+def _src_graph() -> dict[str, set[str]]:
+    return import_graph()
+
+
 def test_no_import_circle():
-    assert cycles(import_graph()) == []
+    assert cycles(_src_graph()) == []
 
 
 def test_no_upward_import():
-    graph = import_graph()
+    graph = _src_graph()
     upward = [f"{m} ({LAYERS[layer_of(m)][0]}) imports {t} ({LAYERS[layer_of(t)][0]})"
               for m, targets in sorted(graph.items()) for t in sorted(targets) if layer_of(t) > layer_of(m)]
     assert upward == []
