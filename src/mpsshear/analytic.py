@@ -447,3 +447,16 @@ def torque_per_length(case: dict, wall_name: str, t, *, near=None) -> float:
     lo, hi = _periodic_length(case)
     mid = np.array([(lo + hi) / 2, wall.point[1]])
     return float(tau * (hi - lo) * (mid[0] * tangent[1] - mid[1] * tangent[0]))
+
+
+# ----------------------------------------------------------------------------------------------
+# Exact Stokes flows around bodies (PHYSICS.md section 7): kept in their own module (size), named here
+
+from mpsshear.analytic_bodies import (  # noqa: E402,F401
+    BODY_FLOWS, body_flow_field, body_flow_traction, cylinder_shear_forces, cylinder_shear_pressure,
+    cylinder_shear_velocity, cylinder_shear_velocity_gradient,
+    cylinder_shear_wall_traction, cylinder_strain_forces, cylinder_strain_pressure, cylinder_strain_velocity,
+    cylinder_strain_velocity_gradient, cylinder_strain_wall_traction, signed_wall_shear_stress,
+    sphere_stokes_forces, sphere_stokes_pressure, sphere_stokes_velocity, sphere_stokes_velocity_gradient,
+    sphere_stokes_wall_traction, surface_points,
+)
