@@ -20,7 +20,7 @@ particles; with ``pressure=True`` a ``pressure`` array [Pa], the exact (gauge) p
 The case declares the body as wall ``body``: ``{"cylinder": {"center": [0, 0], "radius": a}}`` (2D),
 ``{"sphere": {"center": [0, 0, 0], "radius": a}}`` (3D, a surface kind the case schema gains with the
 geometry package), or no surface with ``declare_surface=False``; its motion is left undeclared (the
-wall particles are at rest). Dataset attr ``body_flow`` (JSON) holds the flow and its parameters for
+wall particles are at rest); ``body_force`` is declared zero (the exact flows have none). Dataset attr ``body_flow`` (JSON) holds the flow and its parameters for
 :func:`mpsshear.analytic_bodies.body_flow_traction`; the time is ``inf`` (steady).
 """
 
@@ -132,6 +132,7 @@ def _scene(flow: dict, dimension: int, resolution: float, radius: float, *, wall
     kind_name = "cylinder" if dimension == 2 else "sphere"
     surface = {kind_name: {"center": [0.0] * dimension, "radius": float(radius)}} if declare_surface else None
     case = _case(dimension, fluid, spacing, {}, [{"name": "body", "surface": surface, "motion": None}], None)
+    case["body_force"] = [0.0] * dimension  # the exact flows have none: the wall momentum balance knows it
     attrs = {"source_format": "synthetic", "solver": "mpsshear-synthetic", "time_source": "file", "skipped": [],
              "files": [], "wall_surface_offset_spacings": WALL_STYLES[wall_style],
              "body_flow": json.dumps(flow), "background_pressure": float(background_pressure)}
