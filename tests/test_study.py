@@ -194,7 +194,7 @@ def test_records_of_other_code_are_redone_and_marked_stale(tmp_path, monkeypatch
     case = TINY[0]
     study.run_study(out=out, work=work, methods=("quadratic",), cases=[case], quiet=True)
     assert study.read_record(work, case) is not None
-    monkeypatch.setattr(study, "code_fingerprints", lambda: {"solver": "changed", "analysis": "changed"})
+    monkeypatch.setattr(study.store, "code_fingerprints", lambda: {"solver": "changed", "analysis": "changed"})
     assert study.read_record(work, case) is None
     assert study.read_record(work, case, any_code=True) is not None
     study.run_study(out=out, work=work, methods=("quadratic",), cases=[case], quiet=True, run=False)
@@ -227,8 +227,8 @@ def test_lab_frame_slope_is_du_dr_on_the_rotating_cylinder_and_the_stress_elsewh
 
 def test_late_mean_averages_the_second_half_of_the_run():
     entry = {"error_time": [0.0, 2.0, 4.0, 6.0, 8.0], "relative_error_series": [np.nan, 0.5, 0.1, 0.3, np.nan]}
-    assert study._late_mean(entry, "relative_error_series", 8.0) == pytest.approx(0.2)
-    assert np.isnan(study._late_mean({}, "relative_error_series", 8.0))
+    assert study.tables._late_mean(entry, "relative_error_series", 8.0) == pytest.approx(0.2)
+    assert np.isnan(study.tables._late_mean({}, "relative_error_series", 8.0))
 
 
 def test_reproduction_table_puts_the_papers_numbers_beside_ours():
@@ -323,7 +323,7 @@ def _perturbed(ds, seed=1, scale=0.3):
 def test_exact_snapshot_puts_the_analytic_field_on_the_fluid_and_the_wall_motion_on_the_walls(make):
     from mpsshear import analytic, geometry, synthetic
     from mpsshear.datamodel import FLUID, case_of
-    from mpsshear.study_exact import exact_snapshot
+    from mpsshear.study.exact import exact_snapshot
 
     t = 0.3
     ds = (synthetic.couette_channel(20, speed=0.1, t=t) if make == "couette"
@@ -350,7 +350,7 @@ def test_exact_snapshot_puts_the_analytic_field_on_the_fluid_and_the_wall_motion
 def test_exact_snapshot_is_at_rest_at_the_start():
     from mpsshear import synthetic
     from mpsshear.datamodel import FLUID, case_of
-    from mpsshear.study_exact import exact_snapshot
+    from mpsshear.study.exact import exact_snapshot
 
     ds = synthetic.couette_channel(10, speed=0.1, t=1.0).assign_coords(time=[0.0])
     exact = exact_snapshot(_perturbed(ds), case_of(ds))
@@ -363,7 +363,7 @@ def test_near_wall_velocity_error_is_the_relative_error_of_the_velocity_relative
     1 + eps in the layer; zero again when only fluid beyond the layer is disturbed."""
     from mpsshear import geometry, synthetic
     from mpsshear.datamodel import FLUID, case_of
-    from mpsshear.study_exact import near_wall_velocity_error
+    from mpsshear.study.exact import near_wall_velocity_error
 
     ds = (synthetic.poiseuille_channel(20, t=0.5) if make == "poiseuille"
           else synthetic.taylor_couette_annulus(15, omega=5.0, t=0.3))
