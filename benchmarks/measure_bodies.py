@@ -4,7 +4,7 @@ Cases: 2D cylinder in pure strain and in simple shear, 3D Stokes sphere in a str
 (:mod:`mpsshear.synthetic_bodies`: fluid lattice jittered by 0.15 spacing, seed 0), each with MPS-style
 walls (a wall row on the surface, two dummy rows inside) and SPH-style walls (three rows from half a
 spacing inside), at a / l0 = 5, 10, 20, the surface declared (cylinder / sphere) or not. Every method of
-:data:`mpsshear.estimators.METHODS` with its defaults. Figures (:mod:`mpsshear.body_errors`), in %:
+:data:`mpsshear.estimators.METHODS` with its defaults. Figures (:mod:`mpsshear.study.bodies`), in %:
 per-point error / max|tau_exact| (median, max), wall points ``ok``, integral of |tau|, torque (2D,
 relative to 2 pi mu rate a^2) or viscous drag (3D, against 4 pi mu a U); time per snapshot [s] and
 its ratio to a bare cKDTree build + ball query of the wall points at the same radius.
@@ -23,13 +23,14 @@ from __future__ import annotations
 
 import argparse
 import platform
+import shlex
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from mpsshear.body_errors import measure
+from mpsshear.study.bodies import measure
 from mpsshear.estimators import METHODS
 from mpsshear.synthetic_bodies import BODY_SCENES
 
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
     start = time.perf_counter()
     records = list(rows(flows, methods, resolutions))
     out = table(records)
-    command = "python benchmarks/measure_bodies.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python benchmarks/measure_bodies.py " + shlex.join(argv if argv is not None else sys.argv[1:])
     meta = (f"`{command.strip()}` ({time.strftime('%Y-%m-%d', time.gmtime())}, {platform.processor() or platform.machine()}, "
             f"{time.perf_counter() - start:.0f} s)")
     print(out)

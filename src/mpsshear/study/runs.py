@@ -14,7 +14,7 @@ import pandas as pd
 
 from mpsshear import progress
 from mpsshear.errors import MpsshearError
-from mpsshear.study import store
+from mpsshear.study import bodies, store
 from mpsshear.study.cases import METHODS, StudyCase, default_method, matrix
 from mpsshear.study.cost import case_size, plan, wall_time
 from mpsshear.study.figures import write_figures
@@ -251,10 +251,32 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     figs = write_figures(out, table, orders, records, methods, default)
     current = store.code_fingerprints()
     stale = [r["case_id"] for r in records if r.get("code") != current]
+    body_rows = _body_rows(kind, methods, out, run, say)
     atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing, stale,
-                                                      reproduction, paper_radius()))
+                                                      reproduction, paper_radius()) + bodies.bodies_markdown(body_rows))
     say(f"study table: {out / 'study_table.md'}")
     return table
+
+
+def _body_rows(kind: str, methods, out: Path, run: bool, say) -> pd.DataFrame | None:
+    """The body-flow rows of the quick or full study (:mod:`mpsshear.study.bodies`), written to
+    ``bodies_table.csv``; with ``run=False`` the table written before, if any; none for custom cases."""
+    from mpsshear.report import atomic
+
+    path = out / "bodies_table.csv"
+    if not run:
+        if not path.exists():
+            return None
+        rows = pd.read_csv(path, dtype={"refused": str})
+        rows["refused"] = rows["refused"].fillna("")
+        return rows
+    if not bodies.body_cases(kind):
+        return None
+    t0 = _time.perf_counter()
+    rows = bodies.body_table(kind, methods)
+    atomic.write_csv(path, rows)
+    say(f"[study] body flows: {len(rows)} rows, {_time.perf_counter() - t0:.1f} s")
+    return rows
 
 
 def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
