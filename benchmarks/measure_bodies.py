@@ -15,7 +15,7 @@ Usage::
         [--flows cylinder_strain,cylinder_shear,sphere_stokes] [--methods compatible,quadratic]
 
 ``--quick``: a / l0 = 5 and 10 only, the sphere at 5 and 10 (a couple of minutes); the full run takes
-the a / l0 = 20 sphere (about 1.6e5 particles) through every method (several minutes). ``--write``
+the a / l0 = 20 sphere (1.73e5 particles) through every method (about 3 minutes in all). ``--write``
 replaces (or adds) the section ``## <label>`` of that markdown file with this run's table.
 """
 

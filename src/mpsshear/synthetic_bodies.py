@@ -168,7 +168,7 @@ def sphere_in_stream(resolution: float = 10, *, speed: float = STREAM_SPEED, rad
                      fluid: dict | None = None) -> xr.Dataset:
     """3D sphere of ``radius`` [m] (``resolution`` = a / l0) at rest in a Stokes stream ``speed`` [m/s] along x.
 
-    The a / l0 = 20 sphere with the default margin has about 1.5e5 particles (5e3 on its wall row)."""
+    The a / l0 = 20 sphere with the default margin has 1.73e5 particles (5027 on its wall row)."""
     return _scene({"flow": "sphere_stokes", "stream": [float(speed), 0.0, 0.0]}, 3, resolution, radius,
                   wall_style=wall_style, jitter=jitter, margin=margin, seed=seed, declare_surface=declare_surface,
                   pressure=pressure, background_pressure=background_pressure, fluid=fluid)

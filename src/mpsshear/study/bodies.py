@@ -163,7 +163,7 @@ def body_cases(kind: str) -> list[BodyCase]:
     """``"quick"``: the 2D cylinders at a / l0 = 10 (MPS walls, declared) and the sphere at a / l0 = 5
     (MPS walls, undeclared: the case schema may not know spheres), a few seconds per method;
     ``"full"``: every flow x wall style x a / l0 in (5, 10, 20) x declared or not (the a / l0 = 20 sphere
-    has about 1.6e5 particles); anything else: none."""
+    has 1.73e5 particles); anything else: none."""
     if kind == "quick":
         return [BodyCase("cylinder_strain", "mps", 10, True), BodyCase("cylinder_shear", "mps", 10, True),
                 BodyCase("sphere_stokes", "mps", 5, False)]
