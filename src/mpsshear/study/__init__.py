@@ -48,14 +48,15 @@ from mpsshear.study.tables import (ONE_PERCENT, finest_resolution_check, main_ma
                                    over_half_rows, reproduction_table, study_table)
 
 __all__ = [
-    "ANALYSIS_CALL_COST", "ANALYSIS_PARTICLE_COST", "ANALYSIS_SNAPSHOT_COST", "DASK_START_COST", "DEFAULT_COST_PER_PARTICLE_STEP",
-    "DEFAULT_OUT", "DEFAULT_STEP_COST", "DEFAULT_WORK", "DT_OUT", "FIG6_ACCELS", "FIG6_DT_OUT", "FIG6_FULL", "FIG6_T_END",
-    "LATE_FRACTION", "MAIN_METHODS", "METHODS", "ONE_PERCENT", "PAPER_ACCELS", "PAPER_OMEGAS",
-    "PAPER_POISEUILLE_RESOLUTIONS", "PAPER_TC_RESOLUTIONS", "RECORD_VERSION", "REFERENCE_FLOOR", "SCHEMES", "SHARES_HOW",
-    "STUDY_FIXED_COST", "StudyCase", "T_END", "WHY", "add_arguments", "analysis_cost", "available_methods", "case_size",
-    "code_fingerprints", "cost_model", "default_method", "exact_field_analyses", "exact_field_summary", "finest_resolution_check",
-    "lab_frame_slope", "late_markdown", "main", "main_matrix", "matrix", "method_record", "observed_orders", "ok_check",
-    "over_half_rows", "paper_reported_error", "parse_t_end", "plan", "read_record", "reproduction_table", "run_case",
-    "run_study", "schemes_markdown", "shares_markdown", "study_markdown", "study_table", "table_markdown",
-    "taylor_couette_markdown", "velocity_layer_spacings", "wall_time",
+    "ANALYSIS_CALL_COST", "ANALYSIS_PARTICLE_COST", "ANALYSIS_SNAPSHOT_COST", "DASK_START_COST",
+    "DEFAULT_COST_PER_PARTICLE_STEP", "DEFAULT_OUT", "DEFAULT_STEP_COST", "DEFAULT_WORK", "DT_OUT",
+    "FIG6_ACCELS", "FIG6_DT_OUT", "FIG6_FULL", "FIG6_T_END", "LATE_FRACTION", "MAIN_METHODS", "METHODS",
+    "ONE_PERCENT", "PAPER_ACCELS", "PAPER_OMEGAS", "PAPER_POISEUILLE_RESOLUTIONS", "PAPER_TC_RESOLUTIONS",
+    "RECORD_VERSION", "REFERENCE_FLOOR", "SCHEMES", "SHARES_HOW", "STUDY_FIXED_COST", "StudyCase", "T_END",
+    "WHY", "add_arguments", "analysis_cost", "available_methods", "case_size", "code_fingerprints",
+    "cost_model", "default_method", "exact_field_analyses", "exact_field_summary", "finest_resolution_check",
+    "lab_frame_slope", "late_markdown", "main", "main_matrix", "matrix", "method_record", "observed_orders",
+    "ok_check", "over_half_rows", "paper_reported_error", "parse_t_end", "plan", "read_record",
+    "reproduction_table", "run_case", "run_study", "schemes_markdown", "shares_markdown", "study_markdown",
+    "study_table", "table_markdown", "taylor_couette_markdown", "velocity_layer_spacings", "wall_time",
 ]

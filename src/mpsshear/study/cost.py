@@ -101,7 +101,7 @@ def analysis_cost(snapshots: int, particles: int, methods: int) -> float:
 
 def wall_time(predicted_s, jobs: int | None = None) -> float:
     """Predicted wall-clock seconds of running cases of ``predicted_s`` seconds each on ``jobs``
-    workers: longest first, each to the worker free first (as :func:`run_study` hands them out),
+    workers: longest first, each to the worker free first (as :func:`mpsshear.study.runs.run_study` hands them out),
     plus :data:`STUDY_FIXED_COST` (and :data:`DASK_START_COST` with more than one job)."""
     costs = sorted((float(c) for c in predicted_s if c > 0), reverse=True)
     if not costs:

@@ -9,7 +9,8 @@ import pandas as pd
 
 from mpsshear.study.cases import FIG6_T_END, LATE_FRACTION, MAIN_METHODS, SCHEMES, T_END, StudyCase, default_method
 from mpsshear.study.record import REFERENCE_FLOOR
-from mpsshear.study.tables import _mean_of_walls, _pct, finest_resolution_check, main_matrix, ok_check, over_half_rows
+from mpsshear.study.tables import (_mean_of_walls, _pct, finest_resolution_check, main_matrix, ok_check,
+                                   over_half_rows)
 
 
 def table_markdown(table: pd.DataFrame, methods) -> str:
@@ -110,7 +111,7 @@ def shares_markdown(table: pd.DataFrame, methods) -> str:
 
 
 def exact_field_summary(check: pd.DataFrame) -> str:
-    """One paragraph from :func:`ok_check`: which methods keep every ``ok`` estimate within 50 % on the
+    """One paragraph from :func:`mpsshear.study.tables.ok_check`: which methods keep every ``ok`` estimate within 50 % on the
     exact field at the solver's particles (the estimator's share of the rule) and which do not."""
     if "ok > 50 % off, exact field" not in check or not np.isfinite(check["ok > 50 % off, exact field"]).any():
         return ""

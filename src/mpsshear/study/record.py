@@ -97,7 +97,7 @@ def _body_means(result, body: str, times) -> np.ndarray:
 def _exact_field_entry(result, exact_result, body: str, times: np.ndarray, exact: np.ndarray,
                        estimate: np.ndarray, late_from: float) -> dict:
     """The estimator's and the solver's shares of one body's error: the estimate on the exact field
-    (:func:`exact_field_analyses`) per snapshot, its relative error against ``exact`` (T,) [Pa]
+    (:func:`mpsshear.study.runs.exact_field_analyses`) per snapshot, its relative error against ``exact`` (T,) [Pa]
     (the estimator's own), ``|estimate - that| / |exact|`` (the solver's share; ``estimate`` (T,) is
     the one on the solver's field), the per-particle ``ok`` check on the exact field, and, at the
     solver-field ``ok`` estimates more than 50 % off, the largest exact-field error at the same
@@ -134,7 +134,7 @@ def method_record(result, analysis_dir: Path, exact_result=None) -> dict:
     shear stress (rate of strain) and :func:`lab_frame_slope` (du/dr); at the last time the
     estimate and its errors against both; the largest per-particle errors of ``ok`` and trusted
     estimates over every snapshot (:func:`_particle_errors`); the cost. With ``exact_result`` (the
-    method on the exact field at the same particles, :func:`exact_field_analyses`), the estimator's
+    method on the exact field at the same particles, :func:`mpsshear.study.runs.exact_field_analyses`), the estimator's
     and the solver's shares (:func:`_exact_field_entry`)."""
     summary = pd.read_csv(analysis_dir / "summary.csv")
     errors = pd.read_csv(analysis_dir / "errors.csv") if (analysis_dir / "errors.csv").is_file() else None

@@ -22,7 +22,7 @@ _SOLVER_EXCLUDED = {"cli.py", "__main__.py", "feasibility.py"}
 _ANALYSIS_EXCLUDED = {"study", "demo.py", "progress.py", "case_flags.py", "cli.py", "report"}
 #: sources inside an excluded folder that do change the numbers: the study's exact field
 _ANALYSIS_KEPT = {"study/exact.py"}
-#: the version of what :func:`method_record` keeps: records of another version are redone
+#: the version of what :func:`mpsshear.study.record.method_record` keeps: records of another version are redone
 RECORD_VERSION = 5
 
 

@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from mpsshear.study.cases import DT_OUT, FIG6_T_END, LATE_FRACTION, PAPER_OMEGAS, T_END, StudyCase, default_method, paper_reported_error
+from mpsshear.study.cases import (DT_OUT, FIG6_T_END, LATE_FRACTION, PAPER_OMEGAS, T_END, StudyCase, default_method,
+                                  paper_reported_error)
 
 
 def _late_mean(entry: dict, key: str, t_end: float) -> float:
@@ -43,12 +44,12 @@ def study_table(records: list[dict], methods) -> pd.DataFrame:
     relative error against the analytic wall shear stress (``_error``; ``_error_late``: the mean
     over the snapshots at t >= LATE_FRACTION t_end) and against the lab-frame slope du/dn
     (``_error_dudr``, ``_error_dudr_late``; equal to the former on plane walls, see
-    :func:`lab_frame_slope`), ``_failed`` (the fraction of wall particles without a trusted
+    :func:`mpsshear.study.record.lab_frame_slope`), ``_failed`` (the fraction of wall particles without a trusted
     estimate), ``_ok_max_error`` / ``_trusted_max_error`` (the largest per-particle error of an
     ``ok`` / trusted estimate over every snapshot) and ``_ok_over_half`` (how many ``ok`` estimates
     are more than 50 % off); the paper's reported error; solver and estimator wall-clock [s].
 
-    Estimator and solver apart (records with the exact-field analyses, :func:`exact_field_analyses`):
+    Estimator and solver apart (records with the exact-field analyses, :func:`mpsshear.study.runs.exact_field_analyses`):
     ``_error_exact_field`` (``_late``) is the method's error on the exact field at the solver's
     particles (the estimator's own), ``_solver_share`` (``_late``) ``|estimate - estimate on the exact
     field| / |analytic|`` (the solver's; for the linear fits the signed shares add up to the signed
