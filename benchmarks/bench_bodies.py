@@ -1,0 +1,321 @@
+"""Speed of the wall-shear estimators on a body (issue 18, "Speed"): a 3D sphere and a 2D strip.
+
+Side by side in one run, on each scene: (a) a bare cKDTree build over the fluid plus one
+fixed-radius ball query of the wall points at the default method's radius, (b)
+``wall_shear(method="quadratic")``, (c) the default method; printed as the ratios b/a and c/a.
+Then (c) on the sphere is profiled (cProfile, the top 15 by cumulative time) and run again on the
+same sphere in a larger box (the same near-wall fluid, 2.5x the far fluid): the functions whose
+own time grows with the far fluid are those that scan the whole snapshot rather than the fluid
+near the walls. The profile and that list go to ``docs/benchmarks/bench_bodies_profile.txt``.
+
+Scenes:
+
+- sphere: a/l0 = 20, the fluid a cubic lattice (59 points a side, the sphere at its centre) kept at
+  r >= a + l0 and jittered by +-0.15 l0 (uniform per axis), the wall row on the sphere (a
+  Fibonacci lattice of 4 pi a^2 / l0^2 points) and 2 dummy rows inside at a - l0, a - 2 l0; Stokes
+  flow past the sphere at rest (velocity and pressure), no surface declared (the case schema has no
+  sphere yet): about 181k particles, 5k wall points.
+- strip: the steady Poiseuille strip of ``bench_estimators.py`` section 1 (resolution 20, 5e4
+  columns: 9.5e5 fluid, 1e5 wall points), the README's "1.64x a bare cKDTree" figure.
+
+Measured 2026-12-25 (``bench_bodies.py``, best of 3; 2 cores at load average 12-20 from other
+sessions, so the wall clock is mostly waiting: the CPU columns are the figures to compare):
+
+    scene                       particles  walls   wall clock: a / b / c [s]   b/a   c/a   CPU: a / b / c [s]   b/a   c/a
+    sphere a/l0 = 20, 3D          180,373  5,027   1.19 / 10.5 / 25.9          8.8  21.7   0.106 / 0.665 / 1.462  6.3  13.8
+    strip res 20, 5e4 l0, 2D    1,250,000  1e5     2.21 / 23.3 / 17.6         10.5   8.0   0.584 / 1.916 / 2.549  3.3   4.4
+
+(the issue's figures, measured before: sphere default 14.9x, quadratic 5.2x; the strip 1.64x for
+quadratic on a quiet machine.) On the sphere the default's 1.46 s of CPU: the pressure-gradient fit
+of its balance term 0.40 s (``compatible.pressure_gradient``: a 10-column fit over 1.5 radii),
+the scene 0.29-0.30 s (normals estimated from the wall particles 0.11 s), the shear fits 0.19-0.24 s,
+the resolution indicator 0.12-0.15 s, the spacing check 0.04-0.05 s. In a 3.8x larger box (680k
+particles, the same sphere and near-wall fluid; two runs) the call takes 1.16-1.39x the CPU;
+growing with the whole snapshot (cumulative CPU, small -> large box): ``neighbors.nearest_k``
+called by ``geometry.estimate_normals`` (the fluid side of the normals estimated from the wall
+particles, a tree over every fluid particle, ``fluid_pos_all``: 0.075-0.084 -> 0.26-0.28 s,
+3.2-3.7x), the spacing check (``neighbors.check_spacing``, every fluid particle: 0.044-0.049 ->
+0.091 s), ``estimators._check_3d_extent`` (every position: 0.015 -> 0.054 s) and whole-array
+reductions, so ``build_scene`` 0.30-0.33 -> 0.50-0.54 s; not growing: the fits, the gathering of
+samples, the pressure-gradient fit, the resolution indicator (0.149 -> 0.163 s: it reads the
+near-wall fluid only). The profile: docs/benchmarks/bench_bodies_profile.txt.
+
+Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
+what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
+= 10 and a 5e3-column strip).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+import mpsshear
+from mpsshear import estimators, synthetic
+from mpsshear.estimators.status import FAILED, FLAGS
+from mpsshear.datamodel import DUMMY, FLUID, WALL, case_of, snapshot_dataset
+
+ROOT = Path(__file__).resolve().parents[1]
+PROFILE = ROOT / "docs" / "benchmarks" / "bench_bodies_profile.txt"
+GLYCERIN = synthetic.GLYCERIN
+
+
+def best_of(fn, repeat):
+    """Smallest wall-clock time [s] of ``repeat`` calls of ``fn``, and the last result."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def cpu_of(fn, repeat):
+    """Smallest process CPU time [s] of ``repeat`` calls of ``fn`` (steadier than the wall clock on a
+    machine with more runnable processes than cores)."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
+# ----------------------------------------------------------------------------------------------
+# Scenes
+
+
+def fibonacci_sphere(radius: float, spacing: float) -> np.ndarray:
+    """About 4 pi radius^2 / spacing^2 points (n, 3) [m] spread evenly on a sphere about the origin."""
+    n = max(int(round(4 * np.pi * radius**2 / spacing**2)), 1)
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    phi = np.pi * (1 + 5**0.5) * k
+    rho = np.sqrt(1 - z**2)
+    return radius * np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+
+
+def stokes_sphere(x: np.ndarray, radius: float, speed: float, viscosity: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stokes flow past a sphere of ``radius`` [m] at rest at the origin, uniform stream ``speed``
+    [m/s] along x far away: velocity (n, 3) [m/s] and pressure (n,) [Pa] at ``x`` (n, 3) [m]."""
+    r = np.linalg.norm(x, axis=1)[:, None]
+    e = x / r
+    u_inf = np.array([speed, 0.0, 0.0])
+    ue = (e @ u_inf)[:, None]
+    a = radius
+    u = u_inf - 0.75 * a / r * (u_inf + ue * e) - 0.25 * a**3 / r**3 * (u_inf - 3 * ue * e)
+    p = -1.5 * viscosity * a * (x @ u_inf) / r[:, 0] ** 3
+    return u, p
+
+
+def sphere_scene(a_over_l0: float = 20, *, half_width: int = 29, jitter: float = 0.15, spacing: float = 1e-3,
+                 speed: float = 1e-3, seed: int = 0):
+    """The sphere scene of the module docstring: a snapshot Dataset (fluid, wall, dummy; velocity and
+    pressure) with its case (one undeclared wall ``sphere``). ``half_width``: the fluid lattice spans
+    -half_width..half_width spacings along each axis."""
+    rng = np.random.default_rng(seed)
+    a = a_over_l0 * spacing
+    g = np.arange(-half_width, half_width + 1) * spacing
+    lattice = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    fluid = lattice[np.linalg.norm(lattice, axis=1) >= a + spacing - 1e-12]
+    fluid = fluid + rng.uniform(-jitter, jitter, fluid.shape) * spacing
+    rows = [fibonacci_sphere(a - k * spacing, spacing) for k in range(3)]
+    position = np.concatenate([fluid, *rows])
+    kind = np.concatenate([np.full(len(fluid), FLUID), np.full(len(rows[0]), WALL),
+                           np.full(len(rows[1]) + len(rows[2]), DUMMY)]).astype(np.int8)
+    u, p = stokes_sphere(fluid, a, speed, GLYCERIN["viscosity"])
+    velocity = np.zeros_like(position)
+    pressure = np.zeros(len(position))
+    velocity[: len(fluid)], pressure[: len(fluid)] = u, p
+    case = {"schema": "mpsshear-case/1", "dimension": 3, "fluid": dict(GLYCERIN), "spacing": spacing,
+            "periodic": {}, "kinds": None, "walls": [{"name": "sphere", "surface": None, "motion": None}],
+            "reference": None}
+    attrs = {"source_format": "synthetic", "solver": "mpsshear-synthetic", "time_source": "file", "skipped": [],
+             "files": [], "wall_surface_offset_spacings": 0.0}
+    return snapshot_dataset(position, velocity, kind, 0.0, arrays={"pressure": pressure}, attrs=attrs, case=case)
+
+
+def strip_scene(columns: int):
+    """The steady Poiseuille strip of bench_estimators.py section 1 (resolution 20, ``columns`` l0 long)."""
+    return synthetic.poiseuille_channel(20, strip_length=columns * 0.2 / 20)
+
+
+# ----------------------------------------------------------------------------------------------
+# (a) the bare search
+
+
+def bare_inputs(ds, points: np.ndarray):
+    """(a)'s inputs: the fluid positions, ``points`` and the tree's ``boxsize``; with periodic axes
+    (the strip) the tree is periodic in them as in bench_estimators.py (positions shifted into the box)."""
+    pos = ds["position"].values[0]
+    fluid = pos[ds["kind"].values[0] == FLUID]
+    periodic = case_of(ds).get("periodic") or {}
+    boxsize = None
+    if periodic:
+        shift, boxsize = np.zeros(pos.shape[1]), np.zeros(pos.shape[1])
+        for k, axis in enumerate("xyz"[: pos.shape[1]]):
+            if axis in periodic:
+                start, end = periodic[axis]
+                shift[k], boxsize[k] = -start, end - start
+            else:  # not periodic: shifted to positive coordinates, in a box far larger than the scene
+                shift[k], boxsize[k] = 1.0 - min(fluid[:, k].min(), points[:, k].min()), 1e6
+        fluid, points = np.mod(fluid + shift, boxsize), np.mod(points + shift, boxsize)
+
+    return fluid, points, boxsize
+
+
+def bare_search(fluid: np.ndarray, points: np.ndarray, boxsize, radius: float):
+    """(a): a cKDTree build over ``fluid`` plus a ball query of ``points`` at ``radius`` [m]."""
+    return cKDTree(fluid, boxsize=boxsize).query_ball_point(points, radius, return_sorted=False)
+
+
+# ----------------------------------------------------------------------------------------------
+# Runs
+
+
+def timed(ds, repeat: int) -> dict:
+    """(a), (b) and (c) on ``ds``, wall clock and CPU, interleaved per repeat so that a change of
+    load hits them alike; the best of ``repeat``."""
+    default = estimators.DEFAULT_METHOD
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        results = {m: mpsshear.wall_shear(ds, method=m) for m in ("quadratic", default)}  # warm
+        res = results[default]
+        radius = float(res.attrs["radius"])
+        fluid, points, boxsize = bare_inputs(ds, res["position"].values[0])
+        calls = {"quadratic": lambda: mpsshear.wall_shear(ds, method="quadratic"),
+                 default: lambda: mpsshear.wall_shear(ds, method=default),
+                 "bare": lambda: bare_search(fluid, points, boxsize, radius)}
+        wall = {k: np.inf for k in calls}
+        cpu = dict(wall)
+        for _ in range(repeat):
+            for key, call in calls.items():
+                wall[key] = min(wall[key], best_of(call, 1)[0])
+                cpu[key] = min(cpu[key], cpu_of(call, 1))
+    status = res["status"].values[0]
+    return {"wall": wall, "cpu": cpu, "default": default, "walls": int(res.sizes["wall"]), "radius": radius,
+            "particles": int(ds.sizes["particle"]), "fluid": int((ds["kind"].values[0] == FLUID).sum()),
+            "ok": float(np.mean(status == 0)), "trusted": float(np.mean(status < FAILED)),
+            "flags": {name: int(np.sum(status == code)) for name, code in FLAGS.items() if np.any(status == code)},
+            "radius_q": float(results["quadratic"].attrs["radius"])}
+
+
+def report(name: str, row: dict) -> str:
+    d = row["default"]
+    cells = []
+    for clock in ("wall", "cpu"):
+        t = row[clock]
+        cells.append(f"{t['bare']:>8.3f} {t['quadratic']:>8.3f} {t[d]:>8.3f} {t['quadratic'] / t['bare']:>6.2f} "
+                     f"{t[d] / t['bare']:>6.2f}")
+    return f"{name:<28s} {row['particles']:>9,d} {row['fluid']:>9,d} {row['walls']:>7,d} | " + " | ".join(cells)
+
+
+def profile_default(ds, top: int = 15, runs: int = 2) -> tuple[str, dict]:
+    """cProfile (CPU time) of the default method on ``ds``: the text of the top ``top`` by cumulative
+    time of the first of ``runs`` calls, and per function the smallest cumulative time over them."""
+    texts, own = [], {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mpsshear.wall_shear(ds)  # warm: imports and caches out of the profile
+        for _ in range(runs):
+            prof = cProfile.Profile(time.process_time)
+            prof.enable()
+            mpsshear.wall_shear(ds)
+            prof.disable()
+            text = io.StringIO()
+            stats = pstats.Stats(prof, stream=text)
+            stats.sort_stats("cumulative").print_stats(top)
+            texts.append(text.getvalue())
+            for key, (t, calls) in own_times(stats).items():
+                own[key] = (min(t, own.get(key, (np.inf, 0))[0]), calls)
+    return texts[0], own
+
+
+def own_times(stats: pstats.Stats) -> dict:
+    """Per function ``file:line(name)``: (cumulative time [s], calls)."""
+    out = {}
+    for (path, line, name), (_, calls, _, cumtime, _) in stats.stats.items():
+        out[f"{Path(path).name}:{line}({name})"] = (cumtime, calls)
+    return out
+
+
+def growth(a: dict, b: dict, n_small: int, n_large: int, top: int = 25) -> list[str]:
+    """The functions whose cumulative time (:func:`profile_default`) grows most from the small box
+    ``a`` to the large ``b`` (the same near-wall fluid; the whole snapshot ``n_small`` -> ``n_large``
+    particles), with their growth ratio (the callers of a growing function grow with it)."""
+    rows = []
+    for key, (t_large, calls) in b.items():
+        t_small = a.get(key, (0.0, 0))[0]
+        if t_large - t_small > 0.01:
+            rows.append((t_large - t_small, key, t_small, t_large, calls))
+    rows.sort(reverse=True)
+    out = [f"growth of cumulative CPU time (the smaller of two profiled calls), whole snapshot {n_small:,d} -> {n_large:,d} particles ({n_large / n_small:.2f}x), "
+           "the same near-wall fluid; a ratio near the particles' grows with the whole snapshot:",
+           f"{'added s':>8} {'small s':>8} {'large s':>8} {'ratio':>6} {'calls':>6}  function"]
+    for added, key, t_small, t_large, calls in rows[:top]:
+        ratio = t_large / t_small if t_small > 0 else float("inf")
+        out.append(f"{added:8.3f} {t_small:8.3f} {t_large:8.3f} {ratio:6.2f} {calls:6d}  {key}")
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="a/l0 = 10 and a 5e3-column strip")
+    parser.add_argument("--repeat", type=int, default=3, help="calls per timing, the best kept (default 3)")
+    parser.add_argument("--profile-only", action="store_true", help="skip the timing table: the profile only")
+    parser.add_argument("--profile", type=Path, default=PROFILE, help=f"the profile's text file (default {PROFILE})")
+    args = parser.parse_args(argv)
+    a_l0, half, columns = (10, 15, 5000) if args.quick else (20, 29, 50000)
+    t0 = time.perf_counter()
+    sphere = sphere_scene(a_l0, half_width=half)
+    strip = strip_scene(columns)
+    print(f"scenes built in {time.perf_counter() - t0:.1f} s; default method {estimators.DEFAULT_METHOD!r}")
+    cols = f"{'(a) s':>8s} {'(b) s':>8s} {'(c) s':>8s} {'b/a':>6s} {'c/a':>6s}"
+    print(f"{'':<28s} {'':>9s} {'':>9s} {'':>7s} | {'wall clock':<42s} | {'CPU':<42s}")
+    print(f"{'scene':<28s} {'particles':>9s} {'fluid':>9s} {'walls':>7s} | {cols} | {cols}")
+    rows = {}
+    for name, ds in () if args.profile_only else ((f"sphere a/l0 = {a_l0:g}, 3D", sphere), (f"strip res 20, {columns} l0, 2D", strip)):
+        rows[name] = timed(ds, args.repeat)
+        print(report(name, rows[name]), flush=True)
+    print("(a) cKDTree build over the fluid + ball query of the wall points at the default's radius; "
+          "(b) wall_shear(method='quadratic'); (c) the default; the best of", args.repeat, "interleaved calls each")
+    for name, row in rows.items():
+        print(f"  {name}: radius {row['radius']:.4g} m (quadratic {row['radius_q']:.4g} m); {100 * row['ok']:.1f} % of "
+              f"the default's wall points ok, {100 * row['trusted']:.1f} % trusted; statuses {row['flags']}")
+
+    text, small = profile_default(sphere)
+    big = sphere_scene(a_l0, half_width=int(round(half * 1.5)))  # 3.3x the lattice volume, the same sphere
+    _, large = profile_default(big)
+    t_small = cpu_of(lambda: _quiet_default(sphere), args.repeat)
+    t_large = cpu_of(lambda: _quiet_default(big), args.repeat)
+    n_small, n_large = int(sphere.sizes["particle"]), int(big.sizes["particle"])
+    growth_lines = growth(small, large, n_small, n_large)
+    lines = [f"bench_bodies.py{' --quick' if args.quick else ''}: cProfile (CPU time) of the default method "
+             f"({estimators.DEFAULT_METHOD}) on the sphere a/l0 = {a_l0:g} ({n_small:,d} particles), "
+             "top 15 by cumulative time", "", text.rstrip(), "",
+             f"the same sphere in a larger box ({n_large:,d} particles, {n_large / n_small:.2f}x; the near-wall fluid "
+             f"the same): the default takes {t_large:.3f} s of CPU against {t_small:.3f} s ({t_large / t_small:.2f}x)", "",
+             *growth_lines]
+    args.profile.parent.mkdir(parents=True, exist_ok=True)
+    args.profile.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[-(len(growth_lines) + 2):]))
+    print(f"profile: {args.profile}")
+    return 0
+
+
+def _quiet_default(ds):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return mpsshear.wall_shear(ds)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
