@@ -21,7 +21,8 @@ SRC = ROOT / "src" / "mpsshear"
 #: Patterns are fnmatch globs on dotted module names; the first layer whose pattern matches a module owns it.
 LAYERS = [
     ("data model", ["mpsshear", "mpsshear.errors", "mpsshear.messages", "mpsshear.datamodel", "mpsshear.case",
-                    "mpsshear.case_flags", "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.synthetic",
+                    "mpsshear.case_flags", "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.analytic_bodies",
+                    "mpsshear.synthetic", "mpsshear.synthetic_bodies",
                     "mpsshear.report.atomic"]),
     ("neighbours", ["mpsshear.neighbors"]),
     ("io", ["mpsshear.io", "mpsshear.io.*"]),
