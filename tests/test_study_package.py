@@ -59,3 +59,18 @@ def test_the_analysis_fingerprint_skips_the_study_but_its_exact_field(tmp_path, 
     with open(copy / "analytic.py", "a") as f:
         f.write("\n# changed\n")
     assert study.code_fingerprints()["analysis"] not in (before["analysis"], changed["analysis"])
+
+
+def test_tables_only_on_an_empty_work_folder_is_one_line_exit_2(tmp_path):
+    """`study --tables-only` with nothing finished in --work: one line naming the folder and the fix, exit 2
+    (was an internal KeyError from an empty table)."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "mpsshear.cli", "study", "paper", "--quick", "--tables-only",
+                           "--work", str(tmp_path / "w"), "--out", str(tmp_path / "o"), "--quiet"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert "no finished case in --work" in last and "without --tables-only" in last, proc.stderr
+    assert "internal error" not in proc.stderr

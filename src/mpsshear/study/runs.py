@@ -238,6 +238,9 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
                 f"{_time.perf_counter() - t0:.1f} s")
     missing = [c for c in cases if records[c.case_id] is None]
     records = [records[c.case_id] for c in cases if records[c.case_id] is not None]
+    if not records:
+        raise MpsshearError(f"study: no finished case in --work {work} to tabulate: run the study without "
+                            f"--tables-only first (--plan shows what it runs)")
     table = study_table(records, methods)
     orders = observed_orders(table, methods)
     out.mkdir(parents=True, exist_ok=True)
