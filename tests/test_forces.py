@@ -31,7 +31,12 @@ def test_channel_drag_per_unit_depth():
         exact = analytic.drag_per_length(case, wall, np.inf)
         np.testing.assert_allclose(out["drag_force"].sel(body=wall).values[0], exact, rtol=1e-9)
         assert out["coverage"].sel(body=wall).item() == 1.0
-        assert out["torque_centre"].sel(body=wall).values.tolist() == [0.0, 0.0]  # no centre declared: the origin
+        # issue 19 item 7: a channel wall's torque is taken about its own plane point, not the file's origin:
+        # the shear force lies along the wall, so its moment about a point of the wall is zero
+        plane = next(w for w in case["walls"] if w["name"] == wall)["surface"]["plane"]
+        assert out["torque_centre"].sel(body=wall).values.tolist() == plane["point"]
+        assert out["torque_centre_source"].sel(body=wall).item() == "plane point"
+        assert abs(out["torque"].sel(body=wall).item()) < 1e-9 * abs(exact[0]) * 0.3
 
 
 def test_failed_particles_are_left_out_and_counted():

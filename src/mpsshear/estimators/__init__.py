@@ -36,7 +36,7 @@ import xarray as xr
 
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
-from mpsshear.estimators import noise, resolution
+from mpsshear.estimators import noise, resolution, wall_pressure
 from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.scene import apply_scene_flags, build_scene, check_radius
@@ -207,7 +207,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             # the soft flags every method gets from the data: under_resolved, then noise_dominated
             out = module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
                                   max_condition=max_condition, **extra)
-            return noise.flag(resolution.flag(sc, out))
+            out = noise.flag(resolution.flag(sc, out))
+            return wall_pressure.attach(sc, out, None if pressure is None else pressure[sc.fluid_particle], radius)
 
         scene, out = surfaces.estimate_snapshot(
             snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
@@ -352,6 +353,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
             "status": (sc_dims, status, st.status_attrs()),
             "radius": (sc_dims, radius_used, {"units": "m", "long_name": "search radius used"}),
             **extra,
+            **wall_pressure.result_variables(per_time, nt, nw),
         },
         coords={"time": ds["time"].values, "axis": axes},
     )

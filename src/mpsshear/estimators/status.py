@@ -35,9 +35,11 @@ FLAGS = {
     "no_fluid": 13,             # no fluid particle within reach on the wall's fluid side
     "off_surface": 14,          # wall particle far from every declared surface (named, not projected)
     "bad_input": 15,            # the wall particle's own data is not finite, or padding
+    "no_pressure": 16,          # `pressure_status` only: the snapshot has no pressure field (estimators.wall_pressure)
 }
 (OK, BEHIND_WALL, POOR_NORMAL, FALLBACK_RADIUS, FALLBACK_CONSTRAINED, BALANCE_UNKNOWN, NO_CURVATURE, UNDER_RESOLVED,
- NOISE_DOMINATED, SURFACE_OFFSET, TOO_FEW, RANK_DEFICIENT, ASSUMPTION_VIOLATED, NO_FLUID, OFF_SURFACE, BAD_INPUT) = (FLAGS[k] for k in FLAGS)
+ NOISE_DOMINATED, SURFACE_OFFSET, TOO_FEW, RANK_DEFICIENT, ASSUMPTION_VIOLATED, NO_FLUID, OFF_SURFACE, BAD_INPUT,
+ NO_PRESSURE) = (FLAGS[k] for k in FLAGS)
 #: flags from which on the estimate is not trusted
 FAILED = TOO_FEW
 

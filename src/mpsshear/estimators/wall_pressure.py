@@ -1,0 +1,146 @@
+"""Pressure at the wall surface, per wall point, for every method: ``wall_pressure`` [Pa] and its status.
+
+The fluid's pressure is fitted around each wall point as ``compatible`` fits it for the tangential
+gradient of its wall momentum balance (:func:`mpsshear.estimators.compatible.pressure_gradient`):
+the same gathered samples (:func:`mpsshear.estimators.scene.gather`, centred on the surface point,
+``d`` the true distance to the surface, ``s`` the tangential coordinates) over ``PRESSURE_REACH``
+times the fit radius, one order higher: ``p = sum c_ab d^a s^b`` with a + |b| <= 3 (:func:`basis_cubic`);
+the wall pressure is the fit's value at the surface point, ``c_00``. Why cubic: the value is an
+extrapolation from the fluid (one spacing and more away) to the surface, and the quadratic's
+truncation dominated. Measured on exact Stokes flows (fluid jittered by 0.15 spacings, MPS wall rows,
+``quadratic``'s radius 3.6 spacings), median / max error over max |p| and the standard deviation of
+the cubic's wall value per unit pressure noise: 2D cylinder in strain a/l0 = 20: quadratic 1.45 / 2.3 %,
+cubic 0.32 / 0.53 % (noise 1.6); 3D Stokes sphere (undeclared) a/l0 = 10: 5.5 / 11.5 % against
+2.7 / 5.8 % (0.43); a/l0 = 20: 1.1 / 2.6 % against 0.32 / 0.79 % (0.62). A quadratic over the velocity
+fit's radius alone (1.0 times) was 0.59 / 2.6 / 0.47 % median with noise 1.3 / 0.8 / 0.95.
+
+Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
+
+The reach is ``PRESSURE_REACH`` times the radius the shear fit used at that point (its fallback or
+``"auto"`` radius), at least ``PRESSURE_REACH`` times ``MIN_RADIUS_SPACINGS`` spacings, so that
+methods with a short stencil (``linear``, ``wall_force``: 2.1 spacings) still see three fluid layers
+and the cubic in d is determined.
+
+A constant added to the pressure (an SPH background pressure) shifts every ``wall_pressure`` by
+that constant (the basis holds a constant column; to round-off); what it does to a force is the
+surface's business (:mod:`mpsshear.forces` removes a closed body's mean).
+
+Status (``pressure_status``, the vocabulary of :mod:`mpsshear.estimators.status`):
+``no_pressure`` where the snapshot has no pressure field (every point), the scene's hard flag where
+the wall point is bad (``off_surface``, ``bad_input``), ``no_fluid`` with no finite pressure within
+reach, ``too_few_neighbors`` with fewer samples than the basis has terms plus one,
+``rank_deficient`` where the scaled design's condition number exceeds
+:data:`mpsshear.estimators.profile.MAX_CONDITION`, else ``ok``. Flagged points carry NaN.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations_with_replacement
+
+import numpy as np
+
+from mpsshear.estimators import status as st
+from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.profile import MAX_CONDITION
+from mpsshear.estimators.scene import gather
+
+#: the pressure fit reaches this many times the shear fit's radius (as compatible's pressure gradient)
+PRESSURE_REACH = 1.5
+#: the smallest shear-fit radius the reach is taken from [spacings] (quadratic's default)
+MIN_RADIUS_SPACINGS = 3.6
+#: the result variables this module adds
+VARIABLES = ("wall_pressure", "wall_pressure_std", "pressure_status")
+
+
+def basis_cubic(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(P, p) Fortran-ordered design of every monomial of degree <= 3 in ``d`` (P,) and the tangential
+    coordinates ``s`` (P, k): 10 columns in 2D, 20 in 3D; column 0 is the constant."""
+    variables = [d] + [s[:, i] for i in range(s.shape[1])]
+    cols = [np.ones_like(d)]
+    for order in (1, 2, 3):
+        for combo in combinations_with_replacement(range(len(variables)), order):
+            col = variables[combo[0]].copy()
+            for i in combo[1:]:
+                col *= variables[i]
+            cols.append(col)
+    out = np.empty((len(cols), len(d))).T
+    for c, col in enumerate(cols):
+        out[:, c] = col
+    return out
+
+
+def estimate(scene, pressure: np.ndarray | None, radius) -> dict:
+    """Wall pressure at the scene's wall points.
+
+    ``pressure`` (n_fluid,) [Pa] in the scene's fluid order, or None (the snapshot has none);
+    ``radius`` [m], scalar or (M,): the shear fit's radius per wall point. Returns
+    ``{"wall_pressure": (M,) [Pa], "wall_pressure_std": (M,) [Pa], "pressure_status": (M,) int8}``.
+    """
+    m = scene.n_walls
+    value = np.full(m, np.nan)
+    std = np.full(m, np.nan)
+    flag = scene.flag if scene.flag is not None else np.full(m, st.BAD_INPUT, dtype=np.int8)
+    status = np.where(scene.bad, flag, st.OK).astype(np.int8)
+    if pressure is None:
+        status[~scene.bad] = st.NO_PRESSURE
+        return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
+    walls = np.flatnonzero(~scene.bad)
+    if not len(walls):
+        return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (m,))[walls]
+    r = np.where(np.isfinite(r), r, np.nanmax(r) if np.isfinite(r).any() else 0.0)
+    reach = PRESSURE_REACH * np.maximum(r, MIN_RADIUS_SPACINGS * scene.spacing)
+    samples = gather(scene, reach, walls, centre="surface", tangential=True)
+    local = np.full(m, -1)
+    local[walls] = np.arange(len(walls))
+    g = np.take(local, samples.wall)
+    p = np.take(np.asarray(pressure, dtype=float), samples.fluid)
+    good = np.isfinite(p)
+    g, p = g[good], p[good]
+    scale = reach[g]
+    design = basis_cubic(samples.d[good] / scale, samples.s[good] / scale[:, None])
+    fit = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True)
+    count = np.bincount(g, minlength=len(walls))
+    need = design.shape[1] + 1
+    ok = (count >= need) & (fit.condition <= MAX_CONDITION)
+    value[walls] = np.where(ok, fit.coef[:, 0, 0], np.nan)
+    std[walls] = np.where(ok, fit.std_error[:, 0, 0], np.nan)
+    status[walls] = np.select([count == 0, count < need, ~(fit.condition <= MAX_CONDITION)],
+                              [st.NO_FLUID, st.TOO_FEW, st.RANK_DEFICIENT], st.OK)
+    return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
+
+
+def attach(scene, out: dict, pressure: np.ndarray | None, radius) -> dict:
+    """``out`` (a method's per-wall estimate) with :func:`estimate`'s arrays added, at the radius the
+    method used per point (``out["radius"]``, else ``radius``)."""
+    used = np.asarray(out.get("radius", radius), dtype=float)
+    base = float(np.nanmax(np.atleast_1d(radius))) if np.ndim(radius) else float(radius)
+    used = np.where(np.isfinite(used), used, base)
+    return {**out, **estimate(scene, pressure, used)}
+
+
+def result_variables(per_time, nt: int, nw: int) -> dict:
+    """The (time, wall) Dataset variables of the wall pressure, padded as ``wall_shear``'s result
+    (NaN, status ``bad_input``), from the per-snapshot ``(scene, out)`` pairs."""
+    value = np.full((nt, nw), np.nan)
+    std = np.full((nt, nw), np.nan)
+    status = np.full((nt, nw), st.BAD_INPUT, dtype=np.int8)
+    for it, (scene, out) in enumerate(per_time):
+        if "wall_pressure" not in out:
+            continue
+        m = scene.n_walls
+        value[it, :m], std[it, :m] = out["wall_pressure"], out["wall_pressure_std"]
+        # the scene's hard flags (set after the estimate) win, as for the shear
+        flag = out["pressure_status"]
+        if scene.flag is not None:
+            flag = np.where(scene.bad, scene.flag, flag)
+        status[it, :m] = flag
+    attrs = st.status_attrs()
+    attrs["long_name"] = "wall pressure estimate status"
+    return {
+        "wall_pressure": (("time", "wall"), value, {
+            "units": "Pa", "long_name": "fluid pressure at the wall surface point, from a fit of the fluid's "
+                                        "pressure (quadratic in wall distance and tangential coordinates)"}),
+        "wall_pressure_std": (("time", "wall"), std, {"units": "Pa", "long_name": "standard error of wall_pressure"}),
+        "pressure_status": (("time", "wall"), status, attrs),
+    }
