@@ -21,7 +21,8 @@ from mpsshear.errors import CaseError, CaseWarning
 
 SCHEMA_ID = "mpsshear-case/1"
 #: Top-level keys the schema knows; others are kept but warned about (likely typos).
-KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference", "body_force")
+KNOWN_KEYS = ("schema", "dimension", "fluid", "spacing", "periodic", "kinds", "walls", "reference", "body_force",
+              "coefficients")
 _REFERENCE_DEFAULTS = {
     "poiseuille": {"y0": 0.0},
     "couette": {"y0": 0.0},
@@ -301,7 +302,48 @@ def load_case(path_or_dict) -> dict:
     if case.setdefault("body_force", None) is not None:
         _check_vector(source, case["body_force"], dim, "body_force")
         case["body_force"] = [float(c) for c in case["body_force"]]
+    case.setdefault("coefficients", None)
+    _normalise_coefficients(case, source)
     return case
+
+
+def _unit(source: str, value, dim: int, key: str) -> list[float]:
+    _check_vector(source, value, dim, key)
+    norm = math.sqrt(sum(float(c) ** 2 for c in value))
+    if norm == 0:
+        _fail(source, f"key '{key}' is the zero vector; give a direction")
+    return [float(c) / norm for c in value]
+
+
+def _normalise_coefficients(case: dict, source: str) -> None:
+    """Fill the ``coefficients`` defaults (mpsshear.forces.coefficients): directions x and y as unit
+    vectors, density the fluid's; 2D needs ``length``, 3D ``area``; drag and lift perpendicular."""
+    coef = case["coefficients"]
+    if coef is None:
+        return
+    dim = case["dimension"]
+    need = "length" if dim == 2 else "area"
+    if coef.get(need) is None:
+        what = "the reference length L_ref [m] (A_ref per unit depth in 2D)" if dim == 2 else "the reference area A_ref [m2]"
+        _fail(source, f"key 'coefficients.{need}' is missing; give {what}")
+    for key in ("velocity", "length", "area", "density", "pressure"):
+        if coef.get(key) is not None:
+            coef[key] = float(coef[key])
+    coef.setdefault("length", None)
+    coef.setdefault("area", None)
+    coef.setdefault("pressure", None)
+    if coef.get("density") is None:
+        coef["density"] = case["fluid"]["density"]
+    e_x, e_y = [1.0] + [0.0] * (dim - 1), [0.0, 1.0] + [0.0] * (dim - 2)
+    coef["drag_direction"] = _unit(source, coef.get("drag_direction", e_x), dim, "coefficients.drag_direction")
+    coef["lift_direction"] = _unit(source, coef.get("lift_direction", e_y), dim, "coefficients.lift_direction")
+    if abs(sum(a * b for a, b in zip(coef["drag_direction"], coef["lift_direction"]))) > 1e-9:
+        _fail(source, "keys 'coefficients.drag_direction' and 'coefficients.lift_direction' are not perpendicular; "
+                      "give a lift direction at right angles to the drag direction")
+    centre = coef.setdefault("moment_centre", None)
+    if centre is not None:
+        _check_vector(source, centre, dim, "coefficients.moment_centre")
+        coef["moment_centre"] = [float(c) for c in centre]
 
 
 def find_case_beside(path) -> Path | None:

@@ -10,9 +10,19 @@ rate ``tau / mu``.
 When it fits: as the baseline to beat. It needs the solver's own kernel and lattice constants, is
 first order at best, and is biased wherever the wall rows do not carry the no-slip velocity the
 solver used (mirrored dummies, SPH wall rows). No fit: ``condition`` and ``std_error`` are NaN.
+
+Walls whose rows start inside the surface (SPH codes: the surface half a spacing beyond the first
+wall row, ``wall_surface_offset_spacings = 0.5``) break its premise that the wall row carries the
+wall velocity ON the surface: the fluid's velocity differences to the rows are those of a profile
+shifted by the offset, and the sum reads about half the stress (exactly -50.0 % on plane Couette,
+-51 to -59 % on the issue-18 bodies). No correction follows from the sum alone, so every wall point
+whose surface point lies more than :data:`ROW_OFFSET_LIMIT` spacings from its wall particle is
+``assumption_violated`` (NaN), with one warning naming the fix (a fit method, e.g. ``compatible``).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -23,6 +33,8 @@ from mpsshear.neighbors import finite_rows
 
 DEFAULT_RADIUS = 2.1  # spacings
 DEFAULT_FALLBACK = ()
+#: [spacings] a surface point this far from its wall particle: the rows start inside the surface
+ROW_OFFSET_LIMIT = 0.25
 
 
 def lattice_constants(spacing: float, radius: float, dimension: int) -> tuple[float, float]:
@@ -78,6 +90,14 @@ def estimate(scene, *, radius, fallback=(), intercept=None, max_condition=None):
     rate = np.einsum("mkd,md->mk", scene.tangents, traction)
     status = np.where(count > 0, st.OK, st.NO_FLUID).astype(np.int8)
     status[scene.bad] = st.BAD_INPUT
+    offset = np.linalg.norm(scene.point - scene.wall_position, axis=1) / l0
+    inside = (offset > ROW_OFFSET_LIMIT) & ~scene.bad
+    if inside.any():
+        status[inside] = st.ASSUMPTION_VIOLATED
+        warnings.warn(f"wall_force: {int(inside.sum())} wall particles lie {np.median(offset[inside]):.2g} spacings "
+                      "inside their wall surface (SPH-style wall rows); the MPS interaction sum assumes the wall row "
+                      "on the surface and reads about half the stress there: flagged assumption_violated; use a fit "
+                      "method (--method compatible)", stacklevel=2)
     rate[status >= st.FAILED] = np.nan
     return {"shear_rate": rate, "std_error": np.full_like(rate, np.nan), "condition": np.full(m, np.nan),
             "n_neighbors": count.astype(np.int64), "status": status, "radius": np.full(m, float(radius))}
