@@ -180,3 +180,38 @@ def test_wall_force_on_sph_wall_rows_is_flagged_not_trusted():
     assert (sph["status"].values == st.ASSUMPTION_VIOLATED).all()
     assert np.isnan(sph["shear_rate"].values).all()
     assert np.isnan(mpsshear.drag(sph)["viscous_force"].values).all()  # never a trusted half
+
+
+def test_analyze_reports_forces_coefficients_and_body_figures(tmp_path):
+    import warnings
+
+    import pandas as pd
+    import xarray as xr
+
+    from mpsshear import analyze
+    from reference_solver.writer import SeriesWriter
+
+    ds, _ = cylinder_flow("shear", per_radius=10, layers=7, jitter=0.15)
+    case = {**case_of(ds), "coefficients": {"velocity": 1.0, "length": 2.0}}
+    writer = SeriesWriter(tmp_path / "run", name="cyl", case=case)
+    snap = ds.isel(time=0)
+    for t in (1.0, 2.0):
+        writer.write(t, snap["position"].values, {"velocity": snap["velocity"].values,
+                                                  "kind": snap["kind"].values.astype(np.int32),
+                                                  "pressure": snap["pressure"].values})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        analyze(tmp_path / "run", out=tmp_path / "out", figures=True)
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    q = 0.5 * RHO * 1.0**2
+    np.testing.assert_allclose(summary["drag_coefficient"], summary["total_force_x"] / (q * 2.0), rtol=1e-9)
+    np.testing.assert_allclose(summary["total_force_y"], summary["viscous_force_y"] + summary["pressure_force_y"],
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(summary["drag_force_x"], summary["viscous_force_x"], rtol=1e-12)
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "## Forces per body (last snapshot)" in report and "VISCOUS force" in report
+    for name in ("surface_cylinder.png", "force_vs_time.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 10_000 and f"({name})" in report
+    with xr.open_dataset(tmp_path / "out" / "shear.nc") as nc:
+        assert "wall_pressure" in nc and "total_force" in nc and "moment_coefficient_pressure" in nc
+        assert int(nc["pressure_status"].max()) == st.OK

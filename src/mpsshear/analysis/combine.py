@@ -31,7 +31,7 @@ def merge_totals(shear: xr.Dataset, totals: xr.Dataset) -> xr.Dataset:
 
 def _fill_value(var: xr.DataArray, name: str, bad_input: int):
     kind = var.dtype.kind
-    if name == "status":
+    if name in ("status", "pressure_status"):
         return bad_input
     if kind == "f":
         return np.nan

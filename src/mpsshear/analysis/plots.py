@@ -26,6 +26,22 @@ def _times_for_profiles(times: np.ndarray, count: int = PROFILE_TIMES, chosen=No
     return picks.tolist()
 
 
+def _body_figures(run, result: xr.Dataset) -> list:
+    """Per closed body, tau_w and C_p along its surface; every body's force history (with totals)."""
+    from mpsshear.report import atomic, body_figures
+
+    if "viscous_force" not in result:
+        return []
+    made = []
+    for body in body_figures.closed_bodies(result):
+        name = "surface_" + "".join(c if c.isalnum() or c in "-_" else "_" for c in body) + ".png"
+        atomic.save_figure(run.path(name), body_figures.surface_figure(result, body))
+        made.append((name, f"{body}: wall shear stress and pressure coefficient along the surface (last snapshot)"))
+    atomic.save_figure(run.path("force_vs_time.png"), body_figures.force_history_figure(result))
+    made.append(("force_vs_time.png", "Viscous, pressure and total force (or drag coefficient) of each body against time"))
+    return made
+
+
 def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=None, summary=None) -> dict:
     """Write the PNG figures into the run folder (``refs``: the ``SnapshotRef`` of each of the result's
     times, re-read for the profiles; ``summary``: its :func:`summary_table` when already made);
@@ -64,6 +80,7 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
     if dim == 2:
         atomic.save_figure(run.path("shear_along_wall.png"), figures.shear_along_wall_figure(last_result, case))
         made.append(("shear_along_wall.png", "Wall shear stress along each wall, per particle, flagged particles marked"))
+    made += _body_figures(run, result)
     if last in snapshots:
         snap = snapshots[last]
         if dim == 2:

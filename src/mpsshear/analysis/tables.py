@@ -69,8 +69,9 @@ def failed_code(result: xr.Dataset) -> int:
 
 
 def summary_table(result: xr.Dataset) -> pd.DataFrame:
-    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa], drag force
-    [N m-1] per axis and torque [N] (2D, per unit depth).
+    """Per time and body: counts, mean/min/max of shear rate [s-1] and stress [Pa], and the body totals
+    (:func:`body_totals`: viscous ``drag_force`` and ``torque``, the viscous / pressure / total split,
+    coefficients; 2D per unit depth).
 
     Counts: ``n_wall`` wall particles, ``n_ok`` with status ok, ``n_flagged`` with any other status
     (a fallback used, or failed), ``n_failed`` whose estimate is not trusted. The statistics are over
@@ -111,24 +112,39 @@ def _summary_columns(table: pd.DataFrame) -> list[str]:
     return lead + stats + rest
 
 
+#: per-body totals of :func:`mpsshear.drag` copied into summary.csv, in this order (vectors: one column per
+#: component, ``_x``/``_y``/``_z``); ``drag_force_*`` and ``torque`` are the VISCOUS part (kept by name)
+BODY_COLUMNS = ("drag_force", "torque", "coverage", "region_fraction", "viscous_force", "pressure_force", "total_force",
+                "viscous_torque", "pressure_torque", "total_torque", "pressure_coverage", "pressure_reference",
+                "drag_coefficient", "drag_coefficient_viscous", "drag_coefficient_pressure",
+                "lift_coefficient", "lift_coefficient_viscous", "lift_coefficient_pressure",
+                "moment_coefficient", "moment_coefficient_viscous", "moment_coefficient_pressure")
+
+
 def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
-    """Per time and body: ``drag_force_<axis>`` [N m-1], ``torque`` [N] and ``coverage`` (the fraction
-    of the body's surface whose estimates entered the sums), as a table."""
+    """Per time and body, the totals of :func:`mpsshear.drag` (:data:`BODY_COLUMNS`) as a table:
+    ``drag_force_<axis>`` [N m-1 in 2D, N in 3D] and ``torque`` [N in 2D, N m in 3D] are the viscous
+    force and torque; ``viscous_/pressure_/total_force_<axis>`` and ``_torque`` (2D about z, 3D per
+    component) the split; ``coverage`` / ``pressure_coverage`` the trusted fractions of the surface;
+    the coefficients where the case gives reference values."""
     if "drag_force" not in result:
         return None
     force = result["drag_force"].transpose("time", "body", "axis")
-    axes = [str(a) for a in force["axis"].values]
     times, bodies = force["time"].values, force["body"].values.astype(str)
-    grid_t = np.repeat(times, len(bodies))
-    grid_b = np.tile(bodies, len(times))
-    table = pd.DataFrame({"time": grid_t, "body": grid_b})
-    values = force.values.reshape(len(times) * len(bodies), len(axes))
-    for j, a in enumerate(axes):
-        table[f"drag_force_{a}"] = values[:, j]
-    for name in ("torque", "coverage", "region_fraction"):
-        if name in result and result[name].dims[:1] == ("time",) and "body" in result[name].dims:
-            values = result[name].transpose("time", "body", ...).values
-            table[name] = values.reshape(len(times) * len(bodies), -1)[:, -1]
+    rows = len(times) * len(bodies)
+    table = pd.DataFrame({"time": np.repeat(times, len(bodies)), "body": np.tile(bodies, len(times))})
+    for name in BODY_COLUMNS:
+        if name not in result or result[name].dims[:2] != ("time", "body"):
+            continue
+        var = result[name]
+        if var.ndim == 2:
+            table[name] = var.values.reshape(rows)
+        else:
+            comp = var.dims[2]
+            values = var.values.reshape(rows, -1)
+            labels = var[comp].values.astype(str) if comp in var.coords else ["x", "y", "z"][:values.shape[1]]
+            for j, a in enumerate(labels):
+                table[f"{name}_{a}"] = values[:, j]
     return table
 
 

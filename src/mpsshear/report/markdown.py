@@ -72,8 +72,33 @@ def _torque_centres(result, cols) -> str:
     centre = result["torque_centre"]
     about = [f"{b} about ({', '.join(f'{v:.4g}' for v in centre.sel(body=b).values)}) m"
              for b in centre["body"].values.astype(str)]
-    return (" Torque [N in 2D (N m per m of depth), N m in 3D] about each body's rotation or cylinder centre, else the "
-            "origin: " + "; ".join(about) + ".")
+    return (" Torque [N in 2D (N m per m of depth), N m in 3D] about each body's own reference point (rotation "
+            "centre, cylinder or sphere centre, plane point, else the centroid of its wall points): "
+            + "; ".join(about) + ".")
+
+
+def _forces_section(result, last: pd.DataFrame, dim: int) -> list[str]:
+    """'Forces per body' at the last snapshot: viscous, pressure and total force, coverage, coefficients."""
+    if "total_force_x" not in last:
+        return []
+    axes = "xyz"[:dim]
+    cols = ["body"] + [f"{part}_force_{a}" for part in ("viscous", "pressure", "total") for a in axes]
+    cols += [c for c in ("coverage", "pressure_coverage", "drag_coefficient", "drag_coefficient_viscous",
+                         "drag_coefficient_pressure", "lift_coefficient", "moment_coefficient") if c in last]
+    missing = sorted({str(m) for m in np.atleast_1d(result["pressure_missing"].values) if str(m)}) \
+        if "pressure_missing" in result else []
+    unit = "N m-1 (per unit depth)" if dim == 2 else "N"
+    text = ["## Forces per body (last snapshot)", "", markdown_table(last[[c for c in cols if c in last]]), "",
+            f"Forces of the fluid on each body [{unit}]: viscous = sum of tau_w dS, pressure = -sum (p - p_ref) n dS "
+            "with the fitted wall pressure (p_ref the area mean on a closed body, so a background pressure adds "
+            "nothing; 0 on open walls), total = viscous + pressure. coverage / pressure_coverage: the fraction of "
+            "the surface with a trusted shear / pressure estimate."]
+    if "drag_coefficient" in last:
+        text[-1] += (" Coefficients (OpenFOAM forceCoeffs convention): C = F / (1/2 rho U^2 A_ref), "
+                     "C_m = M / (1/2 rho U^2 A_ref L_ref), reference values from the case's `coefficients`.")
+    if missing:
+        text[-1] += " The pressure force is unknown (n/a): " + "; ".join(missing) + "."
+    return text + [""]
 
 
 def _label_times(table: pd.DataFrame, physical: bool) -> pd.DataFrame:
@@ -126,8 +151,10 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
               + ("signed along the wall tangent t = (n_y, -n_x)." if dim == 2 else
                  "in 3D the magnitude of the stress vector, negative where it points against the in-plane "
                  "tangent (n_y, -n_x, 0) (the 2D convention, for flows in the x-y plane), positive otherwise.")
-              + " Drag [N m-1 in 2D, N in 3D] sums the trusted estimates; n/a where none is trusted."
+              + " drag_force [N m-1 in 2D, N in 3D] is the VISCOUS force (the sum of the trusted shear "
+                "estimates times their surface elements; n/a where none is trusted); torque the viscous torque."
               + _torque_centres(result, cols), ""]
+    lines += _forces_section(result, last, dim)
     if errors is not None and error_notes:
         lines += ["## Comparison with the reference flow", ""] + [f"- {n}" for n in error_notes] + [""]
     if errors is not None and len(errors):
