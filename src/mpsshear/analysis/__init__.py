@@ -12,10 +12,11 @@ uses an existing dask.distributed scheduler); the per-snapshot results are conca
 Output folder ``out`` (default ``./mpsshear-out/<name of PATH>``, the file name with its suffix):
 
 - ``shear.nc``: the wall-shear result (dims ``time``, ``wall``, ``axis``) merged with the body
-  totals ``drag_force(time, body, axis)`` and ``torque(time, body)``, written with h5netcdf, CF
-  attributes;
+  totals of :func:`mpsshear.drag` (``viscous_force``, ``pressure_force``, ``total_force``, their torques,
+  coefficients; ``drag_force`` and ``torque`` are the viscous part), written with h5netcdf, CF attributes;
 - ``summary.csv``: per time and body, mean/min/max shear rate [s-1] and stress [Pa] over the
-  trusted estimates (status ok or a fallback used), drag force [N m-1], torque [N], the counts of
+  trusted estimates (status ok or a fallback used), the viscous drag force [N m-1] (``drag_force_*``) and
+  torque [N], the viscous / pressure / total split and coefficients, the counts of
   wall, ok, flagged and failed particles (see :func:`summary_table`);
 - ``errors.csv`` (when the case names a reference flow): per time, body and quantity (wall shear
   stress, and torque or drag), the analytic start-up value at that snapshot's time (the steady

@@ -143,7 +143,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     [1/s] (time, wall) signed along the tangent in 2D, (time, wall, axis) vectors in 3D; ``normal``,
     ``tangent``, ``position`` (the surface point) (time, wall, axis); ``body`` (str), ``particle``
     (index into ``particle``, -1 for padding), ``surface_element`` [m or m^2], ``n_neighbors``,
-    ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall).
+    ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall);
+    ``wall_pressure`` [Pa], ``wall_pressure_std`` and ``pressure_status`` (time, wall) for every method
+    (:mod:`mpsshear.estimators.wall_pressure`; ``no_pressure`` without a pressure field).
     """
     module = method_module(method)
     case = _normalise_case(case, ds)
