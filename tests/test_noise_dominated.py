@@ -38,7 +38,7 @@ def test_the_flag_is_soft_below_surface_offset_and_named_in_the_cf_attributes():
     assert list(st.FLAGS) == ["ok", "behind_wall", "poor_normal", "fallback_radius", "fallback_constrained",
                               "balance_unknown", "no_curvature", "under_resolved", "noise_dominated",
                               "surface_offset", "too_few_neighbors", "rank_deficient", "assumption_violated", "no_fluid",
-                              "off_surface", "bad_input"]
+                              "off_surface", "bad_input", "no_pressure"]  # no_pressure: pressure_status only
     res = mpsshear.wall_shear(synthetic.couette_channel(10))
     attrs = res["status"].attrs
     meanings = attrs["flag_meanings"].split()
