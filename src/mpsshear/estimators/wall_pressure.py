@@ -42,7 +42,7 @@ import numpy as np
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
 from mpsshear.estimators.profile import MAX_CONDITION
-from mpsshear.estimators.scene import gather
+from mpsshear.estimators.gather import gather
 
 #: the pressure fit reaches this many times the shear fit's radius (as compatible's pressure gradient)
 PRESSURE_REACH = 1.5
