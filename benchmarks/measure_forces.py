@@ -51,8 +51,8 @@ def main(method=None):
             if flow == "shear":
                 line += f"; torque {out['total_torque'].item() / exact['torque'] - 1:+.2%}"
             print(line)
-    for per_radius in (10,):
-        ds, exact = sphere_flow(per_radius=per_radius, layers=7)
+    for per_radius, declare in ((10, False), (10, True)):
+        ds, exact = sphere_flow(per_radius=per_radius, layers=7, declare=declare)
         res = mpsshear.wall_shear(ds, **kw)
         med, mx = pressure_error(res, exact["p"](res["position"].values[0]))
         out = mpsshear.drag(res)
@@ -61,7 +61,7 @@ def main(method=None):
         out_bg = mpsshear.drag(bg)
         parts = ", ".join(f"{k} {out[k + '_force'].values[0, 0, 0] / exact[k] - 1:+.2%}"
                           for k in ("viscous", "pressure", "total"))
-        print(f"sphere (undeclared) a/l0={per_radius}: p err median {med:.2%} max {mx:.2%}; {parts}; "
+        print(f"sphere ({'declared' if declare else 'undeclared'}) a/l0={per_radius}: p err median {med:.2%} max {mx:.2%}; {parts}; "
               f"with background total {out_bg['total_force'].values[0, 0, 0] / exact['total'] - 1:+.2%}; "
               f"sum dS / 4 pi a^2 {np.nansum(res['surface_element'].values) / (4 * np.pi) - 1:+.2%}; "
               f"closure {out['surface_closure'].item():.1e}")

@@ -143,26 +143,25 @@ def test_coefficient_case_errors():
 
 
 def test_stokes_sphere_pressure_force_and_background():
-    """The 3D Stokes sphere (undeclared: no sphere surface yet), a/l0 = 10: pressure drag 2 pi mu a U."""
-    ds, exact = sphere_flow(per_radius=10, layers=7)
+    """The 3D Stokes sphere declared as a sphere, a/l0 = 10 (issue 18's target): pressure drag within 3 %
+    of 2 pi mu a U (measured -2.3 %), unchanged by a background pressure of 10 x 1/2 rho U^2."""
+    ds, exact = sphere_flow(per_radius=10, layers=7, declare=True)
     res = mpsshear.wall_shear(ds)
     res_bg = res.copy(deep=True)  # the fit's shift by a constant is exact (the 2D test): add it to the wall values
     res_bg["wall_pressure"] += 10 * 0.5 * RHO
     out, out_bg = mpsshear.drag(res), mpsshear.drag(res_bg)
     f = out["pressure_force"].values[0, 0]
-    # the cubic extrapolation's bias at a/l0 = 10 is about -5 % (measured with the exact elements)
-    assert f[0] == pytest.approx(exact["pressure"], rel=0.06)
+    assert f[0] == pytest.approx(exact["pressure"], rel=0.03)
     assert np.abs(f[1:]).max() < 0.01 * exact["pressure"]
-    assert out["surface_closure"].item() < integrate_tol()
+    assert out["surface_closure"].item() < 1e-6  # the sphere's Voronoi elements close
     np.testing.assert_allclose(out_bg["pressure_force"].values, out["pressure_force"].values, rtol=0,
                                atol=1e-9 * exact["pressure"])
+    np.testing.assert_allclose(out_bg["total_force"].values, out["total_force"].values, rtol=0,
+                               atol=1e-9 * exact["total"])
     assert out["total_torque"].dims == ("time", "body", "xyz")
-
-
-def integrate_tol():
-    from mpsshear.forces.integrate import CLOSED_TOL
-
-    return CLOSED_TOL
+    assert out["torque_centre_source"].item() == "sphere centre"
+    # p = -(3/2) mu U x / a^2 on the surface: the pressure torque about the centre vanishes (n radial)
+    assert np.abs(out["pressure_torque"].values).max() < 1e-9 * exact["pressure"]
 
 
 def test_wall_force_on_sph_wall_rows_is_flagged_not_trusted():
