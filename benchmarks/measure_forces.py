@@ -7,7 +7,14 @@ Per flow: the wall pressure's median / max error over max |p|, the forces agains
 shear: torque -2 pi mu gamma a^2; 3D Stokes sphere: 4 pi / 2 pi / 6 pi mu a U), and the change of the
 pressure force when a background pressure of 10 times the dynamic pressure scale 1/2 rho U^2 is added.
 
-Run: ``.venv/bin/python benchmarks/measure_forces.py [method]`` (default the default method).
+Then the same forces on h/bodies' layouts (:mod:`mpsshear.synthetic_bodies`: the Stokes sphere at a/l0 = 10
+and 20, MPS and SPH wall rows, declared or not, with and without a background of 10 x 1/2 rho U^2).
+
+Run: ``.venv/bin/python benchmarks/measure_forces.py [method]`` (default the default method; about 3 min).
+Measured (default method): sphere a/l0 = 10 MPS declared viscous -16.8 %, pressure -1.7 %, total -11.8 %
+(unchanged with the background); a/l0 = 20 -8.5 / -0.16 / -5.7 %; SPH rows a/l0 = 10 -15.4 / -1.3 / -10.7 %;
+undeclared a/l0 = 10 -29.8 / -2.0 / -20.5 %. The pressure part meets issue 18's 3 %; the total waits on the
+viscous part (h/fit).
 """
 
 import os
@@ -67,5 +74,22 @@ def main(method=None):
               f"closure {out['surface_closure'].item():.1e}")
 
 
+def bodies(method=None):
+    from mpsshear import synthetic_bodies as sb
+
+    kw = {} if method is None else {"method": method}
+    rho, mu = sb.GLYCERIN["density"], sb.GLYCERIN["viscosity"]
+    U, a = sb.STREAM_SPEED, sb.RADIUS
+    exact = {"viscous": 4 * np.pi * mu * a * U, "pressure": 2 * np.pi * mu * a * U, "total": 6 * np.pi * mu * a * U}
+    for style, declare, per_radius in (("mps", True, 10), ("mps", True, 20), ("sph", True, 10), ("mps", False, 10)):
+        for bg in (0.0, 10 * 0.5 * rho * U**2):
+            ds = sb.sphere_in_stream(per_radius, wall_style=style, declare_surface=declare, background_pressure=bg)
+            out = mpsshear.drag(mpsshear.wall_shear(ds, **kw))
+            parts = ", ".join(f"{k} {out[k + '_force'].values[0, 0, 0] / exact[k] - 1:+.2%}" for k in exact)
+            print(f"synthetic_bodies sphere a/l0={per_radius} {style} {'declared' if declare else 'undeclared'} "
+                  f"background {bg:g} Pa: {parts}", flush=True)
+
+
 if __name__ == "__main__":
     main(sys.argv[1] if len(sys.argv) > 1 else None)
+    bodies(sys.argv[1] if len(sys.argv) > 1 else None)
