@@ -38,7 +38,8 @@ def test_design_example_is_valid_and_normalised():
 def test_minimal_case_gets_every_key():
     case = load_case({"dimension": 3})
     assert case == {"dimension": 3, "schema": "mpsshear-case/1", "fluid": {"density": None, "viscosity": None},
-                    "spacing": None, "periodic": {}, "kinds": None, "walls": [], "reference": None, "body_force": None}
+                    "spacing": None, "periodic": {}, "kinds": None, "walls": [], "reference": None, "body_force": None,
+                    "coefficients": None}
 
 
 def test_normals_become_unit_vectors_and_defaults_per_flow():
