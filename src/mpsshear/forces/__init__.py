@@ -185,6 +185,8 @@ def _dataset(result, names, dim, f_v, f_p, m_v, m_p, torque_axis, coverage, p_co
                                                                       "vector (= viscous_torque)"})
         out = out.assign_coords(xyz=["x", "y", "z"])
     out.attrs.update(method=result.attrs.get("method", ""), dimension=dim)
+    if "wall_curvature" in result.attrs:  # how each body's curvature entered its fits (wall_shear's trust)
+        out.attrs["wall_curvature"] = result.attrs["wall_curvature"]
     return out
 
 
