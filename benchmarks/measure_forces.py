@@ -13,7 +13,7 @@ and 20, MPS and SPH wall rows, declared or not, with and without a background of
 Run: ``.venv/bin/python benchmarks/measure_forces.py [method]`` (default the default method; about 3 min).
 Measured (default method): sphere a/l0 = 10 MPS declared viscous -16.8 %, pressure -1.7 %, total -11.8 %
 (unchanged with the background); a/l0 = 20 -8.5 / -0.16 / -5.7 %; SPH rows a/l0 = 10 -15.4 / -1.3 / -10.7 %;
-undeclared a/l0 = 10 -29.8 / -2.0 / -20.5 %. The pressure part meets issue 18's 3 %; the total waits on the
+undeclared a/l0 = 10 (osculating spheres) -14.5 / +0.7 / -9.5 %. The pressure part meets issue 18's 3 %; the total waits on the
 viscous part (h/fit).
 """
 

@@ -10,9 +10,10 @@ extrapolation from the fluid (one spacing and more away) to the surface, and the
 truncation dominated. Measured on exact Stokes flows (fluid jittered by 0.15 spacings, MPS wall rows,
 ``quadratic``'s radius 3.6 spacings), median / max error over max |p| and the standard deviation of
 the cubic's wall value per unit pressure noise: 2D cylinder in strain a/l0 = 20: quadratic 1.45 / 2.3 %,
-cubic 0.32 / 0.53 % (noise 1.6); 3D Stokes sphere (undeclared) a/l0 = 10: 5.5 / 11.5 % against
+cubic 0.32 / 0.53 % (noise 1.6); 3D Stokes sphere (undeclared, fitted in flat frames) a/l0 = 10: 5.5 / 11.5 % against
 2.7 / 5.8 % (0.43); a/l0 = 20: 1.1 / 2.6 % against 0.32 / 0.79 % (0.62); declared as a sphere (true
-distances), a/l0 = 10, cubic: 1.1 / 2.5 %, pressure force -2.3 % (``benchmarks/measure_forces.py``). A quadratic over the velocity
+distances) or undeclared on osculating spheres, a/l0 = 10, cubic: 1.2 / 2.5 %, pressure force -2.3 % / +0.1 %
+(``benchmarks/measure_forces.py``). A quadratic over the velocity
 fit's radius alone (1.0 times) was 0.59 / 2.6 / 0.47 % median with noise 1.3 / 0.8 / 0.95.
 
 Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
