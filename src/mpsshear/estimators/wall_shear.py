@@ -13,7 +13,7 @@ import xarray as xr
 
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
-from mpsshear.estimators import noise, resolution
+from mpsshear.estimators import noise, resolution, wall_pressure
 from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.geometry_walls import estimate_snapshot
@@ -107,7 +107,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     [1/s] (time, wall) signed along the tangent in 2D, (time, wall, axis) vectors in 3D; ``normal``,
     ``tangent``, ``position`` (the surface point) (time, wall, axis); ``body`` (str), ``particle``
     (index into ``particle``, -1 for padding), ``surface_element`` [m or m^2], ``n_neighbors``,
-    ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall).
+    ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall);
+    ``wall_pressure`` [Pa], ``wall_pressure_std`` and ``pressure_status`` (time, wall) for every method
+    (:mod:`mpsshear.estimators.wall_pressure`; ``no_pressure`` without a pressure field).
     """
     module = method_module(method)
     case = _normalise_case(case, ds)
@@ -167,7 +169,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             # the soft flags every method gets from the data: under_resolved, then noise_dominated
             out = module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
                                   max_condition=max_condition, **extra)
-            return noise.flag(resolution.flag(sc, out))
+            out = noise.flag(resolution.flag(sc, out))
+            return wall_pressure.attach(sc, out, None if pressure is None else pressure[sc.fluid_particle], radius)
 
         scene, out = estimate_snapshot(
             snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
@@ -334,6 +337,7 @@ def _result(ds, per_time, mu, dim, method, radius, case) -> xr.Dataset:
             "status": (sc_dims, status, st.status_attrs()),
             "radius": (sc_dims, radius_used, {"units": "m", "long_name": "search radius used"}),
             **extra,
+            **wall_pressure.result_variables(per_time, nt, nw),
         },
         coords={"time": ds["time"].values, "axis": axes},
     )
