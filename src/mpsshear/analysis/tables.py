@@ -73,7 +73,8 @@ def summary_table(result: xr.Dataset) -> pd.DataFrame:
     [N m-1] per axis and torque [N] (2D, per unit depth).
 
     Counts: ``n_wall`` wall particles, ``n_ok`` with status ok, ``n_flagged`` with any other status
-    (a fallback used, or failed), ``n_failed`` whose estimate is not trusted. The statistics are over
+    (a fallback used, or failed), ``n_failed`` whose estimate is not trusted, ``n_trusted_in_drag`` =
+    ``n_wall - n_failed``: the estimates kept (ok or a soft flag) that :func:`mpsshear.drag` sums. The statistics are over
     the trusted estimates (status below ``too_few_neighbors``: ok or a fallback used), the estimates
     :func:`mpsshear.drag` sums; ``wall_shear_stress_mean_all`` is the mean over every finite estimate,
     trusted or not (what a method that never flags would report).
@@ -85,6 +86,7 @@ def summary_table(result: xr.Dataset) -> pd.DataFrame:
     counts = frame.groupby(keys, sort=True).agg(n_wall=("status", "size"), n_ok=("ok", "sum"),
                                                 n_failed=("failed", "sum")).reset_index()
     counts["n_flagged"] = counts["n_wall"] - counts["n_ok"]
+    counts["n_trusted_in_drag"] = counts["n_wall"] - counts["n_failed"]
     trusted = frame[~frame["failed"]]
     stats = trusted.groupby(keys, sort=True).agg(
         shear_rate_mean=("shear_rate", "mean"), shear_rate_min=("shear_rate", "min"), shear_rate_max=("shear_rate", "max"),
@@ -104,7 +106,7 @@ def summary_table(result: xr.Dataset) -> pd.DataFrame:
 
 
 def _summary_columns(table: pd.DataFrame) -> list[str]:
-    lead = ["time", "body", "n_wall", "n_ok", "n_flagged", "n_failed"]
+    lead = ["time", "body", "n_wall", "n_ok", "n_trusted_in_drag", "n_flagged", "n_failed"]
     stats = [f"{q}_{s}" for q in ("shear_rate", "wall_shear_stress") for s in ("mean", "min", "max")]
     stats.append("wall_shear_stress_mean_all")
     rest = [c for c in table.columns if c not in lead + stats]

@@ -13,8 +13,10 @@ module docstrings:
 - ``lsq2d``: quadratic in normal and tangential coordinates (flows varying along the wall);
 - ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline);
 - ``compatible`` (default): ``quadratic`` with its d^2 term from the wall momentum balance (pressure
-  gradient, body force, wall acceleration), which frees a cubic term (developing flows); where a
-  term is unknown, ``quadratic``'s number flagged ``balance_unknown``.
+  gradient, body force, wall acceleration), which frees a cubic term (developing flows), the balance
+  checked against the particles first (:mod:`mpsshear.estimators.balance`); where a term is unknown,
+  ``quadratic``'s number (flagged ``balance_unknown`` when ``compatible`` is asked for by name), where
+  the particles contradict it, ``quadratic``'s number flagged ``balance_unknown`` with a warning.
 
 Every method's estimate then gets the soft flags decided from the data, the same for all methods:
 ``under_resolved`` (:mod:`mpsshear.estimators.resolution`) and ``noise_dominated``
@@ -102,7 +104,7 @@ def _spacing(case: dict, ds: xr.Dataset, box) -> float:
     return fluid_spacing(ds, box)
 
 
-def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAULT_METHOD, radius=None,
+def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None = None, radius=None,
                radius_spacings=None, wall_offset=None, fallback=_DEFAULT, intercept=None,
                max_condition=None, neighbors=None, spacing=None, pressure_gradient=None,
                spacing_check: bool = True) -> xr.Dataset:
@@ -114,8 +116,12 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     case : case dict or path (default: ``ds.attrs['case']``); walls, surfaces, motion, spacing,
         periodicity, viscosity.
     viscosity : dynamic viscosity [Pa s]; overrides the case's.
-    method : one of :data:`METHODS` (default :data:`DEFAULT_METHOD`, ``"compatible"``: per wall particle
-        ``quadratic`` flagged ``balance_unknown`` where a term of its wall momentum balance is unknown).
+    method : one of :data:`METHODS` (default None: :data:`DEFAULT_METHOD`, ``"compatible"``, per wall
+        particle ``quadratic`` where a term of its wall momentum balance is unknown, said once per wall in
+        attrs ``balance_sources`` with the points ``ok``; given by name, ``"compatible"`` flags those points
+        ``balance_unknown``). Every imposed balance is checked against the particles
+        (:mod:`mpsshear.estimators.balance`): a contradicted wall is warned, gets ``quadratic`` and is
+        flagged ``balance_unknown``.
     radius : search radius [m]; default the method's ``DEFAULT_RADIUS`` spacings (or
         ``radius_spacings`` spacings); ``"auto"``: chosen per body from the data among 1-2.25 times
         that radius (:mod:`mpsshear.estimators.auto_radius`; the chosen radius is the ``radius``
@@ -145,6 +151,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     (index into ``particle``, -1 for padding), ``surface_element`` [m or m^2], ``n_neighbors``,
     ``condition``, ``std_error`` [1/s], ``status`` (CF flags, 0 = ok), ``radius`` [m] (time, wall).
     """
+    explicit = method is not None  # the default says an unknown balance term once per wall, not per point
+    method = DEFAULT_METHOD if method is None else method
     module = method_module(method)
     case = _normalise_case(case, ds)
     mu = _viscosity(case, viscosity)
@@ -183,6 +191,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
     steps = parse_fallback(fallback)
     reach = radius * float(np.prod([f for name, f in steps if name == "radius"] or [1.0]))
     reach = max(reach, resolution.RADIUS * spacing)  # the under_resolved check's own fit
+    reach = max(reach, getattr(module, "CHECK_REACH", 0.0) * radius)  # compatible's balance check
     fit_radius = radius
     if auto:
         fit_radius = AutoRadius(radius, spacing)
@@ -203,7 +212,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             if getattr(module, "USES_CONTEXT", False):
                 extra["context"] = {"case": case, "viscosity": mu,
                                     "pressure": None if pressure is None else pressure[sc.fluid_particle],
-                                    "pressure_gradient": pressure_gradient}
+                                    "pressure_gradient": pressure_gradient, "explicit": explicit,
+                                    "source": source.split(" + ")[0]}
             # the soft flags every method gets from the data: under_resolved, then noise_dominated
             out = module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
                                   max_condition=max_condition, **extra)

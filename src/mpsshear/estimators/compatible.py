@@ -71,11 +71,13 @@ takes one unknown off the fit. Steady channel and Taylor-Couette profiles are ex
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import replace
 
 import numpy as np
 
 from mpsshear.errors import CaseError, EstimatorError
+from mpsshear.estimators import balance as balance_check
 from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
@@ -91,6 +93,8 @@ SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_
                cylinder_order=3)
 #: the pressure fit reaches this many times the velocity fit's radius
 PRESSURE_REACH = 1.5
+#: the balance check's free cubic fit reaches this many times the radius (five lattice layers at 3.6 spacings)
+CHECK_REACH = max(balance_check.FACTORS)
 USES_CONTEXT = True  # wall_shear passes case, viscosity and the snapshot's fluid pressure
 #: where the tangential pressure gradient comes from: "auto" (zero along periodic tangents, else the
 #: pressure field), "field" (the pressure field everywhere), "periodic" (zero along periodic
@@ -257,6 +261,53 @@ def _at_rest(scene) -> bool:
     return not any(np.any(b.motion["velocity"]) or np.any(b.motion["angular_velocity"]) for b in scene.bodies)
 
 
+def _of_body(scene, name: str) -> np.ndarray:
+    """(M,) bool: the wall points of the body ``name``."""
+    idx = [b for b, body in enumerate(scene.bodies) if body.name == name]
+    return np.isin(scene.body, idx)
+
+
+def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, intercept, max_condition, radius) -> list:
+    """Check the imposed curvature against the particles (:mod:`mpsshear.estimators.balance`) on the
+    walls where it is known; returns the names of the contradicted bodies (warned, recorded in
+    ``terms["sources"]``) and (M,) the points contradicted alone on walls that are not."""
+    walls = np.flatnonzero(known)
+    alone = np.zeros(scene.n_walls, bool)
+    if not len(walls) or context.get("check_balance") is False:
+        return [], alone
+    case, mu = context["case"], float(context["viscosity"])
+    rho = (case.get("fluid") or {}).get("density")
+    spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))
+    reports = balance_check.check(scene, spec, walls, float(radius), np.nan_to_num(terms["curvature"]))
+    bad = []
+    for name, rep in reports.items():
+        src = terms["sources"].get(name)
+        if src is None:
+            continue
+        mine = _of_body(scene, name)[walls]
+        alone[walls[rep["points"]]] = True
+        summary = (f"Q = {', '.join(f'{v:.3g}' for v in rep['q'])} +- {', '.join(f'{v:.2g}' for v in rep['sigma'])} "
+                   f"(effect on the slope {', '.join(f'{100 * v:.2g} %' for v in rep['effect'])}, {rep['n']} points)")
+        if not rep["contradicted"]:
+            src["check"] = f"consistent with the particles: {summary}"
+            k = int(rep["points"].sum())
+            if k:
+                src["check"] += f"; {k} points contradicted alone, quadratic used there"
+                warnings.warn(f"{context.get('source') or 'wall_shear'}: wall {name!r}: at {k} of {int(mine.sum())} points "
+                              "the wall momentum balance is contradicted by the particles (a term that varies along the "
+                              "wall, e.g. a pressure gradient fitted across a jump): the plain quadratic fit is used "
+                              "there, flagged balance_unknown", stacklevel=2)
+            continue
+        means = {key + "_mean": np.mean(terms[key][walls][mine], axis=0)
+                 for key in ("pressure_gradient", "body_force", "wall_acceleration")}
+        text = balance_check.message(context.get("source") or "wall_shear", name, rep, means,
+                                     None if rho is None else float(rho), mu)
+        warnings.warn(text, stacklevel=2)
+        src["check"] = f"contradicted by the particles, quadratic used: {summary}"
+        bad.append(name)
+    return bad, alone
+
+
 def spec_for(intercept=None, max_condition=None, known=None):
     intercept = intercept or "free"
     spec = quadratic.spec_for(intercept, max_condition, SPEC)
@@ -278,6 +329,10 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         known[:] = False
         for src in terms["sources"].values():
             src["note"] = "fluid and walls at rest: the balance does not fix the curvature yet; quadratic used"
+    contradicted, alone = _check_balance(scene, context, terms, known, intercept, max_condition, radius)
+    for name in contradicted:
+        known &= ~_of_body(scene, name)
+    known &= ~alone
     walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
     out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
               walls=walls_c)
@@ -291,7 +346,13 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         # poor_normal, fallback_radius, fallback_constrained) says more about the number than which fit
         # gave it, which the NaN balance variables of the point and attrs balance_sources say anyway
         q_status = q["status"][walls_q]
-        out["status"][walls_q] = np.where(q_status == st.OK, st.BALANCE_UNKNOWN, q_status)
+        # the default says an unknown term once per wall (attrs balance_sources), its points ok; a
+        # contradicted term, or compatible asked for by name, flags them (issue 19 item 5, issue 22)
+        flag = np.ones(len(walls_q), bool) if context.get("explicit", True) else np.zeros(len(walls_q), bool)
+        for name in contradicted:
+            flag |= _of_body(scene, name)[walls_q]
+        flag |= alone[walls_q]
+        out["status"][walls_q] = np.where((q_status == st.OK) & flag, st.BALANCE_UNKNOWN, q_status)
     out["variables"] = {
         "balance_pressure_gradient": (terms["pressure_gradient"], {
             "units": "Pa m-1", "long_name": "tangential pressure gradient used by the wall momentum balance"}),

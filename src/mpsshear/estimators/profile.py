@@ -78,6 +78,7 @@ class FitSpec:
     #: on cylinders, replace the basis's last column by the plane cubic of the velocity in the
     #: cylinder variable, ``(R / r) (d / radius)^3`` (``compatible``; see its docstring)
     cylinder_cubic: bool = False
+    cubic_column: int | None = None  # the column cylinder_cubic replaces (None: slope_column + 1)
     order: int = 2  # radius="auto" estimates the truncation error from the term d^(order + 1)
     cylinder_order: int | None = None  # the same in the cylinder variables (None: order)
 
@@ -195,7 +196,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
     design = spec.basis(x, s_hat)
     if spec.cylinder_cubic and pc is not None and pc.any():
-        design[pc, spec.slope_column + 1] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+        column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
+        design[pc, column] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     factor = None
     if pair_weights and pc is not None and pc.any():
