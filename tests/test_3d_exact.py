@@ -4,6 +4,8 @@ Where the default (``compatible``) cannot close its wall momentum balance (an az
 invariant, a tangent along no periodic axis, and no pressure field) it gives quadratic's number, flagged
 ``balance_unknown``."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -46,7 +48,8 @@ def test_hagen_poiseuille_pipe(axis, layout):
     e["xyz".index(axis)] = 1.0
     tau = fluid["density"] * 0.5 * 0.1 / 2  # rho g R / 2 along the axis
     assert res.sizes["wall"] == 6 * 63
-    _check(res, np.tile(tau * e, (res.sizes["wall"], 1)), st.BALANCE_UNKNOWN)
+    # the default's balance is unknown (no body force in the case): quadratic, said once per wall, points ok
+    _check(res, np.tile(tau * e, (res.sizes["wall"], 1)))
 
 
 def test_channel_at_an_angle():
@@ -58,7 +61,8 @@ def test_channel_at_an_angle():
     res = mpsshear.wall_shear(tilted)
     expected = _from_2d(mpsshear.wall_shear(ds), case) @ rot.T
     assert res.sizes["wall"] == 2 * 16 * 6
-    _check(res, expected, st.BALANCE_UNKNOWN)  # the tilted tangent lies along no periodic axis
+    _check(res, expected)  # the tilted tangent lies along no periodic axis: quadratic, points ok (the default)
+    assert "unknown" in json.loads(res.attrs["balance_sources"])["bottom"]["pressure_gradient"]
 
 
 @pytest.mark.parametrize("declare_motion", [True, False])
@@ -88,13 +92,13 @@ def test_undeclared_pipe_gets_an_osculating_cylinder(axis):
     res = mpsshear.wall_shear(ds, case=case)
     e = np.zeros(3)
     e["xyz".index(axis)] = 1.0
-    _check(res, np.tile(case["fluid"]["density"] * 0.5 * 0.1 / 2 * e, (res.sizes["wall"], 1)), st.BALANCE_UNKNOWN)
+    _check(res, np.tile(case["fluid"]["density"] * 0.5 * 0.1 / 2 * e, (res.sizes["wall"], 1)))
 
 
 def test_undeclared_taylor_couette_in_3d():
     ds = synthetic.taylor_couette_annulus(20, dimension=3, depth_layers=8, declare_surfaces=False, declare_motion=False)
     res = mpsshear.wall_shear(ds)
-    _check(res, _from_2d(res, case_of(ds)), st.BALANCE_UNKNOWN)
+    _check(res, _from_2d(res, case_of(ds)))
 
 
 def test_undeclared_curved_wall_in_a_short_period_is_flagged_poor_normal():

@@ -6,6 +6,8 @@ Taylor-Couette (R u / r linear in (R/r)^2 - 1). Elsewhere the bounds are the mea
 a margin, and the convergence orders are asserted.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -132,8 +134,13 @@ def test_3d_channel_with_tilted_normal():
     np.testing.assert_allclose(res["shear_rate"].values[0][bottom], np.tile(expected, (bottom.sum(), 1)),
                                rtol=0, atol=1e-8 * abs(exact))
     np.testing.assert_allclose(res["normal"].values[0][bottom], np.tile(rot[:, 1], (bottom.sum(), 1)), atol=1e-12)
-    # the default (compatible) cannot close the balance along the tilted tangent (no periodic axis): quadratic's number
-    assert (res["status"].values == st.BALANCE_UNKNOWN).all()
+    # the default (compatible) cannot close the balance along the tilted tangent (no periodic axis): quadratic's
+    # number, said once per wall (balance_sources), the points ok; compatible by name flags them
+    assert (res["status"].values == st.OK).all()
+    assert "unknown" in json.loads(res.attrs["balance_sources"])["bottom"]["pressure_gradient"]
+    named = mpsshear.wall_shear(tilted, method="compatible")
+    assert (named["status"].values == st.BALANCE_UNKNOWN).all()
+    np.testing.assert_array_equal(named["shear_rate"].values, res["shear_rate"].values)
 
 
 def test_3d_rotating_cylinder():

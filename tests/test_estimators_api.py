@@ -58,11 +58,14 @@ def test_viscosity_override_and_missing_viscosity():
                                 viscosity=2.824)
     np.testing.assert_allclose(heavy["shear_rate"].values, exact["shear_rate"].values, rtol=1e-9)
     np.testing.assert_allclose(heavy["wall_shear_stress"].values, 2 * exact["wall_shear_stress"].values, rtol=1e-9)
-    # twice the viscosity alone halves the known curvature: on this lattice (rows at 0.5-3.5 spacings,
-    # radius 3.6) the cubic takes up part of the missing d^2 term and the rate is 9.17 % low, not 50 %
-    wrong = mpsshear.wall_shear(ds, viscosity=2.824)
+    # twice the viscosity alone halves the known curvature: built in, the rate was 9.17 % low with every point
+    # ok (this lattice, radius 3.6); the balance check sees the curvature the particles show against the
+    # imposed one, warns with the measured value, and gives quadratic's exact rate, flagged
+    with pytest.warns(UserWarning, match=r"balance is contradicted by the particles.*u_dd = "):
+        wrong = mpsshear.wall_shear(ds, viscosity=2.824)
     rel = wrong["shear_rate"].values / exact["shear_rate"].values - 1
-    np.testing.assert_allclose(rel, -0.0917, atol=5e-4)
+    np.testing.assert_allclose(rel, 0.0, atol=1e-9)
+    assert (wrong["status"].values == st.BALANCE_UNKNOWN).all()
     case = case_of(ds)
     case["fluid"]["viscosity"] = None
     with pytest.raises(EstimatorError, match="viscosity=MU_IN_PA_S"):
@@ -112,7 +115,7 @@ def test_series_with_changing_counts_is_padded():
     assert res.sizes["wall"] == 40
     assert (res["status"].values[0, 32:] == st.BAD_INPUT).all()
     assert (res["particle"].values[0, 32:] == -1).all()
-    assert (res["status"].values[1] == st.BALANCE_UNKNOWN).all()  # no periodic tangent, no pressure: quadratic
+    assert (res["status"].values[1] == st.OK).all()  # no periodic tangent, no pressure: quadratic, said once per wall
     alone = mpsshear.wall_shear(a, case=dict(case_of(a), periodic={}))
     np.testing.assert_allclose(res["shear_rate"].values[0, :32], alone["shear_rate"].values[0], rtol=1e-12)
     np.testing.assert_array_equal(res["particle"].values[0, :32], alone["particle"].values[0])
@@ -127,7 +130,12 @@ def test_no_case_at_all():
     exact = analytic.wall_shear_rate(case_of(ds), "bottom", np.inf)
     bottom = res["body"].values[0] == "wall0"
     np.testing.assert_allclose(res["shear_rate"].values[0][bottom], exact, rtol=1e-8)
-    assert (res["status"].values == st.BALANCE_UNKNOWN).all()  # no case: no body force, no periodic tangent
+    # no case: no body force, no periodic tangent: quadratic, said once per wall (balance_sources), points ok;
+    # compatible asked for by name flags them
+    assert (res["status"].values == st.OK).all()
+    assert json.loads(res.attrs["balance_sources"])["wall0"]["body_force"] == "unknown"
+    named = mpsshear.wall_shear(bare, viscosity=1.412, method="compatible")
+    assert (named["status"].values == st.BALANCE_UNKNOWN).all()
 
 
 def test_sph_rows_without_declared_surfaces_use_the_offset():

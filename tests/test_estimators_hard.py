@@ -132,7 +132,7 @@ def test_corner_where_two_walls_meet(monkeypatch):
     assert (plain[near_corner] == st.POOR_NORMAL).any()
     far = (res["body"].values[0] == "box") & (pos[:, 1] < 0.5 * l0) & (pos[:, 0] > 8 * l0) & (pos[:, 0] < 15 * l0)
     assert far.sum() >= 6
-    assert (status[far] == st.BALANCE_UNKNOWN).all()  # the default's balance: no body force given
+    assert (status[far] == st.OK).all()  # the default's balance: no body force given; quadratic, said once per wall
     np.testing.assert_allclose(res["shear_rate"].values[0][far], 5.0, rtol=1e-8)
 
 
@@ -230,5 +230,6 @@ def test_sph_walls_with_mirrored_ghost_velocities_and_no_box():
         tau = analytic.wall_shear_stress(case, name, np.inf)
         assert abs(tau) < 2e-6
         np.testing.assert_allclose(res["wall_shear_stress"].values[0][sel], tau, rtol=1e-8)
-        # strip ends: PCA; elsewhere quadratic's number (no periodic box: the balance is unknown)
-        assert set(res["status"].values[0][sel].tolist()) <= {st.BALANCE_UNKNOWN, st.POOR_NORMAL}
+        # strip ends: PCA; elsewhere quadratic's number (no periodic box: the balance is unknown, said once per
+        # wall, the points ok)
+        assert set(res["status"].values[0][sel].tolist()) <= {st.OK, st.POOR_NORMAL}

@@ -125,8 +125,9 @@ def test_splishsplash_sample_points_cover_the_window(splash_result):
             # window length / spacing = 80 points per wall, within 2 %
             assert abs(m.wall_points[wall] - 4.0 / case["spacing"]) <= 0.02 * 80, (m.time, wall, m.wall_points)
             # the default's balance is unknown there (no periodic tangent, no pressure field): every point
-            # carries quadratic's number, flagged balance_unknown
-            assert m.wall_bad[wall] == m.wall_points[wall], (m.time, wall, m.wall_bad)
+            # carries quadratic's number, said once per wall (balance_sources), the points ok (issue 19 item 5:
+            # it was n_ok 0 on SPlisHSPlasH's stock output)
+            assert m.wall_bad[wall] == 0, (m.time, wall, m.wall_bad)
 
 
 

@@ -370,8 +370,9 @@ def test_container_box_mesh_in_2d(tmp_path):
     p, n, rate = res["position"].values, res["normal"].values, res["shear_rate"].values
     # samples above the fluid but within reach of its top row have too few neighbours at first: fallback
     status = res["status"].values
-    # no periodic tangent and no pressure field: the default (compatible) gives quadratic's number, flagged
-    assert set(status[p[:, 1] < 0.1]) == {st.BALANCE_UNKNOWN} and set(status) <= {st.BALANCE_UNKNOWN, st.FALLBACK_RADIUS}
+    # no periodic tangent and no pressure field: the default (compatible) gives quadratic's number, said once per
+    # wall (balance_sources), the points ok
+    assert set(status[p[:, 1] < 0.1]) == {st.OK} and set(status) <= {st.OK, st.FALLBACK_RADIUS}
     left, right, bottom = np.isclose(p[:, 0], 0.0), np.isclose(p[:, 0], 0.12), np.isclose(p[:, 1], 0.0)
     assert (left | right | bottom).all() and p[:, 1].max() < 0.1 + res.attrs["radius"]
     np.testing.assert_allclose(n[left & ~bottom], [[1.0, 0.0]] * int((left & ~bottom).sum()), atol=1e-12)
