@@ -66,6 +66,20 @@ def test_outputs_are_written_and_marked_complete(poiseuille_analysis):
     assert not list(out.glob(".staging-*")) and not list(out.glob("*.tmp-*"))
 
 
+def test_report_says_the_balance_once_per_wall_and_summary_counts_trusted(poiseuille_analysis):
+    """Issue 19 item 5: which fit the default used is one line per wall in report.md (not a flag on every
+    point); summary.csv has n_ok and n_trusted_in_drag = n_wall - n_failed (the estimates drag sums)."""
+    result, out = poiseuille_analysis
+    report = (out / "report.md").read_text()
+    section = report.split("## Wall momentum balance", 1)[1].split("\n## ", 1)[0]
+    lines = [line for line in section.splitlines() if line.startswith("- ")]
+    assert [line.split("`")[1] for line in lines] == ["bottom", "top"]
+    assert all("compatible" in line and "zero: periodic along the tangent" in line for line in lines)
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.columns[:5]) == ["time", "body", "n_wall", "n_ok", "n_trusted_in_drag"]
+    np.testing.assert_array_equal(summary["n_trusted_in_drag"], summary["n_wall"] - summary["n_failed"])
+
+
 def test_shear_nc_round_trips_with_cf_attributes(poiseuille_analysis):
     result, out = poiseuille_analysis
     back = atomic.read_netcdf(out / "shear.nc")

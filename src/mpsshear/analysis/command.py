@@ -23,8 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
              "outputs cleanly, an interrupted run leaves the previous ones untouched",
     )
     case_flags.add_reading_arguments(parser)  # --case, --schema, --times (as for info)
-    parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: compatible, per particle "
-                        "quadratic flagged balance_unknown where its wall momentum balance is unknown)")
+    parser.add_argument("--method", metavar="M", help="wall-shear estimator (default: compatible, per wall "
+                        "quadratic where its wall momentum balance is unknown or contradicted by the particles, said in the report)")
     parser.add_argument("--radius", type=_radius, metavar="R|auto",
                         help="search radius, m (default: the method's); auto: chosen per wall from the data")
     parser.add_argument("--jobs", type=worker_count, metavar="N", help="analyse snapshots on N local dask workers")

@@ -29,6 +29,7 @@ imposed term has the wrong sign or is missing.
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -202,3 +203,30 @@ def message(source: str, name: str, rep: dict, terms: dict, density: float | Non
             f"u_dd = {meas:.4g} 1/(m s) at the wall, the balance imposes {imp:.4g} ({', '.join(parts)}, "
             f"mu {mu:g} Pa s; effect on the slope {100 * rep['effect'][k]:.3g} %, {abs(rep['q'][k]) / rep['sigma'][k]:.3g} "
             f"standard errors): {cause}; the plain quadratic fit is used, its points flagged balance_unknown")
+
+
+def describe_sources(text: str | None) -> list[str]:
+    """One line per wall from a result's attrs ``balance_sources`` (JSON text): which fit the default
+    used there and why (the report's "Wall momentum balance" section; empty for other methods)."""
+    try:
+        sources = json.loads(text) if text else {}
+    except ValueError:
+        return []
+    lines = []
+    for name, src in sources.items() if isinstance(sources, dict) else ():
+        if not isinstance(src, dict):
+            continue
+        unknown = [k.replace("_", " ") for k in ("body_force", "pressure_gradient") if str(src.get(k, "")).startswith("unknown")]
+        check = str(src.get("check", ""))
+        if src.get("note"):
+            fit = f"plain quadratic fit ({src['note']})"
+        elif unknown:
+            fit = f"plain quadratic fit: the {' and '.join(unknown)} of its wall momentum balance is unknown"
+        elif check.startswith("contradicted"):
+            fit = "plain quadratic fit: the particles contradict its wall momentum balance (see the warnings)"
+        else:
+            fit = "quadratic with the curvature of its wall momentum balance (compatible)"
+        terms = "; ".join(f"{k.replace('_', ' ')}: {src[k]}" for k in ("body_force", "pressure_gradient",
+                                                                          "wall_acceleration") if k in src)
+        lines.append(f"`{name}`: {fit}. {terms}" + (f"; check: {check}" if check else ""))
+    return lines

@@ -150,6 +150,11 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
         lines += ["## Figures", ""]
         for name, caption in figures:
             lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    from mpsshear.estimators.balance import describe_sources
+
+    walls = describe_sources(result.attrs.get("balance_sources"))
+    if walls:  # which fit the default used per wall, said once (not as a flag on every point)
+        lines += ["## Wall momentum balance", ""] + [f"- {w}" for w in walls] + [""]
     said = json.loads(result.attrs.get("warnings", "[]"))
     if said:
         lines += ["## Warnings of the snapshots", ""] + [f"- {n}" for n in said] + [""]
