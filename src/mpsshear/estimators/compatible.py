@@ -81,7 +81,8 @@ from mpsshear.estimators import balance as balance_check
 from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
-from mpsshear.estimators.profile import MAX_CONDITION, FitSpec, basis_compatible, basis_tangential, run
+from mpsshear.estimators.profile import (MAX_CONDITION, FitSpec, basis_compatible, basis_compatible_along,
+                                         basis_tangential, run)
 from mpsshear.estimators.gather import gather
 
 DEFAULT_RADIUS = 3.6  # spacings, as quadratic
@@ -240,7 +241,7 @@ def balance(scene, context: dict, radius: float) -> dict:
             "wall_acceleration": _motion_source(body, declared),
             "density": "case fluid.density" if rho is not None else "unknown (needed only for non-zero forcing)",
         }
-    return {"curvature": forcing, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
+    return {"curvature": forcing, "periodic": periodic, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
             "body_force": body_force, "wall_acceleration": acc, "sources": sources}
 
 
@@ -259,6 +260,20 @@ def _at_rest(scene) -> bool:
     if scene.fluid_velocity.size and np.any(scene.fluid_velocity):
         return False
     return not any(np.any(b.motion["velocity"]) or np.any(b.motion["angular_velocity"]) for b in scene.bodies)
+
+
+def _varies_along(scene, periodic: np.ndarray) -> np.ndarray:
+    """(M,) bool: 2D curved walls (a declared cylinder, an osculating circle) whose tangent is not
+    periodic: a body in a flow, whose shear varies along the wall; they get the along-wall terms
+    (:func:`mpsshear.estimators.profile.basis_compatible_along`; measured on the exact cylinder flows,
+    docs/bodies.md). Channels and annuli keep the plain profile."""
+    if scene.dimension != 2:
+        return np.zeros(scene.n_walls, bool)
+    curved = np.isfinite(scene.circle_radius).copy()
+    for b, body in enumerate(scene.bodies):
+        if body.surface is not None and body.surface.fit_circle is not None:
+            curved |= scene.body == b
+    return curved & ~periodic.all(axis=1)
 
 
 def _of_body(scene, name: str) -> np.ndarray:
@@ -334,8 +349,17 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         known &= ~_of_body(scene, name)
     known &= ~alone
     walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
-    out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
-              walls=walls_c)
+    spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))
+    along = _varies_along(scene, terms["periodic"])
+    out = run(scene, spec, radius, fallback, walls=walls_c[~along[walls_c]])
+    if along[walls_c].any():
+        sub = walls_c[along[walls_c]]
+        a = run(scene, replace(spec, basis=basis_compatible_along, tangential=True, arc_length=True), radius,
+                fallback, walls=sub)
+        for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius", "status"):
+            out[key][sub] = a[key][sub]
+        if "auto_report" in a:
+            out["auto_report"] = {**a["auto_report"], **out.get("auto_report", {})}
     if len(walls_q):
         q = run(scene, quadratic.spec_for(intercept, max_condition), radius, fallback, walls=walls_q)
         for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius"):

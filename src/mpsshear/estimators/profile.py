@@ -79,6 +79,7 @@ class FitSpec:
     #: on cylinders, replace the basis's last column by the plane cubic of the velocity in the
     #: cylinder variable, ``(R / r) (d / radius)^3`` (``compatible``; see its docstring)
     cylinder_cubic: bool = False
+    arc_length: bool = False  # 2D cylinders: the tangential coordinate is the arc length at the surface
     cubic_column: int | None = None  # the column cylinder_cubic replaces (None: slope_column + 1)
     order: int = 2  # radius="auto" estimates the truncation error from the term d^(order + 1)
     cylinder_order: int | None = None  # the same in the cylinder variables (None: order)
@@ -195,6 +196,13 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     if spec.known_curvature is not None:
         y = known_term(y, x, g, spec.known_curvature[walls], radius, cyl, radius_c, scale)
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
+    if spec.arc_length and s_hat is not None and scene.dimension == 2 and pc is not None and pc.any():
+        # on a cylinder the along-wall coordinate is the arc length at the surface, R phi (phi the angle about
+        # the centre from the wall point): a body's flow is separable in (r, phi), not in the straight s,
+        # which mixes r into every along-wall term (measured: max error 2.6 % against 0.75 %, docs/bodies.md)
+        s_hat = s_hat.copy()
+        rc = radius_c[g[pc]]
+        s_hat[pc, 0] = rc * np.arcsin(np.clip(s[pc, 0] / rho_all[pc], -1.0, 1.0)) / (r_pair if uniform else r_pair[pc])
     design = spec.basis(x, s_hat)
     if spec.cylinder_cubic and pc is not None and pc.any():
         column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
@@ -355,6 +363,15 @@ def basis_compatible(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     np.multiply(d, d, out=out[:, 2])
     out[:, 2] *= d
     return out
+
+
+def basis_compatible_along(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[1, d, d^3, s, s d, s^2, s d^2, s^2 d]`` (2D, P x 8): ``compatible``'s profile with the along-wall
+    terms a body's flow needs (the d^2 term at s = 0 is known; its variation along the wall, ``s d^2``, and
+    the ``s^2 d`` term of a slope that varies along it are free; measured on the exact cylinder flows,
+    docs/bodies.md)."""
+    s1 = s[:, 0]
+    return _design([np.ones_like(d), d, d * d * d, s1, s1 * d, s1 * s1, s1 * d * d, s1 * s1 * d])
 
 
 def basis_linear(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
