@@ -1,0 +1,53 @@
+"""The default on 2D bodies (issue 18 item 3): along-wall terms in the arc length at the surface.
+
+Issue 18's targets, on its layouts (:mod:`mpsshear.synthetic_bodies`: MPS wall row on the surface,
+two dummy rows inside, fluid from one spacing out jittered by 0.15 spacing, a / l0 = 20, surface
+declared, exact pressure): per-point error / max|tau| median <= 1.5 %, max <= 5 %, >= 95 % of the
+wall points ok, integral of |tau| and torque within 1 %. Before (the plane profile in the normal only):
+strain median 3.4 %, max 28.6 %; shear median 2.7 %, max 11.5 %, torque +1.3 %. Measured now
+(benchmarks/measure_bodies.py, docs/bodies.md): strain 0.43 / 0.7 %, 98 % ok, -0.63 %, torque 0;
+shear 0.28 / 0.4 %, 100 % ok, -0.41 %, +0.02 %. The bounds are the issue's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mpsshear
+from mpsshear import synthetic_bodies
+from mpsshear.body_errors import measure
+from mpsshear.estimators import status as st
+
+
+@pytest.mark.parametrize("make", [synthetic_bodies.cylinder_in_strain, synthetic_bodies.cylinder_in_shear])
+def test_cylinder_flows_meet_issue_18_targets(make):
+    ds = make(20)
+    m = measure(ds, "compatible")
+    assert m["median"] <= 0.015 and m["max"] <= 0.05, m
+    assert m["ok"] >= 0.95, m
+    assert abs(m["abs_integral"]) <= 0.01, m
+    if np.isfinite(m["torque"]):
+        assert abs(m["torque"]) <= 0.01, m
+
+
+def test_channels_keep_the_plain_profile(monkeypatch):
+    """Periodic channels and Taylor-Couette annuli (periodic tangents) are not given the along-wall
+    terms: their numbers are bit-for-bit those of the plane profile; a cylinder body is."""
+    from mpsshear import synthetic
+    from mpsshear.estimators import compatible
+
+    scenes = [synthetic.poiseuille_channel(20, t=1.0, layout="jittered", jitter=0.2, seed=3),
+              synthetic.taylor_couette_annulus(15, t=0.5), synthetic_bodies.cylinder_in_shear(10)]
+    now = [mpsshear.wall_shear(ds)["shear_rate"].values for ds in scenes]
+    with monkeypatch.context() as m:
+        m.setattr(compatible, "_varies_along", lambda scene, periodic: np.zeros(scene.n_walls, bool))
+        plain = [mpsshear.wall_shear(ds)["shear_rate"].values for ds in scenes]
+    np.testing.assert_array_equal(now[0], plain[0])
+    np.testing.assert_array_equal(now[1], plain[1])
+    assert np.abs(now[2] - plain[2]).max() > 1e-3 * np.abs(plain[2]).max()
+    # a body without pressure: the balance is unknown, quadratic, said once per wall, points not flagged
+    ds = synthetic_bodies.cylinder_in_shear(10, pressure=False)
+    res = mpsshear.wall_shear(ds)
+    assert "unknown" in res.attrs["balance_sources"]
+    assert not (res["status"].values == st.BALANCE_UNKNOWN).any()
