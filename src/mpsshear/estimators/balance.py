@@ -39,6 +39,9 @@ from mpsshear.estimators.profile import FitSpec, fit_once
 #: the check fits at these multiples of the method's radius: four parameters need five lattice layers (3.6 spacings:
 #: 5.4 and 7.2 spacings)
 FACTORS = (1.5, 2.0)
+#: in 3D the check fits at most about this many points per wall (evenly strided): the pooled test needs a
+#: sample, and its fits at 2 radii see 8 times the pairs (a/l0 = 10 sphere: 11 of 16 s with every point)
+MAX_POINTS_3D = 200
 #: the power of the radius with which a developing profile's truncation grows in D (see check)
 P = 2.5
 #: walls whose shear times the radius is below this fraction of the largest fluid speed are not checked (a

@@ -282,6 +282,17 @@ def _of_body(scene, name: str) -> np.ndarray:
     return np.isin(scene.body, idx)
 
 
+def _strided(scene, walls: np.ndarray, most: int) -> np.ndarray:
+    """At most about ``most`` of the points ``walls`` per body, evenly strided (the 3D check's cost: its
+    fits reach 2 radii, 8 times the pairs; the pooled test needs a sample, not every point)."""
+    keep = []
+    for b in range(len(scene.bodies)):
+        mine = walls[scene.body[walls] == b]
+        step = max(1, int(np.ceil(len(mine) / most)))
+        keep.append(mine[::step])
+    return np.sort(np.concatenate(keep)) if keep else walls
+
+
 def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, intercept, max_condition, radius) -> list:
     """Check the imposed curvature against the particles (:mod:`mpsshear.estimators.balance`) on the
     walls where it is known; returns the names of the contradicted bodies (warned, recorded in
@@ -290,6 +301,8 @@ def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, interce
     alone = np.zeros(scene.n_walls, bool)
     if not len(walls) or context.get("check_balance") is False:
         return [], alone
+    if scene.dimension == 3:
+        walls = _strided(scene, walls, balance_check.MAX_POINTS_3D)
     case, mu = context["case"], float(context["viscosity"])
     rho = (case.get("fluid") or {}).get("density")
     spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))

@@ -207,6 +207,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     if spec.cylinder_cubic and pc is not None and pc.any():
         column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
         design[pc, column] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+    if spec.known_curvature is not None and scene.dimension == 3:
+        _couple_mean_curvature(scene, walls, g, design, spec.slope_column, x, r_pair, pc)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     factor = None
     if pair_weights and pc is not None and pc.any():
@@ -257,6 +259,31 @@ def mean_weights(scene, spec, walls: np.ndarray, radius: np.ndarray) -> tuple[np
     n_fluid = len(scene.fluid_velocity)
     per_fluid = np.bincount(fo["pair_fluid"], fo["pair_weight"], minlength=n_fluid)[:n_fluid] / max(len(walls), 1)
     return per_fluid, np.nanmean(fo["sigma2"], axis=0) if len(walls) else np.full(scene.dimension - 1, np.nan)
+
+
+def _couple_mean_curvature(scene: Scene, walls, g, design, column: int, x, r_pair, pc) -> None:
+    """3D walls curved both ways (a declared sphere): the tangential balance at a curved no-slip wall is
+    ``u_dd + H u_d = F / mu``, H the sum of the principal curvatures (positive convex toward the fluid;
+    2 / a outside a sphere: ``u_rr + (2 / r) u_r``), so the known d^2 term carries the slope:
+    ``u - F d^2 / (2 mu) = a + b (d - H d^2 / 2) + e d^3``. Modifies the slope ``column`` of ``design``
+    in place (x = d / radius) at the pairs of such walls outside the cylinder variables ``pc``.
+    Cylinders are left to the cylinder variables and the axial re-fit."""
+    h = np.zeros(len(walls))
+    any_h = False
+    for b, body in enumerate(scene.bodies):
+        surface = body.surface
+        if surface is None or getattr(surface, "kind", None) != "sphere":
+            continue
+        mine = scene.body[walls] == b
+        if mine.any():
+            h[mine] = np.sum(surface.curvatures(scene.point[walls[mine]]), axis=1)
+            any_h = True
+    if not any_h:
+        return
+    coupling = np.take(h, g) * (0.5 * np.asarray(r_pair, dtype=float)) * x * x
+    if pc is not None:
+        coupling[pc] = 0.0
+    design[:, column] -= coupling
 
 
 def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarray, radius: np.ndarray,
