@@ -53,8 +53,27 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   fitted from the wall particles): ``-Omega^2 (x - c)`` in 2D (zero on a cylinder about its own
   centre and on translating walls).
 
-Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
-``balance_unknown`` (never a silent guess). So is every wall particle of a snapshot where the
+Where a term is unknown the wall particle is estimated by ``quadratic``: the default (``wall_shear``
+without ``method``) says so once per wall (attrs ``balance_sources``, a line in the report) and keeps
+the points ``ok``; ``method="compatible"`` asked for by name flags them ``balance_unknown``.
+
+Every imposed curvature is checked against the particles first (:mod:`mpsshear.estimators.balance`: a
+free cubic fit's curvature at 1.5 and 2 radii, extrapolated past a developing profile's truncation,
+pooled per wall with its noise, and point by point): a contradicted wall (a body force with its sign
+flipped, doubled or along the wrong axis, a kinematic viscosity given as dynamic, mm lengths against SI
+terms) is warned with the term, the measured value and the likely unit factor, and gets ``quadratic``
+flagged ``balance_unknown``; points contradicted alone (a pressure gradient fitted across a jump) the
+same, without the wall.
+
+Bodies (2D curved walls whose tangent is not periodic: a declared cylinder or an osculating circle
+past which the shear varies): the fit adds along-wall terms, ``s, s d, s^2, s d^2, s^2 d`` with s the arc
+length at the surface (:func:`mpsshear.estimators.profile.basis_compatible_along`); on issue 18's
+exact cylinder flows at a / l0 = 20 (jitter 0.15) the per-point error / max|tau| went from median
+3.4 % / max 28.6 % (strain) and 2.7 % / 11.5 % (shear) to 0.43 / 0.7 % and 0.28 / 0.4 %, integral of
+|tau| -0.63 / -0.41 %, torque +0.02 % (docs/bodies.md). Declared spheres: the balance at a wall curved
+both ways carries the slope, ``u_dd + H u_d = F / mu`` (H = 2 / a), so the slope column is
+``d - H d^2 / 2`` (the axial cylinder coupling's analogue); viscous drag of the a / l0 = 10 Stokes
+sphere +0.10 % (quadratic -12.3 %). So is every wall particle of a snapshot where the
 fluid and the walls are exactly at rest (the first snapshot of a start-up: the force has just been
 switched on, the shear is zero, and the balance's curvature appears only once the fluid moves;
 the fit would give about 9 % of the steady stress there).

@@ -18,7 +18,9 @@ FLAGS = {
     "poor_normal": 2,           # estimated normal of low quality (corner, clutter); estimate kept
     "fallback_radius": 3,       # the first fit failed; a larger radius was used
     "fallback_constrained": 4,  # a no-slip-constrained intercept was used (after the larger radius failed)
-    "balance_unknown": 5,       # `compatible`: a term of the wall momentum balance is unknown; quadratic used
+    # `compatible`: a term of the wall momentum balance is contradicted by the particles (warned, the default
+    # too), or unknown when compatible is asked for by name (the default says it once per wall); quadratic used
+    "balance_unknown": 5,
     "no_curvature": 6,          # curved wall estimated without a curvature correction; estimate kept
     # the profile varies on a scale below the fit stencil (a start-up layer thinner than it): the
     # slope of any few-spacing fit is off; kept, as the data say so only approximately (estimators.resolution)
