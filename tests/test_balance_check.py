@@ -107,6 +107,15 @@ def test_check_does_not_fire_on_developing_flows():
             res, said = _run(ds, None)
             assert not said, (t, layout, said)
             assert (res["status"].values == st.OK).all()
+    # thinner layers (t = 0.25 s; accel 10 m/s^2 at t = 0.1 s): the check's own cubic term is 0.47 / 0.67 of
+    # its slope term, beyond its extrapolation; not checked, said, compatible's number kept (quadratic is far
+    # worse there)
+    for ds in (synthetic.poiseuille_channel(20, t=0.25), synthetic.poiseuille_channel(20, accel=10.0, t=0.1)):
+        res, said = _run(ds, None)
+        assert not said
+        assert not (res["status"].values == st.BALANCE_UNKNOWN).any()
+        assert all(s["check"].startswith("not checked: the profile varies within the check's stencil")
+                   for s in json.loads(res.attrs["balance_sources"]).values())
 
 
 def test_pressure_field_jump_is_contradicted_point_by_point():

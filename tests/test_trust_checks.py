@@ -59,8 +59,9 @@ def test_wall_far_from_every_particle_is_an_error_naming_it():
     case = case_of(ds)
     case["walls"].append({"name": "far", "surface": {"plane": {"point": [0.0, 5.2], "normal": [0.0, -1.0]}},
                           "motion": None})
+    # the reach: the default's balance check fits out to 2 radii (2 * 3.6 * 0.02 m), plus a spacing
     with pytest.raises(EstimatorError, match=r"case walls\[far\]\.surface: no wall particle and no fluid within "
-                                             r"0\.128 m of it \(the nearest particle is 5 m away\): correct its position or remove the wall"):
+                                             r"0\.164 m of it \(the nearest particle is 5 m away\): correct its position or remove the wall"):
         mpsshear.wall_shear(_with_case(ds, case))
 
 

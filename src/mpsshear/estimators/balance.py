@@ -42,6 +42,12 @@ FACTORS = (1.5, 2.0)
 #: in 3D the check fits at most about this many points per wall (evenly strided): the pooled test needs a
 #: sample, and its fits at 2 radii see 8 times the pairs (a/l0 = 10 sphere: 11 of 16 s with every point)
 MAX_POINTS_3D = 200
+#: walls whose check fit's cubic term (at 1.5 radii) exceeds this fraction of its slope term are not checked:
+#: a layer that thin is beyond the extrapolation (measured on the exact start-up channel, res 20: 0.31 at
+#: t = 0.5 s, where the check is right; 0.47 at t = 0.25 s and 0.67 in the accel 10 m/s^2, t = 0.1 s layer,
+#: where its truncation passed for a contradiction and quadratic, far worse there, would have replaced
+#: compatible; steady profiles 0, whatever their terms)
+MAX_CUBIC = 0.4
 #: the power of the radius with which a developing profile's truncation grows in D (see check)
 P = 2.5
 #: walls whose shear times the radius is below this fraction of the largest fluid speed are not checked (a
@@ -81,7 +87,7 @@ def _check_fit(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature
             if body.surface is not None and body.surface["kind"] == "cylinder":
                 curved |= scene.body[walls] == b
         coef[curved, :, 1:], std[curved, :, 1:] = np.nan, np.nan
-    return coef[:, 2, :], std[:, 2, :], coef[:, 1, :]
+    return coef[:, 2, :], std[:, 2, :], coef[:, 1, :], coef[:, 3, :]
 
 
 def check(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.ndarray) -> dict:
@@ -93,7 +99,8 @@ def check(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.
     ``D = Q / f`` is the same at every radius for a wrong term, while a developing profile's
     truncation grows like ``f^P``; ``D0 = (f2^P D1 - f1^P D2) / (f2^P - f1^P)`` takes it out
     (measured on the exact start-up channel, res 20 / 40, t = 0.25-1 s: P = 2.1-2.8; P = 2.5 leaves
-    an effect of 0.5 % at res 20 t = 0.5 s, 3.4 % at t = 0.25 s, where the layer is under-resolved).
+    an effect of 0.5 % at res 20 t = 0.5 s, 3.9 % at t = 0.25 s, where the layer is too thin for the
+    check: walls whose cubic term exceeds ``MAX_CUBIC`` of the slope are not checked).
 
     Two levels: a point is contradicted alone when its own ``D0`` (against the wall's mean slope)
     is beyond its own noise and ``MAX_EFFECT`` (a pressure gradient fitted across a periodic seam);
@@ -108,8 +115,8 @@ def check(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.
     if not len(walls):
         return {}
     (f1, f2) = FACTORS
-    c1, s1, b1 = _check_fit(scene, spec, walls, f1 * radius, curvature)
-    c2, s2, b2 = _check_fit(scene, spec, walls, f2 * radius, curvature)
+    c1, s1, b1, e1 = _check_fit(scene, spec, walls, f1 * radius, curvature)
+    c2, s2, b2, _ = _check_fit(scene, spec, walls, f2 * radius, curvature)
     w1, w2 = f2 ** P, f1 ** P
     n_corr = (2.0 * f2 * float(radius) / scene.spacing) ** (scene.dimension - 1)
     speed = float(np.max(np.abs(scene.fluid_velocity))) if scene.fluid_velocity.size else 0.0
@@ -126,6 +133,12 @@ def check(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.
             scale2 = np.nansum(np.where(use, np.abs(b2), 0.0), axis=0) / n
             gamma = scale1 / (f1 * float(radius))  # [1/s]
             if not np.nanmax(gamma) * radius > MIN_SHEAR * speed:
+                continue
+            # a layer thinner than the check's stencil: its truncation is beyond the extrapolation, a
+            # contradiction cannot be told from it (the thin start-up layer, accel 10 m/s^2, t = 0.1 s)
+            cubic = np.nansum(np.where(use, np.abs(e1), 0.0), axis=0) / n / np.where(scale1 > 0, scale1, np.inf)
+            if np.nanmax(cubic) > MAX_CUBIC:
+                out[body.name] = {"unresolved": float(np.nanmax(cubic))}
                 continue
             # per point, against the wall's mean slope
             d_pt = (w1 * c1 / scale1 / f1 - w2 * c2 / scale2 / f2) / (w1 - w2)
@@ -199,7 +212,7 @@ def message(source: str, name: str, rep: dict, terms: dict, density: float | Non
         else:
             what = f"{g[k] / g_meas:.3g} times the measured"
         cause = (f"the body force along the wall looks wrong: the particles show {g_meas:.4g} m/s^2 against the "
-                 f"case's {g[k]:.4g} m/s^2 ({what}); fix body_force (--body-force) or the viscosity")
+                 f"case's {g[k]:.4g} m/s^2 ({what}); fix body_force (--body-force), the density or the viscosity")
     if cause is None:
         cause = "a term of the balance (pressure gradient, body force, wall acceleration or viscosity) is wrong"
     return (f"{source}: wall {name!r}: the wall momentum balance is contradicted by the particles: they show "

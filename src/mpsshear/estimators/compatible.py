@@ -331,6 +331,10 @@ def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, interce
         src = terms["sources"].get(name)
         if src is None:
             continue
+        if "unresolved" in rep:
+            src["check"] = (f"not checked: the profile varies within the check's stencil (cubic term "
+                            f"{rep['unresolved']:.2g} of the slope term)")
+            continue
         mine = _of_body(scene, name)[walls]
         alone[walls[rep["points"]]] = True
         summary = (f"Q = {', '.join(f'{v:.3g}' for v in rep['q'])} +- {', '.join(f'{v:.2g}' for v in rep['sigma'])} "
