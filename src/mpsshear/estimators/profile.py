@@ -262,7 +262,7 @@ def mean_weights(scene, spec, walls: np.ndarray, radius: np.ndarray) -> tuple[np
 
 
 def _couple_mean_curvature(scene: Scene, walls, g, design, column: int, x, r_pair, pc) -> None:
-    """3D walls curved both ways (a declared sphere): the tangential balance at a curved no-slip wall is
+    """3D walls curved both ways (a declared sphere, an osculating sphere): the tangential balance at a curved no-slip wall is
     ``u_dd + H u_d = F / mu``, H the sum of the principal curvatures (positive convex toward the fluid;
     2 / a outside a sphere: ``u_rr + (2 / r) u_r``), so the known d^2 term carries the slope:
     ``u - F d^2 / (2 mu) = a + b (d - H d^2 / 2) + e d^3``. Modifies the slope ``column`` of ``design``
@@ -277,6 +277,11 @@ def _couple_mean_curvature(scene: Scene, walls, g, design, column: int, x, r_pai
         mine = scene.body[walls] == b
         if mine.any():
             h[mine] = np.sum(surface.curvatures(scene.point[walls[mine]]), axis=1)
+            any_h = True
+    if scene.sphere_radius is not None:  # undeclared walls with an osculating sphere (geometry.osculating_surfaces)
+        osc = np.isfinite(scene.sphere_radius[walls])
+        if osc.any():
+            h[osc] = 2.0 * scene.sphere_side[walls][osc] / scene.sphere_radius[walls][osc]
             any_h = True
     if not any_h:
         return
