@@ -16,7 +16,7 @@ import pytest
 
 import mpsshear
 from mpsshear import synthetic_bodies
-from mpsshear.body_errors import measure
+from mpsshear.study.bodies import measure
 from mpsshear.estimators import status as st
 
 

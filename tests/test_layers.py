@@ -21,6 +21,7 @@ SRC = ROOT / "src" / "mpsshear"
 LAYERS = [
     ("data model", ["mpsshear", "mpsshear.errors", "mpsshear.datamodel", "mpsshear.case", "mpsshear.case_flags",
                     "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.synthetic",
+                    "mpsshear.analytic_bodies", "mpsshear.synthetic_bodies",
                     "mpsshear.report.atomic"]),
     ("neighbours", ["mpsshear.neighbors"]),
     ("io", ["mpsshear.io", "mpsshear.io.*"]),
