@@ -13,8 +13,10 @@ module docstrings:
 - ``lsq2d``: quadratic in normal and tangential coordinates (flows varying along the wall);
 - ``wall_force``: summed MPS viscous-Laplacian interactions (the classical baseline);
 - ``compatible`` (default): ``quadratic`` with its d^2 term from the wall momentum balance (pressure
-  gradient, body force, wall acceleration), which frees a cubic term (developing flows); where a
-  term is unknown, ``quadratic``'s number flagged ``balance_unknown``.
+  gradient, body force, wall acceleration), which frees a cubic term (developing flows), the balance
+  checked against the particles first (:mod:`mpsshear.estimators.balance`); where a term is unknown,
+  ``quadratic``'s number (flagged ``balance_unknown`` when ``compatible`` is asked for by name), where
+  the particles contradict it, ``quadratic``'s number flagged ``balance_unknown`` with a warning.
 
 Every method's estimate then gets the soft flags decided from the data, the same for all methods:
 ``under_resolved`` (:mod:`mpsshear.estimators.resolution`) and ``noise_dominated``

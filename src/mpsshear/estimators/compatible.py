@@ -53,8 +53,27 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
   fitted from the wall particles): ``-Omega^2 (x - c)`` in 2D (zero on a cylinder about its own
   centre and on translating walls).
 
-Where a term is unknown the wall particle is estimated by ``quadratic`` and flagged
-``balance_unknown`` (never a silent guess). So is every wall particle of a snapshot where the
+Where a term is unknown the wall particle is estimated by ``quadratic``: the default (``wall_shear``
+without ``method``) says so once per wall (attrs ``balance_sources``, a line in the report) and keeps
+the points ``ok``; ``method="compatible"`` asked for by name flags them ``balance_unknown``.
+
+Every imposed curvature is checked against the particles first (:mod:`mpsshear.estimators.balance`: a
+free cubic fit's curvature at 1.5 and 2 radii, extrapolated past a developing profile's truncation,
+pooled per wall with its noise, and point by point): a contradicted wall (a body force with its sign
+flipped, doubled or along the wrong axis, a kinematic viscosity given as dynamic, mm lengths against SI
+terms) is warned with the term, the measured value and the likely unit factor, and gets ``quadratic``
+flagged ``balance_unknown``; points contradicted alone (a pressure gradient fitted across a jump) the
+same, without the wall.
+
+Bodies (2D curved walls whose tangent is not periodic: a declared cylinder or an osculating circle
+past which the shear varies): the fit adds along-wall terms, ``s, s d, s^2, s d^2, s^2 d`` with s the arc
+length at the surface (:func:`mpsshear.estimators.profile.basis_compatible_along`); on issue 18's
+exact cylinder flows at a / l0 = 20 (jitter 0.15) the per-point error / max|tau| went from median
+3.4 % / max 28.6 % (strain) and 2.7 % / 11.5 % (shear) to 0.43 / 0.7 % and 0.28 / 0.4 %, integral of
+|tau| -0.63 / -0.41 %, torque +0.02 % (docs/bodies.md). Declared spheres: the balance at a wall curved
+both ways carries the slope, ``u_dd + H u_d = F / mu`` (H = 2 / a), so the slope column is
+``d - H d^2 / 2`` (the axial cylinder coupling's analogue); viscous drag of the a / l0 = 10 Stokes
+sphere +0.10 % (quadratic -12.3 %). So is every wall particle of a snapshot where the
 fluid and the walls are exactly at rest (the first snapshot of a start-up: the force has just been
 switched on, the shear is zero, and the balance's curvature appears only once the fluid moves;
 the fit would give about 9 % of the steady stress there).
@@ -71,15 +90,18 @@ takes one unknown off the fit. Steady channel and Taylor-Couette profiles are ex
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import replace
 
 import numpy as np
 
 from mpsshear.errors import CaseError, EstimatorError
+from mpsshear.estimators import balance as balance_check
 from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
-from mpsshear.estimators.profile import MAX_CONDITION, FitSpec, basis_compatible, basis_tangential, run
+from mpsshear.estimators.profile import (MAX_CONDITION, FitSpec, basis_compatible, basis_compatible_along,
+                                         basis_tangential, run)
 from mpsshear.estimators.gather import gather
 
 DEFAULT_RADIUS = 3.6  # spacings, as quadratic
@@ -91,6 +113,8 @@ SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_
                cylinder_order=3)
 #: the pressure fit reaches this many times the velocity fit's radius
 PRESSURE_REACH = 1.5
+#: the balance check's free cubic fit reaches this many times the radius (five lattice layers at 3.6 spacings)
+CHECK_REACH = max(balance_check.FACTORS)
 USES_CONTEXT = True  # wall_shear passes case, viscosity and the snapshot's fluid pressure
 #: where the tangential pressure gradient comes from: "auto" (zero along periodic tangents, else the
 #: pressure field), "field" (the pressure field everywhere), "periodic" (zero along periodic
@@ -236,7 +260,7 @@ def balance(scene, context: dict, radius: float) -> dict:
             "wall_acceleration": _motion_source(body, declared),
             "density": "case fluid.density" if rho is not None else "unknown (needed only for non-zero forcing)",
         }
-    return {"curvature": forcing, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
+    return {"curvature": forcing, "periodic": periodic, "pressure_gradient": dpds, "pressure_gradient_std": dpds_err,
             "body_force": body_force, "wall_acceleration": acc, "sources": sources}
 
 
@@ -255,6 +279,84 @@ def _at_rest(scene) -> bool:
     if scene.fluid_velocity.size and np.any(scene.fluid_velocity):
         return False
     return not any(np.any(b.motion["velocity"]) or np.any(b.motion["angular_velocity"]) for b in scene.bodies)
+
+
+def _varies_along(scene, periodic: np.ndarray) -> np.ndarray:
+    """(M,) bool: 2D curved walls (a declared cylinder, an osculating circle) whose tangent is not
+    periodic: a body in a flow, whose shear varies along the wall; they get the along-wall terms
+    (:func:`mpsshear.estimators.profile.basis_compatible_along`; measured on the exact cylinder flows,
+    docs/bodies.md). Channels and annuli keep the plain profile."""
+    if scene.dimension != 2:
+        return np.zeros(scene.n_walls, bool)
+    curved = np.isfinite(scene.circle_radius).copy()
+    for b, body in enumerate(scene.bodies):
+        if body.surface is not None and body.surface.fit_circle is not None:
+            curved |= scene.body == b
+    return curved & ~periodic.all(axis=1)
+
+
+def _of_body(scene, name: str) -> np.ndarray:
+    """(M,) bool: the wall points of the body ``name``."""
+    idx = [b for b, body in enumerate(scene.bodies) if body.name == name]
+    return np.isin(scene.body, idx)
+
+
+def _strided(scene, walls: np.ndarray, most: int) -> np.ndarray:
+    """At most about ``most`` of the points ``walls`` per body, evenly strided (the 3D check's cost: its
+    fits reach 2 radii, 8 times the pairs; the pooled test needs a sample, not every point)."""
+    keep = []
+    for b in range(len(scene.bodies)):
+        mine = walls[scene.body[walls] == b]
+        step = max(1, int(np.ceil(len(mine) / most)))
+        keep.append(mine[::step])
+    return np.sort(np.concatenate(keep)) if keep else walls
+
+
+def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, intercept, max_condition, radius) -> list:
+    """Check the imposed curvature against the particles (:mod:`mpsshear.estimators.balance`) on the
+    walls where it is known; returns the names of the contradicted bodies (warned, recorded in
+    ``terms["sources"]``) and (M,) the points contradicted alone on walls that are not."""
+    walls = np.flatnonzero(known)
+    alone = np.zeros(scene.n_walls, bool)
+    if not len(walls) or context.get("check_balance") is False:
+        return [], alone
+    if scene.dimension == 3:
+        walls = _strided(scene, walls, balance_check.MAX_POINTS_3D)
+    case, mu = context["case"], float(context["viscosity"])
+    rho = (case.get("fluid") or {}).get("density")
+    spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))
+    reports = balance_check.check(scene, spec, walls, float(radius), np.nan_to_num(terms["curvature"]))
+    bad = []
+    for name, rep in reports.items():
+        src = terms["sources"].get(name)
+        if src is None:
+            continue
+        if "unresolved" in rep:
+            src["check"] = (f"not checked: the profile varies within the check's stencil (cubic term "
+                            f"{rep['unresolved']:.2g} of the slope term)")
+            continue
+        mine = _of_body(scene, name)[walls]
+        alone[walls[rep["points"]]] = True
+        summary = (f"Q = {', '.join(f'{v:.3g}' for v in rep['q'])} +- {', '.join(f'{v:.2g}' for v in rep['sigma'])} "
+                   f"(effect on the slope {', '.join(f'{100 * v:.2g} %' for v in rep['effect'])}, {rep['n']} points)")
+        if not rep["contradicted"]:
+            src["check"] = f"consistent with the particles: {summary}"
+            k = int(rep["points"].sum())
+            if k:
+                src["check"] += f"; {k} points contradicted alone, quadratic used there"
+                warnings.warn(f"{context.get('source') or 'wall_shear'}: wall {name!r}: at {k} of {int(mine.sum())} points "
+                              "the wall momentum balance is contradicted by the particles (a term that varies along the "
+                              "wall, e.g. a pressure gradient fitted across a jump): the plain quadratic fit is used "
+                              "there, flagged balance_unknown", stacklevel=2)
+            continue
+        means = {key + "_mean": np.mean(terms[key][walls][mine], axis=0)
+                 for key in ("pressure_gradient", "body_force", "wall_acceleration")}
+        text = balance_check.message(context.get("source") or "wall_shear", name, rep, means,
+                                     None if rho is None else float(rho), mu)
+        warnings.warn(text, stacklevel=2)
+        src["check"] = f"contradicted by the particles, quadratic used: {summary}"
+        bad.append(name)
+    return bad, alone
 
 
 def spec_for(intercept=None, max_condition=None, known=None):
@@ -278,9 +380,22 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         known[:] = False
         for src in terms["sources"].values():
             src["note"] = "fluid and walls at rest: the balance does not fix the curvature yet; quadratic used"
+    contradicted, alone = _check_balance(scene, context, terms, known, intercept, max_condition, radius)
+    for name in contradicted:
+        known &= ~_of_body(scene, name)
+    known &= ~alone
     walls_c, walls_q = np.flatnonzero(known), np.flatnonzero(~known & ~scene.bad)
-    out = run(scene, spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"])), radius, fallback,
-              walls=walls_c)
+    spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))
+    along = _varies_along(scene, terms["periodic"])
+    out = run(scene, spec, radius, fallback, walls=walls_c[~along[walls_c]])
+    if along[walls_c].any():
+        sub = walls_c[along[walls_c]]
+        a = run(scene, replace(spec, basis=basis_compatible_along, tangential=True, arc_length=True), radius,
+                fallback, walls=sub)
+        for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius", "status"):
+            out[key][sub] = a[key][sub]
+        if "auto_report" in a:
+            out["auto_report"] = {**a["auto_report"], **out.get("auto_report", {})}
     if len(walls_q):
         q = run(scene, quadratic.spec_for(intercept, max_condition), radius, fallback, walls=walls_q)
         for key in ("shear_rate", "std_error", "condition", "n_neighbors", "radius"):
@@ -291,7 +406,13 @@ def estimate(scene, *, radius, fallback, intercept=None, max_condition=None, con
         # poor_normal, fallback_radius, fallback_constrained) says more about the number than which fit
         # gave it, which the NaN balance variables of the point and attrs balance_sources say anyway
         q_status = q["status"][walls_q]
-        out["status"][walls_q] = np.where(q_status == st.OK, st.BALANCE_UNKNOWN, q_status)
+        # the default says an unknown term once per wall (attrs balance_sources), its points ok; a
+        # contradicted term, or compatible asked for by name, flags them (issue 19 item 5, issue 22)
+        flag = np.ones(len(walls_q), bool) if context.get("explicit", True) else np.zeros(len(walls_q), bool)
+        for name in contradicted:
+            flag |= _of_body(scene, name)[walls_q]
+        flag |= alone[walls_q]
+        out["status"][walls_q] = np.where((q_status == st.OK) & flag, st.BALANCE_UNKNOWN, q_status)
     out["variables"] = {
         "balance_pressure_gradient": (terms["pressure_gradient"], {
             "units": "Pa m-1", "long_name": "tangential pressure gradient used by the wall momentum balance"}),

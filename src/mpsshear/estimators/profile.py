@@ -79,6 +79,8 @@ class FitSpec:
     #: on cylinders, replace the basis's last column by the plane cubic of the velocity in the
     #: cylinder variable, ``(R / r) (d / radius)^3`` (``compatible``; see its docstring)
     cylinder_cubic: bool = False
+    arc_length: bool = False  # 2D cylinders: the tangential coordinate is the arc length at the surface
+    cubic_column: int | None = None  # the column cylinder_cubic replaces (None: slope_column + 1)
     order: int = 2  # radius="auto" estimates the truncation error from the term d^(order + 1)
     cylinder_order: int | None = None  # the same in the cylinder variables (None: order)
 
@@ -194,9 +196,19 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     if spec.known_curvature is not None:
         y = known_term(y, x, g, spec.known_curvature[walls], radius, cyl, radius_c, scale)
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
+    if spec.arc_length and s_hat is not None and scene.dimension == 2 and pc is not None and pc.any():
+        # on a cylinder the along-wall coordinate is the arc length at the surface, R phi (phi the angle about
+        # the centre from the wall point): a body's flow is separable in (r, phi), not in the straight s,
+        # which mixes r into every along-wall term (measured: max error 2.6 % against 0.75 %, docs/bodies.md)
+        s_hat = s_hat.copy()
+        rc = radius_c[g[pc]]
+        s_hat[pc, 0] = rc * np.arcsin(np.clip(s[pc, 0] / rho_all[pc], -1.0, 1.0)) / (r_pair if uniform else r_pair[pc])
     design = spec.basis(x, s_hat)
     if spec.cylinder_cubic and pc is not None and pc.any():
-        design[pc, spec.slope_column + 1] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+        column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
+        design[pc, column] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+    if spec.known_curvature is not None and scene.dimension == 3:
+        _couple_mean_curvature(scene, walls, g, design, spec.slope_column, x, r_pair, pc)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     factor = None
     if pair_weights and pc is not None and pc.any():
@@ -247,6 +259,36 @@ def mean_weights(scene, spec, walls: np.ndarray, radius: np.ndarray) -> tuple[np
     n_fluid = len(scene.fluid_velocity)
     per_fluid = np.bincount(fo["pair_fluid"], fo["pair_weight"], minlength=n_fluid)[:n_fluid] / max(len(walls), 1)
     return per_fluid, np.nanmean(fo["sigma2"], axis=0) if len(walls) else np.full(scene.dimension - 1, np.nan)
+
+
+def _couple_mean_curvature(scene: Scene, walls, g, design, column: int, x, r_pair, pc) -> None:
+    """3D walls curved both ways (a declared sphere, an osculating sphere): the tangential balance at a curved no-slip wall is
+    ``u_dd + H u_d = F / mu``, H the sum of the principal curvatures (positive convex toward the fluid;
+    2 / a outside a sphere: ``u_rr + (2 / r) u_r``), so the known d^2 term carries the slope:
+    ``u - F d^2 / (2 mu) = a + b (d - H d^2 / 2) + e d^3``. Modifies the slope ``column`` of ``design``
+    in place (x = d / radius) at the pairs of such walls outside the cylinder variables ``pc``.
+    Cylinders are left to the cylinder variables and the axial re-fit."""
+    h = np.zeros(len(walls))
+    any_h = False
+    for b, body in enumerate(scene.bodies):
+        surface = body.surface
+        if surface is None or getattr(surface, "kind", None) != "sphere":
+            continue
+        mine = scene.body[walls] == b
+        if mine.any():
+            h[mine] = np.sum(surface.curvatures(scene.point[walls[mine]]), axis=1)
+            any_h = True
+    if scene.sphere_radius is not None:  # undeclared walls with an osculating sphere (geometry.osculating_surfaces)
+        osc = np.isfinite(scene.sphere_radius[walls])
+        if osc.any():
+            h[osc] = 2.0 * scene.sphere_side[walls][osc] / scene.sphere_radius[walls][osc]
+            any_h = True
+    if not any_h:
+        return
+    coupling = np.take(h, g) * (0.5 * np.asarray(r_pair, dtype=float)) * x * x
+    if pc is not None:
+        coupling[pc] = 0.0
+    design[:, column] -= coupling
 
 
 def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarray, radius: np.ndarray,
@@ -353,6 +395,15 @@ def basis_compatible(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     np.multiply(d, d, out=out[:, 2])
     out[:, 2] *= d
     return out
+
+
+def basis_compatible_along(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[1, d, d^3, s, s d, s^2, s d^2, s^2 d]`` (2D, P x 8): ``compatible``'s profile with the along-wall
+    terms a body's flow needs (the d^2 term at s = 0 is known; its variation along the wall, ``s d^2``, and
+    the ``s^2 d`` term of a slope that varies along it are free; measured on the exact cylinder flows,
+    docs/bodies.md)."""
+    s1 = s[:, 0]
+    return _design([np.ones_like(d), d, d * d * d, s1, s1 * d, s1 * s1, s1 * d * d, s1 * s1 * d])
 
 
 def basis_linear(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
