@@ -2,6 +2,11 @@
 
 import sys
 
-from .cli import run
+try:
+    from .cli import run
 
-sys.exit(run())
+    code = run()
+except KeyboardInterrupt:  # SIGINT while the solver's modules are imported: quiet, as during the run
+    print("reference_solver: interrupted", file=sys.stderr)
+    code = 130
+sys.exit(code)

@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m reference_solver``: a SolverError becomes one line and exit 2."""
-    args = build_parser().parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return main(args)
     except SolverError as error:
         print(f"reference_solver: error: {error}", file=sys.stderr)

@@ -41,6 +41,11 @@ CHOICES = {
 }
 
 
+#: scene parameters that must be positive (a zero divides: viscosity=0 gave a ZeroDivisionError) -> unit
+POSITIVE = {"density": "kg/m3", "viscosity": "dynamic, Pa s", "height": "m", "length": "m",
+            "inner_radius": "m", "outer_radius": "m"}
+
+
 def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
     """(scene parameters, scheme options), defaults filled, values checked; SolverError on a bad key."""
     spec = SCENES[scene]
@@ -54,6 +59,9 @@ def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
     for key, value in given.items():
         if key in scene_p:
             scene_p[key] = None if value is None else _finite(scene, key, value)
+            if key in POSITIVE and scene_p[key] is not None and not scene_p[key] > 0:
+                raise SolverError(f"{scene}: parameter {key}={value!r} must be positive ({POSITIVE[key]}): "
+                                  f"give --param {key}=<positive number> (default {spec['params'][key]}).")
         elif key in scheme:
             default = SCHEME_DEFAULTS[key]
             scheme[key] = _coerce(scene, key, value, default)
@@ -180,6 +188,7 @@ def run_scene(
     feasibility.check(scene, cost, t_end, force)
     built = BUILDERS[scene](resolution, scene_p, scheme["re_factor"])
     out_dir = Path(out_dir)
+    check_out_dir(out_dir)
     settings = _settings(scene, resolution, scene_p, scheme)
     settings_path = out_dir / "solver.json"
     if resume and settings_path.exists():
@@ -190,16 +199,43 @@ def run_scene(
         if old != json.loads(json.dumps(settings)):
             raise SolverError(f"cannot resume: {settings_path} records other settings than this run's: repeat the original --resolution and --param values, or start without --resume.")
     sim = Simulation(built, scheme)
-    writer = SeriesWriter(out_dir, name=scene, case=built.case, resume=resume)
-    _write_json_atomic(settings_path, settings)
-    last = writer.last() if resume else None
-    if last is not None:
-        pos, vel, pressure = _read_state(Path(last[1]), sim.N)
-        sim.restore(last[0], pos, vel, pressure)
-    else:
-        _write(writer, sim)
-    _loop(sim, writer, scene, t_end, dt_out, out_dir, progress)
+    writer = None
+    try:
+        writer = SeriesWriter(out_dir, name=scene, case=built.case, resume=resume)
+        _write_json_atomic(settings_path, settings)
+        last = writer.last() if resume else None
+        if last is not None:
+            pos, vel, pressure = _read_state(Path(last[1]), sim.N)
+            sim.restore(last[0], pos, vel, pressure)
+        else:
+            _write(writer, sim)
+        _loop(sim, writer, scene, t_end, dt_out, out_dir, progress)
+    except OSError as error:  # a full disk, a folder made read-only: the user's to fix, in one line
+        kept = _kept(writer, out_dir) if writer is not None else "no snapshot was written"
+        again = "run again with --resume" if writer is not None and writer.last() else "run again"
+        raise SolverError(f"{scene}: cannot write into {out_dir} ({_reason(error)}): {kept}; free space there "
+                          f"(or give another --out) and {again}.") from None
     return out_dir
+
+
+def _reason(error: OSError) -> str:
+    """An OSError's reason without its Python spelling ("No space left on device")."""
+    return error.strerror or type(error).__name__
+
+
+def check_out_dir(out_dir: Path) -> None:
+    """SolverError (one line) when ``out_dir`` cannot be a folder: it names a file, or lies under one."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise SolverError(f"--out {out_dir} is a file, not a folder: give a folder (new or existing) as --out.")
+    for parent in out_dir.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise SolverError(f"--out {out_dir} lies under {parent}, which is a file: give a folder path as --out.")
+            break
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise SolverError(f"--out {out_dir} cannot be created ({_reason(error)}): give a writable folder as --out.") from None
 
 
 def _write(writer, sim: Simulation) -> Path:

@@ -83,8 +83,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(argv: list[str]) -> int:
-    parser = build_parser(_command_in(argv))
-    args = parser.parse_args(argv)
+    try:  # SIGINT while a subcommand's modules are imported (numpy, dask): quiet, as during the run
+        parser = build_parser(_command_in(argv))
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("mpsshear: interrupted", file=sys.stderr)
+        return 130
     if not getattr(args, "command", None):
         parser.print_help()
         return 2

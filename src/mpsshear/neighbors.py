@@ -34,9 +34,10 @@ __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_
 #: on the synthetic layouts (jitter up to 0.49 spacings: 0.64; relaxed 0.95); a spacing declared as half
 #: the real one (SPH codes' particle radius) gives 2, twice the real one 0.5
 SPACING_RATIO = (0.6, 1.5)
-#: below this many fluid particles :func:`check_spacing` does not judge (a median over a few hand-placed
-#: particles, as in the tests' sparse scenes, says little about the spacing)
-SPACING_MIN_FLUID = 100
+#: below this many fluid particles :func:`check_spacing` cannot judge (no nearest-neighbour distance). It
+#: judges every larger snapshot: skipped below 100 fluid particles, a spacing 10x too large was blamed on
+#: the periodic box by the next check
+SPACING_MIN_FLUID = 2
 #: above 4 times this many fluid particles :func:`check_spacing` measures in windows holding about this many
 SPACING_SAMPLE = 20_000
 
@@ -459,7 +460,7 @@ def check_spacing(data, spacing: float, source: str = "case") -> float:
 def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     """(the fluid's median nearest-neighbour distance [m], what is wrong or None): a declared ``spacing``
     [m] contradicts the fluid of ``data`` when their ratio lies outside :data:`SPACING_RATIO` (not judged,
-    NaN, below :data:`SPACING_MIN_FLUID` fluid particles). Measured without the periodic box (the seam's
+    NaN, below :data:`SPACING_MIN_FLUID` fluid particles: at every size where a distance exists). Measured without the periodic box (the seam's
     few particles do not move the median, and a wrong box, refused by its own check, would overlap them).
     Above 4 :data:`SPACING_SAMPLE` fluid particles the distance is measured in four windows around random
     fluid particles (0.1-0.16 s against 0.36-0.78 s for the whole query at 1e6)."""

@@ -12,6 +12,8 @@ Values are the float64 values of ``shear.nc``, bit for bit. Every file is writte
 
 from __future__ import annotations
 
+import errno
+import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -58,6 +60,10 @@ def snapshot_polydata(result: xr.Dataset, i: int, names: list[str]):
 
 
 def _write_vtp(path: Path, mesh) -> None:
+    """Write ``mesh`` to ``path`` atomically; an OSError of one line when VTK cannot (a full disk: VTK's
+    own error lines, about 20 of them, are kept off stderr and its error code named instead)."""
+    from vtkmodules.vtkCommonCore import vtkObject
+    from vtkmodules.vtkCommonMisc import vtkErrorCode
     from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
 
     from mpsshear.report import atomic
@@ -67,8 +73,17 @@ def _write_vtp(path: Path, mesh) -> None:
         writer.SetFileName(str(tmp))
         writer.SetInputData(mesh)
         writer.SetDataModeToBinary()
-        if not writer.Write():
-            raise OSError(f"VTK could not write {path}")
+        shown = vtkObject.GetGlobalWarningDisplay()
+        vtkObject.GlobalWarningDisplayOff()
+        try:
+            written = writer.Write()
+        finally:
+            vtkObject.SetGlobalWarningDisplay(shown)
+        code = writer.GetErrorCode()
+        if not written or code:
+            if code == vtkErrorCode.OutOfDiskSpaceError:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+            raise OSError(f"VTK could not write {path} ({vtkErrorCode.GetStringFromErrorCode(code) or 'no reason given'})")
 
 
 def write_paraview(run, result: xr.Dataset) -> list[str]:

@@ -99,6 +99,9 @@ def analyze(
             raise InputError(f"{path}: no snapshot could be analysed ({first}{more}); check the files or the case")
         notes = case_notes + _report_warnings(outcomes, skipped, quiet=quiet)
         result = combine([o.result for o in good])
+        if not result.sizes.get("wall", 0):  # every table, figure and total would be of nothing
+            raise InputError(f"{path}: no wall particle faces the fluid in any snapshot, so nothing was estimated: "
+                             "check the kinds (--kinds or the case's 'kinds': fluid, wall and dummy codes)")
         if region is not None:
             region = check_region(region, axes=[str(a) for a in result["axis"].values])
         result = merge_totals(result, drag(result, case_dict, region=region))
@@ -155,12 +158,37 @@ def resolve(path: Path, *, case=None, case_overrides=None, schema=None, times=No
             merged = case_flags.merge_case(found, case_overrides)
             if "dimension" not in merged:
                 merged["dimension"] = _data_dimension(path, found, schema)
-            found = load_case(place_reference(merged, stated))
-        found = place_reference(found, stated)
+            found = load_case(_placed(path, merged, stated, schema, times))
+        found = _placed(path, found, stated, schema, times)
         refs = io.list_snapshots(path, case=found, schema=schema, times=times)
     if not refs:
         raise InputError(f"{path}: no snapshots found; give a folder with snapshot files (.vtu, .vtk, .vtp, .pvd, ...)")
     return refs, found, stated
+
+
+def _placed(path: Path, case: dict | None, stated: dict, schema, times) -> dict | None:
+    """:func:`~mpsshear.analysis.reference.place_reference`, whose disagreement between the reference and
+    the declared walls is said only after the walls were checked against the first snapshot's particles:
+    walls declared in the wrong place are the first cause (blamed on the reference's y0, then its height)."""
+    from mpsshear import io
+    from mpsshear.analysis.reference import place_reference
+    from mpsshear.case import load_case
+    from mpsshear.estimators import wall_shear
+
+    try:
+        return place_reference(case, stated)
+    except CaseError as disagreement:
+        try:
+            first = io.list_snapshots(path, case=load_case(case), schema=schema, times=times)[:1]
+            if first:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    wall_shear(io.read_snapshot(first[0]), case=load_case(case), method="quadratic")
+        except MpsshearError as error:
+            raise error from None
+        except Exception:  # noqa: BLE001 - the particles could not be checked: the reference's error stands
+            pass
+        raise disagreement from None
 
 
 def _data_dimension(path: Path, case: dict | None, schema: str | None) -> int:

@@ -119,6 +119,8 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
     force = result["drag_force"].transpose("time", "body", "axis")
     axes = [str(a) for a in force["axis"].values]
     times, bodies = force["time"].values, force["body"].values.astype(str)
+    if not len(bodies):  # no wall point estimated anywhere: nothing to total (a reshape of nothing failed)
+        return None
     grid_t = np.repeat(times, len(bodies))
     grid_b = np.tile(bodies, len(times))
     table = pd.DataFrame({"time": grid_t, "body": grid_b})

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from mpsshear import particle_checks
 from mpsshear.datamodel import AXES, case_of
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import noise, resolution
@@ -209,8 +210,12 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
                                   max_condition=max_condition, **extra)
             return noise.flag(resolution.flag(sc, out))
 
+        # particles the data cannot hold (mpsshear.particle_checks): copies merged, stray solids set aside
+        kind_t, coarse = particle_checks.screen(snap["position"].values, snap["velocity"].values, snap["kind"].values,
+                                                case, spacing=spacing, box=box, wall_offset=float(wall_offset),
+                                                source=str(source), said=said)
         scene, out = surfaces.estimate_snapshot(
-            snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
+            snap["position"].values, snap["velocity"].values, kind_t, case,
             build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
                                                  wall_offset=float(wall_offset), source=str(source),
                                                  neighbors=neighbors or pairs_within, said=said),
@@ -219,6 +224,10 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             neighbors=neighbors or pairs_within, said=said,
             frame_file=str(files[it]).split(" + ")[0] if isinstance(files, list) and it < len(files) else None)
         # --- end of the surfaces hook
+        if coarse:  # positions stored too coarsely for any fit: no number is trusted
+            out = {**out, "status": np.full(scene.n_walls, st.BAD_INPUT, np.int8),
+                   "shear_rate": np.full_like(np.asarray(out["shear_rate"], float), np.nan),
+                   "std_error": np.full_like(np.asarray(out["std_error"], float), np.nan)}
         per_time.append((scene, out))
     # the scene's own flags (off_surface, bad_input; no_curvature where nothing corrects a curved wall:
     # a particle-centred fit, as paper's, ignores the wall's curvature)

@@ -1,0 +1,278 @@
+"""Particles the data cannot hold, checked before any scene is built: plain functions over arrays.
+
+- :func:`coincident`: particles at one position (within :data:`COINCIDENT_SPACINGS`). Exact copies (same
+  kind and velocity: every wall particle written twice doubled the drag) are merged, i.e. the copies get
+  kind ``other`` and are ignored, with a warning; coincident particles that differ are refused.
+- :func:`position_resolution`: the coordinate resolution [spacings] of positions stored as float32 (at
+  1e4 m from the origin float32 resolves 1e-3 m, 0.06 spacings of a 0.016 m lattice: +5.5 / -10.4 %).
+- :func:`stray_solids`: wall and dummy particles that belong to no declared wall (a block of them far
+  from every declared surface was projected onto the nearest one), named and set aside.
+- :func:`check_declared_planes`: declared planes that cut the fluid (a 3D channel's planes written in
+  2D form: the normal along a periodic axis, the point on the seam) are refused with the fix.
+
+Imports only the data model, the errors and the neighbour search (below the estimators).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from mpsshear import geometry
+from mpsshear.datamodel import AXES, DUMMY, FLUID, OTHER, WALL
+from mpsshear.errors import EstimatorError
+from mpsshear.neighbors import Box, finite_rows
+
+__all__ = ["screen", "coincident", "check_kinds", "position_resolution", "resolution_verdict", "stray_solids_of", "check_declared_planes",
+           "COINCIDENT_SPACINGS", "RESOLUTION_WARN_SPACINGS", "RESOLUTION_FAIL_SPACINGS"]
+
+#: [spacings] two particles closer than this are at one position: no particle method keeps particles this
+#: close (the jittered synthetic layouts, jitter up to 0.49 spacings, keep >= 0.02; relaxed ones >= 0.5)
+COINCIDENT_SPACINGS = 1e-3
+#: [spacings] positions stored with a coarser resolution than this are warned about, and beyond
+#: :data:`RESOLUTION_FAIL_SPACINGS` every estimate of the snapshot is flagged bad_input (NaN). Measured on the
+#: exact Poiseuille channel (20 spacings; lattice and jittered 0.2) moved away from the origin and stored as
+#: float32 (benchmarks/measure_position_resolution.py), worst wall-mean error of compatible / quadratic:
+#: 0.08 / 0.14 % at 0.0008 spacings, 0.33 / 0.56 % at 0.0031, 1.6 / 2.6 % at 0.0122, 10.4 / 17.5 % at 0.098
+#: (float32 at 1e4 m): about 110 / 180 % per spacing of resolution, so 1 % is reached near 0.009 / 0.0055
+#: spacings; the warning starts where the error can reach 0.1 %
+RESOLUTION_WARN_SPACINGS = 0.0005
+RESOLUTION_FAIL_SPACINGS = 0.005
+#: a declared plane cuts the fluid when more than this fraction of the fluid lies more than a spacing
+#: behind it (the fluid of a wall lies in front; a seam plane of a periodic axis has about half behind)
+CUT_FRACTION = 0.05
+
+
+#: [spacings] solid particles farther than this (plus the solver's wall offset) from every declared surface,
+#: and not joined to one within 1.6 spacings by others, belong to no declared wall (the scene's off_surface band)
+STRAY_SPACINGS = 1.5
+#: [spacings] solid particles closer than this are one connected wall (the scene's wall components)
+JOIN_SPACINGS = 1.6
+
+
+def _say(message: str | None, said: set | None) -> None:
+    if message and (said is None or message not in said):
+        warnings.warn(message, stacklevel=4)
+        if said is not None:
+            said.add(message)
+
+
+def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float, box: Box,
+           wall_offset: float = 0.0, source: str = "snapshot", said: set | None = None) -> tuple[np.ndarray, bool]:
+    """Every check of this module on one snapshot, before its scene is built.
+
+    ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``case`` the normalised
+    case, ``spacing`` and ``wall_offset`` [m], ``said`` the warnings already given (each is said once).
+    Returns ``(kind, coarse)``: ``kind`` with merged copies and stray solid particles set to ``other``
+    (ignored by the scene), and whether the stored positions are too coarse for any fit
+    (:data:`RESOLUTION_FAIL_SPACINGS`: the caller flags every estimate bad_input). Raises
+    :class:`EstimatorError` for coincident particles that differ and for declared planes cutting the fluid.
+    """
+    kind, message = coincident(position, velocity, kind, spacing, source=source)
+    _say(message, said)
+    coarse, message = resolution_verdict(position_resolution(position, spacing), position, source=source)
+    _say(message.replace(f"{source}: ", "", 1) if message else None, said)  # the same for every snapshot
+    walls = list(case.get("walls") or [])
+    dim = position.shape[1]
+    surfaces = [geometry.parse_surface(w.get("surface"), dim, w.get("name", "?"))
+                if (w.get("surface") or {}).keys() & {"plane", "cylinder"} else None for w in walls]
+    finite = finite_rows(position)
+    fluid = position[finite & (kind == FLUID)]
+    solid_idx = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
+    check_declared_planes(walls, surfaces, fluid, position[solid_idx], box, spacing, source=source)
+    declared = [x for x in surfaces if x is not None]
+    if declared:
+        check_kinds(declared, fluid, position[finite & (kind == WALL)], STRAY_SPACINGS * spacing + abs(wall_offset),
+                    source=source)
+    if walls and all(s is not None for s in surfaces) and len(solid_idx):
+        stray = stray_solids_of(position[solid_idx], surfaces, (STRAY_SPACINGS * spacing + abs(wall_offset)),
+                                JOIN_SPACINGS * spacing)
+        if stray.any():
+            kind = kind.copy()
+            rows = solid_idx[stray]
+            kind[rows] = OTHER
+            pts = position[rows]
+            _say(f"{source}: {len(rows)} wall and dummy particles between {_vec(pts.min(axis=0))} and "
+                 f"{_vec(pts.max(axis=0))} m belong to no declared wall (none lies within "
+                 f"{STRAY_SPACINGS:g} spacings of a declared surface, nor joins one): set aside, not projected onto "
+                 "a wall; declare their wall in case walls[*] or check the kinds", said)
+    return kind, coarse
+
+
+def _nearest_distance(surfaces: list[dict], points: np.ndarray) -> np.ndarray:
+    """(N,) [m] unsigned distance of ``points`` (N, d) to the nearest of the parsed ``surfaces``."""
+    dist = np.full(len(points), np.inf)
+    for surface in surfaces:
+        np.minimum(dist, np.abs(geometry.signed_distance(surface, points, normals=False)[0]), out=dist)
+    return dist
+
+
+def check_kinds(surfaces: list[dict], fluid: np.ndarray, wall: np.ndarray, band: float, *, source: str = "snapshot") -> None:
+    """Refuse kind codes that look swapped: most wall-kind particles ``wall`` (W, d) [m] farther than
+    ``band`` [m] from every declared surface while most fluid-kind ones ``fluid`` (F, d) lie within it (the
+    wall rows read as fluid, the fluid as wall). Said first: the motion and surface checks after it would
+    blame the walls' motion or position for it."""
+    if len(fluid) < 2 or len(wall) < 2:
+        return
+    wall_far = float(np.mean(_nearest_distance(surfaces, wall) > band))
+    fluid_near = float(np.mean(_nearest_distance(surfaces, fluid) <= band))
+    if wall_far > 0.5 and fluid_near > 0.5:
+        raise EstimatorError(f"{source}: the kind codes look swapped: {wall_far:.0%} of the wall-kind particles lie "
+                             f"farther than {band:.3g} m from every declared wall surface, and {fluid_near:.0%} of the "
+                             "fluid-kind ones within it: check the kind codes (--kinds or the case's 'kinds': fluid, "
+                             "wall and dummy)")
+
+
+def stray_solids_of(solid: np.ndarray, surfaces: list[dict], band: float, join: float) -> np.ndarray:
+    """(S,) bool: the solid particles ``solid`` (S, d) [m] that belong to no declared surface: farther than
+    ``band`` [m] from every one of ``surfaces`` (parsed) and not joined, through particles closer than
+    ``join`` [m], to one that is nearer. Only the far particles and their neighbours are searched."""
+    far = np.flatnonzero(_nearest_distance(surfaces, solid) > band)
+    if not len(far):
+        return np.zeros(len(solid), bool)
+    tree = cKDTree(solid, balanced_tree=False, compact_nodes=False)
+    lists = tree.query_ball_point(solid[far], join)
+    # a graph over the far particles plus one anchor node (every particle within the band)
+    node = np.full(len(solid), len(far))
+    node[far] = np.arange(len(far))
+    rows = np.repeat(np.arange(len(far)), [len(n) for n in lists])
+    cols = node[np.concatenate([np.asarray(n, dtype=np.intp) for n in lists])] if len(rows) else rows
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(far) + 1, len(far) + 1))
+    _, labels = connected_components(graph, directed=False)
+    out = np.zeros(len(solid), bool)
+    out[far] = labels[:len(far)] != labels[len(far)]
+    return out
+
+
+def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spacing: float, *,
+               source: str = "snapshot") -> tuple[np.ndarray, str | None]:
+    """Merge exact copies and refuse other coincident particles of one snapshot.
+
+    ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``spacing`` [m]. Returns
+    ``(kind, message)``: ``kind`` with every later copy of a particle set to ``other`` (the input array
+    when there is none), and the one-line warning to give (None when nothing was merged). Two particles
+    in one cell of :data:`COINCIDENT_SPACINGS` whose kinds or velocities differ raise an
+    :class:`EstimatorError`: the data cannot say which one is right.
+    """
+    used = np.flatnonzero(finite_rows(position) & np.isin(kind, (FLUID, WALL, DUMMY)))
+    if len(used) < 2:
+        return kind, None
+    # cells of COINCIDENT_SPACINGS, sorted: particles in one cell are neighbours in the order (a sort costs
+    # a fifth of a k-d tree's build at 6e5 particles; a pair split by a cell face, at most one in 1e3, is missed)
+    keys = np.floor(position[used] / (COINCIDENT_SPACINGS * spacing)).astype(np.int64)
+    order = np.lexsort(keys.T[::-1])
+    keys = keys[order]
+    same_cell = np.flatnonzero(np.all(keys[1:] == keys[:-1], axis=1))
+    if not len(same_cell):
+        return kind, None
+    i, j = used[order[same_cell]], used[order[same_cell + 1]]
+    vel_i, vel_j = velocity[i], velocity[j]
+    scale = float(np.nanmax(np.abs(velocity[used]))) if np.isfinite(velocity[used]).any() else 0.0
+    same_vel = np.all((np.abs(vel_i - vel_j) <= 1e-9 * max(scale, 1e-300)) | (np.isnan(vel_i) & np.isnan(vel_j)), axis=1)
+    same = (kind[i] == kind[j]) & same_vel
+    if not same.all():
+        k = int(np.flatnonzero(~same)[0])
+        a, b = int(i[k]), int(j[k])
+        where = ", ".join(f"{v:.6g}" for v in position[a])
+        raise EstimatorError(
+            f"{source}: {int((~same).sum())} pairs of particles lie at one position (within {COINCIDENT_SPACINGS:g} "
+            f"spacings) with different kinds or velocities, the first particles {a} and {b} at ({where}) m: the data "
+            "cannot hold both; remove the duplicates from the file (a part written twice, or two solvers' outputs merged)")
+    later = np.unique(np.maximum(i, j))
+    merged = kind.copy()
+    merged[later] = OTHER
+    counts = {name: int(np.count_nonzero(kind[later] == code)) for name, code in (("fluid", FLUID), ("wall", WALL),
+                                                                                   ("dummy", DUMMY))}
+    what = ", ".join(f"{n} {name}" for name, n in counts.items() if n)
+    message = (f"{source}: {len(later)} particles ({what}) are exact copies of others (same position, kind and "
+               "velocity): merged, each counted once; the file holds them twice (check how it was written)")
+    return merged, message
+
+
+def position_resolution(position: np.ndarray, spacing: float) -> float:
+    """The resolution [spacings] of the stored coordinates: where every finite coordinate of ``position``
+    (N, d) [m] is a float32 value, float32's step at the largest magnitude on any axis; else float64's.
+    A float32 file read into float64 keeps float32 values, so this sees how it was stored."""
+    pts = np.asarray(position)
+    pts = pts[finite_rows(pts)]
+    if not len(pts) or not spacing > 0:
+        return 0.0
+    top = np.max(np.abs(pts), axis=0)
+    single = pts.dtype == np.float32 or np.array_equal(pts.astype(np.float32).astype(pts.dtype), pts)
+    step = np.spacing(top.astype(np.float32)).astype(float) if single else np.spacing(top.astype(float))
+    return float(step.max()) / float(spacing)
+
+
+def resolution_verdict(resolution: float, position: np.ndarray, *, source: str = "snapshot") -> tuple[bool, str | None]:
+    """``(too_coarse, message)`` for a :func:`position_resolution` of ``resolution`` spacings: above
+    :data:`RESOLUTION_FAIL_SPACINGS` every estimate is to be flagged bad_input; above
+    :data:`RESOLUTION_WARN_SPACINGS` a warning line naming the resolution and the fix."""
+    if not resolution > RESOLUTION_WARN_SPACINGS:
+        return False, None
+    pts = np.asarray(position)
+    pts = pts[finite_rows(pts)]
+    top = float(np.max(np.abs(pts))) if len(pts) else 0.0
+    fail = resolution > RESOLUTION_FAIL_SPACINGS
+    verdict = (f"above {RESOLUTION_FAIL_SPACINGS:g} spacings, too coarse for a fit (1 % or more off): every estimate flagged bad_input (NaN)" if fail else
+               f"estimates may be off by 0.1 to 1 % (above {RESOLUTION_FAIL_SPACINGS:g} spacings they are not trusted)")
+    return fail, (f"{source}: positions are stored as float32 up to {top:.3g} m from the origin, which resolves "
+                  f"{resolution:.3g} spacings: {verdict}; write the positions as float64 or relative to a "
+                  "nearby origin")
+
+
+def check_declared_planes(walls: list[dict], planes: list[dict | None], fluid_position: np.ndarray,
+                          solid_position: np.ndarray, box: Box, spacing: float, *, source: str = "snapshot") -> None:
+    """Refuse a declared plane that cuts the fluid, with the fix (one line).
+
+    ``planes`` (one per case wall): the parsed surface (``{"kind": "plane", "point", "normal"}``) or None;
+    ``fluid_position`` (F, d), ``solid_position`` (S, d) [m]; ``box`` the periodic box. A normal along a
+    periodic axis cannot be a wall's (the period repeats across it: a 3D channel's planes written in 2D
+    form); a plane with more than :data:`CUT_FRACTION` of the fluid more than a spacing behind it (after a
+    flipped normal: on both sides) cuts the fluid. The message gives the plane the wall particles nearest
+    to the declared one lie along, when they do.
+    """
+    if not len(fluid_position):
+        return
+    fluid = fluid_position[finite_rows(fluid_position)]
+    for i, surface in enumerate(planes):
+        if surface is None or surface.get("kind") != "plane":
+            continue
+        name = walls[i].get("name", f"wall{i}")
+        normal, point = np.asarray(surface["normal"], float), np.asarray(surface["point"], float)
+        where = f"{source}: case walls[{name}].surface.plane (normal {_vec(normal)}, point {_vec(point)})"
+        along = [k for k in np.flatnonzero(box.periodic) if abs(normal[k]) > 0.1]
+        dist = (fluid - point) @ normal
+        front, back = int(np.count_nonzero(dist > spacing)), int(np.count_nonzero(dist < -spacing))
+        bounded = bool(((walls[i].get("surface") or {}).get("plane") or {}).get("extent"))  # a finite plate
+        cuts = not bounded and min(front, back) > CUT_FRACTION * len(fluid)
+        if not along and not cuts:
+            continue
+        why = (f"its normal lies along the periodic axis {AXES[along[0]]} (a wall cannot cross its own period)" if along
+               else f"it cuts the fluid ({front} fluid particles in front, {back} behind)")
+        raise EstimatorError(f"{where}: {why}; {_plane_fix(solid_position, fluid, box, spacing)}")
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{x + 0.0:.6g}" for x in np.asarray(v, float)) + "]"  # + 0.0: no "-0"
+
+
+def _plane_fix(solid: np.ndarray, fluid: np.ndarray, box: Box, spacing: float) -> str:
+    """The fix to suggest: the planes the solid particles lie on, when they form flat layers across the
+    non-periodic axis (a channel's walls), else the general advice."""
+    solid = solid[finite_rows(solid)] if len(solid) else solid
+    free = [k for k in range(fluid.shape[1]) if not box.periodic[k]]
+    if len(solid) and len(free) == 1:
+        k = free[0]
+        lo, hi = float(fluid[:, k].min()), float(fluid[:, k].max())
+        below, above = solid[solid[:, k] < lo, k], solid[solid[:, k] > hi, k]
+        if len(below) and len(above):
+            normal = np.eye(fluid.shape[1])[k]
+            low_wall, high_wall = float(below.max()), float(above.min())
+            return (f"the wall particles lie along {AXES[k]} = {low_wall:.6g} and {AXES[k]} = {high_wall:.6g} m: give "
+                    f"those planes, normals {_vec(normal)} and {_vec(-normal)} into the fluid")
+    return "declare the plane along the wall particles, with the normal into the fluid"
