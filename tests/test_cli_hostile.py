@@ -147,3 +147,21 @@ def test_misplaced_walls_are_blamed_on_the_walls_not_the_reference(capsys, tmp_p
                                        "--no-figures"], capsys)
     assert "walls[bottom].surface.plane" in line and "it cuts the fluid" in line and "y0" not in line
     assert "the wall particles lie along y = 0 and y = 0.2 m" in line
+
+
+def test_analyze_on_a_full_disk_is_one_line(monkeypatch, capsys, tmp_path):
+    """The VTPs: VTK wrote them itself and printed about 20 error lines on a full disk (with mpsshear.analysis
+    imported it could abort the process); now Python writes VTK's text, and a full disk is the one line."""
+    from mpsshear.report import atomic
+
+    data = _write_series(tmp_path / "data", synthetic.poiseuille_channel(10))
+    real = atomic.write_text
+
+    def full_for_vtp(path, text):
+        if str(path).endswith(".vtp") or ".vtp." in str(path):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real(path, text)
+
+    monkeypatch.setattr(atomic, "write_text", full_for_vtp)
+    line = _one_line_exit_2(cli.main, ["analyze", str(data), "--out", str(tmp_path / "o"), "--no-figures"], capsys)
+    assert "cannot write (No space left on device" in line and "shear_0000.vtp" in line

@@ -12,8 +12,6 @@ Values are the float64 values of ``shear.nc``, bit for bit. Every file is writte
 
 from __future__ import annotations
 
-import errno
-import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -60,30 +58,29 @@ def snapshot_polydata(result: xr.Dataset, i: int, names: list[str]):
 
 
 def _write_vtp(path: Path, mesh) -> None:
-    """Write ``mesh`` to ``path`` atomically; an OSError of one line when VTK cannot (a full disk: VTK's
-    own error lines, about 20 of them, are kept off stderr and its error code named instead)."""
-    from vtkmodules.vtkCommonCore import vtkObject
-    from vtkmodules.vtkCommonMisc import vtkErrorCode
+    """Write ``mesh`` to ``path`` atomically. VTK makes the file's text in memory and Python writes it, so a
+    full disk is an OSError of one line (VTK writing the file itself printed about 20 error lines, and with
+    mpsshear.analysis imported aborted the process: free(): invalid pointer)."""
+    from vtkmodules.vtkCommonCore import vtkOutputWindow, vtkStringOutputWindow
     from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
 
     from mpsshear.report import atomic
 
-    with atomic.atomic_path(path) as tmp:
-        writer = vtkXMLPolyDataWriter()
-        writer.SetFileName(str(tmp))
-        writer.SetInputData(mesh)
-        writer.SetDataModeToBinary()
-        shown = vtkObject.GetGlobalWarningDisplay()
-        vtkObject.GlobalWarningDisplayOff()
-        try:
-            written = writer.Write()
-        finally:
-            vtkObject.SetGlobalWarningDisplay(shown)
-        code = writer.GetErrorCode()
-        if not written or code:
-            if code == vtkErrorCode.OutOfDiskSpaceError:
-                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-            raise OSError(f"VTK could not write {path} ({vtkErrorCode.GetStringFromErrorCode(code) or 'no reason given'})")
+    writer = vtkXMLPolyDataWriter()
+    writer.SetInputData(mesh)
+    writer.SetDataModeToBinary()  # base64 inline: the file is text
+    writer.WriteToOutputStringOn()
+    window, previous = vtkStringOutputWindow(), vtkOutputWindow.GetInstance()
+    vtkOutputWindow.SetInstance(window)
+    try:
+        written = writer.Write()
+    finally:
+        vtkOutputWindow.SetInstance(previous)
+    text = writer.GetOutputString()
+    if not written or not text:
+        said = (window.GetOutput() or "").strip().splitlines()
+        raise OSError(f"VTK could not make {path} ({said[-1] if said else 'no reason given'})")
+    atomic.write_text(path, text)
 
 
 def write_paraview(run, result: xr.Dataset) -> list[str]:
