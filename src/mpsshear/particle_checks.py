@@ -48,6 +48,8 @@ CUT_FRACTION = 0.05
 #: [spacings] solid particles farther than this (plus the solver's wall offset) from every declared surface,
 #: and not joined to one within 1.6 spacings by others, belong to no declared wall (the scene's off_surface band)
 STRAY_SPACINGS = 1.5
+#: the declared surface kinds with an exact distance (a mesh's walls are sampled, its solid particles set aside)
+ANALYTIC = set(geometry.KINDS) - {"mesh"}
 #: [spacings] solid particles closer than this are one connected wall (the scene's wall components)
 JOIN_SPACINGS = 1.6
 
@@ -77,7 +79,7 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
     walls = list(case.get("walls") or [])
     dim = position.shape[1]
     surfaces = [geometry.parse_surface(w.get("surface"), dim, w.get("name", "?"))
-                if (w.get("surface") or {}).keys() & {"plane", "cylinder"} else None for w in walls]
+                if set(w.get("surface") or {}) & ANALYTIC else None for w in walls]
     finite = finite_rows(position)
     fluid = position[finite & (kind == FLUID)]
     solid_idx = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
