@@ -145,8 +145,9 @@ def test_misplaced_walls_are_blamed_on_the_walls_not_the_reference(capsys, tmp_p
     given.write_text(json.dumps(case))
     line = _one_line_exit_2(cli.main, ["analyze", str(data), "--case", str(given), "--out", str(tmp_path / "o"),
                                        "--no-figures"], capsys)
-    assert "walls[bottom].surface.plane" in line and "it cuts the fluid" in line and "y0" not in line
-    assert "the wall particles lie along y = 0 and y = 0.2 m" in line
+    # the walls' own check names the first cause (the top plane: no particle near it), not y0 or the height
+    assert "case walls[top].surface: no wall particle and no fluid within" in line
+    assert "y0" not in line and "height" not in line
 
 
 def test_analyze_on_a_full_disk_is_one_line(monkeypatch, capsys, tmp_path):

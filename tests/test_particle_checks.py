@@ -125,8 +125,8 @@ def test_float64_positions_have_float64_resolution():
         float(np.spacing(np.float32(1e4))) / 0.01)
 
 
-@pytest.mark.parametrize("y0", [0.25, -0.1])
-def test_a_stray_block_of_wall_particles_is_named_not_projected(y0):
+@pytest.mark.parametrize("y0, wall", [(0.25, "top"), (-0.1, "bottom")])
+def test_a_stray_block_of_wall_particles_is_named_not_projected(y0, wall):
     ds = _exact_channel()
     pos, vel, kind = _arrays(ds)
     spacing = case_of(ds)["spacing"]
@@ -134,10 +134,13 @@ def test_a_stray_block_of_wall_particles_is_named_not_projected(y0):
     res, said = _estimate(_rebuilt(ds, np.concatenate([pos, block]), np.concatenate([vel, 0 * block]),
                                    np.concatenate([kind, np.full(len(block), WALL, kind.dtype)])))
     length = case_of(ds)["periodic"]["x"][1]
-    for value in _drag_x(res).values():  # -12.5 % on the nearest wall before: projected onto it
-        assert abs(value) == pytest.approx(TAU * length, rel=0.01)
-    assert np.all(res["status"].values == st.OK)
-    assert [m for m in said if "16 wall and dummy particles" in m and "belong to no declared wall" in m
+    for value in _drag_x(res).values():  # -12.5 % on the nearest wall before: its row's elements were shared
+        assert abs(value) == pytest.approx(TAU * length, rel=1e-9)
+    status = res["status"].values[0]
+    from_block = res["particle"].values[0] >= len(pos)
+    assert np.all(status[from_block] == st.OFF_SURFACE) and from_block.sum() == 4  # the row facing the fluid
+    assert np.all(status[~from_block] == st.OK)
+    assert [m for m in said if f"4 wall particles lie" in m and f"surface of wall '{wall}'" in m
             and "not projected" in m], said
 
 
@@ -175,16 +178,6 @@ def test_3d_planes_in_2d_form_are_refused_with_the_planes_of_the_particles():
     assert "\n" not in text
     assert "walls[bottom].surface.plane" in text and "lies along the periodic axis y" in text
     assert "z = 0 and z = 0.2 m" in text and "normals [0, 0, 1] and [0, 0, -1]" in text
-
-
-def test_a_plane_that_cuts_the_fluid_is_refused():
-    ds = _exact_channel()
-    case = case_of(ds)
-    case["walls"][1]["surface"]["plane"]["point"] = [0.0, 0.1]  # mid-channel
-    bad = _rebuilt(ds, *_arrays(ds), case)
-    with pytest.raises(EstimatorError, match=r"walls\[top\]\.surface\.plane .* it cuts the fluid .* lie along "
-                                             r"y = 0 and y = 0\.2 m"):
-        wall_shear(bad)
 
 
 def test_a_spacing_ten_times_too_large_is_named_on_a_small_snapshot():

@@ -5,12 +5,14 @@
   kind ``other`` and are ignored, with a warning; coincident particles that differ are refused.
 - :func:`position_resolution`: the coordinate resolution [spacings] of positions stored as float32 (at
   1e4 m from the origin float32 resolves 1e-3 m, 0.06 spacings of a 0.016 m lattice: +5.5 / -10.4 %).
-- :func:`stray_solids`: wall and dummy particles that belong to no declared wall (a block of them far
-  from every declared surface was projected onto the nearest one), named and set aside.
-- :func:`check_declared_planes`: declared planes that cut the fluid (a 3D channel's planes written in
-  2D form: the normal along a periodic axis, the point on the seam) are refused with the fix.
+- :func:`check_declared_planes`: declared planes along a periodic axis, which cut the fluid (a 3D channel's
+  planes written in 2D form, the point on the seam), are refused with the fix (a plane with fluid on both
+  sides near it is refused by the scene, estimators/scene.py).
+- :func:`check_kinds`: kind codes that look swapped (the wall rows read as fluid) are refused first.
 
-Imports only the data model, the errors and the neighbour search (below the estimators).
+Wall particles off every declared surface (a stray block) are the scene's: flagged off_surface, named in
+one warning, never projected (their feet no longer share the wall row's elements, estimators/scene.py).
+Imports the data model, the errors, the neighbour search and the geometry (below the estimators).
 """
 
 from __future__ import annotations
@@ -18,14 +20,13 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from mpsshear import geometry
 from mpsshear.datamodel import AXES, DUMMY, FLUID, OTHER, WALL
 from mpsshear.errors import EstimatorError
 from mpsshear.neighbors import Box, finite_rows
 
-__all__ = ["screen", "coincident", "check_kinds", "position_resolution", "resolution_verdict", "stray_solids_of", "check_declared_planes",
+__all__ = ["screen", "coincident", "check_kinds", "position_resolution", "resolution_verdict", "check_declared_planes",
            "COINCIDENT_SPACINGS", "RESOLUTION_WARN_SPACINGS", "RESOLUTION_FAIL_SPACINGS"]
 
 #: [spacings] two particles closer than this are at one position: no particle method keeps particles this
@@ -40,18 +41,13 @@ COINCIDENT_SPACINGS = 1e-3
 #: spacings; the warning starts where the error can reach 0.1 %
 RESOLUTION_WARN_SPACINGS = 0.0005
 RESOLUTION_FAIL_SPACINGS = 0.005
-#: a declared plane cuts the fluid when more than this fraction of the fluid lies more than a spacing
-#: behind it (the fluid of a wall lies in front; a seam plane of a periodic axis has about half behind)
-CUT_FRACTION = 0.05
 
 
-#: [spacings] solid particles farther than this (plus the solver's wall offset) from every declared surface,
-#: and not joined to one within 1.6 spacings by others, belong to no declared wall (the scene's off_surface band)
-STRAY_SPACINGS = 1.5
+#: [spacings] wall particles farther than this (plus the solver's wall offset) from every declared surface are
+#: off it (the scene's off_surface band, estimators.scene.OFF_SURFACE_SPACINGS; the kinds check reads it)
+OFF_SPACINGS = 1.5
 #: the declared surface kinds with an exact distance (a mesh's walls are sampled, its solid particles set aside)
 ANALYTIC = set(geometry.KINDS) - {"mesh"}
-#: [spacings] solid particles closer than this are one connected wall (the scene's wall components)
-JOIN_SPACINGS = 1.6
 
 
 def _say(message: str | None, said: set | None) -> None:
@@ -67,8 +63,7 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
 
     ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``case`` the normalised
     case, ``spacing`` and ``wall_offset`` [m], ``said`` the warnings already given (each is said once).
-    Returns ``(kind, coarse)``: ``kind`` with merged copies and stray solid particles set to ``other``
-    (ignored by the scene), and whether the stored positions are too coarse for any fit
+    Returns ``(kind, coarse)``: ``kind`` with merged copies set to ``other`` (ignored by the scene), and whether the stored positions are too coarse for any fit
     (:data:`RESOLUTION_FAIL_SPACINGS`: the caller flags every estimate bad_input). Raises
     :class:`EstimatorError` for coincident particles that differ and for declared planes cutting the fluid.
     """
@@ -83,23 +78,11 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
     finite = finite_rows(position)
     fluid = position[finite & (kind == FLUID)]
     solid_idx = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
-    check_declared_planes(walls, surfaces, fluid, position[solid_idx], box, spacing, source=source)
+    check_declared_planes(walls, surfaces, fluid, position[solid_idx], box, source=source)
     declared = [x for x in surfaces if x is not None]
     if declared:
-        check_kinds(declared, fluid, position[finite & (kind == WALL)], STRAY_SPACINGS * spacing + abs(wall_offset),
+        check_kinds(declared, fluid, position[finite & (kind == WALL)], OFF_SPACINGS * spacing + abs(wall_offset),
                     source=source)
-    if walls and all(s is not None for s in surfaces) and len(solid_idx):
-        stray = stray_solids_of(position[solid_idx], surfaces, (STRAY_SPACINGS * spacing + abs(wall_offset)),
-                                JOIN_SPACINGS * spacing)
-        if stray.any():
-            kind = kind.copy()
-            rows = solid_idx[stray]
-            kind[rows] = OTHER
-            pts = position[rows]
-            _say(f"{source}: {len(rows)} wall and dummy particles between {_vec(pts.min(axis=0))} and "
-                 f"{_vec(pts.max(axis=0))} m belong to no declared wall (none lies within "
-                 f"{STRAY_SPACINGS:g} spacings of a declared surface, nor joins one): set aside, not projected onto "
-                 "a wall; declare their wall in case walls[*] or check the kinds", said)
     return kind, coarse
 
 
@@ -125,30 +108,6 @@ def check_kinds(surfaces: list[dict], fluid: np.ndarray, wall: np.ndarray, band:
                              f"farther than {band:.3g} m from every declared wall surface, and {fluid_near:.0%} of the "
                              "fluid-kind ones within it: check the kind codes (--kinds or the case's 'kinds': fluid, "
                              "wall and dummy)")
-
-
-def stray_solids_of(solid: np.ndarray, surfaces: list[dict], band: float, join: float) -> np.ndarray:
-    """(S,) bool: the solid particles ``solid`` (S, d) [m] that belong to no declared surface: farther than
-    ``band`` [m] from every one of ``surfaces`` (parsed) and not joined, through particles closer than
-    ``join`` [m], to one that is nearer. Only the far particles and their neighbours are searched."""
-    far = np.flatnonzero(_nearest_distance(surfaces, solid) > band)
-    if not len(far):
-        return np.zeros(len(solid), bool)
-    tree = cKDTree(solid, balanced_tree=False, compact_nodes=False)
-    lists = tree.query_ball_point(solid[far], join)
-    # a graph over the far particles plus one anchor node (every particle within the band)
-    node = np.full(len(solid), len(far))
-    node[far] = np.arange(len(far))
-    rows = np.repeat(np.arange(len(far)), [len(n) for n in lists])
-    cols = node[np.concatenate([np.asarray(n, dtype=np.intp) for n in lists])] if len(rows) else rows
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(far) + 1, len(far) + 1))
-    _, labels = connected_components(graph, directed=False)
-    out = np.zeros(len(solid), bool)
-    out[far] = labels[:len(far)] != labels[len(far)]
-    return out
 
 
 def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spacing: float, *,
@@ -227,16 +186,13 @@ def resolution_verdict(resolution: float, position: np.ndarray, *, source: str =
                   "nearby origin")
 
 
-def check_declared_planes(walls: list[dict], planes: list[dict | None], fluid_position: np.ndarray,
-                          solid_position: np.ndarray, box: Box, spacing: float, *, source: str = "snapshot") -> None:
-    """Refuse a declared plane that cuts the fluid, with the fix (one line).
-
-    ``planes`` (one per case wall): the parsed surface (``{"kind": "plane", "point", "normal"}``) or None;
-    ``fluid_position`` (F, d), ``solid_position`` (S, d) [m]; ``box`` the periodic box. A normal along a
-    periodic axis cannot be a wall's (the period repeats across it: a 3D channel's planes written in 2D
-    form); a plane with more than :data:`CUT_FRACTION` of the fluid more than a spacing behind it (after a
-    flipped normal: on both sides) cuts the fluid. The message gives the plane the wall particles nearest
-    to the declared one lie along, when they do.
+def check_declared_planes(walls: list[dict], planes: list, fluid_position: np.ndarray, solid_position: np.ndarray,
+                          box: Box, *, source: str = "snapshot") -> None:
+    """Refuse a declared plane whose normal lies along a periodic axis, with the fix (one line): the period
+    repeats across it, so it cuts the fluid (a 3D channel's planes written in 2D form, the point on the seam:
+    1e-13 Pa and 9,600 wall particles dropped without a word). ``planes`` (one per case wall): the parsed
+    surface or None; ``fluid_position`` (F, d), ``solid_position`` (S, d) [m]; ``box`` the periodic box. The
+    message gives the planes the wall particles lie on, when they form layers across the one open axis.
     """
     if not len(fluid_position):
         return
@@ -247,23 +203,17 @@ def check_declared_planes(walls: list[dict], planes: list[dict | None], fluid_po
         name = walls[i].get("name", f"wall{i}")
         normal, point = np.asarray(surface["normal"], float), np.asarray(surface["point"], float)
         where = f"{source}: case walls[{name}].surface.plane (normal {_vec(normal)}, point {_vec(point)})"
-        along = [k for k in np.flatnonzero(box.periodic) if abs(normal[k]) > 0.1]
-        dist = (fluid - point) @ normal
-        front, back = int(np.count_nonzero(dist > spacing)), int(np.count_nonzero(dist < -spacing))
-        bounded = bool(((walls[i].get("surface") or {}).get("plane") or {}).get("extent"))  # a finite plate
-        cuts = not bounded and min(front, back) > CUT_FRACTION * len(fluid)
-        if not along and not cuts:
-            continue
-        why = (f"its normal lies along the periodic axis {AXES[along[0]]} (a wall cannot cross its own period)" if along
-               else f"it cuts the fluid ({front} fluid particles in front, {back} behind)")
-        raise EstimatorError(f"{where}: {why}; {_plane_fix(solid_position, fluid, box, spacing)}")
+        k = int(np.argmax(np.abs(normal)))  # a normal tilted toward a periodic axis: the scene's tilt check
+        if box.periodic[k]:  # a plane with fluid on both sides near it is the scene's to refuse too
+            raise EstimatorError(f"{where}: its normal lies along the periodic axis {AXES[k]} (a wall cannot "
+                                 f"cross its own period); {_plane_fix(solid_position, fluid, box)}")
 
 
 def _vec(v) -> str:
     return "[" + ", ".join(f"{x + 0.0:.6g}" for x in np.asarray(v, float)) + "]"  # + 0.0: no "-0"
 
 
-def _plane_fix(solid: np.ndarray, fluid: np.ndarray, box: Box, spacing: float) -> str:
+def _plane_fix(solid: np.ndarray, fluid: np.ndarray, box: Box) -> str:
     """The fix to suggest: the planes the solid particles lie on, when they form flat layers across the
     non-periodic axis (a channel's walls), else the general advice."""
     solid = solid[finite_rows(solid)] if len(solid) else solid
