@@ -41,9 +41,9 @@ CHOICES = {
 }
 
 
-#: scene parameters that must be positive (a zero divides: viscosity=0 gave a ZeroDivisionError) -> unit
-POSITIVE = {"density": "kg/m3", "viscosity": "dynamic, Pa s", "height": "m", "length": "m",
-            "inner_radius": "m", "outer_radius": "m"}
+#: scene parameters that must be positive (a zero divides: viscosity=0 gave a ZeroDivisionError), as the
+#: scene builders say it of the geometry
+POSITIVE = ("density", "viscosity", "height", "length", "inner_radius", "outer_radius")
 
 
 def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
@@ -60,8 +60,8 @@ def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
         if key in scene_p:
             scene_p[key] = None if value is None else _finite(scene, key, value)
             if key in POSITIVE and scene_p[key] is not None and not scene_p[key] > 0:
-                raise SolverError(f"{scene}: parameter {key}={value!r} must be positive ({POSITIVE[key]}): "
-                                  f"give --param {key}=<positive number> (default {spec['params'][key]}).")
+                raise SolverError(f"{scene}: parameter {key}={scene_p[key]} must be positive: give --param "
+                                  f"{key}=<positive number>.")
         elif key in scheme:
             default = SCHEME_DEFAULTS[key]
             scheme[key] = _coerce(scene, key, value, default)

@@ -32,14 +32,14 @@ def _one_line_exit_2(run, argv, capsys) -> str:
 @pytest.mark.parametrize("run", [solver_cli.run, lambda argv: cli.main(["run", *argv])], ids=["module", "mpsshear"])
 def test_viscosity_zero_is_one_line(run, capsys, tmp_path):
     line = _one_line_exit_2(run, [*QUICK, "--param", "viscosity=0", "--out", str(tmp_path / "o")], capsys)
-    assert "parameter viscosity=0 must be positive" in line and "--param viscosity=" in line  # ZeroDivisionError before
+    assert "parameter viscosity=0.0 must be positive: give --param viscosity=<positive number>." in line  # ZeroDivisionError before
     assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize("key", ["density", "height"])
 def test_other_zero_divisors_are_one_line(key, capsys, tmp_path):
     line = _one_line_exit_2(solver_cli.run, [*QUICK, "--param", f"{key}=0", "--out", str(tmp_path / "o")], capsys)
-    assert f"parameter {key}=0 must be positive" in line
+    assert f"parameter {key}=0.0 must be positive" in line
 
 
 def test_out_naming_a_file_is_one_line(capsys, tmp_path):

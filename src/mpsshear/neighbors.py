@@ -35,9 +35,14 @@ __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_
 #: the real one (SPH codes' particle radius) gives 2, twice the real one 0.5
 SPACING_RATIO = (0.6, 1.5)
 #: below this many fluid particles :func:`check_spacing` cannot judge (no nearest-neighbour distance). It
-#: judges every larger snapshot: skipped below 100 fluid particles, a spacing 10x too large was blamed on
-#: the periodic box by the next check
+#: judges every larger snapshot (skipped below 100 fluid particles, a spacing 10x too large was blamed on
+#: the periodic box by the next check), from :data:`SPACING_FULL_FLUID` on in the full band
 SPACING_MIN_FLUID = 2
+#: below this many fluid particles only a median distance below :data:`SPACING_SPARSE_LOW` spacings is a
+#: contradiction (a spacing 10x too large: 0.1), else not judged (NaN): a few hand-placed particles may lie
+#: farther apart than a full layout's, or a pair closer (the tests' sparse scenes: 0.4 spacings)
+SPACING_FULL_FLUID = 100
+SPACING_SPARSE_LOW = 0.2
 #: above 4 times this many fluid particles :func:`check_spacing` measures in windows holding about this many
 SPACING_SAMPLE = 20_000
 
@@ -460,7 +465,8 @@ def check_spacing(data, spacing: float, source: str = "case") -> float:
 def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     """(the fluid's median nearest-neighbour distance [m], what is wrong or None): a declared ``spacing``
     [m] contradicts the fluid of ``data`` when their ratio lies outside :data:`SPACING_RATIO` (not judged,
-    NaN, below :data:`SPACING_MIN_FLUID` fluid particles: at every size where a distance exists). Measured without the periodic box (the seam's
+    NaN, below :data:`SPACING_MIN_FLUID` fluid particles; below :data:`SPACING_FULL_FLUID` judged only
+    under :data:`SPACING_SPARSE_LOW` spacings, else NaN). Measured without the periodic box (the seam's
     few particles do not move the median, and a wrong box, refused by its own check, would overlap them).
     Above 4 :data:`SPACING_SAMPLE` fluid particles the distance is measured in four windows around random
     fluid particles (0.1-0.16 s against 0.36-0.78 s for the whole query at 1e6)."""
@@ -469,6 +475,9 @@ def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
         return float("nan"), None
     measured = _windowed_spacing(points) if len(points) > 4 * SPACING_SAMPLE else nearest_distance(points)
     lo, hi = SPACING_RATIO
+    if len(points) < SPACING_FULL_FLUID:  # a sparse set: only a gross contradiction
+        if not (np.isfinite(measured) and measured < SPACING_SPARSE_LOW * spacing):
+            return float("nan"), None
     if np.isfinite(measured) and not lo * spacing <= measured <= hi * spacing:
         return measured, (f"the fluid particles' median nearest-neighbour distance is {measured:.3g} m: set spacing "
                           "to the particle spacing (SPH codes' particle radius is half of it)")
