@@ -133,6 +133,8 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
         return None
     force = result["drag_force"].transpose("time", "body", "axis")
     times, bodies = force["time"].values, force["body"].values.astype(str)
+    if not len(bodies):  # no wall point estimated anywhere: nothing to total (a reshape of nothing failed)
+        return None
     rows = len(times) * len(bodies)
     table = pd.DataFrame({"time": np.repeat(times, len(bodies)), "body": np.tile(bodies, len(times))})
     for name in BODY_COLUMNS:
