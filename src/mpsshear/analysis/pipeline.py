@@ -323,8 +323,11 @@ def dask_client(*, jobs: int | None = None, scheduler: str | None = None):
         return
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
+        # the workers' own logs stay off the console (CRITICAL only): a task's failure reaches us through
+        # its future, and on a busy machine a worker's last heartbeat during shutdown logs an ERROR
+        # ("Failed to communicate with scheduler during heartbeat") that says nothing about the results
         cluster = LocalCluster(n_workers=int(jobs or 1), threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
+                               host="127.0.0.1", dashboard_address=None, silence_logs=50)
     try:
         with Client(cluster) as client:
             yield client
