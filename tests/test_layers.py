@@ -25,7 +25,7 @@ LAYERS = [
                     "mpsshear.report.atomic"]),
     ("neighbours", ["mpsshear.neighbors"]),
     ("io", ["mpsshear.io", "mpsshear.io.*"]),
-    ("geometry", ["mpsshear.geometry", "mpsshear.geometry.*"]),
+    ("geometry", ["mpsshear.geometry", "mpsshear.geometry.*", "mpsshear.particle_checks"]),
     ("estimators", ["mpsshear.estimators", "mpsshear.estimators.*"]),
     ("forces", ["mpsshear.forces", "mpsshear.forces.*"]),
     ("analysis", ["mpsshear.analysis.combine", "mpsshear.analysis.tables", "mpsshear.analysis.reference"]),
