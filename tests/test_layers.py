@@ -21,17 +21,17 @@ SRC = ROOT / "src" / "mpsshear"
 #: Patterns are fnmatch globs on dotted module names; the first layer whose pattern matches a module owns it.
 LAYERS = [
     ("data model", ["mpsshear", "mpsshear.errors", "mpsshear.datamodel", "mpsshear.case", "mpsshear.case_flags",
-                    "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.synthetic",
+                    "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.analytic_bodies",
+                    "mpsshear.synthetic", "mpsshear.synthetic.*", "mpsshear.synthetic_bodies",
                     "mpsshear.report.atomic"]),
-    ("neighbours", ["mpsshear.neighbors"]),
+    ("neighbours", ["mpsshear.neighbors", "mpsshear.neighbors.*"]),
     ("io", ["mpsshear.io", "mpsshear.io.*"]),
     ("geometry", ["mpsshear.geometry", "mpsshear.geometry.*", "mpsshear.particle_checks"]),
     ("estimators", ["mpsshear.estimators", "mpsshear.estimators.*"]),
     ("forces", ["mpsshear.forces", "mpsshear.forces.*"]),
-    ("analysis", ["mpsshear.analysis.combine", "mpsshear.analysis.tables", "mpsshear.analysis.reference"]),
     ("report", ["mpsshear.report", "mpsshear.report.*"]),
-    ("runs", ["mpsshear.analysis", "mpsshear.analysis.*", "mpsshear.study", "mpsshear.study.*", "mpsshear.study_*",
-              "mpsshear.demo", "mpsshear.cli"]),
+    ("analysis", ["mpsshear.analysis", "mpsshear.analysis.*"]),
+    ("runs", ["mpsshear.study", "mpsshear.study.*", "mpsshear.study_*", "mpsshear.demo", "mpsshear.cli"]),
 ]
 
 
@@ -134,6 +134,25 @@ def test_no_upward_import():
     assert upward == []
 
 
+def package_of(module: str, top: str = "mpsshear") -> str:
+    """The room ``farm-studio look`` draws a module in: ``mpsshear.X`` for ``mpsshear.X.Y...``."""
+    return ".".join(module.split(".")[:2]) if module.startswith(top + ".") else module
+
+
+def package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The module graph collapsed to packages and top-level modules (arrows inside one dropped)."""
+    out: dict[str, set[str]] = {}
+    for m, targets in graph.items():
+        out.setdefault(package_of(m), set()).update(package_of(t) for t in targets if package_of(t) != package_of(m))
+    return out
+
+
+def test_no_circle_between_packages():
+    """Not only modules: no two subpackages (or top-level modules) import each other, directly or round
+    a loop (analysis -> report only, never back)."""
+    assert cycles(package_graph(_src_graph())) == []
+
+
 def test_reference_solver_imports_nothing_of_mpsshear():
     graph = import_graph(ROOT / "reference_solver", top="mpsshear")
     assert {m: sorted(t) for m, t in graph.items() if t} == {}
@@ -153,6 +172,16 @@ def test_the_checks_find_what_they_look_for(tmp_path):
     assert graph["mpsshear.errors"] == {"mpsshear.geometry.a"}
     assert layer_of("mpsshear.geometry.a") > layer_of("mpsshear.errors")
     assert layer_of("mpsshear.study") == layer_of("mpsshear.study.runs") == LAYERS.index(LAYERS[-1])
+    assert layer_of("mpsshear.analysis.tables") > layer_of("mpsshear.report.markdown")
+    # a circle between packages that no module circle shows: report.x -> analysis.a -> report.y
+    (pkg / "report").mkdir()
+    (pkg / "report" / "__init__.py").write_text("")
+    (pkg / "report" / "x.py").write_text("from mpsshear.geometry import a\n")
+    (pkg / "report" / "y.py").write_text("")
+    (pkg / "geometry" / "c.py").write_text("import mpsshear.report.y\n")
+    graph = import_graph(pkg)
+    assert cycles(graph) == [["mpsshear.geometry.a", "mpsshear.geometry.b"]]  # no module circle through report
+    assert cycles(package_graph(graph)) == [["mpsshear.geometry", "mpsshear.report"]]
     solver = tmp_path / "reference_solver"
     solver.mkdir()
     (solver / "__init__.py").write_text("")

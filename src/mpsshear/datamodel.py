@@ -112,3 +112,14 @@ def case_of(ds: xr.Dataset) -> dict | None:
     if raw is None:
         return None
     return json.loads(raw) if isinstance(raw, str) else dict(raw)
+
+
+#: ``time_source`` values of snapshots whose time is not physical (the file number, or nothing)
+UNPHYSICAL_TIME_SOURCES = ("file_number", "none")
+
+
+def times_are_physical(ds: xr.Dataset) -> bool:
+    """False when any snapshot's time is its file number or missing (``attrs['time_source']``,
+    sources joined by ``+``); a dataset without the attribute is taken as physical."""
+    sources = str(ds.attrs.get("time_source", "file")).split("+")
+    return not any(s in UNPHYSICAL_TIME_SOURCES for s in sources)

@@ -7,7 +7,8 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from mpsshear.analysis.tables import summary_table, times_are_physical, wall_centres
+from mpsshear.analysis.tables import summary_table, wall_centres
+from mpsshear.datamodel import times_are_physical
 from mpsshear.errors import MpsshearError
 
 #: how many snapshots the velocity-profile figure shows

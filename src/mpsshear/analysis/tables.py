@@ -10,6 +10,7 @@ import pandas as pd
 import xarray as xr
 
 from mpsshear.analysis.combine import WALL_BODY
+from mpsshear.datamodel import UNPHYSICAL_TIME_SOURCES, times_are_physical  # noqa: F401 (named here before)
 from mpsshear.errors import CaseError
 from mpsshear.estimators import status as st
 from mpsshear.region import region_mask, region_of
@@ -134,17 +135,8 @@ def body_totals(result: xr.Dataset) -> pd.DataFrame | None:
     return table
 
 
-#: ``time_source`` values of snapshots whose time is not physical (the file number, or nothing)
-UNPHYSICAL_TIME_SOURCES = ("file_number", "none")
 STEADY_NOTE = ("times come from file numbers: compared with the steady state; give a .pvd or the times "
                "(--times FILE) for start-up comparisons")
-
-
-def times_are_physical(result: xr.Dataset) -> bool:
-    """False when any snapshot's time is its file number or missing (``attrs['time_source']``,
-    sources joined by ``+``); a result without the attribute is taken as physical."""
-    sources = str(result.attrs.get("time_source", "file")).split("+")
-    return not any(s in UNPHYSICAL_TIME_SOURCES for s in sources)
 
 
 def wall_centres(result: xr.Dataset) -> dict:

@@ -25,7 +25,7 @@ OK = 0
 
 def time_label(result: xr.Dataset, t: float) -> str:
     """``t = 2 s``, or ``file number 12`` when the result's times are file numbers."""
-    from mpsshear.analysis.tables import times_are_physical
+    from mpsshear.datamodel import times_are_physical
 
     return f"t = {t:.3g} s" if times_are_physical(result) else f"file number {t:.0f}"
 

@@ -86,7 +86,7 @@ def analysis_report(*, facts: dict, result, summary: pd.DataFrame, errors: pd.Da
     ref = (case or {}).get("reference")
     error_notes = list(errors.attrs.get("notes", [])) if errors is not None else []
     steady = errors is not None and "analytic_time" in errors and bool(np.isinf(errors["analytic_time"]).any())
-    from mpsshear.analysis.tables import times_are_physical
+    from mpsshear.datamodel import times_are_physical
     from mpsshear.region import describe, region_of
 
     fluid = (case or {}).get("fluid") or {}
