@@ -78,7 +78,7 @@ def test_near_mask_with_points_outside_the_periodic_box():
 
 
 def test_pair_grouping_without_the_c_routine_is_the_same(monkeypatch):
-    import mpsshear.neighbors as nb
+    import mpsshear.neighbors.pairs as nb  # where pairs_within reads it
 
     rng = np.random.default_rng(7)
     points = rng.uniform(0, 1, (2000, 2))

@@ -1,0 +1,123 @@
+"""The fluid's particle spacing (median nearest-neighbour distance) and its check against a declared one."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from mpsshear.datamodel import FLUID, case_of
+from mpsshear.errors import EstimatorError
+from mpsshear.neighbors.box import Box, column_max, column_min, finite_rows, make_box
+from mpsshear.neighbors.pairs import nearest_distance
+
+#: the band of fluid_spacing / declared spacing accepted by :func:`check_spacing`: measured 1.000 on the
+#: reference solver (t = 0 and t = 2 s), PySPH and JAX-SPH, 1.006-1.023 on SPlisHSPlasH (t = 1-2 s), 0.64-1.0
+#: on the synthetic layouts (jitter up to 0.49 spacings: 0.64; relaxed 0.95); a spacing declared as half
+#: the real one (SPH codes' particle radius) gives 2, twice the real one 0.5
+SPACING_RATIO = (0.6, 1.5)
+#: below this many fluid particles :func:`check_spacing` cannot judge (no nearest-neighbour distance). It
+#: judges every larger snapshot: skipped below 100 fluid particles, a spacing 10x too large was blamed on
+#: the periodic box by the next check
+SPACING_MIN_FLUID = 2
+#: above 4 times this many fluid particles :func:`check_spacing` measures in windows holding about this many
+SPACING_SAMPLE = 20_000
+
+
+def fluid_spacing(data, box: Box | None = None) -> float:
+    """The particle spacing l0 [m] as the median nearest-neighbour distance of the FLUID particles.
+
+    ``data`` is a snapshot Dataset of the data model (its first snapshot's ``kind == fluid``
+    particles; ``box`` from its case's ``periodic`` entry when not given) or an (N, d) array of fluid
+    positions [m]. Wall rows are not used: a solver's boundary particles may be packed closer or
+    wider than the fluid (SPlisHSPlasH's lie 1.75 particle radii apart), and a spacing from them
+    sizes every fit radius wrongly. Raises :class:`~mpsshear.errors.EstimatorError` when fewer than
+    two finite fluid particles exist or the distance is not positive.
+    """
+    points, box = _fluid_points(data, box)
+    if box is not None and np.any(box.periodic) and len(points) > 1:
+        _check_box_fits(points, box, nearest_distance(points))
+    spacing = nearest_distance(points, box=box) if len(points) > 1 else float("nan")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise EstimatorError(f"the particle spacing cannot be found from the fluid particles ({len(points)} with "
+                             "finite positions): set 'spacing' (m) in the case or pass --spacing")
+    return spacing
+
+
+def check_spacing(data, spacing: float, source: str = "case") -> float:
+    """Refuse a declared particle ``spacing`` [m] that the fluid particles of ``data`` (as for
+    :func:`fluid_spacing`) contradict (:func:`spacing_mismatch`). Returns the measured distance [m]."""
+    measured, told = spacing_mismatch(data, spacing)
+    if told:
+        raise EstimatorError(f"{source} spacing {spacing:.6g} m but {told}")
+    return measured
+
+
+def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
+    """(the fluid's median nearest-neighbour distance [m], what is wrong or None): a declared ``spacing``
+    [m] contradicts the fluid of ``data`` when their ratio lies outside :data:`SPACING_RATIO` (not judged,
+    NaN, below :data:`SPACING_MIN_FLUID` fluid particles: at every size where a distance exists). Measured without the periodic box (the seam's
+    few particles do not move the median, and a wrong box, refused by its own check, would overlap them).
+    Above 4 :data:`SPACING_SAMPLE` fluid particles the distance is measured in four windows around random
+    fluid particles (0.1-0.16 s against 0.36-0.78 s for the whole query at 1e6)."""
+    points, _ = _fluid_points(data, Box(np.zeros(1), np.full(1, np.inf)))
+    if len(points) < SPACING_MIN_FLUID:
+        return float("nan"), None
+    measured = _windowed_spacing(points) if len(points) > 4 * SPACING_SAMPLE else nearest_distance(points)
+    lo, hi = SPACING_RATIO
+    if np.isfinite(measured) and not lo * spacing <= measured <= hi * spacing:
+        return measured, (f"the fluid particles' median nearest-neighbour distance is {measured:.3g} m: set spacing "
+                          "to the particle spacing (SPH codes' particle radius is half of it)")
+    return measured, None
+
+
+def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> float:
+    """The median nearest-neighbour distance [m] of ``points`` (N, d) [m], measured in ``windows`` boxes
+    around random points, each sized to hold about :data:`SPACING_SAMPLE` points at the mean density
+    of the bounding box; the distances of the inner half of each window (whose nearest neighbours lie
+    inside it) are pooled. The whole query (:func:`nearest_distance`) when the windows hold too few."""
+    n, dim = points.shape
+    extent = column_max(points) - column_min(points)
+    extent = np.where(extent > 0, extent, 1.0)
+    half = 0.5 * extent * (SPACING_SAMPLE / n) ** (1.0 / dim)
+    rng = np.random.default_rng(seed)
+    found = []
+    for centre in rng.choice(n, windows, replace=False):  # a loop over the few windows, not particles
+        slab = np.abs(points[:, 0] - points[centre, 0]) <= half[0]  # one column first: O(N) with a small constant
+        local = points[slab] - points[centre]
+        local = local[(np.abs(local) <= half).all(axis=1)]
+        inner = (np.abs(local) <= 0.5 * half).all(axis=1)
+        if inner.sum() < 2 or len(local) < 100:
+            continue
+        dist, _ = cKDTree(local).query(local[inner], k=2)
+        found.append(dist[:, 1])
+    if sum(len(f) for f in found) < 100:
+        return nearest_distance(points)
+    return float(np.median(np.concatenate(found)))
+
+
+def _fluid_points(data, box: Box | None):
+    """The finite fluid positions (N, d) [m] of ``data`` and its box (see :func:`fluid_spacing`)."""
+    if hasattr(data, "data_vars"):
+        if box is None:
+            case = case_of(data) or {}
+            box = make_box(case.get("periodic"), int(data.sizes["axis"]))
+        kind = np.asarray(data["kind"].isel(time=0).values)
+        points = np.asarray(data["position"].isel(time=0).values)[kind == FLUID]
+    else:
+        points = np.asarray(data, dtype=float)
+    return (points[finite_rows(points)] if len(points) else points), box
+
+
+def _check_box_fits(points: np.ndarray, box: Box, spacing: float) -> None:
+    """Refuse a periodic axis shorter than the fluid's extent (``points`` (N, d) [m], ``spacing`` the
+    non-periodic median nearest distance [m]): wrapped, the particles would overlap and the spacing
+    come out near zero, blamed on no axis."""
+    for k in np.flatnonzero(box.periodic):
+        lo, hi = float(box.lower[k]), float(box.lower[k] + box.length[k])
+        low, high = float(points[:, k].min()), float(points[:, k].max())
+        if low < lo - spacing or high > hi + spacing:
+            name = "xyz"[k]
+            raise EstimatorError(f"case periodic.{name} = [{lo:.6g}, {hi:.6g}] but the fluid particles span {name} = "
+                                 f"{low:.6g} to {high:.6g}: set periodic.{name} (--periodic {name}=LO:HI) to the "
+                                 "period of the data, or remove it if the flow is not periodic along "
+                                 f"{name}")
