@@ -153,6 +153,34 @@ def test_no_circle_between_packages():
     assert cycles(package_graph(_src_graph())) == []
 
 
+#: the house's room size (issue 21): a module over this many lines says in its docstring why it is "one piece"
+MAX_LINES = 500
+
+
+def oversized(src: Path = SRC) -> list[str]:
+    """Modules under ``src`` over :data:`MAX_LINES` lines whose docstring does not say why they are one piece."""
+    out = []
+    for path in sorted(src.rglob("*.py")):
+        text = path.read_text()
+        if len(text.splitlines()) > MAX_LINES and "one piece" not in (ast.get_docstring(ast.parse(text)) or ""):
+            out.append(f"{path.relative_to(src.parent)} ({len(text.splitlines())} lines)")
+    return out
+
+
+def test_no_module_over_500_lines_without_a_reason():
+    assert oversized() == []
+
+
+def test_the_size_check_finds_a_large_module(tmp_path):
+    pkg = tmp_path / "mpsshear"
+    pkg.mkdir()
+    body = "x = 1\n" * MAX_LINES
+    (pkg / "large.py").write_text('"""A large module."""\n' + body)
+    (pkg / "kept.py").write_text('"""Kept as one piece: its parts share one state."""\n' + body)
+    (pkg / "small.py").write_text(body)
+    assert oversized(pkg) == [f"mpsshear/large.py ({MAX_LINES + 1} lines)"]
+
+
 def test_reference_solver_imports_nothing_of_mpsshear():
     graph = import_graph(ROOT / "reference_solver", top="mpsshear")
     assert {m: sorted(t) for m, t in graph.items() if t} == {}
