@@ -17,10 +17,10 @@ from mpsshear.neighbors.box import (Box, _frame, _tree_coordinates, column_max, 
                                     minimum_image, take_rows)
 from mpsshear.neighbors.near import _anchor_keys, _dilated_grid, near_mask
 from mpsshear.neighbors.pairs import PairList, displacements, nearest_distance, nearest_k, pairs_within
-from mpsshear.neighbors.spacing import (SPACING_MIN_FLUID, SPACING_RATIO, SPACING_SAMPLE, check_spacing,
-                                        fluid_spacing, spacing_mismatch)
+from mpsshear.neighbors.spacing import (SPACING_FULL_FLUID, SPACING_MIN_FLUID, SPACING_RATIO, SPACING_SAMPLE,
+                                        SPACING_SPARSE_LOW, check_spacing, fluid_spacing, spacing_mismatch)
 
 __all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
            "finite_rows", "column_min", "column_max", "take_rows",
            "displacements", "fluid_spacing", "nearest_k", "check_spacing", "spacing_mismatch", "SPACING_RATIO",
-           "SPACING_MIN_FLUID", "SPACING_SAMPLE"]
+           "SPACING_MIN_FLUID", "SPACING_SAMPLE", "SPACING_FULL_FLUID", "SPACING_SPARSE_LOW"]
