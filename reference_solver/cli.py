@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      + ", ".join(f"{k}={v}" for k, v in SCHEME_DEFAULTS.items()) + ", scheme=default|paper")
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("scene", choices=list(SCENES), help="the scene to run")
-    parser.add_argument("--resolution", type=float, default=None, help="particles across the channel height or the gap (see below)")
+    parser.add_argument("--resolution", type=float, default=None, help="particles across the channel height or the gap, or per cylinder radius (see below)")
     parser.add_argument("--param", action="append", type=_param, default=[], metavar="K=V",
                         help="a scene parameter or scheme option, repeatable (e.g. --param accel=2)")
     parser.add_argument("--t-end", type=float, default=None, help="end time [s] (scene default if omitted)")

@@ -49,7 +49,7 @@ def estimate(scene: str, resolution: float, scene_p: dict, scheme: dict, t_end: 
     layout parameter, with the builder's message)."""
     particles, l0 = layout_size(scene, resolution, scene_p, scheme["re_factor"])
     nu = float(scene_p["viscosity"]) / float(scene_p["density"])
-    speed = speed_scale(scene, scene_p, t_end)
+    speed = speed_scale(scene, scene_p, t_end, resolution)
     limits = {"the diffusion limit": scheme["diffusion"] * l0 * l0 / nu, "the output interval": dt_out}
     if speed > 0:
         limits[f"the Courant limit at the speed scale {speed:.3g} m/s"] = scheme["courant"] * l0 / speed
@@ -70,7 +70,7 @@ def _hours(seconds: float) -> str:
 
 
 #: the parameter that sets each scene's speed scale
-SPEED_PARAM = {"poiseuille": "accel", "couette": "speed", "stokes_first": "speed", "taylor_couette": "omega"}
+SPEED_PARAM = {"poiseuille": "accel", "couette": "speed", "stokes_first": "speed", "taylor_couette": "omega", "cylinder_array": "reynolds"}
 
 
 def check(scene: str, est: Estimate, t_end: float, force: bool) -> None:

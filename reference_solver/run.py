@@ -19,7 +19,7 @@ import numpy as np
 from . import feasibility
 from .errors import SolverError
 from .pressure import SingularPressure
-from .scenes import ABSENT_MEANS, BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS
+from .scenes import ABSENT_MEANS, BUILDERS, PAPER_SCHEME, SCENES, SCHEME_DEFAULTS, default_times
 from .solver import Simulation
 
 #: Choices of the string-valued scheme options.
@@ -52,7 +52,9 @@ def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
     if given.pop("scheme", "default") == "paper":
         scheme.update(PAPER_SCHEME)
     for key, value in given.items():
-        if key in scene_p:
+        if key in scene_p and isinstance(spec["params"][key], bool):  # a switch (cylinder_array's channel)
+            scene_p[key] = _coerce(scene, key, value, spec["params"][key])
+        elif key in scene_p:
             scene_p[key] = None if value is None else _finite(scene, key, value)
         elif key in scheme:
             default = SCHEME_DEFAULTS[key]
@@ -167,15 +169,17 @@ def run_scene(
     scene = _scene_name(scene)
     spec = SCENES[scene]
     resolution = float(spec["resolution"] if resolution is None else resolution)
-    t_end = float(spec["t_end"] if t_end is None else t_end)
-    dt_out = float(spec["dt_out"] if dt_out is None else dt_out)
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise SolverError(f"{scene}: --resolution {resolution} must be a positive number.")
+    scene_p, scheme = split_params(scene, params)
+    t_end = float(default_times(scene, resolution, scene_p)[0] if t_end is None else t_end)
+    if dt_out is None:  # the scene's own interval, or ten snapshots where it has none (cylinder_array)
+        dt_out = spec["dt_out"] if spec["dt_out"] is not None else t_end / 10
+    dt_out = float(dt_out)
     if not (math.isfinite(t_end) and t_end > 0):
         raise SolverError(f"{scene}: --t-end {t_end} must be a positive time in seconds.")
     if not (math.isfinite(dt_out) and dt_out > 0):
         raise SolverError(f"{scene}: --dt-out {dt_out} must be a positive time in seconds.")
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise SolverError(f"{scene}: --resolution {resolution} must be a positive number.")
-    scene_p, scheme = split_params(scene, params)
     cost = feasibility.estimate(scene, resolution, scene_p, scheme, t_end, dt_out)
     feasibility.check(scene, cost, t_end, force)
     built = BUILDERS[scene](resolution, scene_p, scheme["re_factor"])

@@ -21,16 +21,15 @@ Every builder returns a :class:`Scene`; :data:`SCENES` holds the defaults as dat
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from .boundary import Wall
+from .cylinder_array import CYLINDER_ARRAY_SPEC, build_cylinder_array, cylinder_layout_size, cylinder_speed_scale, cylinder_t_end
 from .errors import SolverError
 from .neighbors import Box
+from .scene_base import GLYCERIN, Scene, _positive
 
-GLYCERIN = {"density": 1260.0, "viscosity": 1.412}
 
 #: Scheme options common to all scenes (``--param K=V``), see solver.py for their meaning.
 SCHEME_DEFAULTS = {
@@ -117,37 +116,8 @@ SCENES = {
         "resolution": 40, "resolution_means": "height / l0", "t_end": 0.5, "dt_out": 0.05,
         "params": {"speed": 0.5, "height": 0.2, "length": None, **GLYCERIN},
     },
+    "cylinder_array": CYLINDER_ARRAY_SPEC,  # t_end and dt_out from the parameters: default_times
 }
-
-
-@dataclass
-class Scene:
-    """A built scene. Arrays: ``pos`` (N, 2) [m], ``kind`` (N,) 0 fluid / 1 wall / 2 dummy,
-    ``wall_of`` (N,) wall index or -1; ``accel`` (2,) [m/s^2]; ``char_speed`` [m/s]."""
-
-    name: str
-    pos: np.ndarray
-    kind: np.ndarray
-    wall_of: np.ndarray
-    walls: list
-    box: Box
-    l0: float
-    density: float
-    viscosity: float
-    accel: np.ndarray
-    char_speed: float
-    case: dict
-    inside: Callable[[np.ndarray], np.ndarray]
-
-
-def _positive(name: str, value, scene: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise SolverError(f"{scene}: parameter {name}={value!r} is not a number: give --param {name}=<number>.") from None
-    if not math.isfinite(value) or value <= 0:
-        raise SolverError(f"{scene}: parameter {name}={value} must be positive: give --param {name}=<positive number>.")
-    return value
 
 
 def _channel_grid(scene: str, resolution: float, p: dict, re_factor: float) -> tuple[int, int, float, float]:
@@ -293,12 +263,25 @@ BUILDERS = {
     "couette": build_couette,
     "taylor_couette": build_taylor_couette,
     "stokes_first": build_stokes_first,
+    "cylinder_array": build_cylinder_array,
 }
+
+
+def default_times(scene: str, resolution: float, p: dict) -> tuple[float, float]:
+    """(t_end, dt_out) [s] of a scene by default: its SCENES entry, or where that is None computed
+    from the parameters (cylinder_array: steady to 0.5 %, ten snapshots)."""
+    spec = SCENES[scene]
+    if spec["t_end"] is not None:
+        return float(spec["t_end"]), float(spec["dt_out"])
+    t_end = float(f"{cylinder_t_end(resolution, p):.3g}")
+    return t_end, t_end / 10
 
 
 def layout_size(scene: str, resolution: float, p: dict, re_factor: float) -> tuple[int, float]:
     """(particles, l0 [m]) of a scene's layout without building it (the same rules and checks as
     its builder), so that a run too big to make is refused before any array is allocated."""
+    if scene == "cylinder_array":
+        return cylinder_layout_size(resolution, p)
     if scene == "taylor_couette":
         _, dr, _, _, counts = _annulus_rings(resolution, p)
         return int(counts.sum()), dr
@@ -306,11 +289,13 @@ def layout_size(scene: str, resolution: float, p: dict, re_factor: float) -> tup
     return ncol * (rows + 5), l0
 
 
-def speed_scale(scene: str, p: dict, t_end: float) -> float:
+def speed_scale(scene: str, p: dict, t_end: float, resolution: float | None = None) -> float:
     """The largest speed [m/s] a run from rest to ``t_end`` [s] should reach: the moving wall's
     speed (Couette, Stokes), ``omega R1`` (Taylor-Couette), or for Poiseuille the smaller of the
     steady centre-line speed ``|a| H^2/(8 nu)`` and ``|a| t_end`` (the start-up is monotone and
-    no faster than free acceleration)."""
+    no faster than free acceleration); cylinder_array: its own (cylinder_array.py, needs ``resolution``)."""
+    if scene == "cylinder_array":
+        return cylinder_speed_scale(resolution, p, t_end)
     if scene == "taylor_couette":
         return abs(float(p["omega"])) * float(p["inner_radius"])
     if scene == "poiseuille":

@@ -1,0 +1,3 @@
+"""Independent references computed on demand (a layer beside :mod:`mpsshear.analytic`: imports only
+numpy, scipy and scikit-fem): :mod:`mpsshear.references.cylinder_array`, the finite-element
+solution of the periodic cylinder array and its channel variant."""
