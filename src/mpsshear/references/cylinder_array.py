@@ -214,14 +214,14 @@ def solve(
     fu = FacetBasis(mesh, ElementTriP2(), facets=cyl_facets, intorder=6)
     fp = FacetBasis(mesh, ElementTriP1(), facets=cyl_facets, intorder=6)
     gx, gy = fu.interpolate(ux).grad, fu.interpolate(uy).grad
-    pw = fp.interpolate(p).value
+    pw = np.asarray(fp.interpolate(p))
     n = -fu.normals  # outward from the fluid is into the cylinder: n out of the cylinder is minus that
     sxx, syy, sxy = 2 * mu * gx[0], 2 * mu * gy[1], mu * (gx[1] + gy[0])
     tvx, tvy = sxx * n[0] + sxy * n[1], sxy * n[0] + syy * n[1]
     dS = fu.dx  # quadrature weights times the facet Jacobian (nfacets, nqp)
     force_viscous = np.array([np.sum(tvx * dS), np.sum(tvy * dS)])
     force_pressure = np.array([-np.sum(pw * n[0] * dS), -np.sum(pw * n[1] * dS)])
-    xq = fu.global_coordinates().value
+    xq = np.asarray(fu.global_coordinates())
     th = np.mod(np.arctan2(xq[1] - centre[1], xq[0] - centre[0]), 2 * np.pi).ravel()
     tau = (-np.sin(th) * tvx.ravel() + np.cos(th) * tvy.ravel())
     order = np.argsort(th)
