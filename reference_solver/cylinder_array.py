@@ -41,6 +41,10 @@ CYLINDER_ARRAY_SPEC = {
     "resolution": 10, "resolution_means": "a / l0 (spacings per cylinder radius)", "t_end": None, "dt_out": None,
     "params": {"solid_fraction": 0.2, "reynolds": 0.1, "accel": None, "radius": 0.02, "channel": False,
                "length": None, "height": None, **GLYCERIN},
+    # remesh at half the common disorder threshold: at 0.004 the disorder that builds up around the
+    # cylinder slows the flow by up to 17 % before the first remesh (a/l0 = 10, Stokes, c = 0.2;
+    # superficial velocity -10 % on average over t = 1-3 s, oscillating +-7 %); at 0.002, -1.8 %
+    "scheme": {"remesh_disorder": 0.002},
 }
 
 #: steady to 0.5 %: the end time in units of the start-up's time constant ``tau`` (cylinder_tau)

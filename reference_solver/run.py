@@ -45,7 +45,7 @@ def split_params(scene: str, params: dict | None) -> tuple[dict, dict]:
     """(scene parameters, scheme options), defaults filled, values checked; SolverError on a bad key."""
     spec = SCENES[scene]
     scene_p = dict(spec["params"])
-    scheme = dict(SCHEME_DEFAULTS)
+    scheme = {**SCHEME_DEFAULTS, **spec.get("scheme", {})}  # a scene's own defaults (cylinder_array's remeshing)
     given = dict(params or {})
     if given.get("scheme", "default") not in CHOICES["scheme"]:
         raise SolverError(f"{scene}: parameter scheme={given['scheme']!r} is unknown: use --param scheme=default or scheme=paper.")

@@ -43,3 +43,19 @@ def test_full_demo(tmp_path):
         errors = pd.read_csv(tmp_path / "demo" / name / "errors.csv")
         last = errors[(errors["quantity"] == "wall_shear_stress") & (errors["time"] == errors["time"].max())]
         assert (last["relative_error"] < 0.2).all()  # resolution 20 / 15 runs: the right magnitude, sign and wall
+
+
+def test_demo_cylinder_case_is_compared_with_the_fem_reference(tmp_path, monkeypatch):
+    monkeypatch.setattr(demo, "DEMO_CASES", {"cylinder_array": ("cylinder_array", 5, {}, 0.02, 0.01)})
+    monkeypatch.setattr(demo, "DEMO_FEM_MESH", (32, 8))
+    monkeypatch.setenv("MPSSHEAR_PYVISTA", "0")
+    monkeypatch.setenv("MPSSHEAR_CACHE", str(tmp_path / "cache"))
+    report = demo.run_demo(tmp_path / "demo", verbose=False).read_text()
+    assert "(cylinder_array/report.md)" in report
+    assert "![cylinder_array: wall shear stress along the cylinder](cylinder_array/shear_along_wall.png)" in report
+    assert (tmp_path / "demo" / "cylinder_array" / "shear_along_wall.png").is_file()
+    rows = {line.split("|")[1].strip(): line.split("|")[2:5] for line in report.splitlines() if line.startswith("| ") and "[" in line}
+    solver_u, fem_u, _ = (float(v) for v in rows["superficial velocity [m/s]"])
+    # the run stops at t = 0.02 s, 0.14 of the start-up's time constant: far from the steady speed
+    assert 0 < solver_u < 0.5 * fem_u
+    assert list((tmp_path / "cache" / "references").glob("cylinder_array-*.npz"))

@@ -110,6 +110,20 @@ def _solve_linear(A: sp.csc_matrix, b: np.ndarray) -> np.ndarray:
     return x
 
 
+def _mapping(mesh):
+    """The mesh's isoparametric mapping with the inverse map's Newton tolerance relative to the
+    element size: scikit-fem's absolute 1e-12 (reference coordinates) is out of round-off's reach
+    on fine meshes (measured: the 192x48 O-grid at c = 0.2 fails), 1e-10 still places the facet
+    quadrature points to 1e-10 of an element."""
+    from skfem.mapping import MappingIsoparametric
+
+    class _Tolerant(MappingIsoparametric):
+        def invF(self, x, tind=None, newton_max_iters=50, newton_tol=1e-10):
+            return super().invF(x, tind=tind, newton_max_iters=newton_max_iters, newton_tol=newton_tol)
+
+    return _Tolerant(mesh, mesh.elem(), mesh.bndelem)
+
+
 def _reduction(master: np.ndarray, fixed: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
     """Prolongation P (N, Nr): reduced unknowns (masters not fixed) -> all dofs (fixed ones 0)."""
     keep = (master == np.arange(len(master))) & ~fixed
@@ -211,8 +225,9 @@ def solve(
     bf = mesh.boundary_facets()
     ends = mesh.p[:, mesh.facets[:, bf]]  # (2, 2, nb): both vertices of a boundary facet on the circle
     cyl_facets = bf[np.all(np.abs(np.hypot(ends[0] - centre[0], ends[1] - centre[1]) - a) < tol_x, axis=0)]
-    fu = FacetBasis(mesh, ElementTriP2(), facets=cyl_facets, intorder=6)
-    fp = FacetBasis(mesh, ElementTriP1(), facets=cyl_facets, intorder=6)
+    mapping = _mapping(mesh)
+    fu = FacetBasis(mesh, ElementTriP2(), mapping=mapping, facets=cyl_facets, intorder=6)
+    fp = FacetBasis(mesh, ElementTriP1(), mapping=mapping, facets=cyl_facets, intorder=6)
     gx, gy = fu.interpolate(ux).grad, fu.interpolate(uy).grad
     pw = np.asarray(fp.interpolate(p))
     n = -fu.normals  # outward from the fluid is into the cylinder: n out of the cylinder is minus that
