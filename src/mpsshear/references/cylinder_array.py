@@ -111,17 +111,29 @@ def _solve_linear(A: sp.csc_matrix, b: np.ndarray) -> np.ndarray:
 
 
 def _mapping(mesh):
-    """The mesh's isoparametric mapping with the inverse map's Newton tolerance relative to the
-    element size: scikit-fem's absolute 1e-12 (reference coordinates) is out of round-off's reach
-    on fine meshes (measured: the 192x48 O-grid at c = 0.2 fails), 1e-10 still places the facet
-    quadrature points to 1e-10 of an element."""
+    """The mesh's isoparametric mapping with a sturdier inverse map than scikit-fem's (Newton from
+    the centroid, clipped to the unit square, absolute tolerance 1e-12: measured to fail on the
+    192x48 O-grid at c = 0.2 and on every mesh at c = 0.4): Newton from the inverse of the
+    element's affine (vertex) map, unclipped, to a step below 1e-12 of the reference element."""
     from skfem.mapping import MappingIsoparametric
 
-    class _Tolerant(MappingIsoparametric):
-        def invF(self, x, tind=None, newton_max_iters=50, newton_tol=1e-10):
-            return super().invF(x, tind=tind, newton_max_iters=newton_max_iters, newton_tol=newton_tol)
+    class _Sturdy(MappingIsoparametric):
+        def invF(self, x, tind=None, newton_max_iters=30, newton_tol=1e-12):
+            t = self.mesh.t if tind is None else self.mesh.t[:, tind]
+            v = self.mesh.p[:, t]  # (2, 3, ne)
+            e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+            det = e1[0] * e2[1] - e1[1] * e2[0]
+            d = x - v[:, 0][:, :, None]
+            X = np.stack([(e2[1][:, None] * d[0] - e2[0][:, None] * d[1]) / det[:, None],
+                          (-e1[1][:, None] * d[0] + e1[0][:, None] * d[1]) / det[:, None]])
+            for _ in range(newton_max_iters):
+                dX = np.einsum("ijkl,jkl->ikl", self.invDF(X, tind), x - self.F(X, tind))
+                X = X + dX
+                if np.abs(dX).max() < newton_tol:
+                    return X
+            raise RuntimeError(f"the inverse isoparametric map did not converge (last step {np.abs(dX).max():.3g})")
 
-    return _Tolerant(mesh, mesh.elem(), mesh.bndelem)
+    return _Sturdy(mesh, mesh.elem(), mesh.bndelem)
 
 
 def _reduction(master: np.ndarray, fixed: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
