@@ -83,7 +83,7 @@ def main(argv: list[str]) -> None:
         U = superficial(run, 1 - math.pi * cyl["radius"] ** 2 / (L * H))
         result = analyze(run, out=base / f"analysis_{res:g}")
         err, drag = tau_error(result, ref, cyl["center"])
-        n = len(read_snapshot(list_snapshots(run)[0])["kind"])
+        n = int(read_snapshot(list_snapshots(run)[0]).sizes["particle"])
         print(f"{res:5g} {n:9d} {cpu:12.1f} {U:11.5g} {ref.superficial_velocity:11.5g} {U / ref.superficial_velocity - 1:7.2%} "
               f"{drag:12.5g} {ref.force_viscous[0]:10.5g} {drag / ref.force_viscous[0] - 1:7.2%} {ref.force_pressure[0]:10.5g} {err:10.3f}")
 
