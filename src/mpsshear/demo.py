@@ -59,7 +59,8 @@ def run_demo(out: str | Path | None = None, *, verbose: bool = True) -> Path:
         run_dir = out / "runs" / name
         shutil.rmtree(run_dir, ignore_errors=True)  # a re-run redoes the solver run from scratch
         if verbose:
-            print(f"[demo] {name}: reference solver, resolution {resolution}, {params}, t_end {t_end} s", flush=True)
+            print(f"[demo] {name}: reference solver, resolution {resolution}, {params}, "
+                  f"t_end {'the scene default' if t_end is None else f'{t_end} s'}", flush=True)
         t0 = _time.perf_counter()
         reference_solver.run_scene(scene, resolution=resolution, params=dict(params), t_end=t_end, dt_out=dt_out,
                                    out_dir=run_dir, progress=progress.enabled())
@@ -102,7 +103,7 @@ def _cylinder_lines(run_dir: Path, analysis_dir: Path) -> list[str]:
 
     from mpsshear.io import list_snapshots, read_snapshot
     from mpsshear.references.cylinder_array import reference
-    from mpsshear.report.markdown import markdown_table
+    from mpsshear.report.markdown import _pct, markdown_table
 
     case = json.loads((run_dir / "case.json").read_text(encoding="utf-8"))
     cyl = case["walls"][0]["surface"]["cylinder"]
@@ -132,7 +133,7 @@ def _cylinder_lines(run_dir: Path, analysis_dir: Path) -> list[str]:
             f"O-grid; solid fraction {1 - fraction:.4f}, Re {ref.reynolds:.3g}; momentum balance rho g (L^2 - pi a^2) = "
             f"{ref.balance:.4g} N/m). The solver's superficial velocity is averaged over the last three snapshots; "
             "the viscous force is mpsshear's drag on the last one.", "",
-            markdown_table(rows), ""]
+            markdown_table(rows, {"relative difference": _pct}), ""]
 
 
 def main(args: argparse.Namespace) -> int:
