@@ -208,7 +208,7 @@ def test_time_step_is_the_smallest_of_the_stated_limits():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(scene="pipe"), "scene 'pipe' is unknown: use one of poiseuille, couette, taylor_couette, stokes_first."),
+        (dict(scene="pipe"), "scene 'pipe' is unknown: use one of poiseuille, couette, taylor_couette, stokes_first, cylinder_array."),
         (dict(params={"acel": 1}), "poiseuille: parameter 'acel' is unknown: use one of "),
         (dict(params={"accel": "fast"}), "poiseuille: parameter accel='fast' is not a finite number: give --param accel=<number>."),
         (dict(params={"source": "magic"}), "poiseuille: parameter source='magic' is unknown: use one of standard, mixed, divergence."),
