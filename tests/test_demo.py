@@ -54,8 +54,8 @@ def test_demo_cylinder_case_is_compared_with_the_fem_reference(tmp_path, monkeyp
     assert "(cylinder_array/report.md)" in report
     assert "![cylinder_array: wall shear stress along the cylinder](cylinder_array/shear_along_wall.png)" in report
     assert (tmp_path / "demo" / "cylinder_array" / "shear_along_wall.png").is_file()
-    rows = {line.split("|")[1].strip(): line.split("|")[2:5] for line in report.splitlines() if line.startswith("| ") and "[" in line}
-    solver_u, fem_u, _ = (float(v) for v in rows["superficial velocity [m/s]"])
+    rows = {line.split("|")[1].strip(): line.split("|")[2:4] for line in report.splitlines() if line.startswith("| ") and "[" in line}
+    solver_u, fem_u = (float(v) for v in rows["superficial velocity [m/s]"])
     # the run stops at t = 0.02 s, 0.14 of the start-up's time constant: far from the steady speed
     assert 0 < solver_u < 0.5 * fem_u
     assert list((tmp_path / "cache" / "references").glob("cylinder_array-*.npz"))
