@@ -23,6 +23,7 @@ LAYERS = [
     ("data model", ["mpsshear", "mpsshear.errors", "mpsshear.messages", "mpsshear.datamodel", "mpsshear.case", "mpsshear.case_flags",
                     "mpsshear.region", "mpsshear.progress", "mpsshear.analytic", "mpsshear.analytic_bodies",
                     "mpsshear.synthetic", "mpsshear.synthetic.*", "mpsshear.synthetic_bodies",
+                    "mpsshear.references", "mpsshear.references.*",
                     "mpsshear.report.atomic"]),
     ("neighbours", ["mpsshear.neighbors", "mpsshear.neighbors.*"]),
     ("io", ["mpsshear.io", "mpsshear.io.*"]),
