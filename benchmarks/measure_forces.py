@@ -7,14 +7,14 @@ Per flow: the wall pressure's median / max error over max |p|, the forces agains
 shear: torque -2 pi mu gamma a^2; 3D Stokes sphere: 4 pi / 2 pi / 6 pi mu a U), and the change of the
 pressure force when a background pressure of 10 times the dynamic pressure scale 1/2 rho U^2 is added.
 
-Then the same forces on h/bodies' layouts (:mod:`mpsshear.synthetic_bodies`: the Stokes sphere at a/l0 = 10
+Then the same forces on the layouts (:mod:`mpsshear.synthetic_bodies`: the Stokes sphere at a/l0 = 10
 and 20, MPS and SPH wall rows, declared or not, with and without a background of 10 x 1/2 rho U^2).
 
 Run: ``.venv/bin/python benchmarks/measure_forces.py [method]`` (default the default method; about 3 min).
 Measured (default method): sphere a/l0 = 10 MPS declared viscous -16.8 %, pressure -1.7 %, total -11.8 %
 (unchanged with the background); a/l0 = 20 -8.5 / -0.16 / -5.7 %; SPH rows a/l0 = 10 -15.4 / -1.3 / -10.7 %;
 undeclared a/l0 = 10 (osculating spheres) -14.5 / +0.7 / -9.5 %. The pressure part meets issue 18's 3 %; the total waits on the
-viscous part (h/fit).
+viscous part (the shear fit).
 """
 
 import os

@@ -1,7 +1,7 @@
 """Viscous drag on a Stokes sphere: what the geometry alone achieves (declared sphere, true distances and
 foot frames) against the undeclared wall, at a/l0 = 5, 10, 20, default method and ``quadratic``.
 
-Layout (a small local one until h/bodies' jittered layouts land in synthetic.py): a cubic fluid lattice
+Layout (a small local one, unjittered; the jittered layouts are in mpsshear.synthetic_bodies): a cubic fluid lattice
 of spacing l0 outside the sphere, from one spacing out to 8 spacings out; an MPS wall row on the surface
 (equal-area points, :func:`mpsshear.geometry.sphere.sphere_points`) and 2 dummy rows inside. The exact
 flow (PHYSICS.md section 7): uniform flow U e_x past a sphere at rest, viscous drag 4 pi mu a U.

@@ -1,6 +1,6 @@
 """Small exact Stokes flows past bodies on particle layouts, for the force tests (PHYSICS.md section 7).
 
-Local builders until h/bodies' ``analytic``/``synthetic`` versions land: a 2D cylinder of radius
+Local builders, written beside (and independent of) ``mpsshear.synthetic_bodies``: a 2D cylinder of radius
 ``a`` at the origin in pure strain or simple shear (fluid on concentric rings from one spacing out,
 an MPS wall ring on the surface and two dummy rings inside), and the 3D Stokes sphere in a uniform
 stream (fluid on a jittered cubic lattice from one spacing out, a wall shell of near-uniform

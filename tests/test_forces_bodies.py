@@ -58,7 +58,7 @@ def test_shear_torque_is_the_viscous_one(shear):
     _, exact, res = shear
     out = mpsshear.drag(res)
     assert out["torque_centre_source"].item() == "cylinder centre"
-    # -2 pi mu gamma a^2; the shear fit's own accuracy on this layout is h/fit's: within 10 % here
+    # -2 pi mu gamma a^2; the shear fit's own accuracy on this coarse layout is checked elsewhere (test_bodies_fit): within 10 % here
     assert out["total_torque"].item() == pytest.approx(exact["torque"], rel=0.10)
     assert out["total_torque"].item() == pytest.approx(out["viscous_torque"].item(), abs=1e-12 * abs(exact["torque"]))
 
