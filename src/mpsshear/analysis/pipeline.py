@@ -65,7 +65,7 @@ def analyze(
     ``drag_force``/``torque`` with dim ``body``); its attrs hold ``output_dir`` (when written),
     ``skipped``, ``warnings`` and ``analysis_seconds``.
     """
-    from mpsshear.analysis import outputs
+    from mpsshear.analysis import drag_balance, outputs
     from mpsshear.forces import drag
 
     started = _time.perf_counter()
@@ -107,6 +107,11 @@ def analyze(
         result = merge_totals(result, drag(result, case_dict, region=region))
         case_dict = place_reference_on_found_walls(case_dict, stated, result)
         result = _finish_attrs(result, path, case_dict, options, skipped, region)
+        verdict = drag_balance.check(result, case_dict)
+        result = drag_balance.attach(result, verdict)
+        if verdict and verdict["status"] == "contradicted":
+            notes.append(f"{path}: {verdict['message']}")
+            messages.tell(notes[-1], stacklevel=2)
         sources = list(dict.fromkeys(o.time_source for o in good if o.time_source))
         result.attrs["time_source"] = "+".join(sources) if sources else "file"
         result.attrs["analysis_seconds"] = float(sum(o.seconds for o in good))
