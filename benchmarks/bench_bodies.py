@@ -50,6 +50,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
+import json
 import pstats
 import time
 import warnings
@@ -141,6 +142,19 @@ def sphere_scene(a_over_l0: float = 20, *, half_width: int = 29, jitter: float =
     attrs = {"source_format": "synthetic", "solver": "mpsshear-synthetic", "time_source": "file", "skipped": [],
              "files": [], "wall_surface_offset_spacings": 0.0}
     return snapshot_dataset(position, velocity, kind, 0.0, arrays={"pressure": pressure}, attrs=attrs, case=case)
+
+
+def declared_sphere(ds):
+    """``ds`` (a :func:`sphere_scene`) with its wall declared: ``{"sphere": {"center": 0, "radius": a}}``, a
+    the radius of the wall row (the surface the particles stand on)."""
+    case = dict(case_of(ds))
+    wall = ds["position"].values[0][ds["kind"].values[0] == WALL]
+    radius = float(np.median(np.linalg.norm(wall, axis=1)))
+    case["walls"] = [{"name": "sphere", "surface": {"sphere": {"center": [0.0, 0.0, 0.0], "radius": radius}},
+                      "motion": None}]
+    out = ds.copy()
+    out.attrs["case"] = json.dumps(case)
+    return out
 
 
 def strip_scene(columns: int):
@@ -282,7 +296,9 @@ def main(argv=None) -> int:
     print(f"{'':<28s} {'':>9s} {'':>9s} {'':>7s} | {'wall clock':<42s} | {'CPU':<42s}")
     print(f"{'scene':<28s} {'particles':>9s} {'fluid':>9s} {'walls':>7s} | {cols} | {cols}")
     rows = {}
-    for name, ds in () if args.profile_only else ((f"sphere a/l0 = {a_l0:g}, 3D", sphere), (f"strip res 20, {columns} l0, 2D", strip)):
+    scenes = ((f"sphere a/l0 = {a_l0:g}, 3D", sphere), (f"sphere a/l0 = {a_l0:g}, declared", declared_sphere(sphere)),
+              (f"strip res 20, {columns} l0, 2D", strip))
+    for name, ds in () if args.profile_only else scenes:
         rows[name] = timed(ds, args.repeat)
         print(report(name, rows[name]), flush=True)
     print("(a) cKDTree build over the fluid + ball query of the wall points at the default's radius; "
@@ -291,6 +307,8 @@ def main(argv=None) -> int:
         print(f"  {name}: radius {row['radius']:.4g} m (quadratic {row['radius_q']:.4g} m); {100 * row['ok']:.1f} % of "
               f"the default's wall points ok, {100 * row['trusted']:.1f} % trusted; statuses {row['flags']}")
 
+    if not args.profile_only:
+        print(*box_growth(a_l0, half, args.repeat), sep="\n")
     text, small = profile_default(sphere)
     big = sphere_scene(a_l0, half_width=int(round(half * 1.5)))  # 3.3x the lattice volume, the same sphere
     _, large = profile_default(big)
@@ -311,10 +329,31 @@ def main(argv=None) -> int:
     return 0
 
 
-def _quiet_default(ds):
+def box_growth(a_l0: float, half: int, repeat: int, factors=(1.0, 1.5, 2.0)) -> list[str]:
+    """CPU time of the default and of quadratic on the undeclared sphere in boxes ``factors`` x wider (the
+    same sphere, the same near-wall fluid; the whole snapshot grows as factor^3), beside (a) over the
+    whole fluid: the lines of a table."""
+    lines = ["the same sphere in larger boxes (the near-wall fluid fixed): CPU [s], best of "
+             f"{repeat}; a bare search over the whole fluid grows with the box, the estimators should not",
+             f"{'box':>5} {'particles':>10} {'(a) s':>8} {'(b) s':>8} {'(c) s':>8} {'(b)/(b)1':>9} {'(c)/(c)1':>9}"]
+    first = None
+    for f in factors:
+        ds = sphere_scene(a_l0, half_width=int(round(half * f)))
+        radius = float(_quiet_default(ds).attrs["radius"])
+        fluid, points, boxsize = bare_inputs(ds, ds["position"].values[0][ds["kind"].values[0] == WALL])
+        t = {"bare": cpu_of(lambda: bare_search(fluid, points, boxsize, radius), repeat),
+             "quadratic": cpu_of(lambda: _quiet_default(ds, "quadratic"), repeat),
+             "default": cpu_of(lambda: _quiet_default(ds), repeat)}
+        first = first or t
+        lines.append(f"{f:5.2f} {int(ds.sizes['particle']):>10,d} {t['bare']:8.3f} {t['quadratic']:8.3f} "
+                     f"{t['default']:8.3f} {t['quadratic'] / first['quadratic']:9.2f} {t['default'] / first['default']:9.2f}")
+    return lines
+
+
+def _quiet_default(ds, method=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return mpsshear.wall_shear(ds)
+        return mpsshear.wall_shear(ds, method=method or estimators.DEFAULT_METHOD)
 
 
 if __name__ == "__main__":
