@@ -363,12 +363,25 @@ def basis_linear(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
 def basis_tangential(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Quadratic in ``d`` and the tangential coordinates: 2D ``[1, d, d^2, s, s d, s^2]``;
     3D ``[1, d, d^2, s1, s2, s1 d, s2 d, s1^2, s1 s2, s2^2]``."""
-    cols = [np.ones_like(d), d, d * d]
     k = s.shape[1]
-    cols += [s[:, i] for i in range(k)]
-    cols += [s[:, i] * d for i in range(k)]
-    cols += [s[:, i] * s[:, j] for i in range(k) for j in range(i, k)]
-    return _design(cols)
+    # formed in place, column by column (no list of temporaries: P is every sample pair of the fit)
+    out = np.empty((3 + 2 * k + k * (k + 1) // 2, len(d))).T
+    out[:, 0] = 1.0
+    out[:, 1] = d
+    np.multiply(d, d, out=out[:, 2])
+    sc = [np.ascontiguousarray(s[:, i]) for i in range(k)]  # strided columns read once each
+    c = 3
+    for i in range(k):  # loops over the few tangential axes, not samples
+        out[:, c] = sc[i]
+        c += 1
+    for i in range(k):
+        np.multiply(sc[i], d, out=out[:, c])
+        c += 1
+    for i in range(k):
+        for j in range(i, k):
+            np.multiply(sc[i], sc[j], out=out[:, c])
+            c += 1
+    return out
 
 
 def wendland(q: np.ndarray) -> np.ndarray:

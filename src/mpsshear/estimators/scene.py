@@ -247,8 +247,11 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             # particles (MPS: the one wall row; SPH: all rows, which tilts them at open ends)
             solid_mine = (solid_body == b) & is_wall
             pca_radius = ROUGH_PCA_SPACINGS * spacing
-            n_all, q_all, _ = geometry.estimate_normals(take_rows(solid_pos, solid_mine), fluid_pos_all, pca_radius,
-                                                        box=box, orient_radius=2.5 * pca_radius)
+            rough_pos, orient_radius = take_rows(solid_pos, solid_mine), 2.5 * pca_radius
+            # the sign reads fluid within orient_radius only: the tree over that band, not the whole snapshot
+            near = near_mask(fluid_pos_all, rough_pos, orient_radius, box=box)
+            n_all, q_all, _ = geometry.estimate_normals(rough_pos, take_rows(fluid_pos_all, np.flatnonzero(near)),
+                                                        pca_radius, box=box, orient_radius=orient_radius)
             # rows of the solid subset that are wall particles, in the order of `mine`
             lookup = np.full(len(solid_pos), -1)
             lookup[np.flatnonzero(solid_mine)] = np.arange(solid_mine.sum())

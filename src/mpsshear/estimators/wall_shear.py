@@ -223,6 +223,15 @@ def _check_3d_extent(position: np.ndarray) -> None:
     """Refuse 3D data whose particles all share one coordinate (time, particle, 3) [m]: their surface
     elements would be 3D areas of a 2D slice, a drag wrong by orders of magnitude."""
     pos = position.reshape(-1, position.shape[-1])
+    # a strided sample first (O(sample), not O(N)): data spread on every axis of the sample (by more than
+    # 1e-9 of its largest extent, a margin far above the refusal's 1e-12) pass on it alone; only a sample
+    # (nearly) flat on some axis sends the whole array through, whose answer is the one given
+    sample = pos[:: max(1, len(pos) // 4096)]
+    sample = sample[np.isfinite(sample).all(axis=1)]
+    if len(sample) >= 2:
+        spread = sample.max(axis=0) - sample.min(axis=0)
+        if np.all(spread > 1e-9 * float(spread.max())):
+            return
     pos = pos[np.isfinite(pos).all(axis=1)]
     if len(pos) < 2:
         return
