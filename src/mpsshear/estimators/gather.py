@@ -122,11 +122,27 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     walls = np.arange(scene.n_walls) if walls is None else np.asarray(walls)
     ok = ~scene.bad[walls]
     walls_ok = walls[ok]
-    centres = take_rows(scene.point if centre == "surface" else scene.wall_position, walls_ok)
     r = np.asarray(radius, dtype=float)
     r = r[ok] if r.ndim else r
     if r.ndim and len(r) and bool(np.all(r == r[0])):
         r = r[0]  # one radius (the first pass): no per-pair trimming in the search
+    # the pressure fits of the balance and of the wall pressure ask for the same samples (1.5 radii, with
+    # s): the last such gather of the scene is kept and handed out again (callers only read Samples)
+    key = None
+    if centre == "surface" and tangential and np.ndim(r) == 0:
+        key = (float(r), walls_ok.tobytes())
+        kept = scene.samples_cache.get("tangential")
+        if kept is not None and kept[0] == key:
+            return kept[1]
+    samples = _gather(scene, r, walls_ok, centre, tangential)
+    if key is not None:
+        scene.samples_cache["tangential"] = (key, samples)
+    return samples
+
+
+def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool) -> Samples:
+    """:func:`gather` of the good wall points ``walls_ok`` at radius ``r`` (scalar or per wall)."""
+    centres = take_rows(scene.point if centre == "surface" else scene.wall_position, walls_ok)
     # only the fluid within reach of these centres enters the search (finer cells than the scene's cut)
     r_max = float(np.max(r)) if np.size(r) else 0.0
     near = np.flatnonzero(near_mask(scene.fluid_position, centres, r_max, box=scene.box, refine=2)) \

@@ -124,6 +124,9 @@ class Scene:
     sphere_center: np.ndarray | None = None
     sphere_radius: np.ndarray | None = None
     sphere_side: np.ndarray | None = None
+    #: the last tangential surface gather (:func:`mpsshear.estimators.gather.gather`), shared by the fits
+    #: that ask for the same samples; emptied once the snapshot's estimate is done
+    samples_cache: dict = field(default_factory=dict)
 
     @property
     def n_walls(self) -> int:

@@ -170,7 +170,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str = DEFAU
             out = module.estimate(sc, radius=fit_radius, fallback=fallback, intercept=intercept,
                                   max_condition=max_condition, **extra)
             out = noise.flag(resolution.flag(sc, out))
-            return wall_pressure.attach(sc, out, None if pressure is None else pressure[sc.fluid_particle], radius)
+            out = wall_pressure.attach(sc, out, None if pressure is None else pressure[sc.fluid_particle], radius)
+            sc.samples_cache.clear()  # the shared samples' memory back before the next snapshot
+            return out
 
         scene, out = estimate_snapshot(
             snap["position"].values, snap["velocity"].values, snap["kind"].values, case,
