@@ -237,10 +237,11 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
         sub = np.flatnonzero(body == b)
         if not len(sub):
             continue
-        mine = rest[sub]
-        x_m = x[sub]
-        rel = vel_r[sub] - geometry.rigid_velocity(spec.motion, x_m)
-        wall_m = wall_r[sub]
+        whole = len(sub) == len(rest)  # one body: its samples are all of them, no copies
+        mine = rest if whole else rest[sub]
+        x_m = x if whole else x[sub]
+        rel = (vel_r if whole else vel_r[sub]) - geometry.rigid_velocity(spec.motion, x_m)
+        wall_m = wall_r if whole else wall_r[sub]
         if spec.surface is not None:
             # the surface answers: the sample's true distance and the frame at its own foot point
             d[mine], t_j = spec.surface.sample_geometry(x_m, fluid[mine], x_m - scene.point[wall_m], scene.normal[wall_m],
@@ -251,29 +252,51 @@ def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.n
             else:  # a curved 2D mesh's osculating circles (NaN elsewhere)
                 circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))
                 rho[mine[circ]] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d[mine[circ]]
-        else:
-            t_j = scene.tangents[wall_m]
-            circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))
-            if len(circ):  # estimated curved wall: distance to its osculating circle
-                w_c = wall_m[circ]
-                rel_c = x_m[circ] - scene.circle_center[w_c]
-                if scene.dimension == 3:  # an osculating cylinder: the offset across its axis
-                    a_c = scene.circle_axis[w_c]
-                    rel_c -= _rowdot(rel_c, a_c)[:, None] * a_c
-                rho_c = np.linalg.norm(rel_c, axis=1)
-                side = scene.circle_side[w_c]
-                d[mine[circ]] = side * (rho_c - scene.circle_radius[w_c])
-                n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
-                t_j[circ] = geometry.tangent_basis(n_j) if scene.dimension == 2 else geometry.axis_tangents(a_c, n_j)
-                rho[mine[circ]] = rho_c
-            ball = np.flatnonzero(np.isfinite(scene.sphere_radius[wall_m])) if scene.sphere_radius is not None \
-                else ()
-            if len(ball):  # estimated sphere-like 3D wall: distance to its osculating sphere, frame at the foot
-                w_s = wall_m[ball]
-                rel_s = x_m[ball] - scene.sphere_center[w_s]
-                r_s = np.linalg.norm(rel_s, axis=1)
-                side = scene.sphere_side[w_s]
-                d[mine[ball]] = side * (r_s - scene.sphere_radius[w_s])
-                n_s = side[:, None] * rel_s / np.where(r_s > 0, r_s, 1.0)[:, None]
-                t_j[ball] = geometry.continued_frame(scene.tangents[w_s], n_s)
-        u[mine] = _along(t_j, rel)
+            u[mine] = _along(t_j, rel)
+            continue
+        _estimated_samples(scene, mine, wall_m, x_m, rel, d, u, rho)
+
+
+def _estimated_samples(scene: Scene, mine: np.ndarray, wall_m: np.ndarray, x_m: np.ndarray, rel: np.ndarray,
+                       d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+    """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices) of wall points
+    ``wall_m``, at ``x_m`` (P, d) [m] with velocities ``rel`` (P, d) [m/s] relative to the wall's motion.
+    Osculating circles and cylinders, osculating spheres (the frame at the foot continued from the wall
+    point's, :func:`mpsshear.geometry.continued_frame`, formed column by column), and the wall point's
+    own frame elsewhere; the per-wall tables are read by column gathers, not (P, d-1, d) row gathers."""
+    circ_w = np.isfinite(scene.circle_radius[wall_m])
+    ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
+        else np.zeros(len(wall_m), bool)
+    plain = np.flatnonzero(~circ_w & ~ball_w)
+    if len(plain):  # (points on a curved wall without a fitted circle or sphere: their own frame)
+        u[mine[plain]] = _along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
+    circ = np.flatnonzero(circ_w)
+    if len(circ):  # estimated curved wall: distance to its osculating circle
+        w_c = wall_m[circ]
+        rel_c = x_m[circ] - scene.circle_center[w_c]
+        if scene.dimension == 3:  # an osculating cylinder: the offset across its axis
+            a_c = scene.circle_axis[w_c]
+            rel_c -= _rowdot(rel_c, a_c)[:, None] * a_c
+        rho_c = np.linalg.norm(rel_c, axis=1)
+        side = scene.circle_side[w_c]
+        d[mine[circ]] = side * (rho_c - scene.circle_radius[w_c])
+        n_j = side[:, None] * rel_c / np.where(rho_c > 0, rho_c, 1.0)[:, None]
+        t_j = geometry.tangent_basis(n_j) if scene.dimension == 2 else geometry.axis_tangents(a_c, n_j)
+        u[mine[circ]] = _along(t_j, rel[circ])
+        rho[mine[circ]] = rho_c
+    ball = np.flatnonzero(ball_w)
+    if len(ball):  # estimated sphere-like 3D wall: distance to its osculating sphere, frame at the foot
+        whole = len(ball) == len(wall_m)
+        w_s = wall_m if whole else wall_m[ball]
+        rel_s = (x_m if whole else take_rows(x_m, ball)) - take_rows(scene.sphere_center, w_s)
+        r_s = np.linalg.norm(rel_s, axis=1)
+        side = np.take(scene.sphere_side, w_s)
+        d[mine[ball]] = side * (r_s - np.take(scene.sphere_radius, w_s))
+        n_s = side[:, None] * rel_s / np.where(r_s > 0, r_s, 1.0)[:, None]
+        # continued_frame's t1 = t - (t . n) n normalised, t2 = n x t1, and the components along them
+        t1 = take_rows(scene.tangents[:, 0], w_s)
+        t1 -= np.einsum("pd,pd->p", t1, n_s)[:, None] * n_s
+        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+        rel_b = rel if whole else take_rows(rel, ball)
+        u[mine[ball], 0] = _rowdot(t1, rel_b)
+        u[mine[ball], 1] = _rowdot(np.cross(n_s, t1), rel_b)
