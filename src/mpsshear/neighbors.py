@@ -485,10 +485,13 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> fl
     half = 0.5 * extent * (SPACING_SAMPLE / n) ** (1.0 / dim)
     rng = np.random.default_rng(seed)
     found = []
+    first = np.ascontiguousarray(points[:, 0])  # one contiguous copy of the column every window scans
     for centre in rng.choice(n, windows, replace=False):  # a loop over the few windows, not particles
-        slab = np.abs(points[:, 0] - points[centre, 0]) <= half[0]  # one column first: O(N) with a small constant
-        local = points[slab] - points[centre]
-        local = local[(np.abs(local) <= half).all(axis=1)]
+        # one column over every point (O(N), a small constant), the others over the survivors only
+        inside = np.flatnonzero(np.abs(first - first[centre]) <= half[0])
+        for k in range(1, dim):  # a loop over axes
+            inside = inside[np.abs(np.take(points[:, k], inside) - points[centre, k]) <= half[k]]
+        local = take_rows(points, inside) - points[centre]
         inner = (np.abs(local) <= 0.5 * half).all(axis=1)
         if inner.sum() < 2 or len(local) < 100:
             continue
@@ -506,7 +509,7 @@ def _fluid_points(data, box: Box | None):
             case = case_of(data) or {}
             box = make_box(case.get("periodic"), int(data.sizes["axis"]))
         kind = np.asarray(data["kind"].isel(time=0).values)
-        points = np.asarray(data["position"].isel(time=0).values)[kind == FLUID]
+        points = take_rows(np.asarray(data["position"].isel(time=0).values), np.flatnonzero(kind == FLUID))
     else:
         points = np.asarray(data, dtype=float)
     return (points[finite_rows(points)] if len(points) else points), box
