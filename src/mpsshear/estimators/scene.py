@@ -252,7 +252,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             pca_radius = ROUGH_PCA_SPACINGS * spacing
             rough_pos, orient_radius = take_rows(solid_pos, solid_mine), 2.5 * pca_radius
             # the sign reads fluid within orient_radius only: the tree over that band, not the whole snapshot
-            near = near_mask(fluid_pos_all, rough_pos, orient_radius, box=box)
+            near = near_mask(fluid_pos_all, rough_pos, orient_radius, box=box, refine=2)
             n_all, q_all, _ = geometry.estimate_normals(rough_pos, take_rows(fluid_pos_all, np.flatnonzero(near)),
                                                         pca_radius, box=box, orient_radius=orient_radius)
             # rows of the solid subset that are wall particles, in the order of `mine`

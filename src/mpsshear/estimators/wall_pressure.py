@@ -57,17 +57,17 @@ VARIABLES = ("wall_pressure", "wall_pressure_std", "pressure_status")
 def basis_cubic(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     """(P, p) Fortran-ordered design of every monomial of degree <= 3 in ``d`` (P,) and the tangential
     coordinates ``s`` (P, k): 10 columns in 2D, 20 in 3D; column 0 is the constant."""
-    variables = [d] + [s[:, i] for i in range(s.shape[1])]
-    cols = [np.ones_like(d)]
-    for order in (1, 2, 3):
-        for combo in combinations_with_replacement(range(len(variables)), order):
-            col = variables[combo[0]].copy()
-            for i in combo[1:]:
-                col *= variables[i]
-            cols.append(col)
-    out = np.empty((len(cols), len(d))).T
-    for c, col in enumerate(cols):
-        out[:, c] = col
+    variables = [np.ascontiguousarray(d)] + [np.ascontiguousarray(s[:, i]) for i in range(s.shape[1])]
+    combos = [()] + [c for order in (1, 2, 3) for c in combinations_with_replacement(range(len(variables)), order)]
+    out = np.empty((len(combos), len(d))).T
+    out[:, 0] = 1.0
+    column = {(): 0}
+    for c, combo in enumerate(combos[1:], start=1):  # a loop over the 10 or 20 columns, not samples
+        if len(combo) == 1:
+            out[:, c] = variables[combo[0]]
+        else:  # the column of the combo's first factors times its last (the same products, formed in place)
+            np.multiply(out[:, column[combo[:-1]]], variables[combo[-1]], out=out[:, c])
+        column[combo] = c
     return out
 
 
