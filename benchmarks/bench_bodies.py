@@ -18,27 +18,36 @@ Scenes:
 - strip: the steady Poiseuille strip of ``bench_estimators.py`` section 1 (resolution 20, 5e4
   columns: 9.5e5 fluid, 1e5 wall points), the README's "1.64x a bare cKDTree" figure.
 
-Measured 2026-12-25 (``bench_bodies.py``, best of 3; 2 cores at load average 12-20 from other
-sessions, so the wall clock is mostly waiting: the CPU columns are the figures to compare):
+Measured 2026-12-25 before the speed work of issue 18 (``bench_bodies.py``, best of 3; 2 cores at load
+average 12-20 from other sessions, so the wall clock is mostly waiting: the CPU columns are the figures
+to compare; wall_pressure not yet attached to every method):
 
     scene                       particles  walls   wall clock: a / b / c [s]   b/a   c/a   CPU: a / b / c [s]   b/a   c/a
     sphere a/l0 = 20, 3D          180,373  5,027   1.19 / 10.5 / 25.9          8.8  21.7   0.106 / 0.665 / 1.462  6.3  13.8
     strip res 20, 5e4 l0, 2D    1,250,000  1e5     2.21 / 23.3 / 17.6         10.5   8.0   0.584 / 1.916 / 2.549  3.3   4.4
 
 (the issue's figures, measured before: sphere default 14.9x, quadratic 5.2x; the strip 1.64x for
-quadratic on a quiet machine.) On the sphere the default's 1.46 s of CPU: the pressure-gradient fit
-of its balance term 0.40 s (``compatible.pressure_gradient``: a 10-column fit over 1.5 radii),
-the scene 0.29-0.30 s (normals estimated from the wall particles 0.11 s), the shear fits 0.19-0.24 s,
-the resolution indicator 0.12-0.15 s, the spacing check 0.04-0.05 s. In a 3.8x larger box (680k
-particles, the same sphere and near-wall fluid; two runs) the call takes 1.16-1.39x the CPU;
-growing with the whole snapshot (cumulative CPU, small -> large box): ``neighbors.nearest_k``
-called by ``geometry.estimate_normals`` (the fluid side of the normals estimated from the wall
-particles, a tree over every fluid particle, ``fluid_pos_all``: 0.075-0.084 -> 0.26-0.28 s,
-3.2-3.7x), the spacing check (``neighbors.check_spacing``, every fluid particle: 0.044-0.049 ->
-0.091 s), ``estimators._check_3d_extent`` (every position: 0.015 -> 0.054 s) and whole-array
-reductions, so ``build_scene`` 0.30-0.33 -> 0.50-0.54 s; not growing: the fits, the gathering of
-samples, the pressure-gradient fit, the resolution indicator (0.149 -> 0.163 s: it reads the
-near-wall fluid only). The profile: docs/benchmarks/bench_bodies_profile.txt.
+quadratic on a quiet machine.) Then the wall pressure (a 20-column cubic fit over 1.5 radii) was
+attached to every method, and the speed work of h/speed followed: before / after it, consecutive runs
+of the same ``timed`` (best of 2, CPU, load average 3 on 2 cores):
+
+    scene                         before: b/a   c/a    after: b/a   c/a
+    sphere a/l0 = 20, undeclared          29.8  35.9          19.4  21.1
+    sphere a/l0 = 20, declared            29.3  27.7          20.9  20.3
+    strip res 20, 5e4 l0, 2D               2.5   2.6           2.7  3.4 (2.8 in the run of this script beside it)
+
+with the per-point wall shear stress and wall pressure of both methods identical to the bit on the
+sphere (undeclared, declared) and the 5e3-column strip. What changed: the orientation of the rough
+normals of an undeclared wall reads the fluid band within its reach (a tree over it, not over every
+fluid particle); the 3D extent check reads a strided sample; the spacing check's windows scan one
+contiguous column; the balance's pressure fit and the wall pressure share one gather (the same samples);
+the per-sample frames of estimated curved walls are formed from column gathers; the cubic and
+tangential designs are formed in place. The default's CPU against the box (``box_growth``, the same
+sphere and near-wall fluid): 1.00 / 0.94 / 1.00 at 1.8e5 / 6.8e5 / 1.6e6 particles (the bare search
+0.10 / 0.26 / 0.65 s): it no longer grows with the whole snapshot. Still far from 3x on the sphere:
+the pressure fits over 1.5 radii (about 1.7e6 sample pairs at 5,027 wall points: ``compatible``'s
+10-column field fit and the wall pressure's 20-column fit, normal matrices by group sums) are most of
+the time. The profile: docs/benchmarks/bench_bodies_profile.txt.
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
