@@ -42,6 +42,10 @@ FACTORS = (1.5, 2.0)
 #: in 3D the check fits at most about this many points per wall (evenly strided): the pooled test needs a
 #: sample, and its fits at 2 radii see 8 times the pairs (a/l0 = 10 sphere: 11 of 16 s with every point)
 MAX_POINTS_3D = 200
+#: in 2D at most this many (a long strip's 5e4 points per wall made the check 3x the whole quadratic fit; the
+#: walls of the tests and the solver's scenes have 16-400 points, all checked): strided points share fewer
+#: samples than neighbours do, so the pooled noise is if anything over-estimated
+MAX_POINTS_2D = 2000
 #: walls whose check fit's cubic term (at 1.5 radii) exceeds this fraction of its slope term are not checked:
 #: a layer that thin is beyond the extrapolation (measured on the exact start-up channel, res 20: 0.31 at
 #: t = 0.5 s, where the check is right; 0.47 at t = 0.25 s and 0.67 in the accel 10 m/s^2, t = 0.1 s layer,

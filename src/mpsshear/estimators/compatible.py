@@ -302,8 +302,9 @@ def _of_body(scene, name: str) -> np.ndarray:
 
 
 def _strided(scene, walls: np.ndarray, most: int) -> np.ndarray:
-    """At most about ``most`` of the points ``walls`` per body, evenly strided (the 3D check's cost: its
-    fits reach 2 radii, 8 times the pairs; the pooled test needs a sample, not every point)."""
+    """At most about ``most`` of the points ``walls`` per body, evenly strided (the check's cost: its fits
+    reach 2 radii, 4 (2D) or 8 (3D) times the pairs; the pooled test needs a sample, not every point; the
+    points contradicted alone are then found among the sample only)."""
     keep = []
     for b in range(len(scene.bodies)):
         mine = walls[scene.body[walls] == b]
@@ -320,8 +321,7 @@ def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, interce
     alone = np.zeros(scene.n_walls, bool)
     if not len(walls) or context.get("check_balance") is False:
         return [], alone
-    if scene.dimension == 3:
-        walls = _strided(scene, walls, balance_check.MAX_POINTS_3D)
+    walls = _strided(scene, walls, balance_check.MAX_POINTS_3D if scene.dimension == 3 else balance_check.MAX_POINTS_2D)
     case, mu = context["case"], float(context["viscosity"])
     rho = (case.get("fluid") or {}).get("density")
     spec = spec_for(intercept, max_condition, np.nan_to_num(terms["curvature"]))
