@@ -161,6 +161,10 @@ def _periodic_tangent(scene, case: dict) -> np.ndarray:
     # (a Taylor-Couette reference); past a body the azimuthal pressure gradient is the flow itself
     axisymmetric = ((case.get("reference") or {}).get("flow") == "taylor_couette")
     for b, body in enumerate(scene.bodies):
+        if not axisymmetric and scene.dimension == 2 and body.surface is not None and body.surface.fit_circle is not None:
+            # a 2D body in a box periodic on both axes (the cylinder array): the across test above has
+            # no axis to look at, yet the azimuth is no periodic direction of the flow past a body
+            out[scene.body == b] = False
         if axisymmetric and body.surface is not None and body.surface.fit_circle is not None:
             mine = scene.body == b
             axis = body.surface.get("axis")

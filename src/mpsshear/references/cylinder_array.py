@@ -60,6 +60,9 @@ class CylinderArraySolution:
     iterations: int
     dofs: int
     extra: dict = field(default_factory=dict)
+    #: with ``solve(probe=points)``: ``{"velocity": (n, 2) [m/s], "pressure": (n,) [Pa]}`` of the
+    #: finite-element field at those points (never cached)
+    probed: dict | None = None
 
     def tau_w_at(self, theta: np.ndarray) -> np.ndarray:
         """tau_w [Pa] interpolated (periodically, linearly) at angles ``theta`` [rad] (M,)."""
@@ -161,11 +164,15 @@ def solve(
     n_radial: int = 16,
     tol: float = 1e-10,
     max_iterations: int = 60,
+    probe: np.ndarray | None = None,
 ) -> CylinderArraySolution:
     """Solve the cell (module docstring) on an O-grid of ``n_theta`` x ``n_radial`` quads (2 triangles each).
 
     ``radius``, ``length``, ``height`` [m] (height = length if None), ``accel`` [m/s^2], ``density``
     [kg/m^3], ``viscosity`` [Pa s] (dynamic). RuntimeError if the Picard iteration does not converge.
+    ``probe`` (n, 2) [m]: points of the fluid in cell coordinates (the cylinder at the origin; wrap
+    periodic images first) where the velocity and the (zero-mean) pressure are sampled into
+    ``probed``.
     """
     from skfem import Basis, ElementTriP1, ElementTriP2, FacetBasis, asm
 
@@ -255,12 +262,44 @@ def solve(
     balance = rho * g * (L * H - math.pi * a * a)
     params = {"radius": a, "length": L, "height": H, "accel": g, "density": rho, "viscosity": mu, "channel": bool(channel),
               "inertia": bool(inertia), "n_theta": int(n_theta), "n_radial": int(n_radial)}
+    probed = None if probe is None else _sample(mesh, ux, uy, p, np.asarray(probe, float))
     return CylinderArraySolution(
-        params=params, superficial_velocity=U, theta=th[order], tau_w=tau[order], p_w=pw.ravel()[order],
+        probed=probed, params=params, superficial_velocity=U, theta=th[order], tau_w=tau[order], p_w=pw.ravel()[order],
         force_pressure=force_pressure, force_viscous=force_viscous, force_total=force_pressure + force_viscous,
         force_residual=force_residual, balance=balance, drag_sa=rho * g * L * L / (mu * U) if U else math.nan,
         reynolds=U * 2 * a * rho / mu, iterations=iterations, dofs=2 * nr + Pp.shape[1],
         extra={"fluid_area": area, "solid_fraction": math.pi * a * a / (L * H)})
+
+
+def _sample(mesh, ux, uy, p, points: np.ndarray) -> dict:
+    """The P2 velocity and P1 pressure at ``points`` (n, 2), through the sturdy isoparametric map
+    (scikit-fem has no element finder for quadratic meshes: the element is found here among the
+    8 nearest by centroid, in chunks so the candidate arrays stay small)."""
+    from scipy.spatial import cKDTree
+    from skfem import Basis, ElementTriP1, ElementTriP2
+
+    mapping = _mapping(mesh)
+    xs = points.T.copy()
+    tree = cKDTree(np.mean(mesh.p[:, mesh.t], axis=1).T)
+    cells = np.empty(xs.shape[1], dtype=np.int64)
+    eps = 1e-9
+    for start in range(0, xs.shape[1], 64):
+        chunk = xs[:, start:start + 64]
+        cand = tree.query(chunk.T, 8)[1]  # (m, 8)
+        X = mapping.invF(np.repeat(chunk, 8, axis=1)[:, :, None], tind=cand.reshape(-1))  # (2, m*8, 1)
+        X = X[:, :, 0].reshape(2, -1, 8)
+        inside = (X[0] >= -eps) & (X[1] >= -eps) & (1 - X[0] - X[1] >= -eps)
+        if not inside.any(axis=1).all():
+            raise RuntimeError("a probe point lies outside the finite-element mesh (inside the cylinder or the cell)")
+        cells[start:start + 64] = cand[np.arange(len(cand)), inside.argmax(axis=1)]
+    out = []
+    for elem, values in ((ElementTriP2(), (ux, uy)), (ElementTriP1(), (p,))):
+        basis = Basis(mesh, elem, mapping=mapping)
+        pts = mapping.invF(xs[:, :, None], tind=cells)
+        phis = np.array([elem.gbasis(mapping, pts, k, tind=cells)[0].value[:, 0] for k in range(basis.Nbfun)])  # (nb, n)
+        dofs = basis.element_dofs[:, cells]  # (nb, n)
+        out.append([np.sum(phis * np.asarray(v)[dofs], axis=0) for v in values])
+    return {"velocity": np.stack(out[0], axis=1), "pressure": out[1][0]}
 
 
 def cell_for(solid_fraction: float, radius: float = 1.0) -> float:
