@@ -3,7 +3,7 @@ against the finite-element reference of the same (built) cell.
 
 Per resolution a/l0 and Reynolds number: the solver's CPU time and its superficial velocity (fluid
 fraction times the mean fluid u_x, averaged over the snapshots of the last third of the run)
-against the FEM's; from ``mpsshear analyze`` (the pipeline a user runs) on the last snapshot: the
+against the FEM's; from ``mpsshear analyze`` (the pipeline a user runs), averaged over the snapshots of the last third: the
 viscous, pressure and total force against the FEM's, the total against the exact balance
 rho g (L^2 - pi a^2), C_D = F_x / (rho U^2 a) (U the solver's own superficial velocity; the FEM's
 for the FEM) against the FEM's, the L2 error of tau_w(theta) and of C_p(theta) (each with its
@@ -55,17 +55,21 @@ def superficial(run: Path, fraction: float) -> float:
     return float(np.mean(speeds))
 
 
-def surface_errors(result, ref, centre, t: int = -1) -> dict:
-    """tau_w and C_p L2 errors / FEM max, and the forces, at snapshot ``t`` of a wall-shear + drag result."""
-    x = result["position"].values[t]
-    tau = result["wall_shear_stress"].values[t]
-    tangent = result["tangent"].values[t]
+def surface_errors(result, ref, centre, times=None) -> dict:
+    """tau_w and C_p L2 errors / FEM max, and the forces, of a wall-shear + drag result, each the mean
+    over the snapshots ``times`` (indices; default the last third: the solver's pressure is noisy from
+    one snapshot to the next, the wall particles stay put)."""
+    nt = result.sizes["time"]
+    ts = list(range(nt * 2 // 3, nt)) if times is None else list(times)
+    x = np.nanmean(result["position"].values[ts], axis=0)
     th = np.arctan2(x[:, 1] - centre[1], x[:, 0] - centre[0])
     e_theta = np.stack([-np.sin(th), np.cos(th)], axis=1)
-    along = tau * np.sign(np.sum(tangent * e_theta, axis=1))  # mpsshear's tangent is (n_y, -n_x) = -e_theta
+    # mpsshear's tangent is (n_y, -n_x) = -e_theta: the sign per snapshot, then the mean
+    along = np.nanmean([result["wall_shear_stress"].values[t] * np.sign(np.sum(result["tangent"].values[t] * e_theta, axis=1))
+                        for t in ts], axis=0)
     ok = np.isfinite(along)
     tau_err = math.sqrt(float(np.mean((along[ok] - ref.tau_w_at(th[ok])) ** 2))) / float(np.abs(ref.tau_w).max())
-    p = result["wall_pressure"].values[t] if "wall_pressure" in result else np.full(len(th), np.nan)
+    p = np.nanmean(result["wall_pressure"].values[ts], axis=0) if "wall_pressure" in result else np.full(len(th), np.nan)
     okp = np.isfinite(p)
     if okp.sum() > 2:
         pf = ref.p_w_at(th[okp])
@@ -73,11 +77,11 @@ def surface_errors(result, ref, centre, t: int = -1) -> dict:
         cp_err = math.sqrt(float(np.mean(dp ** 2))) / float(np.abs(ref.p_w - ref.p_w.mean()).max())
     else:
         cp_err = math.nan
-    status = result["status"].values[t]
-    return {"tau": tau_err, "cp": cp_err, "Fv": float(result["viscous_force"].values[t, 0, 0]),
-            "Fp": float(result["pressure_force"].values[t, 0, 0]), "Ft": float(result["total_force"].values[t, 0, 0]),
-            "noise": int(np.sum(status == st.NOISE_DOMINATED)),
-            "n": int(np.sum(np.isfinite(result["position"].values[t, :, 0]))), "status": status}
+    status = result["status"].values[ts[-1]]
+    force = {k: float(np.mean(result[v].values[ts, 0, 0])) for k, v in
+             (("Fv", "viscous_force"), ("Fp", "pressure_force"), ("Ft", "total_force"))}
+    return {"tau": tau_err, "cp": cp_err, **force, "noise": int(np.sum(status == st.NOISE_DOMINATED)),
+            "n": int(np.sum(np.isfinite(result["position"].values[ts[-1], :, 0]))), "status": status}
 
 
 def cell_coordinates(x: np.ndarray, centre, L: float, H: float) -> np.ndarray:
@@ -96,7 +100,7 @@ def diagnose(run: Path, case: dict, fem_params: dict, spacing: float):
     fluid = ds["kind"].values[0] == 0
     d = cell_coordinates(x, cyl["center"], L, H)
     r = np.hypot(d[:, 0], d[:, 1])
-    on = np.where(fluid[:, None], d, d / np.maximum(r, 1e-300)[:, None] * a * (1 + 1e-6))
+    on = np.where((fluid & (r > a * (1 + 1e-6)))[:, None], d, d / np.maximum(r, 1e-300)[:, None] * a * (1 + 1e-6))
     sol = solve(**fem_params, probe=on)
     u_fem, p_fem = sol.probed["velocity"], sol.probed["pressure"]
     near = fluid & (r - a < 2 * spacing)

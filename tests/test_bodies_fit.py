@@ -51,3 +51,29 @@ def test_channels_keep_the_plain_profile(monkeypatch):
     res = mpsshear.wall_shear(ds)
     assert "unknown" in res.attrs["balance_sources"]
     assert not (res["status"].values == st.BALANCE_UNKNOWN).any()
+
+
+def test_a_body_in_a_fully_periodic_box_keeps_the_along_wall_terms():
+    """Issue 20: the cylinder array declares its box periodic in x and y. Every tangent then has no
+    component on a non-periodic axis, and the cylinder was taken as periodic along its azimuth (no
+    tangential pressure gradient, no along-wall terms: on the reference solver's a/l0 = 5 run the
+    viscous force was -24 %, -15 % with the fix). The same exact flow with such a box declared around it
+    (the body several stencils from the box's edges, so no wrapped neighbour reaches it) must give the numbers it gives
+    without the box, to round-off, and meet issue 18's targets."""
+    import json
+
+    ds = synthetic_bodies.cylinder_in_strain(20)
+    plain = mpsshear.wall_shear(ds)["wall_shear_stress"].values
+    case = json.loads(ds.attrs["case"])
+    x = ds["position"].values[0]
+    half = 0.5 * float(case["spacing"])  # the period of a lattice: its extent plus one spacing
+    lo, hi = x.min(axis=0) - half, x.max(axis=0) + half
+    case["periodic"] = {"x": [float(lo[0]), float(hi[0])], "y": [float(lo[1]), float(hi[1])]}
+    boxed = ds.copy()
+    boxed.attrs["case"] = json.dumps(case)
+    now = mpsshear.wall_shear(boxed)["wall_shear_stress"].values
+    ok = np.isfinite(plain)
+    np.testing.assert_array_equal(np.isfinite(now), ok)
+    assert np.abs(now[ok] - plain[ok]).max() <= 1e-9 * np.abs(plain[ok]).max()
+    m = measure(boxed, "compatible")
+    assert m["median"] <= 0.015 and m["max"] <= 0.05, m

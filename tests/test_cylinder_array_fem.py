@@ -92,3 +92,31 @@ def test_reference_is_cached_on_disk(tmp_path):
     np.testing.assert_array_equal(second.tau_w, first.tau_w)
     np.testing.assert_array_equal(second.force_viscous, first.force_viscous)
     assert second.params == first.params
+
+
+def test_probe_near_the_wall_agrees_with_the_boundary_values():
+    """``solve(probe=...)`` samples the field inside elements (curved ones at the circle included):
+    at r = a (1 + delta) the pressure is the wall pressure to O(delta) and u . e_theta / (a delta) the
+    wall shear rate tau_w / mu to O(delta) (the profile's own curvature), delta = 1e-2; wrapped
+    points on the cell's edges and corners are found too, and the sampled mean of u_x over a fine
+    lattice is the superficial velocity over the fluid fraction to the lattice's quadrature error."""
+    L, delta = cell_for(0.2), 1e-2
+    th = np.linspace(0.0, 2 * np.pi, 40, endpoint=False) + 0.01
+    near = (1 + delta) * np.stack([np.cos(th), np.sin(th)], axis=1)
+    h = L / 80
+    g = np.arange(-L / 2 + h / 2, L / 2, h)
+    X, Y = np.meshgrid(g, g)
+    grid = np.stack([X.ravel(), Y.ravel()], axis=1)
+    grid = grid[np.hypot(grid[:, 0], grid[:, 1]) > 1.0 + 1e-6]
+    edges = np.array([[-L / 2, -L / 2], [L / 2, 0.0], [0.0, -L / 2], [L / 2 - 1e-12, L / 2 - 1e-12]])
+    s = solve(radius=1.0, length=L, accel=1.0, density=1.0, viscosity=1.0, n_theta=64, n_radial=16,
+              probe=np.concatenate([near, edges, grid]))
+    u, p = s.probed["velocity"], s.probed["pressure"]
+    e_theta = np.stack([-np.sin(th), np.cos(th)], axis=1)
+    rate = np.sum(u[:40] * e_theta, axis=1) / delta
+    assert np.abs(rate - s.tau_w_at(th)).max() <= 3 * delta * np.abs(s.tau_w).max()
+    assert np.abs(p[:40] - s.p_w_at(th)).max() <= 3 * delta * np.abs(s.p_w).max()
+    assert np.isfinite(u[40:44]).all() and np.isfinite(p[40:44]).all()
+    # the cells cut by the circle make the lattice sum first order in h: a few per cent of U
+    lattice_U = np.mean(u[44:, 0]) * len(grid) * h * h / L ** 2
+    assert abs(lattice_U / s.superficial_velocity - 1) <= 0.03

@@ -273,8 +273,8 @@ def solve(
 
 def _sample(mesh, ux, uy, p, points: np.ndarray) -> dict:
     """The P2 velocity and P1 pressure at ``points`` (n, 2), through the sturdy isoparametric map
-    (scikit-fem has no element finder for quadratic meshes: the element is found here among the
-    8 nearest by centroid, in chunks so the candidate arrays stay small)."""
+    (scikit-fem has no element finder for quadratic meshes: the element is the one among the 12
+    nearest by centroid whose vertex triangle holds the point best)."""
     from scipy.spatial import cKDTree
     from skfem import Basis, ElementTriP1, ElementTriP2
 
@@ -282,16 +282,21 @@ def _sample(mesh, ux, uy, p, points: np.ndarray) -> dict:
     xs = points.T.copy()
     tree = cKDTree(np.mean(mesh.p[:, mesh.t], axis=1).T)
     cells = np.empty(xs.shape[1], dtype=np.int64)
-    eps = 1e-9
-    for start in range(0, xs.shape[1], 64):
-        chunk = xs[:, start:start + 64]
-        cand = tree.query(chunk.T, 8)[1]  # (m, 8)
-        X = mapping.invF(np.repeat(chunk, 8, axis=1)[:, :, None], tind=cand.reshape(-1))  # (2, m*8, 1)
-        X = X[:, :, 0].reshape(2, -1, 8)
-        inside = (X[0] >= -eps) & (X[1] >= -eps) & (1 - X[0] - X[1] >= -eps)
-        if not inside.any(axis=1).all():
+    v = mesh.p[:, mesh.t]  # (2, 3, ne): the vertices; candidates ranked by their affine barycentrics
+    e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+    det = e1[0] * e2[1] - e1[1] * e2[0]
+    for start in range(0, xs.shape[1], 256):
+        chunk = xs[:, start:start + 256]
+        cand = tree.query(chunk.T, 12)[1]  # (m, 12)
+        dx = chunk[:, :, None] - v[:, 0][:, cand]  # (2, m, 12)
+        b1 = (e2[1][cand] * dx[0] - e2[0][cand] * dx[1]) / det[cand]
+        b2 = (-e1[1][cand] * dx[0] + e1[0][cand] * dx[1]) / det[cand]
+        worst = np.minimum(np.minimum(b1, b2), 1 - b1 - b2)
+        best = worst.argmax(axis=1)
+        # a point in a curved element's bulge (between chord and arc) is just outside its affine triangle
+        if not (worst[np.arange(len(best)), best] > -0.1).all():
             raise RuntimeError("a probe point lies outside the finite-element mesh (inside the cylinder or the cell)")
-        cells[start:start + 64] = cand[np.arange(len(cand)), inside.argmax(axis=1)]
+        cells[start:start + 256] = cand[np.arange(len(best)), best]
     out = []
     for elem, values in ((ElementTriP2(), (ux, uy)), (ElementTriP1(), (p,))):
         basis = Basis(mesh, elem, mapping=mapping)
