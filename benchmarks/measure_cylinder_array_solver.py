@@ -38,50 +38,11 @@ import numpy as np  # noqa: E402
 
 import reference_solver  # noqa: E402
 from mpsshear import analyze, drag, wall_shear  # noqa: E402
-from mpsshear.estimators import status as st  # noqa: E402
 from mpsshear.io import list_snapshots, read_snapshot  # noqa: E402
 from mpsshear.references.cylinder_array import reference, solve  # noqa: E402
+from mpsshear.study.cylinder_array import superficial, surface_errors  # noqa: E402
 
 FEM_MESH = (128, 32)
-
-
-def superficial(run: Path, fraction: float) -> float:
-    snaps = list_snapshots(run)
-    speeds = []
-    for snap in snaps[len(snaps) * 2 // 3:]:
-        ds = read_snapshot(snap)
-        fluid = ds["kind"].values == 0
-        speeds.append(fraction * float(np.mean(ds["velocity"].values[fluid, 0])))
-    return float(np.mean(speeds))
-
-
-def surface_errors(result, ref, centre, times=None) -> dict:
-    """tau_w and C_p L2 errors / FEM max, and the forces, of a wall-shear + drag result, each the mean
-    over the snapshots ``times`` (indices; default the last third: the solver's pressure is noisy from
-    one snapshot to the next, the wall particles stay put)."""
-    nt = result.sizes["time"]
-    ts = list(range(nt * 2 // 3, nt)) if times is None else list(times)
-    x = np.nanmean(result["position"].values[ts], axis=0)
-    th = np.arctan2(x[:, 1] - centre[1], x[:, 0] - centre[0])
-    e_theta = np.stack([-np.sin(th), np.cos(th)], axis=1)
-    # mpsshear's tangent is (n_y, -n_x) = -e_theta: the sign per snapshot, then the mean
-    along = np.nanmean([result["wall_shear_stress"].values[t] * np.sign(np.sum(result["tangent"].values[t] * e_theta, axis=1))
-                        for t in ts], axis=0)
-    ok = np.isfinite(along)
-    tau_err = math.sqrt(float(np.mean((along[ok] - ref.tau_w_at(th[ok])) ** 2))) / float(np.abs(ref.tau_w).max())
-    p = np.nanmean(result["wall_pressure"].values[ts], axis=0) if "wall_pressure" in result else np.full(len(th), np.nan)
-    okp = np.isfinite(p)
-    if okp.sum() > 2:
-        pf = ref.p_w_at(th[okp])
-        dp = (p[okp] - p[okp].mean()) - (pf - pf.mean())
-        cp_err = math.sqrt(float(np.mean(dp ** 2))) / float(np.abs(ref.p_w - ref.p_w.mean()).max())
-    else:
-        cp_err = math.nan
-    status = result["status"].values[ts[-1]]
-    force = {k: float(np.mean(result[v].values[ts, 0, 0])) for k, v in
-             (("Fv", "viscous_force"), ("Fp", "pressure_force"), ("Ft", "total_force"))}
-    return {"tau": tau_err, "cp": cp_err, **force, "noise": int(np.sum(status == st.NOISE_DOMINATED)),
-            "n": int(np.sum(np.isfinite(result["position"].values[ts[-1], :, 0]))), "status": status}
 
 
 def cell_coordinates(x: np.ndarray, centre, L: float, H: float) -> np.ndarray:
@@ -159,7 +120,7 @@ def one(base: Path, res: float, re_: float, params: dict, t_end, diag: bool) -> 
                       viscosity=case["fluid"]["viscosity"], inertia=re_ > 0.1,
                       n_theta=FEM_MESH[0], n_radial=FEM_MESH[1])
     ref = reference(**fem_params)
-    U = superficial(run, 1 - math.pi * cyl["radius"] ** 2 / (L * H))
+    U = superficial([read_snapshot(s) for s in list_snapshots(run)], 1 - math.pi * cyl["radius"] ** 2 / (L * H))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         result = analyze(run, out=base / f"analysis_{res:g}_re{re_:g}", figures=False, quiet=True)

@@ -14,7 +14,7 @@ import pandas as pd
 
 from mpsshear import progress
 from mpsshear.errors import MpsshearError
-from mpsshear.study import bodies, store
+from mpsshear.study import bodies, cylinder_array, store
 from mpsshear.study.cases import METHODS, StudyCase, default_method, matrix
 from mpsshear.study.cost import case_size, plan, wall_time
 from mpsshear.study.figures import write_figures
@@ -255,8 +255,10 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     current = store.code_fingerprints()
     stale = [r["case_id"] for r in records if r.get("code") != current]
     body_rows = _body_rows(kind, methods, out, run, say)
+    cyl_rows = _cylinder_rows(kind, methods, out, run, work, say)
     atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing, stale,
-                                                      reproduction, paper_radius()) + bodies.bodies_markdown(body_rows))
+                                                      reproduction, paper_radius()) + bodies.bodies_markdown(body_rows)
+                      + cylinder_array.cylinder_markdown(cyl_rows))
     say(f"study table: {out / 'study_table.md'}")
     return table
 
@@ -279,6 +281,23 @@ def _body_rows(kind: str, methods, out: Path, run: bool, say) -> pd.DataFrame | 
     rows = bodies.body_table(kind, methods)
     atomic.write_csv(path, rows)
     say(f"[study] body flows: {len(rows)} rows, {_time.perf_counter() - t0:.1f} s")
+    return rows
+
+
+def _cylinder_rows(kind: str, methods, out: Path, run: bool, work: Path, say) -> pd.DataFrame | None:
+    """The cylinder-array rows (:mod:`mpsshear.study.cylinder_array`), written to
+    ``cylinder_array_table.csv``; with ``run=False`` the table written before, if any."""
+    from mpsshear.report import atomic
+
+    path = out / "cylinder_array_table.csv"
+    if not run:
+        return pd.read_csv(path, keep_default_na=False, na_values=[""]) if path.exists() else None
+    if not cylinder_array.cylinder_cases(kind):
+        return None
+    t0 = _time.perf_counter()
+    rows = cylinder_array.cylinder_table(kind, methods, work=Path(work) / "cylinder_array")
+    atomic.write_csv(path, rows)
+    say(f"[study] cylinder array: {len(rows)} rows, {_time.perf_counter() - t0:.1f} s")
     return rows
 
 
