@@ -11,7 +11,7 @@ from mpsshear import study
 
 SRC = Path(mpsshear.__file__).resolve().parent
 #: the package from the ground up (mpsshear/study/__init__.py's docstring)
-ORDER = ("cases", "store", "cost", "exact", "bodies", "record", "tables", "markdown", "figures", "runs", "cli")
+ORDER = ("cases", "store", "cost", "exact", "bodies", "cylinder_array", "record", "tables", "markdown", "figures", "runs", "cli")
 
 
 def _imported(path: Path) -> set[str]:

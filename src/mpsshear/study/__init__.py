@@ -13,7 +13,9 @@ Outputs in ``--out`` (default ``./mpsshear-out/study``): ``study_table.csv`` and
 ``study_table.md`` (the error table), ``convergence.csv`` (observed orders), ``convergence.png``,
 ``speed_vs_error.png``, ``fig07_poiseuille_error.png``, ``fig10_taylor_couette_shear.png``, ``bodies_table.csv`` (every
 method on exact Stokes flows around bodies, error and time per snapshot: :mod:`mpsshear.study.bodies`,
-the quick or full list of its cases; none for custom cases) and ``study.md``. The solver runs and per-case records live in ``--work`` (default
+the quick or full list of its cases; none for custom cases), ``cylinder_array_table.csv`` (the
+reference solver's cylinder array, every method against the finite-element reference:
+:mod:`mpsshear.study.cylinder_array`; quick a/l0 = 5 Stokes, full 5/10/20 at Re 0.1 and 10) and ``study.md``. The solver runs and per-case records live in ``--work`` (default
 ``./mpsshear-out/study-runs``); a case whose record ``<work>/<case>/record.json`` is complete is
 skipped on a re-run, so an interrupted study resumes where it stopped. The plan (cases and
 predicted cost, from a cost model fitted to the records already made) is printed first.
@@ -23,6 +25,7 @@ The package, from the ground up (each module imports only those above it in this
 solver state on disk, code fingerprints), :mod:`~mpsshear.study.cost` (the plan and its cost
 model), :mod:`~mpsshear.study.exact` (the exact field at the solver's particles),
 :mod:`~mpsshear.study.bodies` (the synthetic body-flow rows, independent of the solver),
+:mod:`~mpsshear.study.cylinder_array` (the cylinder-array rows: solver + estimators against the FEM),
 :mod:`~mpsshear.study.record` (what a record keeps of one analysis), :mod:`~mpsshear.study.tables`
 (error table, orders, checks), :mod:`~mpsshear.study.markdown` (``study.md``),
 :mod:`~mpsshear.study.figures` (the figures' data), :mod:`~mpsshear.study.runs` (one case, the
