@@ -176,8 +176,8 @@ def solve(
     """
     from skfem import Basis, ElementTriP1, ElementTriP2, FacetBasis, asm
 
-    from . import forms
-    from .mesh_ogrid import ogrid
+    from mpsshear.references import forms
+    from mpsshear.references.mesh_ogrid import ogrid
 
     a, L = float(radius), float(length)
     H = L if height is None else float(height)
@@ -319,7 +319,7 @@ _VECTORS = ("theta", "tau_w", "p_w", "force_pressure", "force_viscous", "force_t
 def reference(*, cache_dir=None, **params) -> CylinderArraySolution:
     """:func:`solve` with ``params``, cached on disk (:mod:`mpsshear.references.cache`): a second call
     with the same parameters reads the stored solution instead of solving again."""
-    from . import cache
+    from mpsshear.references import cache
 
     key = {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v) for k, v in params.items()}
     path = cache.path_for("cylinder_array", key, cache_dir)
