@@ -18,7 +18,7 @@ solver's real layout ("exact field" rows). And the solver's near-wall velocity e
 there.
 
 Run: ``.venv/bin/python benchmarks/measure_cylinder_array_solver.py [a/l0 ...] [--reynolds R ...]
-[--t-end T] [--param K=V ...]`` (default a/l0 5 10 at Re 0.1 and 10; outputs under
+[--t-end T] [--param K=V ...] [--figures DIR] [--no-diagnose]`` (default a/l0 5 10 at Re 0.1 and 10; outputs under
 ``$TMPDIR/mpsshear-cyl``).
 """
 
@@ -89,6 +89,9 @@ def main(argv: list[str]) -> None:
             t_end = float(next(it))
         elif arg == "--reynolds":
             reynolds.append(float(next(it)))
+        elif arg == "--figures":
+            global FIGURES
+            FIGURES = Path(next(it))
         elif arg == "--no-diagnose":
             diag = False
         elif arg == "--param":
@@ -137,10 +140,42 @@ def one(base: Path, res: float, re_: float, params: dict, t_end, diag: bool) -> 
     if diag:
         dres, near, n_near = diagnose(run, case, fem_params, float(case.get("spacing") or 2 * a / (2 * res)))
         d = surface_errors(dres, ref, cyl["center"])
+        row["profiles"] = {"solver": e["profile"], "exact field": d["profile"]}
         row.update({"xFv": d["Fv"] / ref.force_viscous[0] - 1, "xFp": d["Fp"] / ref.force_pressure[0] - 1,
                     "xFbal": d["Ft"] / ref.balance - 1, "xtau": d["tau"], "xcp": d["cp"], "xnoise": f"{d['noise']}/{d['n']}",
                     "near": near, "n_near": n_near})
+    row["ref"] = ref
+    if FIGURES is not None:
+        figure(row, FIGURES / f"cylinder_array_r{res:g}_re{re_:g}.png")
     return row
+
+
+FIGURES = None  # --figures DIR: tau_w and C_p against theta per case
+
+
+def figure(row: dict, path: Path) -> None:
+    """tau_w(theta) and C_p(theta) (mean removed) of the solver run and of the exact field, with the FEM line."""
+    from matplotlib.figure import Figure
+
+    ref = row["ref"]
+    q = 0.5 * ref.params["density"] * ref.superficial_velocity ** 2
+    fig = Figure(figsize=(9, 3.4), layout="constrained")
+    ax_t, ax_p = fig.subplots(1, 2)
+    order = np.argsort(np.mod(ref.theta, 2 * np.pi))
+    deg = np.degrees(np.mod(ref.theta, 2 * np.pi))[order]
+    ax_t.plot(deg, ref.tau_w[order], "k-", lw=1, label="FEM")
+    ax_p.plot(deg, ((ref.p_w - ref.p_w.mean()) / q)[order], "k-", lw=1, label="FEM")
+    for (name, (th, tau, p)), mark in zip(row.get("profiles", {}).items(), ("o", "x")):
+        d = np.degrees(np.mod(th, 2 * np.pi))
+        ax_t.plot(d, tau, mark, ms=4, mfc="none", label=name)
+        ok = np.isfinite(p)
+        ax_p.plot(d[ok], (p[ok] - p[ok].mean()) / q, mark, ms=4, mfc="none", label=name)
+    ax_t.set(xlabel="theta [deg]", ylabel="tau_w along e_theta [Pa]",
+             title=f"a/l0 = {row['a/l0']:g}, Re = {row['Re']:.3g}")
+    ax_p.set(xlabel="theta [deg]", ylabel="C_p - mean")
+    ax_t.legend(fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
 
 
 COLUMNS = [("a/l0", "{:g}"), ("Re", "{:.3g}"), ("n", "{:d}"), ("cpu", "{:.1f}"), ("U", "{:+.2%}"), ("Fv", "{:+.2%}"),

@@ -82,7 +82,8 @@ def surface_errors(result, ref, centre, times=None) -> dict:
     """``tau``, ``cp`` (L2 errors / FEM max) and the forces ``Fv``, ``Fp``, ``Ft`` [N/m] along x, means
     over the snapshots ``times`` (indices; default the last third) of a wall-shear result merged with
     its :func:`mpsshear.drag` totals (dims time, wall / time, body, axis); ``noise`` the
-    ``noise_dominated`` points and ``n`` the wall points at the last of them."""
+    ``noise_dominated`` points and ``n`` the wall points at the last of them; ``profile`` the
+    (theta [rad], mean tau_w along e_theta [Pa], mean wall pressure [Pa]) per wall point."""
     nt = result.sizes["time"]
     ts = list(range(nt * 2 // 3, nt)) if times is None else list(times)
     x = np.nanmean(result["position"].values[ts], axis=0)
@@ -107,7 +108,8 @@ def surface_errors(result, ref, centre, times=None) -> dict:
     force = {k: float(np.mean(result[v].values[ts, 0, 0])) for k, v in
              (("Fv", "viscous_force"), ("Fp", "pressure_force"), ("Ft", "total_force"))}
     return {"tau": tau, "cp": cp, **force, "noise": int(np.sum(status == st.NOISE_DOMINATED)),
-            "n": int(np.sum(np.isfinite(result["position"].values[ts[-1], :, 0])))}
+            "n": int(np.sum(np.isfinite(result["position"].values[ts[-1], :, 0]))),
+            "profile": (th, along, p)}
 
 
 def fem_params(case_dict: dict, reynolds: float, n_theta: int = 128, n_radial: int = 32) -> dict:
