@@ -210,12 +210,14 @@ def timed(ds, repeat: int) -> dict:
     default = estimators.DEFAULT_METHOD
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        results = {m: mpsshear.wall_shear(ds, method=m) for m in ("quadratic", default)}  # warm
+        # the default as a user calls it (no method: a balance term unknown is said once per wall, status ok);
+        # method="compatible" by name would flag every such point balance_unknown
+        results = {"quadratic": mpsshear.wall_shear(ds, method="quadratic"), default: mpsshear.wall_shear(ds)}  # warm
         res = results[default]
         radius = float(res.attrs["radius"])
         fluid, points, boxsize = bare_inputs(ds, res["position"].values[0])
         calls = {"quadratic": lambda: mpsshear.wall_shear(ds, method="quadratic"),
-                 default: lambda: mpsshear.wall_shear(ds, method=default),
+                 default: lambda: mpsshear.wall_shear(ds),
                  "bare": lambda: bare_search(fluid, points, boxsize, radius)}
         wall = {k: np.inf for k in calls}
         cpu = dict(wall)
@@ -362,7 +364,7 @@ def box_growth(a_l0: float, half: int, repeat: int, factors=(1.0, 1.5, 2.0)) -> 
 def _quiet_default(ds, method=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return mpsshear.wall_shear(ds, method=method or estimators.DEFAULT_METHOD)
+        return mpsshear.wall_shear(ds, method=method) if method else mpsshear.wall_shear(ds)
 
 
 if __name__ == "__main__":
