@@ -142,3 +142,24 @@ def test_pressure_field_jump_is_contradicted_point_by_point():
     exact = analytic.wall_shear_stress(case_of(ds), "bottom", 1.0)
     err = res["wall_shear_stress"].values[0][sel][~seam] / exact - 1
     assert np.abs(err).max() <= 0.005
+
+
+def test_a_developing_layer_is_not_claimed_as_a_contradiction(tmp_path):
+    """The demo's Taylor-Couette start-up (solver, resolution 15, omega = 5, t = 0.1 s): the layer's truncation
+    showed as a contradicted balance (effect 5.4 %, cubic term 0.13 of the slope) and the wall fell back to
+    quadratic with every point flagged; a wrong term shows in a steady profile, so the claim waits: said not
+    checked, the points ok."""
+    import reference_solver as rs
+    from mpsshear.io import list_snapshots, read_snapshot
+
+    out = rs.run_scene("taylor_couette", resolution=15, params={"omega": 5.0}, t_end=0.1, dt_out=0.1,
+                       out_dir=tmp_path / "tc", progress=False)
+    ref = [r for r in list_snapshots(out) if abs(r.time - 0.1) < 1e-9][0]
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        res = mpsshear.wall_shear(read_snapshot(ref))
+    assert not [w for w in said if "contradicted by the particles" in str(w.message)]
+    check = json.loads(res.attrs["balance_sources"])["inner"]["check"]
+    assert check.startswith("not checked: the profile is still developing"), check
+    inner = res["body"].values[0] == "inner"
+    assert not (res["status"].values[0][inner] == st.BALANCE_UNKNOWN).any()

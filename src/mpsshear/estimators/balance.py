@@ -52,6 +52,11 @@ MAX_POINTS_2D = 2000
 #: where its truncation passed for a contradiction and quadratic, far worse there, would have replaced
 #: compatible; steady profiles 0, whatever their terms)
 MAX_CUBIC = 0.4
+#: a contradiction is claimed only where the profile is this close to steady (its cubic term at most this fraction
+#: of the slope term): a wrong term shows in a steady profile (cubic 0), while a developing layer's truncation
+#: passed for one (the demo's Taylor-Couette start-up at t = 0.1 s: cubic 0.13, effect 5.4 %, then 2.3 % and
+#: 0.6 % at 0.2 and 0.3 s as the layer grew); such a wall is said not checked, nothing flagged
+MAX_CUBIC_CLAIM = 0.1
 #: the power of the radius with which a developing profile's truncation grows in D (see check)
 P = 2.5
 #: walls whose shear times the radius is below this fraction of the largest fluid speed are not checked (a
@@ -157,11 +162,18 @@ def check(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.
             sigma = np.where(m > 0, np.sqrt(n_corr * np.nansum(np.where(rest, s_pt ** 2, 0.0), axis=0)) / m, np.inf)
         effect = BETA * np.abs(d0)
         contradicted = bool(many or np.any((np.abs(d0) > K_NOISE * sigma) & (effect > MAX_EFFECT)))
+        if contradicted and np.nanmax(cubic) > MAX_CUBIC_CLAIM:
+            # a developing layer's truncation is shared by the whole wall: the wall-level claim is dropped; points
+            # that stand out against the wall's own mean (a seam's jump) are local and stay, unless most do
+            if many or not points[mine].any():
+                out[body.name] = {"unresolved": float(np.nanmax(cubic)), "developing": True}
+                continue
+            contradicted = False
         imposed = np.mean(curvature[walls][mine], axis=0)
         measured = imposed + 2.0 * d0 * gamma / float(radius)  # flat walls: c = (u_dd - F / mu) r^2 / 2
         out[body.name] = {"q": d0, "sigma": sigma, "effect": effect, "contradicted": contradicted,
                           "points": points & (not contradicted), "measured": measured, "imposed": imposed,
-                          "n": int(mine.sum())}
+                          "n": int(mine.sum()), "cubic": float(np.nanmax(cubic))}
     return out
 
 

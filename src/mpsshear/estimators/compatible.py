@@ -335,6 +335,11 @@ def _check_balance(scene, context: dict, terms: dict, known: np.ndarray, interce
         src = terms["sources"].get(name)
         if src is None:
             continue
+        if rep.get("developing"):
+            src["check"] = (f"not checked: the profile is still developing (cubic term {rep['unresolved']:.2g} of the "
+                            f"slope term, above {balance_check.MAX_CUBIC_CLAIM:g}), so a mismatch of the curvature "
+                            "cannot be told from the layer's own truncation")
+            continue
         if "unresolved" in rep:
             src["check"] = (f"not checked: the profile varies within the check's stencil (cubic term "
                             f"{rep['unresolved']:.2g} of the slope term)")
