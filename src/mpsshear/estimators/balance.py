@@ -34,7 +34,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from mpsshear.estimators.profile import FitSpec, fit_once
+from mpsshear.estimators.profile import FitSpec, basis_cubic, fit_once
 
 #: the check fits at these multiples of the method's radius: four parameters need five lattice layers (3.6 spacings:
 #: 5.4 and 7.2 spacings)
@@ -71,21 +71,11 @@ MAX_EFFECT = 0.03
 BETA = 0.51
 
 
-def basis_check(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
-    """``[1, d, d^2, d^3]`` (P, 4), Fortran-ordered: the free fit whose d^2 term is checked."""
-    out = np.empty((4, len(d))).T
-    out[:, 0] = 1.0
-    out[:, 1] = d
-    np.multiply(d, d, out=out[:, 2])
-    np.multiply(out[:, 2], d, out=out[:, 3])
-    return out
-
-
 def _check_fit(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature: np.ndarray):
     """The check fit at ``radius`` [m]: ``(c, sigma_c, b)`` (M, k) in the fit's variables (NaN where the
     fit is unusable or the component is not checkable: the axial component on 3D cylinders, whose
     ``compatible`` fit is the plane one with a slope coupling, not these variables)."""
-    check_spec = replace(spec, basis=basis_check, intercept=True, known_curvature=curvature, cubic_column=3)
+    check_spec = replace(spec, basis=basis_cubic, intercept=True, known_curvature=curvature, cubic_column=3)
     fit = fit_once(scene, check_spec, walls, np.full(len(walls), float(radius)))
     good = (fit["status"] < 10) & (fit["condition"] <= spec.max_condition)  # below too_few_neighbors, well posed
     coef, std = fit["coefficients"].copy(), fit["coefficient_std"].copy()  # (M, 4, k)

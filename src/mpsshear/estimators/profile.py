@@ -387,6 +387,17 @@ def basis_quadratic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def basis_cubic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
+    """``[1, d, d^2, d^3]`` (P, 4) Fortran-ordered, formed in place: the free cubic profile (the resolution
+    indicator's fit, and the balance check's, whose d^2 term is compared with the imposed one)."""
+    out = np.empty((4, len(d))).T
+    out[:, 0] = 1.0
+    out[:, 1] = d
+    np.multiply(d, d, out=out[:, 2])
+    np.multiply(out[:, 2], d, out=out[:, 3])
+    return out
+
+
 def basis_compatible(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     """``[1, d, d^3]``: the profile whose d^2 term is known from the wall momentum balance (``compatible``)."""
     out = np.empty((3, len(d))).T

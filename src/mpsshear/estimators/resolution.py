@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from mpsshear.estimators import status as st
-from mpsshear.estimators.profile import FitSpec, fit_once
+from mpsshear.estimators.profile import FitSpec, basis_cubic, fit_once
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY
 
 #: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
@@ -50,16 +50,6 @@ RADIUS = 4.6
 THRESHOLD = 0.5
 #: a cubic term smaller than this many of its standard errors (from the residuals) does not count
 SIGNIFICANCE = 3.0
-
-
-def basis_cubic(d: np.ndarray, s) -> np.ndarray:
-    """``[1, d, d^2, d^3]`` (P, 4) Fortran-ordered."""
-    out = np.empty((4, len(d))).T
-    out[:, 0] = 1.0
-    out[:, 1] = d
-    np.multiply(d, d, out=out[:, 2])
-    np.multiply(out[:, 2], d, out=out[:, 3])
-    return out
 
 
 SPEC = FitSpec(basis=basis_cubic, slope_column=1, intercept=True)

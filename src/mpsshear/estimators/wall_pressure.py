@@ -4,7 +4,7 @@ The fluid's pressure is fitted around each wall point as ``compatible`` fits it 
 gradient of its wall momentum balance (:func:`mpsshear.estimators.compatible.pressure_gradient`):
 the same gathered samples (:func:`mpsshear.estimators.scene.gather`, centred on the surface point,
 ``d`` the true distance to the surface, ``s`` the tangential coordinates) over ``PRESSURE_REACH``
-times the fit radius, one order higher: ``p = sum c_ab d^a s^b`` with a + |b| <= 3 (:func:`basis_cubic`);
+times the fit radius, one order higher: ``p = sum c_ab d^a s^b`` with a + |b| <= 3 (:func:`basis_cubic_surface`);
 the wall pressure is the fit's value at the surface point, ``c_00``. Why cubic: the value is an
 extrapolation from the fluid (one spacing and more away) to the surface, and the quadratic's
 truncation dominated. Measured on exact Stokes flows (fluid jittered by 0.15 spacings, MPS wall rows,
@@ -54,7 +54,7 @@ MIN_RADIUS_SPACINGS = 3.6
 VARIABLES = ("wall_pressure", "wall_pressure_std", "pressure_status")
 
 
-def basis_cubic(d: np.ndarray, s: np.ndarray) -> np.ndarray:
+def basis_cubic_surface(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     """(P, p) Fortran-ordered design of every monomial of degree <= 3 in ``d`` (P,) and the tangential
     coordinates ``s`` (P, k): 10 columns in 2D, 20 in 3D; column 0 is the constant."""
     variables = [np.ascontiguousarray(d)] + [np.ascontiguousarray(s[:, i]) for i in range(s.shape[1])]
@@ -100,7 +100,7 @@ def estimate(scene, pressure: np.ndarray | None, radius) -> dict:
     good = np.isfinite(p)
     g, p = g[good], p[good]
     scale = reach[g]
-    design = basis_cubic(samples.d[good] / scale, samples.s[good] / scale[:, None])
+    design = basis_cubic_surface(samples.d[good] / scale, samples.s[good] / scale[:, None])
     fit = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True)
     count = np.bincount(g, minlength=len(walls))
     need = design.shape[1] + 1
