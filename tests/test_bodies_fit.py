@@ -77,3 +77,27 @@ def test_a_body_in_a_fully_periodic_box_keeps_the_along_wall_terms():
     assert np.abs(now[ok] - plain[ok]).max() <= 1e-9 * np.abs(plain[ok]).max()
     m = measure(boxed, "compatible")
     assert m["median"] <= 0.015 and m["max"] <= 0.05, m
+
+
+def test_a_curved_wall_in_a_box_periodic_across_it_is_not_invariant_along_its_tangents():
+    """The same rule for every round body: in a box periodic on every axis, a sphere's tangents and a 3D
+    cylinder's azimuth are no directions of invariance (the box test alone would call them so: their tangents
+    have no component on a non-periodic axis); the cylinder's axial tangent follows the box; a Taylor-Couette
+    case keeps the azimuth invariant."""
+    from types import SimpleNamespace
+
+    from mpsshear.estimators.compatible import _periodic_tangent
+    from mpsshear.geometry import parse_surface
+
+    box = {"x": [-2.0, 2.0], "y": [-2.0, 2.0], "z": [0.0, 1.0]}
+    ez, ey = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    tangents = np.array([[ey, ez], [ey, ez]])  # (M = 2, k = 2, d = 3): at the points (+-1, 0, 0)
+    for kind, surface, expect in [
+            ("sphere", {"sphere": {"center": [0, 0, 0], "radius": 1.0}}, [[False, False]] * 2),
+            ("cylinder", {"cylinder": {"center": [0, 0, 0], "radius": 1.0, "axis": [0, 0, 1]}}, [[False, True]] * 2)]:
+        scene = SimpleNamespace(tangents=tangents, dimension=3, body=np.array([0, 0]),
+                                bodies=[SimpleNamespace(surface=parse_surface(surface, 3))])
+        got = _periodic_tangent(scene, {"periodic": box, "reference": None})
+        assert got.tolist() == expect, kind
+    tc = _periodic_tangent(scene, {"periodic": box, "reference": {"flow": "taylor_couette"}})
+    assert tc.tolist() == [[True, True]] * 2

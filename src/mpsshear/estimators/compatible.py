@@ -149,30 +149,32 @@ def reference_body_force(case: dict) -> tuple[np.ndarray | None, str]:
 
 
 def _periodic_tangent(scene, case: dict) -> np.ndarray:
-    """(M, k) bool: the flow is invariant along tangent k of the wall: the tangent has no component on
-    a non-periodic axis, or it is the azimuth of a declared cylinder in a Taylor-Couette case."""
+    """(M, k) bool: the flow is invariant along tangent k of the wall: on a flat wall the tangent has no
+    component on a non-periodic axis; on a curved one, the axial tangent of a cylinder so, and its azimuth
+    only in a Taylor-Couette case."""
     from mpsshear.datamodel import AXES
 
     periodic = set((case.get("periodic") or {}).keys())
     t = scene.tangents  # (M, k, d)
     across = [c for c, name in enumerate(AXES[:scene.dimension]) if name not in periodic]
     out = np.all(np.abs(t[:, :, across]) < _TOL, axis=2) if across else np.ones(t.shape[:2], bool)
-    # the azimuth of a cylinder is closed, but the flow is invariant along it only when the case says so
-    # (a Taylor-Couette reference); past a body the azimuthal pressure gradient is the flow itself
+    # a curved wall's tangent turns along it, so a periodic box says nothing about the flow along it (past a
+    # body the along-wall pressure gradient is the flow itself: the cylinder array, periodic on both axes);
+    # the azimuth of a cylinder is invariant only when the case says so (a Taylor-Couette reference)
     axisymmetric = ((case.get("reference") or {}).get("flow") == "taylor_couette")
     for b, body in enumerate(scene.bodies):
-        if not axisymmetric and scene.dimension == 2 and body.surface is not None and body.surface.fit_circle is not None:
-            # a 2D body in a box periodic on both axes (the cylinder array): the across test above has
-            # no axis to look at, yet the azimuth is no periodic direction of the flow past a body
-            out[scene.body == b] = False
-        if axisymmetric and body.surface is not None and body.surface.fit_circle is not None:
-            mine = scene.body == b
-            axis = body.surface.get("axis")
-            axis = None if scene.dimension == 2 else np.asarray([0.0, 0.0, 1.0] if axis is None else axis, dtype=float)
-            if axis is None:
-                out[mine] = True  # 2D: the only tangent is the azimuth, closed on itself
-            else:
-                out[mine] |= np.abs(np.einsum("mkd,d->mk", t[mine], axis)) < _TOL
+        surface = body.surface
+        if surface is None or not surface.curved:
+            continue
+        mine = scene.body == b
+        if surface.fit_circle is None:  # a sphere: no tangent of it is a direction of invariance
+            out[mine] = False
+        elif scene.dimension == 2:  # the only tangent is the azimuth, closed on itself
+            out[mine] = axisymmetric
+        else:  # a 3D cylinder: the azimuthal tangents as the case says, the axial one as the box says
+            axis = np.asarray([0.0, 0.0, 1.0] if surface.get("axis") is None else surface.get("axis"), dtype=float)
+            azimuthal = np.abs(np.einsum("mkd,d->mk", t[mine], axis)) < _TOL
+            out[mine] = np.where(azimuthal, axisymmetric, out[mine])
     return out
 
 
