@@ -11,14 +11,14 @@ Tolerances:
   the distances of the fluid and the osculating circles through its vertices are off by up to
   the sag, and the shear rate by a relative ~ sag / h (measured up to 1.4 sag / h at N = 64 to
   1024, resolutions 15 and 30); bound 2 sag / h;
-- a faceted cylinder (3D) gets no curvature treatment (the curved fit is 2D only): its numbers
-  are the plain quadratic's on the exact cylinder (which is itself 6.2 % / 2.8 % low on the
-  inner / outer wall at resolution 10: the truncation of a quadratic on a curved profile), up to
-  the facets' sag; bound 3 sag / h (measured up to 2.1 sag / h with facets about h wide).
+- a faceted cylinder (3D) gets the osculating cylinders fitted to its vertices (the curved fit of a
+  declared cylinder, exact on Taylor-Couette): the exact wall shear up to the facets' sag; bound
+  3 sag / h (measured up to 1.2 sag / h with facets about h wide, 2 sag / h with facets h / 4 wide).
 """
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
@@ -165,13 +165,12 @@ def cylinder_mesh(path, radius, depth, h, fine=1):
 
 
 @pytest.mark.parametrize("fine", [1, 4])
-def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch, fine):
-    """3D curved meshes get the plain quadratic (no curvature treatment): the same numbers as the
-    plain quadratic on the exact cylinders, up to the facets' sag. ``fine=4``: faces a quarter of
-    the spacing wide, whose samples are merged (count within 10 % of area / h^2)."""
-    from dataclasses import replace
-
-    from mpsshear.estimators import quadratic
+def test_faceted_cylinders_3d_curvature_from_the_mesh(tmp_path, fine):
+    """3D curved meshes get the curvature fitted to their own vertices (geometry.mesh_curvature:
+    osculating cylinders, the curvature-aware fit of a declared cylinder): the exact Taylor-Couette
+    wall shear up to the facets' sag (the plain quadratic's 6.2 % / 2.8 % truncation is gone), every
+    point ok. ``fine=4``: faces a quarter of the spacing wide, whose samples are merged (count within
+    10 % of area / h^2)."""
     from mpsshear.estimators import status as st
 
     ds = synthetic.taylor_couette_annulus(10, dimension=3)
@@ -180,21 +179,16 @@ def test_faceted_cylinders_3d_as_the_plain_quadratic(tmp_path, monkeypatch, fine
     paths = {name: cylinder_mesh(tmp_path / f"{name}.vtp", r, depth, h, fine)
              for name, r in (("inner", 0.05), ("outer", 0.125))}
     mesh = wall_shear(fluid_only(ds), case=with_meshes(case, paths), method="quadratic")
-    spec_for = quadratic.spec_for
-    monkeypatch.setattr(quadratic, "spec_for", lambda *a, **k: replace(spec_for(*a, **k), curved=False))
-    plain = wall_shear(fluid_only(ds), method="quadratic")
     for name, r in (("inner", 0.05), ("outer", 0.125)):
         n = fine * round(2 * np.pi * r / h)
         sag = r * (1 - np.cos(np.pi / n))
         polygon_area = n * 2 * r * np.sin(np.pi / n) * depth
         got = np.linalg.norm(per_wall(mesh, name)["shear_rate"].values, axis=1)
-        ref = np.linalg.norm(per_wall(plain, name)["shear_rate"].values, axis=1)
         exact = abs(analytic.wall_shear_rate(case, name, np.inf))
-        assert np.ptp(ref) <= 1e-9 * exact  # one number per wall on the exact cylinders (axisymmetric)
-        assert np.abs(got / np.median(ref) - 1).max() <= 3 * sag / h
+        assert np.abs(got / exact - 1).max() <= 3 * sag / h
         w = per_wall(mesh, name)
-        # kept, but flagged: the 3D fit corrects no curvature
-        assert set(w["status"].values) == {st.NO_CURVATURE}
+        assert set(w["status"].values) == {st.OK}
+        assert json.loads(mesh.attrs["wall_curvature"])[name]["osculating_cylinder"] == w.sizes["wall"]
         assert w.sizes["wall"] == pytest.approx(polygon_area / h**2, rel=0.02 if fine == 1 else 0.10)
         assert w["surface_element"].sum().item() == pytest.approx(polygon_area, rel=1e-12)
 

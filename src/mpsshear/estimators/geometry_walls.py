@@ -39,6 +39,7 @@ from mpsshear.datamodel import DUMMY, FLUID, OTHER, WALL
 from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.scene import Body, Scene
+from mpsshear.estimators.scene_checks import may_rotate
 from mpsshear.geometry import mesh as wall_mesh
 from mpsshear.geometry.samples import SurfaceSamples, reached
 from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
@@ -76,6 +77,8 @@ def surface_scene(body: Body, samples: SurfaceSamples, fluid_position: np.ndarra
     keep = np.flatnonzero(near_mask(fluid_position, samples.point, search_radius, box=box)) if k else \
         np.zeros(0, dtype=np.intp)
     tangents = geometry.tangent_basis(samples.normal, body.surface) if k else np.zeros((0, dim - 1, dim))
+    if samples.tangents is not None:  # (a mesh's osculating cylinders: the swirl and axial tangents)
+        tangents = samples.tangents
     wall_velocity = np.array(geometry.rigid_velocity(body.motion, samples.point, box), dtype=float)
     empty = np.zeros((0, dim))
     return Scene(dim, spacing, box, [body], np.full(k, -1, dtype=np.int64), samples.point, wall_velocity,
@@ -83,7 +86,9 @@ def surface_scene(body: Body, samples: SurfaceSamples, fluid_position: np.ndarra
                  np.zeros(k), np.zeros(k, bool), np.zeros(k, bool), samples.circle_center, samples.circle_radius,
                  samples.circle_side,
                  take_rows(fluid_position, keep), take_rows(fluid_velocity, keep), fluid_particle[keep],
-                 empty, empty, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), neighbors)
+                 empty, empty, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), neighbors,
+                 circle_axis=samples.circle_axis, sphere_center=samples.sphere_center,
+                 sphere_radius=samples.sphere_radius, sphere_side=samples.sphere_side)
 
 
 def concat_results(parts: list[tuple[Scene, dict]]) -> tuple[Scene, dict]:
@@ -163,8 +168,11 @@ def _warn_once(said: set | None, message: str) -> None:
             said.add(message)
 
 
-def _motion(cfg: dict, dim: int, said: set | None) -> dict:
+def _motion(cfg: dict, dim: int, said: set | None, fitted: dict | None = None) -> dict:
+    """The wall's declared motion, else ``fitted`` (from its own wall particles), else at rest (warned)."""
     motion = geometry.parse_motion(cfg.get("motion"), dim)
+    if motion is None and fitted is not None:
+        return fitted
     if motion is None:
         _warn_once(said, f"wall {cfg.get('name')!r} has no declared motion and no wall particles to fit it from: "
                          "taken at rest (declare walls[*].motion if it moves)")
@@ -173,7 +181,7 @@ def _motion(cfg: dict, dim: int, said: set | None) -> dict:
 
 
 def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *, spacing, box, radius,
-                   search_radius, neighbors, said) -> Scene:
+                   search_radius, neighbors, said, fitted: dict | None = None) -> Scene:
     """The scene of sample points of one declared wall (any kind: plane, cylinder, sphere, mesh)."""
     dim = fluid_pos.shape[1]
     surface.orient(fluid_pos, 4 * spacing)
@@ -195,7 +203,8 @@ def _geometry_wall(cfg: dict, surface: dict, fluid_pos, fluid_vel, fluid_idx, *,
     if not len(samples.point):
         _warn_once(said, f"wall {cfg.get('name')!r}: no fluid within the fit radius of its surface: no sample "
                          "points, nothing estimated there (check its position and normal)")
-    body = Body(cfg.get("name", "wall"), surface, _motion(cfg, dim, said), False)
+    body = Body(cfg.get("name", "wall"), surface, _motion(cfg, dim, said, fitted),
+                fitted is not None and cfg.get("motion") is None)
     side_pos, side_vel = take_rows(fluid_pos, side), take_rows(fluid_vel, side)
     scene = surface_scene(body, samples, side_pos, side_vel, fluid_idx[side], spacing=spacing, box=box,
                           search_radius=search_radius, neighbors=neighbors)
@@ -217,6 +226,23 @@ def _curving_samples(scene: Scene, search_radius: float, box: Box) -> np.ndarray
     curvature = np.zeros(scene.n_walls)
     np.maximum.at(curvature, q, turn)
     return curvature * search_radius > NO_CURVATURE_MIN
+
+
+def _mesh_curvature(scene: Scene, curving: np.ndarray) -> None:
+    """A 3D mesh's osculating spheres and cylinders (geometry.mesh_curvature) kept where it curves
+    (``curving`` (M,), :func:`_curving_samples`; flat parts as a plane's); ``curvature_uncorrected`` where it
+    curves and neither fits (an edge or corner, a saddle)."""
+    flat = ~curving
+    for name in ("sphere_radius", "circle_radius", "sphere_center", "circle_center", "circle_axis"):
+        values = getattr(scene, name)
+        if values is not None:
+            values[flat] = np.nan
+    if flat.any() and scene.circle_axis is not None:
+        scene.tangents[flat] = geometry.tangent_basis(scene.normal[flat])
+    fitted = np.isfinite(scene.circle_radius)
+    if scene.sphere_radius is not None:
+        fitted |= np.isfinite(scene.sphere_radius)
+    scene.curvature_uncorrected = curving & ~fitted
 
 
 def _flag_uncorrected_curvature(scene: Scene, out: dict) -> dict:
@@ -257,7 +283,7 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     finite = finite_rows(position)
     fluid_idx = np.flatnonzero((kind == FLUID) & finite)
     fluid_pos, fluid_vel = take_rows(position, fluid_idx), take_rows(velocity, fluid_idx)
-    meshes = {}
+    meshes, fitted = {}, {}
     if any(is_mesh):
         for i in np.flatnonzero(is_mesh):
             path = wall_mesh.frame_mesh(_mesh_path(walls[i]["surface"]["mesh"], frame_file), frame_file)
@@ -267,9 +293,19 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
         # wall particles of a meshed wall are the mesh's (it is sampled): set aside from the particle walls
         idx = np.flatnonzero(solid)
         own = np.zeros(len(idx), bool)
-        for surface in meshes.values():
+        nearest = np.full(len(idx), np.inf)
+        owner = np.full(len(idx), -1)
+        for i, surface in meshes.items():
             d, _ = surface.signed_distance(take_rows(position, idx), box=box, normals=False)
             own |= np.abs(d) <= MESH_PARTICLE_BAND * spacing
+            closer = (np.abs(d) <= MESH_PARTICLE_BAND * spacing) & (np.abs(d) < nearest)
+            owner[closer], nearest[closer] = i, np.abs(d[closer])
+        for i in meshes:  # a meshed wall without a declared motion: fitted from its own particles
+            mine = idx[owner == i]
+            if walls[i].get("motion") is None and len(mine):
+                pos_i = take_rows(position, mine)
+                rotation, axis = may_rotate(meshes[i], pos_i, box)
+                fitted[i] = geometry.fit_rigid_motion(pos_i, take_rows(velocity, mine), rotation=rotation, axis=axis)
         if own.any():
             kind = kind.copy()
             kind[idx[own]] = OTHER
@@ -296,9 +332,10 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     for i in sorted(geometric):
         surface = meshes[i] if i in meshes else geometry.parse_surface(walls[i]["surface"], dim, walls[i]["name"])
         scene = _geometry_wall(walls[i], surface, fluid_pos, fluid_vel, fluid_idx, spacing=spacing, box=box,
-                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said)
+                               radius=radius, search_radius=search_radius, neighbors=neighbors, said=said,
+                               fitted=fitted.get(i))
         if i in meshes and dim == 3:  # known before the fit: `compatible` falls back to quadratic there
-            scene.curvature_uncorrected = _curving_samples(scene, search_radius, box)
+            _mesh_curvature(scene, _curving_samples(scene, search_radius, box))
         out = estimate(scene)
         if i in meshes and dim == 3:
             out = _flag_uncorrected_curvature(scene, out)

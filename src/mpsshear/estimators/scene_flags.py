@@ -130,9 +130,13 @@ def wall_curvature(scene: Scene) -> dict:
         mine = scene.body == b
         if body.surface is not None:
             out[body.name] = {"declared": body.surface.kind}
+            if scene.dimension == 3 and (mine & (circle | round_)).any():  # a 3D mesh's fitted curvature
+                out[body.name].update(osculating_cylinder=int((mine & circle).sum()),
+                                      osculating_sphere=int((mine & round_).sum()))
             if (mine & unestimated).any():  # a curving 3D mesh (geometry_walls): true distances, no curvature terms
                 out[body.name].update(unestimated=int((mine & unestimated).sum()),
-                                      reason="a curving 3D mesh: true distances and foot frames, but no curvature "
+                                      reason="a curving 3D mesh neither sphere- nor cylinder-like there (an edge, a "
+                                             "corner, a saddle): true distances and foot frames, but no curvature "
                                              "terms in the fit; flagged no_curvature")
             continue
         counts = {"flat": int((mine & ~circle & ~round_ & ~unestimated).sum()),

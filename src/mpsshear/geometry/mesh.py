@@ -237,8 +237,33 @@ def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: floa
     target = weight.sum() / spacing ** (dimension - 1)
     if dimension == 3 and len(pts) > (1.0 + CLUSTER_EXCESS) * target:
         pts, normal, weight = _cluster(surface, pts, weight, spacing, target)
+    if dimension == 3:
+        circle = _curvature_3d(points, faces, unit, pts, normal, spacing, box)
     surface.samples = SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)
     return surface
+
+
+def _curvature_3d(points: np.ndarray, faces: np.ndarray, face_unit: np.ndarray, pts: np.ndarray,
+                  normal: np.ndarray, spacing: float, box: Box) -> dict:
+    """The osculating spheres and cylinders of an oriented 3D mesh (vertices (V, 3), triangles (T, 3),
+    unit face normals (T, 3) into the fluid) at its samples (K, 3) with normals (K, 3), as the keyword
+    arguments of :class:`SurfaceSamples` (:func:`mpsshear.geometry.mesh_curvature.mesh_osculating`,
+    over a patch of ``PATCH_SPACINGS`` spacings or ``PATCH_EDGES`` mean edges, whichever is wider)."""
+    from mpsshear.geometry import mesh_curvature as mc
+
+    a, b, c = (points[faces[:, j]] for j in range(3))
+    area2 = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    vnormal = np.zeros_like(points)
+    for j in range(3):  # a loop over the triangles' corners: area-weighted vertex normals
+        np.add.at(vnormal, faces[:, j], face_unit * area2[:, None])
+    vnormal /= np.maximum(np.linalg.norm(vnormal, axis=1, keepdims=True), 1e-300)
+    edge = np.mean(np.concatenate([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
+                                   np.linalg.norm(a - c, axis=1)]))
+    patch = max(mc.PATCH_SPACINGS * spacing, mc.PATCH_EDGES * float(edge))
+    used = np.unique(faces)  # (vertices no triangle uses carry no surface)
+    osc = mc.mesh_osculating(pts, normal, points[used], vnormal[used], (a + b + c) / 3.0, face_unit, patch, box=box)
+    return {key: osc[key] for key in ("circle_center", "circle_radius", "circle_side", "circle_axis", "sphere_center",
+                                      "sphere_radius", "sphere_side", "tangents", "principal", "sag")}
 
 
 def _cluster(surface: dict, pts: np.ndarray, weight: np.ndarray, spacing: float, target: float):
@@ -406,6 +431,21 @@ class MeshSurface(Surface):
         if len(on):  # on the surface the direction is undefined: the closest face's normal
             n[on] = self.cell_normal[np.atleast_1d(self.polydata.find_closest_cell(x3[on]))][:, :dim]
         return dist, n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def curvatures(self, x: np.ndarray) -> np.ndarray:
+        """Principal curvatures (N, d-1) [1/m] at the points (N, d): those fitted at the nearest sample
+        (3D: :mod:`mpsshear.geometry.mesh_curvature`; 2D: its osculating circle's), 0 where flat."""
+        from scipy.spatial import cKDTree
+
+        x = np.asarray(x, dtype=float)
+        smp = self.samples
+        if smp is None or not len(smp.point) or not len(x):
+            return np.zeros((len(x), self._dimension - 1))
+        _, near = cKDTree(smp.point).query(x)
+        if smp.principal is not None:
+            return np.nan_to_num(smp.principal[near])
+        k = np.where(np.isfinite(smp.circle_radius), smp.circle_side / smp.circle_radius, 0.0)
+        return k[near][:, None]
 
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """The mesh's own samples (area-uniform, made when it was read)."""

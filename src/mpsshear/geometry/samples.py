@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -24,6 +24,14 @@ class SurfaceSamples:
     circle_center: np.ndarray | None = None  # (K, d) [m] osculating circle of a curved 2D mesh (NaN: flat)
     circle_radius: np.ndarray | None = None  # (K,) [m]
     circle_side: np.ndarray | None = None  # (K,) +1 fluid outside the circle, -1 inside
+    # the curvature of a 3D mesh at its samples (geometry.mesh_curvature; None: flat or none fitted):
+    circle_axis: np.ndarray | None = None  # (K, 3) axis of the osculating cylinder (NaN where none)
+    sphere_center: np.ndarray | None = None  # (K, 3) [m] osculating sphere (NaN where none)
+    sphere_radius: np.ndarray | None = None  # (K,) [m]
+    sphere_side: np.ndarray | None = None  # (K,) +1 fluid outside the sphere, -1 inside
+    tangents: np.ndarray | None = None  # (K, d-1, d) the samples' frames (a cylinder's: swirl, axial)
+    principal: np.ndarray | None = None  # (K, d-1) [1/m] principal curvatures (positive convex toward the fluid)
+    sag: np.ndarray | None = None  # (K,) [m] the facets' depth below the fitted surface (0: flat or none fitted)
 
     def __post_init__(self):
         k, dim = self.point.shape
@@ -33,8 +41,10 @@ class SurfaceSamples:
             self.circle_side = np.ones(k)
 
     def take(self, keep: np.ndarray) -> "SurfaceSamples":
-        return SurfaceSamples(take_rows(self.point, keep), take_rows(self.normal, keep), self.element[keep],
-                              take_rows(self.circle_center, keep), self.circle_radius[keep], self.circle_side[keep])
+        """The samples ``keep`` (indices or a mask), every per-sample array with them."""
+        def one(a):
+            return None if a is None else take_rows(a, keep) if a.ndim == 2 else a[keep]
+        return SurfaceSamples(**{f.name: one(getattr(self, f.name)) for f in fields(self)})
 
 
 def fluid_range(coord: np.ndarray, spacing: float) -> tuple[float, float]:
