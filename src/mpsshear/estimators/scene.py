@@ -357,6 +357,15 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             sphere_side[rows] = side
             sphere_center[rows] = w_pos[rows] - (side * r_rows)[:, None] * normal[rows]
             sphere_radius[rows] = r_rows + side * wall_offset
+        # their areas from the row's density (geometry.density_elements: the nearest-distance ones are ~3 %
+        # large on quasi-uniform rows); flat rows, edges and outliers keep the nearest-distance areas
+        curved = est[fits | round_]
+        if len(curved):
+            area, inner = geometry.density_elements(
+                take_rows(point, est), take_rows(normal, est), w_body[est], spacing, box=box,
+                axis=None if circle_axis is None else take_rows(circle_axis, est), radius=circle_radius[est])
+            take = (fits | round_) & inner & (area > 0.5 * element[est]) & (area < 2.0 * element[est])
+            element[est[take]] = area[take]
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
     flag = np.zeros(len(sel), np.int8)

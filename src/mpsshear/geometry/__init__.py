@@ -29,11 +29,12 @@ from mpsshear.geometry.estimated import (axis_tangents, estimate_normals, local_
                                          refine_normals)
 from mpsshear.geometry.kinds import KINDS, assign_bodies, parse_surface
 from mpsshear.geometry.motion import fit_rigid_motion, parse_motion, rigid_gradient, rigid_velocity
-from mpsshear.geometry.rows import facing_mask, surface_elements
+from mpsshear.geometry.rows import density_elements, facing_mask, surface_elements
 
 __all__ = [
     "Surface", "KINDS", "parse_surface", "cylinder_side", "signed_distance", "tangent_basis", "continued_frame",
-    "assign_bodies", "estimate_normals", "refine_normals", "facing_mask", "surface_elements", "local_curvature",
+    "assign_bodies", "estimate_normals", "refine_normals", "facing_mask", "surface_elements", "density_elements",
+    "local_curvature",
     "osculating_cylinder", "osculating_surfaces", "axis_tangents", "rigid_velocity", "rigid_gradient",
     "fit_rigid_motion", "parse_motion",
 ]

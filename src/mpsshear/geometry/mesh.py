@@ -243,6 +243,13 @@ def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: floa
     return surface
 
 
+def _thinned(x: np.ndarray, rows: np.ndarray, spacing: float) -> np.ndarray:
+    """The ``rows`` of points ``x`` (N, 3) [m], one per cubic cell of side half the ``spacing`` [m] (a mesh
+    finer than that: the curvature fits need a few points per spacing, not every vertex)."""
+    _, first = np.unique(np.floor(x[rows] / (0.5 * spacing)).astype(np.int64), axis=0, return_index=True)
+    return rows[np.sort(first)]
+
+
 def _curvature_3d(points: np.ndarray, faces: np.ndarray, face_unit: np.ndarray, pts: np.ndarray,
                   normal: np.ndarray, spacing: float, box: Box) -> dict:
     """The osculating spheres and cylinders of an oriented 3D mesh (vertices (V, 3), triangles (T, 3),
@@ -260,8 +267,11 @@ def _curvature_3d(points: np.ndarray, faces: np.ndarray, face_unit: np.ndarray, 
     edge = np.mean(np.concatenate([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
                                    np.linalg.norm(a - c, axis=1)]))
     patch = max(mc.PATCH_SPACINGS * spacing, mc.PATCH_EDGES * float(edge))
-    used = np.unique(faces)  # (vertices no triangle uses carry no surface)
-    osc = mc.mesh_osculating(pts, normal, points[used], vnormal[used], (a + b + c) / 3.0, face_unit, patch, box=box)
+    used = _thinned(points, np.unique(faces), spacing)  # (vertices no triangle uses carry no surface)
+    centroid = (a + b + c) / 3.0
+    faces_used = _thinned(centroid, np.arange(len(faces)), spacing)
+    osc = mc.mesh_osculating(pts, normal, points[used], vnormal[used], centroid[faces_used], face_unit[faces_used],
+                             patch, box=box)
     return {key: osc[key] for key in ("circle_center", "circle_radius", "circle_side", "circle_axis", "sphere_center",
                                       "sphere_radius", "sphere_side", "tangents", "principal", "sag")}
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from mpsshear.neighbors import Box, displacements, pairs_within
 
-__all__ = ["facing_mask", "surface_elements"]
+__all__ = ["facing_mask", "surface_elements", "density_elements"]
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,
@@ -106,3 +106,55 @@ def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subse
     s = _rowdot_rows(pairs.displacement, tangent, own)[keep]
     pos, neg = s > 0, s < 0
     return _group_min(q[pos], dist[pos], len(rows)), _group_min(q[neg], dist[neg], len(rows))
+
+
+#: [spacings] the Gaussian's width and reach of :func:`density_elements` (its lattice sums match its integral
+#: to 1e-4 on square and hexagonal rows; the area per point of a Fibonacci sphere to 5e-5 at a/l0 = 5-20)
+DENSITY_SIGMA = 1.0
+DENSITY_REACH = 4.0
+#: a point whose kernel-weighted mean tangential offset exceeds this fraction of the width is at an edge of
+#: its row (a partly covered wall, a wall's open end): its density is lopsided there, the element not taken
+DENSITY_EDGE = 0.2
+
+
+def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, spacing: float, *,
+                     axis: np.ndarray | None = None, radius: np.ndarray | None = None,
+                     box: Box | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Areas (N,) [m^2] of the points (N, 3) [m] of a curved 3D wall row from its own density: the integral
+    of a Gaussian of width ``DENSITY_SIGMA`` spacings over the surface divided by its sum over the
+    same-``body`` points within ``DENSITY_REACH`` spacings (the point itself included).
+
+    Unbiased on quasi-uniform rows, where the squared mean distance to the nearest points of
+    :func:`surface_elements` is not (hexagonal-like rows: 2.8-4.6 % too large on Fibonacci spheres). The
+    distance is the chord on a sphere-like row (the area of a spherical cap is pi chord^2: the plane's
+    integral holds exactly) and, where ``axis`` (N, 3) and ``radius`` (N,) [m] give an osculating cylinder
+    (NaN elsewhere), the arc across the axis combined with the offset along it (a cylinder is developable:
+    exact). Returns ``(area, interior)``: ``interior`` (N,) bool False at an edge of the row
+    (:data:`DENSITY_EDGE`) and everywhere when a periodic box is shorter than twice the reach (its minimum
+    images would miss neighbours)."""
+    point = np.asarray(point, dtype=float)
+    n = len(point)
+    sigma, reach = DENSITY_SIGMA * spacing, DENSITY_REACH * spacing
+    if box is not None and np.any(box.periodic & (box.length < 2.0 * reach)) or n == 0:
+        return np.full(n, spacing ** 2), np.zeros(n, bool)
+    pairs = pairs_within(point, point, reach, box=box)
+    same = np.take(body, pairs.index) == np.take(body, pairs.query)
+    q = pairs.query[same]
+    disp = np.asarray(pairs.displacement)[same]
+    d2 = np.einsum("pd,pd->p", disp, disp)
+    if axis is not None and radius is not None:
+        cyl = np.isfinite(np.take(radius, q))
+        if cyl.any():
+            r_c = np.take(radius, q[cyl])
+            along = _rowdot_rows(disp[cyl], axis, q[cyl])
+            chord = np.sqrt(np.maximum(d2[cyl] - along ** 2, 0.0))
+            arc = 2.0 * r_c * np.arcsin(np.clip(chord / (2.0 * r_c), 0.0, 1.0))
+            d2[cyl] = arc ** 2 + along ** 2
+    w = np.exp(-0.5 * d2 / sigma ** 2)
+    total = np.bincount(q, w, n)
+    # the weighted mean offset along the tangent plane: ~0 inside a row, about the width at its edge
+    z = _rowdot_rows(disp, normal, q)
+    mean = np.stack([np.bincount(q, w * (disp[:, k] - z * np.take(normal[:, k], q)), n) for k in range(3)], axis=1)
+    interior = np.linalg.norm(mean, axis=1) <= DENSITY_EDGE * sigma * total
+    norm = 2.0 * np.pi * sigma ** 2 * (1.0 - np.exp(-0.5 * (reach / sigma) ** 2))
+    return norm / np.maximum(total, 1e-300), interior
