@@ -53,6 +53,10 @@ MESH_PARTICLE_BAND = 4.0
 #: a 3D mesh sample whose normals turn by more than this over the search radius is flagged no_curvature
 #: (the threshold of the estimated 3D walls')
 NO_CURVATURE_MIN = 0.01
+#: [spacings] a curved 3D mesh whose facets lie deeper than this below its fitted surface is too coarse for
+#: its curvature (Stokes sphere a/l0 = 10, viscous drag: sag 0.03 / 0.12 spacings +0.2 / -0.3 %, 0.34 -3.6 %,
+#: 0.76 -26 %; benchmarks/measure_mesh_sphere.py)
+COARSE_SAG = 0.2
 #: per-wall arrays of a Scene, concatenated by :func:`concat_results`
 _WALL_FIELDS = ("particle", "wall_position", "wall_velocity", "point", "normal", "tangents", "element",
                 "normal_quality", "normal_estimated", "bad", "circle_center", "circle_radius", "circle_side")
@@ -228,10 +232,11 @@ def _curving_samples(scene: Scene, search_radius: float, box: Box) -> np.ndarray
     return curvature * search_radius > NO_CURVATURE_MIN
 
 
-def _mesh_curvature(scene: Scene, curving: np.ndarray) -> None:
+def _mesh_curvature(scene: Scene, curving: np.ndarray, said: set | None = None) -> None:
     """A 3D mesh's osculating spheres and cylinders (geometry.mesh_curvature) kept where it curves
     (``curving`` (M,), :func:`_curving_samples`; flat parts as a plane's); ``curvature_uncorrected`` where it
-    curves and neither fits (an edge or corner, a saddle)."""
+    curves and neither fits (an edge or corner, a saddle); ``surface_offset`` (soft) where its facets sag more
+    than :data:`COARSE_SAG` spacings below the fitted surface (too coarse for its curvature: warned)."""
     flat = ~curving
     for name in ("sphere_radius", "circle_radius", "sphere_center", "circle_center", "circle_axis"):
         values = getattr(scene, name)
@@ -242,6 +247,14 @@ def _mesh_curvature(scene: Scene, curving: np.ndarray) -> None:
     fitted = np.isfinite(scene.circle_radius)
     if scene.sphere_radius is not None:
         fitted |= np.isfinite(scene.sphere_radius)
+    sag = scene.bodies[0].surface.facet_sag(scene.point)
+    coarse = fitted & (sag > COARSE_SAG * scene.spacing)
+    if coarse.any():
+        _warn_once(said, f"wall {scene.bodies[0].name!r}: the mesh is too coarse for its curvature: its facets lie up "
+                         f"to {sag.max() / scene.spacing:.2g} spacings below the fitted surface at {int(coarse.sum())} "
+                         f"sample points (above {COARSE_SAG:g}): their estimates are biased alike, flagged "
+                         "surface_offset; refine the mesh")
+        scene.surface_offset = coarse
     scene.curvature_uncorrected = curving & ~fitted
 
 
@@ -335,7 +348,7 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
                                radius=radius, search_radius=search_radius, neighbors=neighbors, said=said,
                                fitted=fitted.get(i))
         if i in meshes and dim == 3:  # known before the fit: `compatible` falls back to quadratic there
-            _mesh_curvature(scene, _curving_samples(scene, search_radius, box))
+            _mesh_curvature(scene, _curving_samples(scene, search_radius, box), said)
         out = estimate(scene)
         if i in meshes and dim == 3:
             out = _flag_uncorrected_curvature(scene, out)

@@ -112,6 +112,11 @@ class Surface:
         x = np.asarray(x, dtype=float)
         return np.zeros((len(x), x.shape[1] - 1))
 
+    def facet_sag(self, x: np.ndarray) -> np.ndarray:
+        """How far (N,) [m] the surface's facets lie below the smooth surface they stand for, near points
+        (N, d) (a triangle mesh of a curved wall); 0 on exact surfaces."""
+        return np.zeros(len(np.asarray(x)))
+
     @property
     def fit_circle(self) -> tuple[float, float] | None:
         """``(radius [m], side)`` where the fits may use the cylinder variables (steady flow across a

@@ -457,6 +457,17 @@ class MeshSurface(Surface):
         k = np.where(np.isfinite(smp.circle_radius), smp.circle_side / smp.circle_radius, 0.0)
         return k[near][:, None]
 
+    def facet_sag(self, x: np.ndarray) -> np.ndarray:
+        """The sag [m] of the facets at the sample nearest each point (N, d): the deepest face centroid of its
+        patch below the fitted sphere or cylinder (3D; 0 where none fits, and in 2D)."""
+        from scipy.spatial import cKDTree
+
+        x = np.asarray(x, dtype=float)
+        smp = self.samples
+        if smp is None or smp.sag is None or not len(smp.point) or not len(x):
+            return np.zeros(len(x))
+        return smp.sag[cKDTree(smp.point).query(x)[1]]
+
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """The mesh's own samples (area-uniform, made when it was read)."""
         return self.samples
