@@ -20,7 +20,9 @@ radius whose vertex normals do not oppose the sample's are fitted three ways, in
 
 A fit is taken only where it explains the patch: its RMS residual at most :data:`RESIDUAL_FRACTION` of
 the patch radius and every face of the patch within :data:`FACE_ANGLE` degrees of the fitted surface's
-normal (a box's edges and corners are neither: they keep the no_curvature flag). The sag of the facets
+normal. A box's edges and corners are neither: the vertices across an edge have normals at right angles to
+the sample's and stay out of its patch, which is then flat (the no_curvature flag of
+:mod:`mpsshear.estimators.geometry_walls` stays there, where the samples' normals turn). The sag of the facets
 (the deepest face centroid of the patch below the fitted surface) is returned too: where it is a large
 fraction of the particle spacing the mesh is too coarse for its curvature (:mod:`mpsshear.geometry.mesh`).
 """
@@ -38,8 +40,9 @@ from mpsshear.neighbors import Box, pairs_within
 __all__ = ["mesh_osculating", "RESIDUAL_FRACTION", "FACE_ANGLE", "PATCH_SPACINGS", "PATCH_EDGES"]
 
 #: a sphere or cylinder fit whose RMS residual exceeds this fraction of the patch radius is not the mesh's
-#: surface there (vertices on a sphere or cylinder fit to round-off; an edge of a box to about 0.05)
-RESIDUAL_FRACTION = 1e-3
+#: surface there (vertices on a sphere or cylinder fit to round-off; a linearly subdivided mesh, whose new
+#: vertices lie on the chords, to about 1e-3)
+RESIDUAL_FRACTION = 0.01
 #: [degrees] every face of a patch must lie within this of the fitted surface's normal at its centroid
 #: (a smooth mesh's faces turn by half an edge times the curvature: 4.5 degrees on a 40 x 40 sphere)
 FACE_ANGLE = 15.0
