@@ -2,7 +2,8 @@
 and the undeclared wall (osculating spheres from the wall particles), on the jittered layouts of
 :func:`mpsshear.synthetic_bodies.sphere_in_stream` (MPS wall rows, jitter 0.15, seeds 0-2), default method.
 
-Run: ``.venv/bin/python benchmarks/measure_mesh_sphere.py [a/l0 ...] [--mesh N ...] [--seeds K] [--walls W,...]``
+Run: ``.venv/bin/python benchmarks/measure_mesh_sphere.py [a/l0 ...] [--mesh N ...] [--seeds K] [--walls W,...]
+[--style mps|sph]``
 (``--mesh N``: ``pyvista.Sphere`` with N x N theta/phi resolution; default a/l0 = 10, meshes 200 and 40).
 Prints per row the viscous, pressure and total force error (%) against 4 pi, 2 pi and 6 pi mu a U, the
 fraction of wall points ok, the fitted curvature (osculating spheres and cylinders, unestimated) and the
@@ -25,7 +26,7 @@ from mpsshear import synthetic_bodies as sb
 
 
 def _args(argv):
-    res, meshes, seeds, walls, key = [], [], 3, ["mesh", "none", "sphere"], None
+    res, meshes, seeds, walls, style, key = [], [], 3, ["mesh", "none", "sphere"], "mps", None
     for a in argv:
         if a.startswith("--"):
             key = a
@@ -35,9 +36,11 @@ def _args(argv):
             seeds = int(a)
         elif key == "--walls":
             walls = a.split(",")
+        elif key == "--style":
+            style = a
         else:
             res.append(float(a))
-    return res or [10.0], meshes or [200, 40], seeds, walls
+    return res or [10.0], meshes or [200, 40], seeds, walls, style
 
 
 def _mesh_case(ds, path: str):
@@ -50,9 +53,8 @@ def _mesh_case(ds, path: str):
 def main(argv=None) -> int:
     import pyvista as pv
 
-    res_list, meshes, seeds, walls = _args(sys.argv[1:] if argv is None else argv)
+    res_list, meshes, seeds, walls, style = _args(sys.argv[1:] if argv is None else argv)
     tmp = Path(tempfile.mkdtemp())
-    mu = sb.GLYCERIN["viscosity"] if hasattr(sb, "GLYCERIN") else None
     for res in res_list:
         rows = []
         for label in walls:
@@ -63,7 +65,7 @@ def main(argv=None) -> int:
                     pv.Sphere(radius=sb.RADIUS, theta_resolution=n, phi_resolution=n).triangulate().save(path)
                 errs, oks, secs, curv = [], [], [], {}
                 for seed in range(seeds):
-                    ds = sb.sphere_in_stream(res, seed=seed, declare_surface=(label == "sphere"))
+                    ds = sb.sphere_in_stream(res, seed=seed, declare_surface=(label == "sphere"), wall_style=style)
                     if path is not None:
                         ds = _mesh_case(ds, path)
                     case = json.loads(ds.attrs["case"])
@@ -80,7 +82,7 @@ def main(argv=None) -> int:
                     oks.append(float(np.mean(r["status"].values[0] == 0)))
                     curv = json.loads(r.attrs.get("wall_curvature", "{}")).get("body", {})
                 e = np.array(errs)
-                name = f"mesh {n}x{n}" if n else label
+                name = (f"mesh {n}x{n}" if n else label) + ("" if style == "mps" else f" {style}")
                 rows.append(f"a/l0 {res:g} {name:14s} viscous {e[:, 0].mean():+6.2f} % (seeds {np.round(e[:, 0], 2)})  "
                             f"pressure {e[:, 1].mean():+6.2f} %  total {e[:, 2].mean():+6.2f} % (max |.| "
                             f"{np.abs(e[:, 2]).max():.2f})  ok {np.mean(oks):.3f}  {np.mean(secs):.1f} s  "

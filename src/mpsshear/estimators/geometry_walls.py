@@ -22,7 +22,8 @@ the kept samples sum to the wetted area (length) exactly for planes and cylinder
 Each geometry wall becomes its own :class:`~mpsshear.estimators.scene.Scene` whose fluid is the
 fluid on its side (signed distance above -h/2: particles slightly behind the wall stay in and
 are flagged ``behind_wall``), so a thin plate's two faces never see each other's fluid. Motion:
-the declared one; none declared (and no particles to fit it from): at rest, with one warning.
+the declared one; none declared: fitted from the wall's own particles (a meshed wall's, set aside for its
+samples, within 4 spacings of the mesh), and without those at rest, with one warning.
 """
 
 from __future__ import annotations

@@ -29,8 +29,20 @@ snapshot's number when that file exists.
   lies on another face across a corner (foot normal over 45 degrees from the sample's: a tank's
   concave corner) measures to the sample's own tangent plane instead.
 - Curvature: 2D line meshes get osculating circles (the curved fit, as declared cylinders); 3D
-  meshes get none: on a curved 3D mesh the plain quadratic's truncation remains (6 % / 3 % low on
-  Taylor-Couette's inner / outer cylinder at resolution 10, second order in radius / R).
+  meshes get osculating spheres and cylinders fitted to their own vertices around each sample, over
+  a patch of 3.5 spacings (at least 2.5 mean edges) (:mod:`mpsshear.geometry.mesh_curvature`: the
+  quadric's principal curvatures say sphere-like, cylinder-like or neither, as for estimated walls;
+  the sphere and cylinder fits are exact for vertices on one). They reach the estimators in the form
+  of the estimated walls' (``SurfaceSamples.sphere_*``, ``circle_*`` with the axis and the (swirl,
+  axial) frame), so the fits treat them alike: the mean-curvature coupling of a sphere, the cylinder
+  variables. Kept where the samples' normals turn within the search radius (flat parts as before, bit
+  for bit); an edge, corner or saddle fits neither and keeps the soft ``no_curvature``. Measured
+  (benchmarks/measure_mesh_sphere.py, Stokes sphere a/l0 = 10, seeds 0-2, default method, viscous
+  drag): pv.Sphere 200 x 200 -12.25 % -> +0.12 %, 40 x 40 -12.32 % -> +0.22 % (declared sphere
+  +0.14 %); faceted Taylor-Couette cylinders at resolution 10: the plain quadratic's 6 % / 3 %
+  truncation gone (within 1.2 sag / h of the exact shear). Facets sagging more than 0.2 spacings below
+  the fitted surface (:meth:`MeshSurface.facet_sag`) make the mesh too coarse for its curvature: those
+  samples are flagged ``surface_offset`` with one warning (12 x 12 at a/l0 = 10, sag 0.34 h: -3.5 %).
 """
 
 from __future__ import annotations
@@ -43,6 +55,7 @@ import numpy as np
 
 from mpsshear.errors import InputError
 from mpsshear.geometry.base import Surface, continued_frame
+from mpsshear.geometry.mesh_curvature import sample_curvature
 from mpsshear.geometry.samples import SurfaceSamples
 from mpsshear.neighbors import Box, near_mask, pairs_within
 
@@ -238,42 +251,9 @@ def mesh_surface(path: str, dimension: int, fluid_pos: np.ndarray, spacing: floa
     if dimension == 3 and len(pts) > (1.0 + CLUSTER_EXCESS) * target:
         pts, normal, weight = _cluster(surface, pts, weight, spacing, target)
     if dimension == 3:
-        circle = _curvature_3d(points, faces, unit, pts, normal, spacing, box)
+        circle = sample_curvature(points, faces, unit, pts, normal, spacing, box=box)
     surface.samples = SurfaceSamples(pts[:, :dimension].copy(), normal[:, :dimension].copy(), weight, **circle)
     return surface
-
-
-def _thinned(x: np.ndarray, rows: np.ndarray, spacing: float) -> np.ndarray:
-    """The ``rows`` of points ``x`` (N, 3) [m], one per cubic cell of side half the ``spacing`` [m] (a mesh
-    finer than that: the curvature fits need a few points per spacing, not every vertex)."""
-    _, first = np.unique(np.floor(x[rows] / (0.5 * spacing)).astype(np.int64), axis=0, return_index=True)
-    return rows[np.sort(first)]
-
-
-def _curvature_3d(points: np.ndarray, faces: np.ndarray, face_unit: np.ndarray, pts: np.ndarray,
-                  normal: np.ndarray, spacing: float, box: Box) -> dict:
-    """The osculating spheres and cylinders of an oriented 3D mesh (vertices (V, 3), triangles (T, 3),
-    unit face normals (T, 3) into the fluid) at its samples (K, 3) with normals (K, 3), as the keyword
-    arguments of :class:`SurfaceSamples` (:func:`mpsshear.geometry.mesh_curvature.mesh_osculating`,
-    over a patch of ``PATCH_SPACINGS`` spacings or ``PATCH_EDGES`` mean edges, whichever is wider)."""
-    from mpsshear.geometry import mesh_curvature as mc
-
-    a, b, c = (points[faces[:, j]] for j in range(3))
-    area2 = np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    vnormal = np.zeros_like(points)
-    for j in range(3):  # a loop over the triangles' corners: area-weighted vertex normals
-        np.add.at(vnormal, faces[:, j], face_unit * area2[:, None])
-    vnormal /= np.maximum(np.linalg.norm(vnormal, axis=1, keepdims=True), 1e-300)
-    edge = np.mean(np.concatenate([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
-                                   np.linalg.norm(a - c, axis=1)]))
-    patch = max(mc.PATCH_SPACINGS * spacing, mc.PATCH_EDGES * float(edge))
-    used = _thinned(points, np.unique(faces), spacing)  # (vertices no triangle uses carry no surface)
-    centroid = (a + b + c) / 3.0
-    faces_used = _thinned(centroid, np.arange(len(faces)), spacing)
-    osc = mc.mesh_osculating(pts, normal, points[used], vnormal[used], centroid[faces_used], face_unit[faces_used],
-                             patch, box=box)
-    return {key: osc[key] for key in ("circle_center", "circle_radius", "circle_side", "circle_axis", "sphere_center",
-                                      "sphere_radius", "sphere_side", "tangents", "principal", "sag")}
 
 
 def _cluster(surface: dict, pts: np.ndarray, weight: np.ndarray, spacing: float, target: float):

@@ -37,7 +37,7 @@ from mpsshear.geometry.estimated import SPHERICAL_RATIO, _quadric_fit, axis_tang
 from mpsshear.geometry.rows import _rowdot_rows
 from mpsshear.neighbors import Box, pairs_within
 
-__all__ = ["mesh_osculating", "RESIDUAL_FRACTION", "FACE_ANGLE", "PATCH_SPACINGS", "PATCH_EDGES"]
+__all__ = ["mesh_osculating", "sample_curvature", "RESIDUAL_FRACTION", "FACE_ANGLE", "PATCH_SPACINGS", "PATCH_EDGES"]
 
 #: a sphere or cylinder fit whose RMS residual exceeds this fraction of the patch radius is not the mesh's
 #: surface there (vertices on a sphere or cylinder fit to round-off; a linearly subdivided mesh, whose new
@@ -177,3 +177,34 @@ def mesh_osculating(point: np.ndarray, normal: np.ndarray, vertices: np.ndarray,
             "circle_center": np.where(cylinder[:, None], cyl_c, nan3), "circle_radius": np.where(cylinder, cyl_r, np.nan),
             "circle_side": np.where(cylinder, np.sign(cyl_k), 1.0), "circle_axis": np.where(cylinder[:, None], axis, nan3),
             "tangents": tangents, "sag": sag}
+
+
+def _thinned(x: np.ndarray, rows: np.ndarray, spacing: float) -> np.ndarray:
+    """The ``rows`` of points ``x`` (N, 3) [m], one per cubic cell of side half the ``spacing`` [m] (a mesh
+    finer than that: the curvature fits need a few points per spacing, not every vertex)."""
+    _, first = np.unique(np.floor(x[rows] / (0.5 * spacing)).astype(np.int64), axis=0, return_index=True)
+    return rows[np.sort(first)]
+
+
+def sample_curvature(points: np.ndarray, faces: np.ndarray, face_unit: np.ndarray, pts: np.ndarray,
+                     normal: np.ndarray, spacing: float, *, box: Box | None = None) -> dict:
+    """The osculating spheres and cylinders of an oriented 3D mesh (vertices (V, 3), triangles (T, 3),
+    unit face normals (T, 3) into the fluid) at its samples (K, 3) with normals (K, 3), as the keyword
+    arguments of :class:`~mpsshear.geometry.samples.SurfaceSamples` (:func:`mesh_osculating`,
+    over a patch of ``PATCH_SPACINGS`` spacings or ``PATCH_EDGES`` mean edges, whichever is wider)."""
+    a, b, c = (points[faces[:, j]] for j in range(3))
+    area2 = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    vnormal = np.zeros_like(points)
+    for j in range(3):  # a loop over the triangles' corners: area-weighted vertex normals
+        np.add.at(vnormal, faces[:, j], face_unit * area2[:, None])
+    vnormal /= np.maximum(np.linalg.norm(vnormal, axis=1, keepdims=True), 1e-300)
+    edge = np.mean(np.concatenate([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
+                                   np.linalg.norm(a - c, axis=1)]))
+    patch = max(PATCH_SPACINGS * spacing, PATCH_EDGES * float(edge))
+    used = _thinned(points, np.unique(faces), spacing)  # (vertices no triangle uses carry no surface)
+    centroid = (a + b + c) / 3.0
+    faces_used = _thinned(centroid, np.arange(len(faces)), spacing)
+    osc = mesh_osculating(pts, normal, points[used], vnormal[used], centroid[faces_used], face_unit[faces_used],
+                             patch, box=box)
+    return {key: osc[key] for key in ("circle_center", "circle_radius", "circle_side", "circle_axis", "sphere_center",
+                                      "sphere_radius", "sphere_side", "tangents", "principal", "sag")}
