@@ -33,10 +33,10 @@ from mpsshear.geometry.rows import density_elements, facing_mask, surface_elemen
 
 __all__ = [
     "Surface", "KINDS", "parse_surface", "cylinder_side", "signed_distance", "tangent_basis", "continued_frame",
-    "assign_bodies", "estimate_normals", "refine_normals", "facing_mask", "surface_elements", "density_elements",
-    "local_curvature",
+    "assign_bodies", "estimate_normals", "refine_normals", "facing_mask", "surface_elements", "local_curvature",
     "osculating_cylinder", "osculating_surfaces", "axis_tangents", "rigid_velocity", "rigid_gradient",
     "fit_rigid_motion", "parse_motion",
+    "density_elements",
 ]
 
 
