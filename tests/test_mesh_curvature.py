@@ -190,3 +190,23 @@ def test_undeclared_sphere_areas_and_planes_unchanged():
         res = mpsshear.wall_shear(ds, method="quadratic")
     h = json.loads(ds.attrs["case"])["spacing"]
     np.testing.assert_allclose(res["surface_element"].values, h * h, rtol=1e-12)
+
+
+def test_mesh_surface_curvatures_from_an_stl(tmp_path):
+    """The Surface protocol's curvatures of a mesh sphere read from an STL (float32 vertices, relative error
+    6e-8: the fitted curvature's ~1e-6, bound 1e-5): 1 / a both ways at every sample, the sphere's
+    osculating spheres on its samples, their sag below the sphere positive and under a tenth of a spacing."""
+    from mpsshear.geometry.mesh import mesh_surface
+
+    a, h = 0.05, 0.005
+    path = tmp_path / "s.stl"
+    pv.Sphere(radius=a, theta_resolution=40, phi_resolution=40).triangulate().save(path)
+    rng = np.random.default_rng(1)
+    d = rng.normal(size=(4000, 3))
+    fluid = d / np.linalg.norm(d, axis=1, keepdims=True) * (a + rng.uniform(0.5 * h, 3 * h, (4000, 1)))
+    surface = mesh_surface(str(path), 3, fluid, h, box=make_box(None, 3))
+    smp = surface.samples
+    np.testing.assert_allclose(surface.curvatures(smp.point), 1 / a, rtol=1e-5)
+    np.testing.assert_allclose(smp.sphere_radius, a, rtol=1e-5)
+    assert (smp.sphere_side == 1.0).all() and np.isnan(smp.circle_radius).all()
+    assert (surface.facet_sag(smp.point) > 0).all() and surface.facet_sag(smp.point).max() < 0.1 * h

@@ -100,8 +100,9 @@ def mesh_osculating(point: np.ndarray, normal: np.ndarray, vertices: np.ndarray,
     ``point`` (K, 3) [m] samples on the mesh, ``normal`` (K, 3) their unit normals into the fluid;
     ``vertices`` (V, 3) [m] and ``vertex_normal`` (V, 3) the mesh's (oriented like the samples);
     ``centroid`` (T, 3) [m] and ``face_normal`` (T, 3) its faces'; ``radius`` [m] the patch radius.
-    Returns a dict of per-sample arrays: ``principal`` (K, 2) [1/m] the quadric's principal curvatures
-    (positive convex toward the fluid; larger magnitude first), ``largest`` (K,) [1/m] its largest
+    Returns a dict of per-sample arrays: ``principal`` (K, 2) [1/m] the principal curvatures (positive
+    convex toward the fluid; larger magnitude first: the fitted sphere's or cylinder's where one fits, else
+    the quadric's), ``largest`` (K,) [1/m] its largest
     magnitude, ``axis`` (K, 3) its least-curved direction; ``sphere`` (K,) bool with ``sphere_center``
     (K, 3), ``sphere_radius`` (K,), ``sphere_side`` (K,) (+1 fluid outside); ``cylinder`` (K,) bool with
     ``circle_center``, ``circle_radius``, ``circle_side`` and ``tangents`` (K, 2, 3) (swirl, axial) there
@@ -167,6 +168,10 @@ def mesh_osculating(point: np.ndarray, normal: np.ndarray, vertices: np.ndarray,
         use &= ~bent
         sag = np.where(use, deepest, sag)
 
+    # the fitted sphere's (cylinder's) curvatures where one fits: the quadric's carry its truncation (3 % high
+    # over a patch of 0.35 radii)
+    principal[sphere] = sph_k[sphere, None]
+    principal[cylinder] = np.column_stack([cyl_k[cylinder], np.zeros(int(cylinder.sum()))])
     nan3 = np.full((k_n, 3), np.nan)
     tangents = frame.copy()
     if cylinder.any():
