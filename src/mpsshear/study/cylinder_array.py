@@ -38,7 +38,13 @@ from mpsshear.errors import MpsshearError
 from mpsshear.estimators import status as st
 
 __all__ = ["CylinderCase", "cylinder_cases", "cylinder_table", "cylinder_markdown", "superficial", "surface_errors",
-           "COLUMNS"]
+           "profiles_frame", "COLUMNS", "PROFILE_COLUMNS"]
+
+#: the wall profiles of every row (:func:`measure_run`), drawn against theta by the study's figures:
+#: one wall point of one method's time mean (``method`` "fem": a quadrature point of the reference),
+#: ``theta_deg`` [deg] in [0, 360), ``tau_w`` [Pa] along e_theta, ``p_w`` [Pa] (any level), ``q`` =
+#: rho U_fem^2 / 2 [Pa] (C_p = (p_w - its mean) / q)
+PROFILE_COLUMNS = ("case", "resolution", "reynolds", "method", "theta_deg", "tau_w", "p_w", "q")
 
 COLUMNS = ("case", "resolution", "reynolds", "method", "particles", "solver_seconds", "u_error", "viscous_error",
            "pressure_error", "total_error", "balance_error", "cd_error", "tau_error", "cp_error", "seconds", "refused")
@@ -131,8 +137,11 @@ def _run(case: CylinderCase, work: Path) -> tuple[Path, float]:
     return run, time.process_time() - t0
 
 
-def measure_run(run: Path, case: CylinderCase, methods, solver_seconds: float = math.nan) -> list[dict]:
-    """The rows (one per method) of one finished run (see the module doc)."""
+def measure_run(run: Path, case: CylinderCase, methods, solver_seconds: float = math.nan,
+                profiles: list | None = None) -> list[dict]:
+    """The rows (one per method) of one finished run (see the module doc); with ``profiles`` (a
+    list) its :data:`PROFILE_COLUMNS` rows are appended to it: the FEM's wall points and each
+    method's time-mean tau_w and wall pressure per wall point."""
     from mpsshear.analysis.combine import combine, merge_totals
     from mpsshear.estimators import wall_shear
     from mpsshear.forces import drag
@@ -148,6 +157,10 @@ def measure_run(run: Path, case: CylinderCase, methods, solver_seconds: float = 
     U = superficial(snaps, 1 - math.pi * a * a / (L * H))
     last = snaps[len(snaps) * 2 // 3:]
     cd_fem = ref.force_total[0] / (rho * ref.superficial_velocity ** 2 * a)
+    q = 0.5 * rho * ref.superficial_velocity ** 2
+    where = {"case": case.case_id, "resolution": case.resolution, "reynolds": ref.reynolds, "q": q}
+    if profiles is not None:
+        profiles += _profile_rows(where, "fem", ref.theta, ref.tau_w, ref.p_w)
     rows = []
     for method in methods:
         row = {"case": case.case_id, "resolution": case.resolution, "reynolds": ref.reynolds, "method": method,
@@ -170,23 +183,39 @@ def measure_run(run: Path, case: CylinderCase, methods, solver_seconds: float = 
                    cd_error=e["Ft"] / (rho * U * U * a) / cd_fem - 1, tau_error=e["tau"], cp_error=e["cp"],
                    seconds=seconds)
         rows.append(row)
+        if profiles is not None:
+            profiles += _profile_rows(where, method, *e["profile"])
     return rows
 
 
-def cylinder_table(kind: str, methods, *, cases: list[CylinderCase] | None = None, work=None) -> pd.DataFrame:
+def _profile_rows(where: dict, method: str, theta, tau, p) -> list[dict]:
+    """:data:`PROFILE_COLUMNS` rows of one method's wall points (theta [rad] (M,), tau_w, p_w [Pa] (M,))."""
+    deg = np.mod(np.degrees(np.asarray(theta, float)), 360.0)
+    return [{**where, "method": method, "theta_deg": float(t), "tau_w": float(v), "p_w": float(w)}
+            for t, v, w in zip(deg, np.asarray(tau, float), np.asarray(p, float))]
+
+
+def profiles_frame(profiles: list[dict]) -> pd.DataFrame:
+    """The profile rows as a table of :data:`PROFILE_COLUMNS`."""
+    return pd.DataFrame(profiles, columns=list(PROFILE_COLUMNS))
+
+
+def cylinder_table(kind: str, methods, *, cases: list[CylinderCase] | None = None, work=None,
+                   profiles: list | None = None) -> pd.DataFrame:
     """One row per cylinder-array case (:func:`cylinder_cases`, or ``cases``) and method; the runs go
-    under ``work`` (default a temporary folder, removed)."""
+    under ``work`` (default a temporary folder, removed); ``profiles``: see :func:`measure_run`."""
     rows = []
     with tempfile.TemporaryDirectory(prefix="mpsshear-cyl-") as tmp:
         base = Path(work) if work is not None else Path(tmp)
         for case in (cylinder_cases(kind) if cases is None else cases):
             run, cpu = _run(case, base)
-            rows += measure_run(run, case, methods, cpu)
+            rows += measure_run(run, case, methods, cpu, profiles)
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-def cylinder_markdown(table: pd.DataFrame | None) -> str:
-    """The cylinder-array rows as a markdown section of ``study.md`` (errors in %)."""
+def cylinder_markdown(table: pd.DataFrame | None, figures=()) -> str:
+    """The cylinder-array rows as a markdown section of ``study.md`` (errors in %), then its
+    ``figures`` ([(file, caption)])."""
     if table is None or not len(table):
         return ""
     lines = ["", "## A body from the reference solver: the periodic cylinder array", "",
@@ -213,4 +242,6 @@ def cylinder_markdown(table: pd.DataFrame | None) -> str:
         lines.append(f"| {r.case} | {r.reynolds:.3g} | {r.method} | {pct(r.u_error)} | {pct(r.viscous_error)} "
                      f"| {pct(r.pressure_error)} | {pct(r.total_error)} | {pct(r.balance_error)} | {pct(r.cd_error)} "
                      f"| {num(r.tau_error)} | {num(r.cp_error)} | {r.seconds:.3f} |")
+    for name, caption in figures:
+        lines += ["", f"### {caption}", "", f"![{caption}]({name})"]
     return "\n".join(lines) + "\n"

@@ -22,3 +22,38 @@ def write_figures(out: Path, table: pd.DataFrame, orders: pd.DataFrame, records:
 
     return study_figures.write_all(out, table, orders, records, methods, main=main_matrix(table), default=default,
                                    late_t_end=FIG6_T_END)
+
+
+def write_cylinder_figures(out: Path, table: pd.DataFrame, profiles: pd.DataFrame | None, methods,
+                           default: str) -> list[tuple[str, str]]:
+    """Write the cylinder-array figures into ``out`` from its rows ``table``
+    (:func:`mpsshear.study.cylinder_array.cylinder_table`) and wall ``profiles``
+    (:data:`~mpsshear.study.cylinder_array.PROFILE_COLUMNS`; None: no theta figures): force error
+    against resolution, time against error (every method of ``methods`` in the table), and per
+    regime tau_w and C_p against theta for ``default`` and ``linear`` with the FEM's line. Returns
+    the (file name, caption) of each figure written, for ``study.md``."""
+    from mpsshear.report import cylinder_figures as cf
+    from mpsshear.report.atomic import save_figure
+
+    made = []
+    if table is None or not len(table):
+        return made
+    out = Path(out)
+    shown = [m for m in methods if m in set(table["method"])]
+    fig, _ = cf.force_resolution_figure(table, shown)
+    save_figure(out / "cylinder_array_force_error.png", fig)
+    made.append(("cylinder_array_force_error.png",
+                 "Cylinder array: F_v, F_p (against the FEM) and F_tot (against the balance) error against a/l0"))
+    fig, _ = cf.speed_error_figure(table, shown)
+    save_figure(out / "cylinder_array_speed_error.png", fig)
+    made.append(("cylinder_array_speed_error.png", "Cylinder array: estimator time per snapshot against error"))
+    if profiles is not None and len(profiles):
+        pair = [m for m in dict.fromkeys((default, "linear")) if m in set(profiles["method"])]
+        regimes = sorted({cf.regime(c, r) for c, r in zip(profiles["case"], profiles["reynolds"])}, key=float)
+        for key in regimes:
+            fig, _ = cf.theta_figure(profiles, key, pair)
+            name = f"cylinder_array_theta_re{key}.png"
+            save_figure(out / name, fig)
+            made.append((name, f"Cylinder array, {cf.regime_title(key)}: tau_w and C_p against theta "
+                               f"({', '.join(pair)}; black: FEM)"))
+    return made

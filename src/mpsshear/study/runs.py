@@ -17,7 +17,7 @@ from mpsshear.errors import MpsshearError
 from mpsshear.study import bodies, cylinder_array, store
 from mpsshear.study.cases import METHODS, StudyCase, default_method, matrix
 from mpsshear.study.cost import case_size, plan, wall_time
-from mpsshear.study.figures import write_figures
+from mpsshear.study.figures import write_cylinder_figures, write_figures
 from mpsshear.study.markdown import paper_radius, study_markdown, table_markdown
 from mpsshear.study.record import method_record
 from mpsshear.study.tables import observed_orders, reproduction_table, study_table
@@ -255,10 +255,10 @@ def run_study(kind: str = "quick", *, out: str | Path | None = None, work: str |
     current = store.code_fingerprints()
     stale = [r["case_id"] for r in records if r.get("code") != current]
     body_rows = _body_rows(kind, methods, out, run, say)
-    cyl_rows = _cylinder_rows(kind, methods, out, run, work, say)
+    cyl_rows, cyl_figs = cylinder_outputs(kind, methods, out, run, work, say)
     atomic.write_text(out / "study.md", study_markdown(kind, table, orders, figs, methods, cases, missing, stale,
                                                       reproduction, paper_radius()) + bodies.bodies_markdown(body_rows)
-                      + cylinder_array.cylinder_markdown(cyl_rows))
+                      + cylinder_array.cylinder_markdown(cyl_rows, cyl_figs))
     say(f"study table: {out / 'study_table.md'}")
     return table
 
@@ -284,21 +284,34 @@ def _body_rows(kind: str, methods, out: Path, run: bool, say) -> pd.DataFrame | 
     return rows
 
 
-def _cylinder_rows(kind: str, methods, out: Path, run: bool, work: Path, say) -> pd.DataFrame | None:
-    """The cylinder-array rows (:mod:`mpsshear.study.cylinder_array`), written to
-    ``cylinder_array_table.csv``; with ``run=False`` the table written before, if any."""
+def cylinder_outputs(kind: str, methods, out: Path, run: bool, work: Path,
+                     say=lambda *a: None) -> tuple[pd.DataFrame | None, list[tuple[str, str]]]:
+    """The cylinder-array rows (:mod:`mpsshear.study.cylinder_array`) and their wall profiles, written
+    to ``cylinder_array_table.csv`` and ``cylinder_array_profiles.csv`` in ``out``, the runs under
+    ``work``/cylinder_array; with ``run=False`` the tables written before, if any. Then its figures,
+    drawn from those two tables only (:func:`mpsshear.study.figures.write_cylinder_figures`).
+    Returns (rows or None, [(figure file, caption)])."""
     from mpsshear.report import atomic
 
-    path = out / "cylinder_array_table.csv"
+    path, profile_path = out / "cylinder_array_table.csv", out / "cylinder_array_profiles.csv"
     if not run:
-        return pd.read_csv(path, keep_default_na=False, na_values=[""]) if path.exists() else None
-    if not cylinder_array.cylinder_cases(kind):
-        return None
-    t0 = _time.perf_counter()
-    rows = cylinder_array.cylinder_table(kind, methods, work=Path(work) / "cylinder_array")
-    atomic.write_csv(path, rows)
-    say(f"[study] cylinder array: {len(rows)} rows, {_time.perf_counter() - t0:.1f} s")
-    return rows
+        rows = pd.read_csv(path, keep_default_na=False, na_values=[""], dtype={"refused": str}) if path.exists() else None
+        profiles = pd.read_csv(profile_path) if profile_path.exists() else None
+    else:
+        if not cylinder_array.cylinder_cases(kind):
+            return None, []
+        t0 = _time.perf_counter()
+        collected = []
+        rows = cylinder_array.cylinder_table(kind, methods, work=Path(work) / "cylinder_array", profiles=collected)
+        profiles = cylinder_array.profiles_frame(collected)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic.write_csv(path, rows)
+        atomic.write_csv(profile_path, profiles)
+        say(f"[study] cylinder array: {len(rows)} rows, {_time.perf_counter() - t0:.1f} s")
+    if rows is None:
+        return None, []
+    rows["refused"] = rows["refused"].fillna("").astype(str)
+    return rows, write_cylinder_figures(out, rows, profiles, methods, default_method())
 
 
 def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
