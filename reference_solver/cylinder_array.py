@@ -47,8 +47,22 @@ CYLINDER_ARRAY_SPEC = {
     "scheme": {"remesh_disorder": 0.002},
 }
 
-#: steady to 0.5 %: the end time in units of the start-up's time constant ``tau`` (cylinder_tau)
-T_END_TAUS = 8.0
+#: The Stokes start-up from rest, finite elements stepped in time (benchmarks/measure_cylinder_array_end_time.py
+#: --sweep, 64x16 O-grid, BDF2): the time after which the superficial velocity stays within 0.5 % of
+#: the steady one. Array: in units of ``tau`` (cylinder_tau), per solid fraction (its slowest mode
+#: decays in 1.2-1.8 tau, not tau: the quasi-steady drag law is only an estimate). Channel: in units
+#: of ``H^2 / (pi^2 nu)``, per L / H, then per a / H (a / H = 0: the cylinder-free channel's
+#: ln(96 / (pi^4 0.005)) = 5.28; a cylinder, and a shorter cell, only shorten it).
+STEADY_TAUS = {0.05: 6.48, 0.10: 7.04, 0.20: 7.93, 0.30: 8.67, 0.40: 9.39}
+CHANNEL_STEADY = {
+    1.5: {0.0: 5.284, 0.05: 2.493, 0.10: 1.836, 0.15: 1.347, 0.20: 0.966, 0.25: 0.663, 0.30: 0.429, 0.35: 0.246},
+    3.0: {0.0: 5.284, 0.05: 3.396, 0.10: 2.709, 0.15: 2.094, 0.20: 1.545, 0.25: 1.074, 0.30: 0.690, 0.35: 0.396},
+}
+#: the default end time is this many times the 0.5 % time, so the last third of a run (what the study
+#: and the benchmarks average over) is steady to 0.5 %: the solver itself approaches a little slower
+#: than the finite elements (a/l0 = 10, c = 0.2: at 1.13 s 0.7 % below its own steady U, the FEM
+#: 0.46 %; PySPH's channel: 1.2 % below at the FEM's 0.5 % time, steady within its noise from 1.2 times it)
+T_END_MARGIN = 1.5
 
 
 def sangani_acrivos_drag(c: float) -> float:
@@ -162,10 +176,36 @@ def cylinder_tau(p: dict, g: dict) -> float:
     return g["L"] ** 2 / ((1 - g["c"]) * sangani_acrivos_drag(g["c"]) * nu)
 
 
+def steady_time(p: dict, g: dict) -> float:
+    """The time [s] after which a Stokes start-up from rest stays within 0.5 % of its steady
+    superficial velocity: :data:`STEADY_TAUS` (array, per solid fraction) or :data:`CHANNEL_STEADY`
+    (channel, per L / H and a / H) interpolated linearly: the array's extended along its last interval
+    above c = 0.4; the channel's held at its ends in a / H (above the largest: shorter still)."""
+    def interp(table, x):
+        return float(np.interp(x, np.array(list(table)), np.array(list(table.values()))))
+
+    if not g["channel"]:
+        cs, ys = list(STEADY_TAUS), list(STEADY_TAUS.values())
+        c = g["c"]
+        value = interp(STEADY_TAUS, c) if c <= cs[-1] else ys[-1] + (c - cs[-1]) * (ys[-1] - ys[-2]) / (cs[-1] - cs[-2])
+        return value * cylinder_tau(p, g)
+    # linear in H / L (the cylinders per unit length) between the rows, towards the cylinder-free
+    # channel's value at H / L = 0 beyond the longest cell, the shortest row's below the shortest
+    a_h, h_l = g["a"] / g["H"], g["H"] / g["L"]
+    rows = sorted(CHANNEL_STEADY)  # L / H
+    at = {1.0 / r: interp(CHANNEL_STEADY[r], a_h) for r in rows}
+    at[0.0] = CHANNEL_STEADY[rows[0]][0.0]
+    return interp(dict(sorted(at.items())), h_l) * cylinder_tau(p, g)
+
+
 def cylinder_t_end(resolution: float, p: dict) -> float:
-    """Default end time [s]: :data:`T_END_TAUS` time constants, by which the superficial velocity is
-    steady to 0.5 % (measured, reference_solver/README.md)."""
-    return T_END_TAUS * cylinder_tau(p, _geometry(resolution, p))
+    """Default end time [s]: :data:`T_END_MARGIN` times :func:`steady_time`, so that the superficial
+    velocity is steady to 0.5 % over the last third of the run. Measured with the finite elements'
+    start-up and the solver's own U(t) (benchmarks/measure_cylinder_array_end_time.py): the default
+    array (c = 0.196 built, a/l0 = 10) 1.68 s, where 8 quasi-steady time constants (1.13 s, the
+    default before) left the FEM's U 0.46 % and the solver's 0.7 % below steady, 1.4 % and 1.1 % at
+    0.8 of it; PySPH's channel (a / H = 0.25) 6.5 s, where 8 H^2 / (pi^2 nu) = 52 s was 8 times too long."""
+    return T_END_MARGIN * steady_time(p, _geometry(resolution, p))
 
 
 def cylinder_layout_size(resolution: float, p: dict) -> tuple[int, float]:

@@ -72,7 +72,7 @@ def test_default_end_time_from_the_time_constant():
     s, p = built(5)
     t_end, dt_out = default_times("cylinder_array", 5, p)
     assert SCENES["cylinder_array"]["t_end"] is None
-    assert t_end == pytest.approx(ca.T_END_TAUS * ca.cylinder_tau(p, ca._geometry(5, p)), rel=5e-3)  # 3 significant digits
+    assert t_end == pytest.approx(ca.T_END_MARGIN * ca.steady_time(p, ca._geometry(5, p)), rel=5e-3)  # 3 significant digits
     assert dt_out == pytest.approx(t_end / 10)
 
 

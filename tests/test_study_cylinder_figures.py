@@ -116,3 +116,35 @@ def test_figures_from_the_tables_alone_and_read_back(quick, tmp_path):
     pd.testing.assert_frame_equal(rows[list(COLUMNS[:-1])], table[list(COLUMNS[:-1])], check_dtype=False)
     md = cylinder_markdown(rows, figs)
     assert all(f"]({name})" in md for name in names)
+
+
+def test_splice_replaces_only_the_cylinder_section():
+    from mpsshear.study.cylinder_array import HEADING, splice_section
+
+    new = f"\n{HEADING}\n\nnew rows\n"
+    text = f"# study\n\ntext\n\n{HEADING}\n\nold rows\n\n## next\n\nkeep\n"
+    assert splice_section(text, new) == f"# study\n\ntext\n\n{HEADING}\n\nnew rows\n\n## next\n\nkeep\n"
+    assert splice_section(f"# study\n\ntext\n\n{HEADING}\n\nold\n", new) == f"# study\n\ntext\n\n{HEADING}\n\nnew rows\n"
+    assert splice_section("# study\n", new) == f"# study\n\n{HEADING}\n\nnew rows\n"
+
+
+def test_study_cylinder_only_tables_only_rewrites_its_section(quick, tmp_path, capsys):
+    from mpsshear.cli import main
+    from mpsshear.study.cylinder_array import HEADING
+
+    table, profiles = quick
+    out = tmp_path / "out"
+    # nothing to read: one line naming the folder and the fix, exit 2
+    assert main(["study", "paper", "--cylinder-only", "--tables-only", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no cylinder_array_table.csv" in err[0] and "without --tables-only" in err[0]
+    out.mkdir()
+    table.to_csv(out / "cylinder_array_table.csv", index=False)
+    profiles.to_csv(out / "cylinder_array_profiles.csv", index=False)
+    (out / "study.md").write_text(f"# study\n\nkept\n\n{HEADING}\n\nstale rows\n")
+    assert main(["study", "paper", "--cylinder-only", "--tables-only", "--out", str(out), "--quiet"]) == 0
+    md = (out / "study.md").read_text()
+    assert md.startswith("# study\n\nkept\n\n" + HEADING) and "stale rows" not in md
+    assert md.count(HEADING) == 1 and "](cylinder_array_force_error.png)" in md
+    assert f"{100 * table['viscous_error'].iloc[0]:+.1f}" in md
+    assert (out / "cylinder_array_theta_re0.1.png").read_bytes()[:8] == PNG

@@ -15,7 +15,10 @@ Outputs in ``--out`` (default ``./mpsshear-out/study``): ``study_table.csv`` and
 method on exact Stokes flows around bodies, error and time per snapshot: :mod:`mpsshear.study.bodies`,
 the quick or full list of its cases; none for custom cases), ``cylinder_array_table.csv`` (the
 reference solver's cylinder array, every method against the finite-element reference:
-:mod:`mpsshear.study.cylinder_array`; quick a/l0 = 5 Stokes, full 5/10/20 at Re 0.1 and 10) and ``study.md``. The solver runs and per-case records live in ``--work`` (default
+:mod:`mpsshear.study.cylinder_array`; quick a/l0 = 5 Stokes, full 5/10/20 at Re 0.1 and 10), ``cylinder_array_profiles.csv``
+(its time-mean tau_w and wall pressure per wall point and the FEM's), the figures drawn from those
+two tables alone (``cylinder_array_force_error.png``, ``cylinder_array_speed_error.png``,
+``cylinder_array_theta_re<Re>.png``) and ``study.md``. The solver runs and per-case records live in ``--work`` (default
 ``./mpsshear-out/study-runs``); a case whose record ``<work>/<case>/record.json`` is complete is
 skipped on a re-run, so an interrupted study resumes where it stopped. The plan (cases and
 predicted cost, from a cost model fitted to the records already made) is printed first.

@@ -10,7 +10,7 @@ from mpsshear.analysis.command import worker_count
 from mpsshear.errors import MpsshearError
 from mpsshear.study.cases import METHODS, T_END, matrix
 from mpsshear.study.cost import plan, wall_time
-from mpsshear.study.runs import DEFAULT_OUT, DEFAULT_WORK, available_methods, run_study
+from mpsshear.study.runs import DEFAULT_OUT, DEFAULT_WORK, available_methods, cylinder_section, run_study
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,6 +32,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run nothing: write the tables and figures of the cases finished so far")
     parser.add_argument("--analyses-only", action="store_true",
                         help="run no solver: analyse the cases whose solver runs are finished, list the others")
+    parser.add_argument("--cylinder-only", action="store_true",
+                        help="only the cylinder-array rows (issue 20): run them (with --tables-only: read their "
+                             "tables in --out), write their tables and figures and replace their section of "
+                             "--out's study.md")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
@@ -52,6 +56,11 @@ def main(args: argparse.Namespace) -> int:
         print(f"predicted time: {wall_time(table['predicted_s'], 1) / 60:.1f} min on one worker"
               + (f", {wall_time(table['predicted_s'], args.jobs) / 60:.1f} min with {args.jobs} jobs"
                  if args.jobs and args.jobs > 1 else ""))
+        return 0
+    if args.cylinder_only:
+        cylinder_section(args.kind, Path(args.out) if args.out else DEFAULT_OUT,
+                         Path(args.work) if args.work else DEFAULT_WORK, available_methods(methods),
+                         run=not args.tables_only, quiet=args.quiet)
         return 0
     run_study(args.kind, out=args.out, work=args.work, methods=methods, quiet=args.quiet, t_end=t_end, jobs=args.jobs,
               run=not args.tables_only, solve=not args.analyses_only)

@@ -38,7 +38,7 @@ from mpsshear.errors import MpsshearError
 from mpsshear.estimators import status as st
 
 __all__ = ["CylinderCase", "cylinder_cases", "cylinder_table", "cylinder_markdown", "superficial", "surface_errors",
-           "profiles_frame", "COLUMNS", "PROFILE_COLUMNS"]
+           "profiles_frame", "splice_section", "HEADING", "COLUMNS", "PROFILE_COLUMNS"]
 
 #: the wall profiles of every row (:func:`measure_run`), drawn against theta by the study's figures:
 #: one wall point of one method's time mean (``method`` "fem": a quadrature point of the reference),
@@ -213,12 +213,31 @@ def cylinder_table(kind: str, methods, *, cases: list[CylinderCase] | None = Non
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
+#: the heading of the rows' section in ``study.md`` (:func:`splice_section` finds it by this line)
+HEADING = "## A body from the reference solver: the periodic cylinder array"
+
+
+def splice_section(text: str, section: str) -> str:
+    """``text`` (a ``study.md``) with its cylinder-array section (from the :data:`HEADING` line to the
+    next level-2 heading or the end) replaced by ``section``; appended when it has none."""
+    lines = text.split("\n")
+    try:
+        start = lines.index(HEADING)
+    except ValueError:
+        return text.rstrip("\n") + "\n" + section
+    end = next((k for k in range(start + 1, len(lines)) if lines[k].startswith("## ")), len(lines))
+    while start > 0 and not lines[start - 1].strip():
+        start -= 1  # the blank lines before it belong to the section (it starts with one)
+    rest = "\n".join(lines[end:])
+    return "\n".join(lines[:start]) + "\n" + section + ("\n" + rest if rest else "")
+
+
 def cylinder_markdown(table: pd.DataFrame | None, figures=()) -> str:
     """The cylinder-array rows as a markdown section of ``study.md`` (errors in %), then its
     ``figures`` ([(file, caption)])."""
     if table is None or not len(table):
         return ""
-    lines = ["", "## A body from the reference solver: the periodic cylinder array", "",
+    lines = ["", HEADING, "",
              "`mpsshear run cylinder_array` (c = 0.196 built) per resolution a/l0 and Reynolds number, every estimator "
              "on the snapshots of the last third, against the scikit-fem reference of the same cell "
              "(docs/cylinder_array.md): the solver's superficial velocity U, the viscous, pressure and total force "

@@ -314,6 +314,24 @@ def cylinder_outputs(kind: str, methods, out: Path, run: bool, work: Path,
     return rows, write_cylinder_figures(out, rows, profiles, methods, default_method())
 
 
+def cylinder_section(kind: str, out: Path, work: Path, methods, *, run: bool = True, quiet: bool = False) -> Path:
+    """Only the cylinder-array rows (:func:`cylinder_outputs`) and their section of ``out``/study.md
+    (replaced in place, the rest of the file kept; the section alone when there is none). MpsshearError
+    when ``run`` is False and ``out`` holds no ``cylinder_array_table.csv``."""
+    from mpsshear.report import atomic
+
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    rows, figs = cylinder_outputs(kind, methods, out, run, work, say)
+    if rows is None:
+        raise MpsshearError(f"study --cylinder-only: no cylinder-array rows in --out {out} "
+                            f"(no cylinder_array_table.csv{'' if run else '; run without --tables-only first'})")
+    path = out / "study.md"
+    text = path.read_text() if path.exists() else ""
+    atomic.write_text(path, cylinder_array.splice_section(text, cylinder_array.cylinder_markdown(rows, figs)))
+    say(f"study: {path} (cylinder-array section)")
+    return path
+
+
 def _run_cases_dask(cases, work, methods, jobs, say) -> dict:
     from distributed import as_completed
 
