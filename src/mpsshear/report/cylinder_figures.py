@@ -80,7 +80,8 @@ def force_resolution_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]
                     continue
                 res, err = g["resolution"].to_numpy(float)[keep], err[keep]
                 colour, marker = _style(method)
-                ax.plot(res, 100 * np.abs(err), "-", color=colour, lw=0.9, label=method)
+                ax.plot(res, 100 * np.abs(err), "-", color=colour, lw=0.9)
+                ax.plot([], [], "-", marker=marker, color=colour, lw=0.9, ms=6, label=method)
                 for face, sel in ((colour, err > 0), ("none", err < 0)):
                     ax.plot(res[sel], 100 * np.abs(err[sel]), marker, color=colour, mfc=face, ms=6, ls="none")
                 drawn[(key, col, method)] = (res, 100 * np.abs(err))
@@ -94,12 +95,22 @@ def force_resolution_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]
             ax.set_ylabel(f"|{label}| [%]")
             ax.set_title(f"{regime_title(key)}: {label}", fontsize=10)
             ax.grid(alpha=0.3, which="both")
-    if regimes and axes[0, 0].get_legend_handles_labels()[0]:
-        axes[0, 0].legend(fontsize=7, ncol=2)
+    _legend_below(fig, axes)
     fig.suptitle("Cylinder array: force error against resolution (filled: above, open: below the reference)",
                  fontsize=11)
-    fig.tight_layout()
     return fig, drawn
+
+
+def _legend_below(fig, axes) -> None:
+    """One legend for every panel, below them (the lines of the methods cross every panel)."""
+    handles = {}
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.tight_layout(rect=(0, 0.06 if handles else 0, 1, 0.97))
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(len(handles), 9), fontsize=8,
+                   frameon=False)
 
 
 def speed_error_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]:
@@ -135,9 +146,7 @@ def speed_error_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]:
             ax.margins(x=0.12, y=0.15)
             ax.set_title(f"{regime_title(key)}: time against {label} (labels: a/l0)", fontsize=10)
             ax.grid(alpha=0.3, which="both")
-    if regimes and axes[0, 0].get_legend_handles_labels()[0]:
-        axes[0, 0].legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    _legend_below(fig, axes)
     return fig, drawn
 
 

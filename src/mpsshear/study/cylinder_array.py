@@ -242,7 +242,10 @@ def cylinder_markdown(table: pd.DataFrame | None, figures=()) -> str:
              "on the snapshots of the last third, against the scikit-fem reference of the same cell "
              "(docs/cylinder_array.md): the solver's superficial velocity U, the viscous, pressure and total force "
              "against the FEM's and the total against the balance rho g (L^2 - pi a^2), C_D with the solver's U, "
-             "tau_w(theta) and C_p(theta) L2 errors over the FEM's max; time per snapshot.", "",
+             "tau_w(theta) and C_p(theta) L2 errors over the FEM's max; time per snapshot (wall time of `wall_shear` and "
+             "`drag` on the machine of the run: compare the methods within one table). The figures below are drawn "
+             "from `cylinder_array_table.csv` and `cylinder_array_profiles.csv` alone (`mpsshear study paper --full "
+             "--cylinder-only` reruns only these rows, with `--tables-only` only the figures and this section).", "",
              "| case | Re | method | U % | F_v % | F_p % | F_tot % | vs balance % | C_D % | tau_w L2/max | C_p L2/max "
              "| s/snapshot |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
