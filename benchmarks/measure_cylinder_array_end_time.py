@@ -52,7 +52,7 @@ def measure(name, p, resolution, mesh, run):
     tau = scene.cylinder_tau(p, g)
     tau_channel = g["H"] ** 2 / (math.pi ** 2 * nu)
     t_default = scene.cylinder_t_end(resolution, p)
-    horizon = 1.5 * t_default if not g["channel"] else 0.5 * t_default
+    horizon = 1.5 * t_default
     print(f"== {name}: a = {g['a']} L = {g['L']:.4g} H = {g['H']:.4g} c = {g['c']:.4f} g = {accel:.4g} m/s2 nu = {nu:.4g}; "
           f"tau = {tau:.4g} s, H^2/(pi^2 nu) = {tau_channel:.4g} s, default t_end = {t_default:.4g} s")
     for steps in (1500, 3000):
