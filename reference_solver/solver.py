@@ -288,8 +288,10 @@ class Simulation:
         x_new = x_star
         x_new[F] -= dt * dt / rho * grad[F]
         if p_den is not None:
+            # the stored pressure is the one the velocity was corrected with: p_den moves positions
+            # only, a numerical potential of size gamma rho l0^2/dt^2 (n - n0)/n0 that at a
+            # diffusion-limited step swamps a Stokes flow's pressure (docs/cylinder_array.md)
             x_new[F] -= dt * dt / rho * gradient(gs, p_den, self.n0, base="own", correction=corrective_matrix(gs, self.n0))[F]
-            p = p + p_den
         if o["shifting"] > 0:
             shift_particles(gs, x_new, u_new, n_star, fluid=F, moving=~self.dummy, n0=self.n0, n0_ref=self.n0_ref,
                             l0=self.l0, strength=o["shifting"], dt=dt, correction=corr)
