@@ -43,8 +43,14 @@ CYLINDER_ARRAY_SPEC = {
                "length": None, "height": None, **GLYCERIN},
     # remesh at half the common disorder threshold: at 0.004 the disorder that builds up around the
     # cylinder slows the flow by up to 17 % before the first remesh (a/l0 = 10, Stokes, c = 0.2;
-    # superficial velocity -10 % on average over t = 1-3 s, oscillating +-7 %); at 0.002, -1.8 %
-    "scheme": {"remesh_disorder": 0.002},
+    # superficial velocity -10 % on average over t = 1-3 s, oscillating +-7 %); at 0.002, -1.8 %.
+    # density_positions: the mixed source's density term gamma rho l0^2/dt^2 (n - n0)/n0, at a
+    # diffusion-limited step (dt ~ l0^2/nu), is a pressure ~ 1/Re times the flow's: it swamped the
+    # Stokes pressure (C_p L2 1.16 of the max, total force +43 %); on the positions only it keeps
+    # the density in check without entering the velocity or the written pressure. laplacian=consistent:
+    # the rings round the cylinder are no lattice, where the MPS Laplacian's lam n0 is off (near-wall
+    # velocity 5.3 % RMS off the FEM, 1.5 % consistent). Measured: docs/cylinder_array.md
+    "scheme": {"remesh_disorder": 0.002, "density_positions": True, "laplacian": "consistent"},
 }
 
 #: steady to 0.5 %: the end time in units of the start-up's time constant ``tau`` (cylinder_tau)
