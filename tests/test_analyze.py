@@ -219,6 +219,19 @@ def test_cli_with_case_flags_on_data_without_case_file(tmp_path, capsys):
     assert (out / "velocity_profile.png").is_file()
 
 
+def test_report_promises_no_analytic_curve_without_a_reference(tmp_path, capsys):
+    """A case with no reference flow (a cylinder array, real data) draws no analytic curve, and the
+    report's captions do not say it does; with the reference they do."""
+    run = write_series(tmp_path / "run", poiseuille_snapshots(times=(4.0, 8.0)), with_case=False)
+    flags = CASE_FLAGS[: CASE_FLAGS.index("--reference")]
+    for name, extra in (("plain", []), ("ref", CASE_FLAGS[CASE_FLAGS.index("--reference"):])):
+        out = tmp_path / name
+        assert cli_main(["analyze", str(run), "--out", str(out), *flags, *extra]) == 0, capsys.readouterr().err
+        report = (out / "report.md").read_text()
+        said = "analytic start-up curve" in report and "against the analytic one" in report
+        assert said == bool(extra), (name, report)
+
+
 def test_profile_times_pick_the_nearest_snapshots():
     from mpsshear.analysis.plots import _times_for_profiles
 

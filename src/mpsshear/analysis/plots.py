@@ -59,8 +59,10 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
     last_t = float(result["time"].values[-1])
     near = {b: p for (t, b), p in wall_centres(result).items() if t == last_t and b not in declared}
     atomic.save_figure(run.path("shear_vs_time.png"), figures.shear_history_figure(summary, case, steady=steady, near=near))
-    made.append(("shear_vs_time.png", "Wall shear stress against time, with the analytic "
-                 + ("steady value (times are file numbers)" if steady else "start-up curve")))
+    has_ref = bool(figures._reference(case))  # no analytic flow (a cylinder array, real data): none drawn, none said
+    made.append(("shear_vs_time.png", "Wall shear stress against time"
+                 + ((", with the analytic " + ("steady value (times are file numbers)" if steady else "start-up curve"))
+                    if has_ref else "")))
 
     picks = _times_for_profiles(result["time"].values, chosen=times)
     snapshots = {}
@@ -74,7 +76,8 @@ def make_figures(run, result: xr.Dataset, refs: list, case: dict | None, times=N
     if snapshots:
         atomic.save_figure(run.path("velocity_profile.png"),
                            figures.velocity_profile_figure(list(snapshots.values()), case, steady=steady))
-        made.append(("velocity_profile.png", "Velocity profile against the analytic one at chosen times"))
+        made.append(("velocity_profile.png", "Velocity profile " + ("against the analytic one " if has_ref else "")
+                     + "at chosen times"))
     last = picks[-1]
     last_result = result.isel(time=[last])
     dim = int(result.attrs.get("dimension", 2))
