@@ -76,9 +76,13 @@ def _check_fit(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature
     fit is unusable or the component is not checkable: the axial component on 3D cylinders, whose
     ``compatible`` fit is the plane one with a slope coupling, not these variables)."""
     check_spec = replace(spec, basis=basis_cubic, intercept=True, known_curvature=curvature, cubic_column=3)
-    fit = fit_once(scene, check_spec, walls, np.full(len(walls), float(radius)))
+    # the free fit of u itself, the known term taken from its x^2 coefficient after: the same contradiction as
+    # fitting u minus the known term (the basis holds x^2 alone), without that term's round-off in the fit
+    # (a wrong term 1e6 times the measured one, mm against SI, left the measured curvature to the fit's 1e-12)
+    fit = fit_once(scene, check_spec, walls, np.full(len(walls), float(radius)), known_apart=True)
     good = (fit["status"] < 10) & (fit["condition"] <= spec.max_condition)  # below too_few_neighbors, well posed
     coef, std = fit["coefficients"].copy(), fit["coefficient_std"].copy()  # (M, 4, k)
+    coef[:, 2, :] -= fit["known_coefficient"]
     coef[~good], std[~good] = np.nan, np.nan
     if scene.dimension == 3:
         curved = np.isfinite(scene.circle_radius[walls])

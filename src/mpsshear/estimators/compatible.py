@@ -99,10 +99,8 @@ from mpsshear.errors import CaseError, EstimatorError
 from mpsshear.estimators import balance as balance_check
 from mpsshear.estimators import quadratic
 from mpsshear.estimators import status as st
-from mpsshear.estimators.lsq import batched_lstsq
-from mpsshear.estimators.profile import (MAX_CONDITION, FitSpec, basis_compatible, basis_compatible_along,
-                                         basis_tangential, run)
-from mpsshear.estimators.gather import gather
+from mpsshear.estimators.profile import FitSpec, basis_compatible, basis_compatible_along, run
+from mpsshear.estimators import wall_pressure
 
 DEFAULT_RADIUS = 3.6  # spacings, as quadratic
 DEFAULT_FALLBACK = ("radius", "constrained")
@@ -111,8 +109,6 @@ DEFAULT_FALLBACK = ("radius", "constrained")
 # cylinder variables the eta^4 term does not vanish (it is tied to the cubic's), so there it is d^4
 SPEC = FitSpec(basis=basis_compatible, slope_column=1, intercept=True, cylinder_cubic=True, order=4,
                cylinder_order=3)
-#: the pressure fit reaches this many times the velocity fit's radius
-PRESSURE_REACH = 1.5
 #: the balance check's free cubic fit reaches this many times the radius (five lattice layers at 3.6 spacings)
 CHECK_REACH = max(balance_check.FACTORS)
 USES_CONTEXT = True  # wall_shear passes case, viscosity and the snapshot's fluid pressure
@@ -180,29 +176,14 @@ def _periodic_tangent(scene, case: dict) -> np.ndarray:
 
 def pressure_gradient(scene, pressure: np.ndarray, radius: float, walls: np.ndarray):
     """Tangential pressure gradient [Pa/m] (M, k) and its standard error at the wall points ``walls``
-    from the fluid pressure ``pressure`` (n_fluid,) [Pa]: ``p = sum c_ab d^a s^b`` (a + b <= 2) fitted
-    over ``PRESSURE_REACH * radius``, gradient the coefficients of s at the wall point. NaN where the
-    fit is singular or has too few samples."""
-    m, k = scene.n_walls, scene.dimension - 1
-    grad = np.full((m, k), np.nan)
-    err = np.full((m, k), np.nan)
+    from the fluid pressure ``pressure`` (n_fluid,) [Pa]: the wall pressure's own fit
+    (:func:`mpsshear.estimators.wall_pressure.fit`, over its reach for the shear fit's ``radius`` [m]),
+    the gradient its coefficients of s at the wall point; one fit serves both. NaN where the fit is
+    singular or has too few samples."""
     walls = walls[~scene.bad[walls]]
-    if not len(walls):
-        return grad, err
-    reach = PRESSURE_REACH * float(radius)
-    samples = gather(scene, np.full(len(walls), reach), walls, centre="surface", tangential=True)
-    local = np.full(scene.n_walls, -1)
-    local[walls] = np.arange(len(walls))
-    g = np.take(local, samples.wall)
-    p = np.take(pressure, samples.fluid)
-    good = np.isfinite(p)
-    design = basis_tangential(samples.d[good] / reach, samples.s[good] / reach)
-    fit = batched_lstsq(g[good], design, p[good][:, None], len(walls), ones_column=True)
-    cols = 3 + np.arange(k)  # [1, d, d^2, s_1 .. s_k, ...]
-    ok = (fit.count >= design.shape[1] + 1) & (fit.condition <= MAX_CONDITION)
-    grad[walls] = np.where(ok[:, None], fit.coef[:, cols, 0] / reach, np.nan)
-    err[walls] = np.where(ok[:, None], fit.std_error[:, cols, 0] / reach, np.nan)
-    return grad, err
+    reach = wall_pressure.reach_for(scene, float(radius))
+    res = wall_pressure.fit(scene, pressure, reach[walls], walls)
+    return res["gradient"], res["gradient_std"]
 
 
 def wall_acceleration(scene) -> np.ndarray:

@@ -106,65 +106,101 @@ class _GroupSums:
         return np.take(per_group, self.group, out=out, mode="clip")
 
 
-def _normal_matrices(sums: _GroupSums, cols: list[np.ndarray], w: np.ndarray | None, ones_column: bool,
-                     count: np.ndarray | None):
-    """``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p); ``B`` is ``A`` when
-    unweighted. ``count`` (n_groups,) int: pairs per group (unweighted only: the intercept's sums)."""
-    p = len(cols)
-    A = np.empty((sums.n, p, p))
-    B = A if w is None else np.empty((sums.n, p, p))
-    w2 = None if w is None else w * w
-    for a in range(p):
-        for b in range(a, p):
-            if ones_column and a == 0:  # the exact ones of an intercept column: no product formed
-                prod = cols[b] if b > 0 else None
-            else:
-                prod = np.multiply(cols[a], cols[b], out=sums.buffer())
-            if w is None:
-                A[:, a, b] = A[:, b, a] = count.astype(float) if prod is None else sums.of(prod)
-            elif prod is None:
-                A[:, a, b] = A[:, b, a] = sums.of(w)
-                B[:, a, b] = B[:, b, a] = sums.of(w2)
-            else:
-                A[:, a, b] = A[:, b, a] = sums.of_product(w, prod, second=True)
-                B[:, a, b] = B[:, b, a] = sums.of_product(w2, prod, second=True)
-    return A, B
+#: bytes of one padded block of the design (groups x their largest count x columns): memory stays linear in the
+#: groups, whatever the pair count, and a block fits the caches of a BLAS product well enough
+BLOCK_BYTES = 32 * 2**20
 
 
-def _moments(sums: _GroupSums, cols: list[np.ndarray], rhs_cols: list[np.ndarray], w: np.ndarray | None,
-             ones_column: bool) -> np.ndarray:
-    """``R = sum w phi u^T`` (n_groups, p, k)."""
-    p, k = len(cols), len(rhs_cols)
-    R = np.empty((sums.n, p, k))
-    for a in range(p):
-        wa = cols[a] if w is None else np.multiply(w, cols[a], out=sums.buffer(second=True))
-        for c in range(k):
-            if ones_column and a == 0 and w is None:
-                R[:, a, c] = sums.of(rhs_cols[c])
-            else:
-                R[:, a, c] = sums.of_product(wa, rhs_cols[c])
-    return R
+def _group_order(group: np.ndarray, n_groups: int, counts: np.ndarray):
+    """Pair positions grouped (P,) (None where the pairs are already sorted by group) and each group's
+    first position in that order (n_groups,)."""
+    start = np.zeros(n_groups, dtype=np.intp)
+    np.cumsum(counts[:-1], out=start[1:])
+    if len(group) < 2 or bool(np.all(group[1:] >= group[:-1])):
+        return None, start
+    return np.argsort(group, kind="stable"), start
 
 
-def _residual_sums(sums: _GroupSums, cols: list[np.ndarray], rhs_cols: list[np.ndarray], coef: np.ndarray,
-                   w: np.ndarray | None, ones_column: bool) -> np.ndarray:
-    """Weighted residual sums of squares (n_groups, k): ``u - sum_a coef_a phi_a`` formed term by term
-    in two (P,) buffers."""
-    p, k = len(cols), len(rhs_cols)
-    rss = np.empty((sums.n, k))
-    resid = np.empty(len(sums.group))
-    fitted = sums.buffer(second=True)
-    for c in range(k):
-        for a in range(p):
-            sums.spread(coef[:, a, c], fitted)
-            if not (ones_column and a == 0):  # times the exact ones of an intercept: the same numbers
-                fitted *= cols[a]
-            if a == 0:
-                np.subtract(rhs_cols[c], fitted, out=resid)
-            else:
-                resid -= fitted
-        rss[:, c] = sums.of_product(resid, resid) if w is None else sums.of(w * resid**2)
-    return rss
+def _blocks(counts: np.ndarray, p: int, k: int):
+    """Groups (non-empty) in blocks of similar counts, sorted by count: ``(groups (n,), width)`` with ``width``
+    the block's largest count, each block's padded design at most about :data:`BLOCK_BYTES`."""
+    order = np.argsort(counts, kind="stable")
+    order = order[counts[order] > 0]
+    c = counts[order]
+    rows = max(BLOCK_BYTES // (8 * (2 * p + 2 * k + 2)), 1)  # padded rows a block: design, weighted copy, rhs, residual
+    i = 0
+    while i < len(order):
+        width = int(c[i])
+        # the largest j with (j - i) * c[j - 1] <= rows (c sorted ascending), at least one group
+        n = max(int(np.searchsorted(c[i:] * np.arange(1, len(c) - i + 1), rows, side="right")), 1)
+        j = min(i + n, len(order))
+        width = int(c[j - 1])
+        yield order[i:j], width
+        i = j
+
+
+def _pseudo_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (n, p) ascending of the symmetric ``A`` (n, p, p) and its pseudo-inverse (n, p, p) cutting
+    eigenvalues below ``rcond`` times the largest. Where none is cut (every well-posed fit) the inverse is
+    the plain one (LU), which is the same matrix to round-off and 5x faster than the eigendecomposition;
+    the eigenvectors are formed only for the others."""
+    evals = np.linalg.eigvalsh(A)
+    top = evals[:, -1:]
+    keep = evals > rcond * np.where(top > 0, top, 1.0)
+    full = keep.all(axis=1)
+    A_inv = np.empty_like(A)
+    if full.any():
+        try:
+            A_inv[full] = np.linalg.inv(A[full])
+        except np.linalg.LinAlgError:  # singular to LU though not to the eigenvalues: every one the long way
+            full[:] = False
+    rest = np.flatnonzero(~full)
+    if len(rest):
+        vals, vecs = np.linalg.eigh(A[rest])
+        cut = vals > rcond * np.where(vals[:, -1:] > 0, vals[:, -1:], 1.0)
+        inv = np.where(cut, 1.0 / np.where(cut, vals, 1.0), 0.0)
+        A_inv[rest] = (vecs * inv[:, None, :]) @ np.ascontiguousarray(vecs.transpose(0, 2, 1))
+    return evals, A_inv
+
+
+def _solve_blocks(design: np.ndarray, rhs: np.ndarray, w: np.ndarray | None, counts: np.ndarray, n_groups: int,
+                  perm, start: np.ndarray, rcond: float):
+    """Per group: ``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p), their eigenvalues,
+    the pseudo-inverse of A, the coefficients ``A^-1 sum w phi u^T`` (n_groups, p, k) and the weighted
+    residual sums (n_groups, k), block by block: each block's groups padded to its largest count with
+    copies of the group's own first row at weight 0 (so a non-finite value stays in its own group), the
+    sums batched BLAS products, the residuals formed sample by sample from the same padded rows (not from
+    the sums: no cancellation)."""
+    p, k = design.shape[1], rhs.shape[1]
+    A = np.zeros((n_groups, p, p))
+    B = A if w is None else np.zeros((n_groups, p, p))
+    evals = np.zeros((n_groups, p))
+    A_inv = np.zeros((n_groups, p, p))
+    coef = np.zeros((n_groups, p, k))
+    rss = np.zeros((n_groups, k))
+    for groups, width in _blocks(counts, p, k):
+        lane = np.arange(width)
+        valid = lane[None, :] < counts[groups][:, None]  # (n, width)
+        pos = start[groups][:, None] + np.where(valid, lane[None, :], 0)
+        if perm is not None:
+            pos = np.take(perm, pos)
+        X = np.take(design, pos, axis=0)  # (n, width, p)
+        U = np.take(rhs, pos, axis=0)  # (n, width, k)
+        wp = valid.astype(float) if w is None else np.where(valid, np.take(w, pos), 0.0)
+        Xw = X * wp[:, :, None]
+        Xt = Xw.transpose(0, 2, 1)
+        if w is not None:
+            B[groups] = (Xw * wp[:, :, None]).transpose(0, 2, 1) @ X
+        A_b = Xt @ X
+        A[groups] = A_b
+        evals[groups], inv_b = _pseudo_inverse(A_b, rcond)
+        A_inv[groups] = inv_b
+        coef_b = inv_b @ (Xt @ U)
+        coef[groups] = coef_b
+        resid = U - X @ coef_b
+        resid *= resid
+        rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
+    return A, B, evals, A_inv, coef, rss
 
 
 def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_groups: int, *,
@@ -177,28 +213,26 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
     ``condition``). ``ones_column``: the caller promises that column 0 of ``design`` is all ones
     (an intercept), so its products are not formed (the sums are the same numbers).
     """
-    cols = _columns(design)
-    rhs_cols = _columns(rhs)
+    design = np.asarray(design, dtype=float)
+    rhs = np.asarray(rhs, dtype=float)
+    if rhs.ndim == 1:
+        rhs = rhs[:, None]
     w = None if weight is None else np.asarray(weight, dtype=float)
-    sums = _GroupSums(group, n_groups)
+    # row-major: the blocks gather whole rows (a row gather from a column-major array is 20x slower)
+    design = np.ascontiguousarray(design)
+    rhs = np.ascontiguousarray(rhs)
+    group = np.asarray(group, dtype=np.intp)
+    counts = np.bincount(group, minlength=n_groups)
     if w is None:
-        count = sums.count()
+        count = counts
         wsum = count.astype(float)
     else:
+        sums = _GroupSums(group, n_groups)
         count = sums.of((w > 0).astype(float))
         wsum = sums.of(w)
-    A, B = _normal_matrices(sums, cols, w, ones_column, count if w is None else None)
-    R = _moments(sums, cols, rhs_cols, w, ones_column)
-
-    evals, evecs = np.linalg.eigh(A)
+    perm, start = _group_order(group, n_groups, counts)
+    A, B, evals, A_inv, coef, rss = _solve_blocks(design, rhs, w, counts, n_groups, perm, start, rcond)
     top = evals[:, -1:]
-    keep = evals > rcond * np.where(top > 0, top, 1.0)
-    inv = np.where(keep, 1.0 / np.where(keep, evals, 1.0), 0.0)
-    # a contiguous transpose: the same products, twice as fast as the strided one
-    A_inv = (evecs * inv[:, None, :]) @ np.ascontiguousarray(evecs.transpose(0, 2, 1))
-    coef = A_inv @ R
-
-    rss = _residual_sums(sums, cols, rhs_cols, coef, w, ones_column)
     AB = A_inv @ B
     cov_shape = AB @ A_inv
     trace = np.trace(AB, axis1=1, axis2=2)

@@ -35,6 +35,7 @@ from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.auto_radius import choose as choose_radius
 from mpsshear.estimators.lsq import batched_lstsq
 from mpsshear.estimators.gather import gather
+from mpsshear.estimators.shared import shared_samples
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene
 
 #: default factor of a ``"radius"`` fallback step
@@ -136,7 +137,8 @@ def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, 
     return slope, std
 
 
-def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False) -> dict:
+def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False,
+             share: bool = False, known_apart: bool = False) -> dict:
     """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m].
 
     ``pair_weights``: also return, per sample pair (P,), its fluid particle (``pair_fluid``, index into
@@ -148,7 +150,10 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     m = len(walls)
     local = np.full(scene.n_walls, -1)
     local[walls] = np.arange(m)
-    samples = gather(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
+    if share:
+        samples = shared_samples(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
+    else:
+        samples = gather(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
     # group = position in `walls`: the scene's own wall index when `walls` is all of them in order
     g = samples.wall if np.array_equal(walls, np.arange(scene.n_walls)) else np.take(local, samples.wall)
     # one radius for all (the first pass): a scalar, no (P,) gather (the same quotients)
@@ -165,6 +170,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     else:
         d, s, u, dist, rho_all = samples.d, samples.s, samples.u, samples.distance, samples.rho
         fluid = samples.fluid if pair_weights else None
+    if not spec.tangential:
+        s = None  # (shared samples carry s; this basis does not read it)
     x = d / r_pair
     d_hat = x
     y = u
@@ -193,8 +200,11 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
         y = y.copy()
         x[pc] = ((rc / rho) ** 2 - 1.0) / scale[g[pc]]
         y[pc] = y[pc] * (rc / rho)[:, None]
+    known = None
     if spec.known_curvature is not None:
-        y = known_term(y, x, g, spec.known_curvature[walls], radius, cyl, radius_c, scale)
+        known = known_coefficient(spec.known_curvature[walls], radius, cyl, radius_c, scale)
+        if not known_apart:
+            y = y - np.take(known, g, axis=0) * (x * x)[:, None]
     s_hat = None if s is None else s / (r_pair if uniform else r_pair[:, None])
     if spec.arc_length and s_hat is not None and scene.dimension == 2 and pc is not None and pc.any():
         # on a cylinder the along-wall coordinate is the arc length at the surface, R phi (phi the angle about
@@ -248,6 +258,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             # (M, p, k) in the fit's variables, and their standard errors from the residuals
             "coefficients": fit.coef,
             "coefficient_std": np.sqrt(np.maximum(np.einsum("mpp->mp", fit.cov_shape)[:, :, None] * fit.sigma2[:, None, :], 0.0)),
+            # (M, k) the known term's coefficient of x^2 (known_apart: not subtracted, the fit's x^2 column holds it)
+            "known_coefficient": known,
             **extra}
 
 
@@ -302,9 +314,15 @@ def known_term(y: np.ndarray, x: np.ndarray, g: np.ndarray, curvature: np.ndarra
     so at the wall ``Y_eta,eta = R^2 F / (4 mu)`` and the term is ``R^2 F / (8 mu) eta^2`` with
     ``eta = scale * x``. Constant angular velocity and no azimuthal forcing make it zero: the known
     curvature of a cylinder profile in these variables is no quadratic term at all."""
-    r = np.broadcast_to(np.asarray(radius, dtype=float), (len(curvature),))
-    coef = np.where(cyl, radius_c ** 2 * scale ** 2 / 8.0, r ** 2 / 2.0)[:, None] * curvature  # (M, k)
+    coef = known_coefficient(curvature, radius, cyl, radius_c, scale)  # (M, k)
     return y - np.take(coef, g, axis=0) * (x * x)[:, None]
+
+
+def known_coefficient(curvature: np.ndarray, radius, cyl: np.ndarray, radius_c: np.ndarray,
+                      scale: np.ndarray) -> np.ndarray:
+    """(M, k) the coefficient of ``x^2`` that :func:`known_term` subtracts (see there)."""
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (len(curvature),))
+    return np.where(cyl, radius_c ** 2 * scale ** 2 / 8.0, r ** 2 / 2.0)[:, None] * curvature
 
 
 def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None = None) -> dict:
@@ -337,7 +355,7 @@ def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None 
         behind[idx] = res["behind"]
         return idx[failed]
 
-    pending = store(walls, fit_once(scene, spec, walls, radii[walls]))
+    pending = store(walls, fit_once(scene, spec, walls, radii[walls], share=True))
     current = spec
     for name, factor in parse_fallback(fallback):
         if not len(pending):
@@ -352,7 +370,7 @@ def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None 
             code = st.FALLBACK_CONSTRAINED
         better = res["status"] < st.FAILED
         sub = pending[better]
-        store(sub, {k: v[better] for k, v in res.items()}, code)
+        store(sub, {k: v[better] for k, v in res.items() if v is not None}, code)
         # keep the original failure's code for those still failing, but the latest numbers' counts
         pending = pending[~better]
 

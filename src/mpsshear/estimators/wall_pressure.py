@@ -43,11 +43,23 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
-from mpsshear.estimators.profile import MAX_CONDITION
-from mpsshear.estimators.gather import gather
+from mpsshear.estimators.profile import MAX_CONDITION, basis_tangential
+from mpsshear.estimators.shared import INDICATOR_RADIUS, shared_samples
 
-#: the pressure fit reaches this many times the shear fit's radius (as compatible's pressure gradient)
-PRESSURE_REACH = 1.5
+#: the pressure fit reaches this many times the shear fit's radius, per dimension, and at least
+#: :data:`CUBIC_MIN_SPACINGS` (see :func:`reach_for`). Measured (docs/bodies.md, "One pressure fit", seeds 0-4): 2D
+#: at 1.0 the cubic's tangential gradient blew up at some points (cylinder in strain a/l0 = 20: shear max error
+#: 22-41 %), at 1.5 it is the best of those tried; 3D at 4.6 spacings (1.28 radii) the wall pressure is more
+#: accurate than at 1.5 radii (sphere a/l0 = 10: median 0.54 % against 0.85 %) from a third of the samples
+PRESSURE_REACH = {2: 1.5, 3: 1.0}
+#: [spacings] the cubic in d needs four distinct wall-normal layers: fluid from one spacing out, so it reaches
+#: at least 4.6 spacings (at 3.6 every fit on an unjittered 3D pipe was rank deficient); the resolution
+#: indicator's radius, so that in 3D the fit reads the samples the shear fits share
+#: (:func:`mpsshear.estimators.profile.shared_samples`)
+CUBIC_MIN_SPACINGS = INDICATOR_RADIUS
+#: the fit's form: "cubic" (every monomial of degree <= 3 in d and s, :func:`basis_cubic_surface`) or
+#: "quadratic" (<= 2, :func:`mpsshear.estimators.profile.basis_tangential`)
+PRESSURE_BASIS = "cubic"
 #: the smallest shear-fit radius the reach is taken from [spacings] (quadratic's default)
 MIN_RADIUS_SPACINGS = 3.6
 #: the result variables this module adds
@@ -71,12 +83,97 @@ def basis_cubic_surface(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out
 
 
+def reach_for(scene, radius) -> np.ndarray:
+    """The pressure fit's reach [m] per wall point (M,): ``PRESSURE_REACH`` times the shear fit's radius
+    ``radius`` [m] (scalar or (M,); non-finite entries take the largest finite one), at least
+    ``PRESSURE_REACH * MIN_RADIUS_SPACINGS`` and (the cubic) ``CUBIC_MIN_SPACINGS`` spacings."""
+    r = np.broadcast_to(np.asarray(radius, dtype=float), (scene.n_walls,))
+    r = np.where(np.isfinite(r), r, np.nanmax(r) if np.isfinite(r).any() else 0.0)
+    reach = _reach_factor(scene.dimension) * np.maximum(r, MIN_RADIUS_SPACINGS * scene.spacing)
+    return np.maximum(reach, CUBIC_MIN_SPACINGS * scene.spacing) if PRESSURE_BASIS == "cubic" else reach
+
+
+def _reach_factor(dimension: int) -> float:
+    return float(PRESSURE_REACH[dimension] if isinstance(PRESSURE_REACH, dict) else PRESSURE_REACH)
+
+
+def _design(d: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pressure fit's design (P, p) in ``d``, ``s`` (divided by the reach) and the columns (k,) of the
+    tangential coordinates' linear terms in it (the gradient at the surface point)."""
+    k = s.shape[1]
+    if PRESSURE_BASIS == "quadratic":
+        return basis_tangential(d, s), 3 + np.arange(k)  # [1, d, d^2, s_1 .. s_k, ...]
+    return basis_cubic_surface(d, s), 2 + np.arange(k)  # [1, d, s_1 .. s_k, ...]
+
+
+def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> dict:
+    """The one fit of the fluid pressure around the wall points ``walls`` (good ones: not ``scene.bad``)
+    over ``reach`` [m] (len(walls),): the wall pressure (its value at the surface point) and the
+    tangential pressure gradient there (the wall momentum balance's, :mod:`mpsshear.estimators.compatible`).
+
+    Returns arrays over all M wall points (NaN / ``bad_input`` outside ``walls``): ``value`` (M,) [Pa],
+    ``std`` (M,) [Pa], ``status`` (M,) int8, ``gradient`` (M, d-1) [Pa/m] along the wall's tangents,
+    ``gradient_std`` (M, d-1), ``reach`` (M,) [m] (NaN outside ``walls``). Kept on the scene
+    (``scene.samples_cache["pressure_fit"]``) so that the other user of the same fit reads it again
+    (:func:`cached`)."""
+    m, k = scene.n_walls, scene.dimension - 1
+    out = {"value": np.full(m, np.nan), "std": np.full(m, np.nan), "status": np.full(m, st.BAD_INPUT, np.int8),
+           "gradient": np.full((m, k), np.nan), "gradient_std": np.full((m, k), np.nan), "reach": np.full(m, np.nan)}
+    walls = np.asarray(walls)
+    if not len(walls):
+        return out
+    reach = np.asarray(reach, dtype=float)
+    uniform = bool(np.all(reach == reach[0]))
+    # at the shear fit's radius (3D) these are the shear fit's own samples (kept on the scene, not gathered twice)
+    samples = shared_samples(scene, float(reach[0]) if uniform else reach, walls, centre="surface", tangential=True)
+    local = np.full(m, -1)
+    local[walls] = np.arange(len(walls))
+    g = np.take(local, samples.wall)
+    p = np.take(np.asarray(pressure, dtype=float), samples.fluid)
+    good = np.isfinite(p)
+    if not good.all():
+        g, p = g[good], p[good]
+        d, s = samples.d[good], samples.s[good]
+    else:
+        d, s = samples.d, samples.s
+    if uniform:
+        design, cols = _design(d / reach[0], s / reach[0])
+    else:
+        scale = reach[g]
+        design, cols = _design(d / scale, s / scale[:, None])
+    del samples, d, s
+    fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True)
+    count = np.bincount(g, minlength=len(walls))
+    need = design.shape[1] + 1
+    ok = (count >= need) & (fit_.condition <= MAX_CONDITION)
+    out["value"][walls] = np.where(ok, fit_.coef[:, 0, 0], np.nan)
+    out["std"][walls] = np.where(ok, fit_.std_error[:, 0, 0], np.nan)
+    out["status"][walls] = np.select([count == 0, count < need, ~(fit_.condition <= MAX_CONDITION)],
+                                     [st.NO_FLUID, st.TOO_FEW, st.RANK_DEFICIENT], st.OK)
+    out["gradient"][walls] = np.where(ok[:, None], fit_.coef[:, cols, 0] / reach[:, None], np.nan)
+    out["gradient_std"][walls] = np.where(ok[:, None], fit_.std_error[:, cols, 0] / reach[:, None], np.nan)
+    out["reach"][walls] = reach
+    scene.samples_cache["pressure_fit"] = (np.asarray(pressure), out)
+    return out
+
+
+def cached(scene, pressure: np.ndarray, reach: np.ndarray) -> tuple[dict | None, np.ndarray]:
+    """The scene's last :func:`fit` if it was of the same ``pressure`` (n_fluid,), and (M,) bool: the wall
+    points it fitted at the same ``reach`` (M,) [m] (their numbers can be read from it)."""
+    kept = scene.samples_cache.get("pressure_fit")
+    if kept is None or kept[0].shape != np.shape(pressure) or not np.array_equal(kept[0], pressure, equal_nan=True):
+        return None, np.zeros(scene.n_walls, bool)
+    return kept[1], kept[1]["reach"] == reach
+
+
 def estimate(scene, pressure: np.ndarray | None, radius) -> dict:
     """Wall pressure at the scene's wall points.
 
     ``pressure`` (n_fluid,) [Pa] in the scene's fluid order, or None (the snapshot has none);
     ``radius`` [m], scalar or (M,): the shear fit's radius per wall point. Returns
-    ``{"wall_pressure": (M,) [Pa], "wall_pressure_std": (M,) [Pa], "pressure_status": (M,) int8}``.
+    ``{"wall_pressure": (M,) [Pa], "wall_pressure_std": (M,) [Pa], "pressure_status": (M,) int8}``;
+    the points the balance's fit (:func:`fit`, called by ``compatible``) already fitted at the same reach
+    are read from it, the others fitted.
     """
     m = scene.n_walls
     value = np.full(m, np.nan)
@@ -86,29 +183,16 @@ def estimate(scene, pressure: np.ndarray | None, radius) -> dict:
     if pressure is None:
         status[~scene.bad] = st.NO_PRESSURE
         return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
-    walls = np.flatnonzero(~scene.bad)
-    if not len(walls):
+    good = ~scene.bad
+    if not good.any():
         return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
-    r = np.broadcast_to(np.asarray(radius, dtype=float), (m,))[walls]
-    r = np.where(np.isfinite(r), r, np.nanmax(r) if np.isfinite(r).any() else 0.0)
-    reach = PRESSURE_REACH * np.maximum(r, MIN_RADIUS_SPACINGS * scene.spacing)
-    samples = gather(scene, reach, walls, centre="surface", tangential=True)
-    local = np.full(m, -1)
-    local[walls] = np.arange(len(walls))
-    g = np.take(local, samples.wall)
-    p = np.take(np.asarray(pressure, dtype=float), samples.fluid)
-    good = np.isfinite(p)
-    g, p = g[good], p[good]
-    scale = reach[g]
-    design = basis_cubic_surface(samples.d[good] / scale, samples.s[good] / scale[:, None])
-    fit = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True)
-    count = np.bincount(g, minlength=len(walls))
-    need = design.shape[1] + 1
-    ok = (count >= need) & (fit.condition <= MAX_CONDITION)
-    value[walls] = np.where(ok, fit.coef[:, 0, 0], np.nan)
-    std[walls] = np.where(ok, fit.std_error[:, 0, 0], np.nan)
-    status[walls] = np.select([count == 0, count < need, ~(fit.condition <= MAX_CONDITION)],
-                              [st.NO_FLUID, st.TOO_FEW, st.RANK_DEFICIENT], st.OK)
+    reach = reach_for(scene, radius)
+    kept, have = cached(scene, pressure, reach)
+    have &= good
+    todo = np.flatnonzero(good & ~have)
+    for res, idx in ((kept, np.flatnonzero(have)), (fit(scene, pressure, reach[todo], todo) if len(todo) else None, todo)):
+        if res is not None and len(idx):
+            value[idx], std[idx], status[idx] = res["value"][idx], res["std"][idx], res["status"][idx]
     return {"wall_pressure": value, "wall_pressure_std": std, "pressure_status": status}
 
 
