@@ -46,14 +46,20 @@ def _sphere_scene():
 
 
 def _same(a, b):
+    """The same samples to the bit, pair by pair: each pair (wall, fluid) once, with the same numbers (the
+    order of the pairs within one wall is the search's and not compared; both are grouped by wall)."""
+    assert np.all(np.diff(a.wall) >= 0) == np.all(np.diff(b.wall) >= 0)
+    oa, ob = np.lexsort((a.fluid, a.wall)), np.lexsort((b.fluid, b.wall))
     for name in ("wall", "fluid", "d", "s", "u", "distance", "displacement", "rho"):
         x, y = getattr(a, name), getattr(b, name)
         assert (x is None) == (y is None), name
         if x is not None:
-            np.testing.assert_array_equal(x, y, err_msg=name)
+            np.testing.assert_array_equal(x[oa], y[ob], err_msg=name)
 
 
 def test_shared_gather_is_the_fresh_gather_and_keyed_by_radius():
+    """One search per scene: later requests within its walls and reach are its subsets, pair for pair the
+    samples a fresh search gives; beyond its reach a fresh search, kept only when it covers as many walls."""
     scene = _sphere_scene()
     walls = np.flatnonzero(~scene.bad)
     first = gather_mod.gather(scene, np.full(len(walls), 4.5 * L0), walls, centre="surface", tangential=True)
@@ -63,7 +69,34 @@ def test_shared_gather_is_the_fresh_gather_and_keyed_by_radius():
     other = gather_mod.gather(scene, 3.6 * L0, walls, centre="surface", tangential=True)
     assert other is not first and len(other.d) < len(first.d)
     _same(other, gather_mod._gather(scene, 3.6 * L0, walls, "surface", True))
+    plain = gather_mod.gather(scene, 3.6 * L0, walls, centre="surface", tangential=False)
+    assert plain.s is None
+    _same(plain, gather_mod._gather(scene, 3.6 * L0, walls, "surface", False))
+    # some walls, each its own radius: the subset grouped as asked
+    some = walls[::3]
+    radii = np.where(np.arange(len(some)) % 2, 2.5 * L0, 4.0 * L0)
+    part = gather_mod.gather(scene, radii, some, centre="surface", tangential=True)
+    assert set(np.unique(part.wall)) <= set(some) and np.all(np.diff(part.wall) >= 0)
+    _same(part, gather_mod._gather(scene, radii, some, "surface", True))
     assert gather_mod.gather(scene, 4.5 * L0, walls[:-1], centre="surface", tangential=True) is not other
+    # beyond the kept reach: searched afresh (a fallback's wider radius), the kept search still serving
+    wide = gather_mod.gather(scene, 5.0 * L0, walls[:10], centre="surface", tangential=True)
+    _same(wide, gather_mod._gather(scene, 5.0 * L0, walls[:10], "surface", True))
+    assert gather_mod.gather(scene, 4.5 * L0, walls, centre="surface", tangential=True) is first
+
+
+def test_first_gather_searches_to_the_scene_reach():
+    """With ``gather_reach`` set, the first request searches that far once; the request's own samples are
+    those of a fresh search at its radius, and a wider request within the reach is a subset too."""
+    scene = _sphere_scene()
+    scene.gather_reach = 5.0 * L0
+    walls = np.flatnonzero(~scene.bad)
+    small = gather_mod.gather(scene, 3.0 * L0, walls, tangential=False)
+    _same(small, gather_mod._gather(scene, 3.0 * L0, walls, "surface", False))
+    kept_walls, reach, kept, _ = scene.samples_cache["surface"]
+    assert reach == 5.0 * L0 and np.array_equal(kept_walls, walls) and kept.distance.max() < 5.0 * L0
+    assert gather_mod.gather(scene, 5.0 * L0, walls) is kept
+    _same(gather_mod.gather(scene, 4.2 * L0, walls), gather_mod._gather(scene, 4.2 * L0, walls, "surface", True))
 
 
 def test_osculating_sphere_frames_are_the_continued_frame():

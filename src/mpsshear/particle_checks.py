@@ -24,9 +24,9 @@ import numpy as np
 from mpsshear import geometry
 from mpsshear.datamodel import AXES, DUMMY, FLUID, OTHER, WALL
 from mpsshear.errors import EstimatorError
-from mpsshear.neighbors import Box, finite_rows
+from mpsshear.neighbors import Box, finite_rows, near_mask, take_rows
 
-__all__ = ["screen", "coincident", "check_kinds", "position_resolution", "resolution_verdict", "check_declared_planes",
+__all__ = ["screen", "coincident", "near_walls", "check_kinds", "position_resolution", "resolution_verdict", "check_declared_planes",
            "COINCIDENT_SPACINGS", "RESOLUTION_WARN_SPACINGS", "RESOLUTION_FAIL_SPACINGS"]
 
 #: [spacings] two particles closer than this are at one position: no particle method keeps particles this
@@ -58,24 +58,32 @@ def _say(message: str | None, said: set | None) -> None:
 
 
 def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float, box: Box,
-           wall_offset: float = 0.0, source: str = "snapshot", said: set | None = None) -> tuple[np.ndarray, bool]:
+           wall_offset: float = 0.0, source: str = "snapshot", said: set | None = None,
+           reach: float | None = None) -> tuple[np.ndarray, bool]:
     """Every check of this module on one snapshot, before its scene is built.
 
     ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``case`` the normalised
     case, ``spacing`` and ``wall_offset`` [m], ``said`` the warnings already given (each is said once).
-    Returns ``(kind, coarse)``: ``kind`` with merged copies set to ``other`` (ignored by the scene), and whether the stored positions are too coarse for any fit
-    (:data:`RESOLUTION_FAIL_SPACINGS`: the caller flags every estimate bad_input). Raises
-    :class:`EstimatorError` for coincident particles that differ and for declared planes cutting the fluid.
+    ``reach`` [m]: the fluid farther than this from every wall and dummy particle and every declared
+    surface enters no fit (the scene's search radius), so the coincident-particle search reads only the
+    solid particles and the fluid within it (:func:`near_walls`; None: every particle). Returns
+    ``(kind, coarse)``: ``kind`` with merged copies set to ``other`` (ignored by the scene), and whether the
+    stored positions are too coarse for any fit (:data:`RESOLUTION_FAIL_SPACINGS`: the caller flags every
+    estimate bad_input). Raises :class:`EstimatorError` for coincident particles that differ and for declared
+    planes cutting the fluid.
     """
-    kind, message = coincident(position, velocity, kind, spacing, source=source)
-    _say(message, said)
-    coarse, message = resolution_verdict(position_resolution(position, spacing), position, source=source)
-    _say(message.replace(f"{source}: ", "", 1) if message else None, said)  # the same for every snapshot
     walls = list(case.get("walls") or [])
     dim = position.shape[1]
     surfaces = [geometry.parse_surface(w.get("surface"), dim, w.get("name", "?"))
                 if set(w.get("surface") or {}) & ANALYTIC else None for w in walls]
     finite = finite_rows(position)
+    mesh = any(w.get("surface") and not set(w["surface"]) & ANALYTIC for w in walls)
+    within = None if reach is None or mesh else near_walls(position, kind, finite, [x for x in surfaces if x is not None],
+                                                          reach, box)
+    kind, message = coincident(position, velocity, kind, spacing, source=source, within=within)
+    _say(message, said)
+    coarse, message = resolution_verdict(position_resolution(position, spacing), position, source=source)
+    _say(message.replace(f"{source}: ", "", 1) if message else None, said)  # the same for every snapshot
     fluid = position[finite & (kind == FLUID)]
     solid_idx = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
     check_declared_planes(walls, surfaces, fluid, position[solid_idx], box, source=source)
@@ -84,6 +92,22 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
         check_kinds(declared, fluid, position[finite & (kind == WALL)], OFF_SPACINGS * spacing + abs(wall_offset),
                     source=source)
     return kind, coarse
+
+
+def near_walls(position: np.ndarray, kind: np.ndarray, finite: np.ndarray, surfaces: list, reach: float,
+               box: Box) -> np.ndarray:
+    """Indices (ascending) of the particles a wall result can read: every finite wall and dummy particle,
+    and the finite fluid within ``reach`` [m] of one of them (a cell-grid superset,
+    :func:`mpsshear.neighbors.near_mask`) or of a declared analytic surface of ``surfaces`` (walls given
+    as geometry). ``position`` (N, d) [m], ``kind`` (N,), ``finite`` (N,) bool."""
+    solid = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
+    fluid = np.flatnonzero(finite & (kind == FLUID))
+    fluid_pos = take_rows(position, fluid)
+    keep = near_mask(fluid_pos, take_rows(position, solid), reach, box=box) if len(solid) else \
+        np.zeros(len(fluid), bool)
+    for surface in surfaces:  # (fluid near a wall without particles: its surface sample points read it)
+        keep |= np.abs(geometry.signed_distance(surface, fluid_pos, normals=False)[0]) <= reach
+    return np.union1d(solid, fluid[keep])
 
 
 def _nearest_distance(surfaces: list[dict], points: np.ndarray) -> np.ndarray:
@@ -111,21 +135,26 @@ def check_kinds(surfaces: list[dict], fluid: np.ndarray, wall: np.ndarray, band:
 
 
 def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spacing: float, *,
-               source: str = "snapshot") -> tuple[np.ndarray, str | None]:
+               source: str = "snapshot", within: np.ndarray | None = None) -> tuple[np.ndarray, str | None]:
     """Merge exact copies and refuse other coincident particles of one snapshot.
 
-    ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``spacing`` [m]. Returns
-    ``(kind, message)``: ``kind`` with every later copy of a particle set to ``other`` (the input array
-    when there is none), and the one-line warning to give (None when nothing was merged). Two particles
-    in one cell of :data:`COINCIDENT_SPACINGS` whose kinds or velocities differ raise an
-    :class:`EstimatorError`: the data cannot say which one is right.
+    ``position``/``velocity`` (N, d) [m, m/s], ``kind`` (N,) data-model codes, ``spacing`` [m]; ``within``
+    (ascending indices) the particles to check (default every one: :func:`near_walls` gives those a wall
+    result can read; a copy far from every wall changes none). Returns ``(kind, message)``: ``kind`` with
+    every later copy of a particle set to ``other`` (the input array when there is none), and the one-line
+    warning to give (None when nothing was merged). Two particles in one cell of
+    :data:`COINCIDENT_SPACINGS` whose kinds or velocities differ raise an :class:`EstimatorError`: the data
+    cannot say which one is right.
     """
-    used = np.flatnonzero(finite_rows(position) & np.isin(kind, (FLUID, WALL, DUMMY)))
+    if within is None:
+        used = np.flatnonzero(finite_rows(position) & np.isin(kind, (FLUID, WALL, DUMMY)))
+    else:
+        used = within[finite_rows(take_rows(position, within)) & np.isin(np.take(kind, within), (FLUID, WALL, DUMMY))]
     if len(used) < 2:
         return kind, None
     # cells of COINCIDENT_SPACINGS, sorted: particles in one cell are neighbours in the order (a sort costs
     # a fifth of a k-d tree's build at 6e5 particles; a pair split by a cell face, at most one in 1e3, is missed)
-    keys = np.floor(position[used] / (COINCIDENT_SPACINGS * spacing)).astype(np.int64)
+    keys = np.floor(take_rows(position, used) / (COINCIDENT_SPACINGS * spacing)).astype(np.int64)
     order = np.lexsort(keys.T[::-1])
     keys = keys[order]
     same_cell = np.flatnonzero(np.all(keys[1:] == keys[:-1], axis=1))

@@ -10,7 +10,7 @@ answers both: :meth:`mpsshear.geometry.Surface.sample_geometry`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -115,6 +115,13 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     velocity relative to the wall particle's own velocity. ``tangential=False`` skips ``s`` (then
     None) for fits that do not use it.
 
+    Surface-centred samples come from one search per scene: the first is made at the largest radius
+    any consumer will ask for (``scene.gather_reach`` [m], set by the caller; else the radius asked)
+    with ``s``, kept, and every later request within its walls and reach is its subset (the pairs closer
+    than the radius asked, in the same order: grouped by wall, the same samples as a fresh search,
+    each pair's numbers to the bit; only the order of the pairs within one wall may differ from a fresh
+    search's). A request beyond it is searched afresh (and kept when it covers as many walls).
+
     The pair arrays are built column by column from per-wall tables (no (P, d) fancy gathers);
     only samples of rotating bodies, cylinders and osculating circles go through the per-sample
     geometry of their body.
@@ -126,18 +133,57 @@ def gather(scene: Scene, radius, walls: np.ndarray | None = None, *, centre: str
     r = r[ok] if r.ndim else r
     if r.ndim and len(r) and bool(np.all(r == r[0])):
         r = r[0]  # one radius (the first pass): no per-pair trimming in the search
-    # the pressure fits of the balance and of the wall pressure ask for the same samples (1.5 radii, with
-    # s): the last such gather of the scene is kept and handed out again (callers only read Samples)
-    key = None
-    if centre == "surface" and tangential and np.ndim(r) == 0:
-        key = (float(r), walls_ok.tobytes())
-        kept = scene.samples_cache.get("tangential")
-        if kept is not None and kept[0] == key:
-            return kept[1]
-    samples = _gather(scene, r, walls_ok, centre, tangential)
-    if key is not None:
-        scene.samples_cache["tangential"] = (key, samples)
-    return samples
+    if centre != "surface":
+        return _gather(scene, r, walls_ok, centre, tangential)
+    arrays = _read_arrays(scene)
+    kept = scene.samples_cache.get("surface")
+    if kept is not None and all(a is b for a, b in zip(kept[3], arrays)):
+        served = _served(kept, scene.n_walls, walls_ok, r, tangential)
+        if served is not None:
+            return served
+    r_max = float(np.max(r)) if np.size(r) else 0.0
+    reach = max(r_max, float(getattr(scene, "gather_reach", 0.0) or 0.0))
+    wide = (walls_ok, reach, _gather(scene, reach, walls_ok, "surface", True), arrays)
+    if kept is None or len(walls_ok) >= len(kept[0]) or not all(a is b for a, b in zip(kept[3], arrays)):
+        scene.samples_cache["surface"] = wide
+    return _served(wide, scene.n_walls, walls_ok, r, tangential)
+
+
+def _read_arrays(scene: Scene) -> tuple:
+    """The scene's arrays a gather reads: a kept search serves only while they are the same objects (a
+    caller that replaces the fluid velocities, say, gets a fresh search)."""
+    return (scene.fluid_position, scene.fluid_velocity, scene.point, scene.normal, scene.tangents, scene.body,
+            scene.bad, scene.circle_radius, scene.sphere_radius)
+
+
+def _served(kept: tuple, n_walls: int, walls_ok: np.ndarray, r, tangential: bool) -> Samples | None:
+    """The samples of a request (good walls ``walls_ok``, radius ``r`` scalar or per wall [m]) from a kept
+    search ``(walls, reach, samples, arrays)``, or None where it does not cover the request (a wall it lacks, walls
+    in another order, a radius beyond its reach)."""
+    k_walls, reach, samples, _ = kept
+    same = len(walls_ok) == len(k_walls) and np.array_equal(walls_ok, k_walls)
+    if not same:
+        if len(walls_ok) > len(k_walls):
+            return None
+        pos = np.full(n_walls, -1)
+        pos[k_walls] = np.arange(len(k_walls))
+        at = np.take(pos, walls_ok)
+        if (at < 0).any() or (np.diff(at) <= 0).any():
+            return None
+    if np.size(r) and float(np.max(r)) > reach:
+        return None
+    if same and np.ndim(r) == 0 and float(r) == reach:
+        return samples if tangential else replace(samples, s=None)
+    if same and np.ndim(r) == 0:
+        keep = samples.distance < float(r)
+    else:  # per wall: the radius asked, -inf for walls not asked for
+        limit = np.full(n_walls, -np.inf)
+        limit[walls_ok] = r
+        keep = samples.distance < np.take(limit, samples.wall)
+    idx = np.flatnonzero(keep)
+    return Samples(np.take(samples.wall, idx), np.take(samples.fluid, idx), np.take(samples.d, idx),
+                   take_rows(samples.s, idx) if tangential else None, take_rows(samples.u, idx),
+                   np.take(samples.distance, idx), take_rows(samples.displacement, idx), np.take(samples.rho, idx))
 
 
 def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool) -> Samples:
@@ -175,7 +221,9 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     # (whether every pair is on a plane, or every pair simple, is decided on the wall particles)
     all_planes = bool(plane_w[walls_ok].all())
     plane = None if all_planes else np.take(plane_w, wall)
-    d = None if all_planes else _rowdot_table(disp, scene.normal, wall)
+    # (every pair curved: the per-sample geometry gives every d, no pass along the wall normals)
+    d = None if all_planes else (_rowdot_table(disp, scene.normal, wall) if simple_w[walls_ok].any()
+                                 else np.empty(len(dist)))
     if all_planes or plane.any():
         idx = None if all_planes else np.flatnonzero(plane)
         wp = wall if all_planes else np.take(wall, idx)
@@ -185,6 +233,10 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
             d = dp
         else:
             d[idx] = dp
+    if not simple_w[walls_ok].any():  # every pair curved (a body's one curved wall): no flat pass at all
+        u = np.empty((scene.dimension - 1, len(dist))).T
+        _curved_samples(scene, None, wall, disp, vel, d, u, rho, fluid)
+        return Samples(wall, fluid, d, s, u, dist, disp, rho)
     simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
     fast = None if simple is None else np.flatnonzero(simple)
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
@@ -223,50 +275,84 @@ def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.nda
     return dp
 
 
-def _curved_samples(scene: Scene, rest: np.ndarray, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
+def _at_walls(table: np.ndarray, wall: np.ndarray, disp: np.ndarray) -> np.ndarray:
+    """``table[wall] + disp`` (P, d), Fortran order, column by column (the samples' positions [m] from
+    their wall points' surface points)."""
+    out = np.empty((disp.shape[1], len(wall))).T
+    for c in range(disp.shape[1]):
+        np.add(np.take(table[:, c], wall), disp[:, c], out=out[:, c])
+    return out
+
+
+def _relative_velocity(motion: dict, x: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    """Velocities ``vel`` (P, d) [m/s] relative to the rigid ``motion`` at ``x`` (P, d) [m]: ``vel`` itself for a
+    body at rest (the same numbers: v - 0 = v), column by column for a translation."""
+    if np.any(motion["angular_velocity"]):
+        return vel - geometry.rigid_velocity(motion, x)
+    speed = np.asarray(motion["velocity"], dtype=float)
+    if not np.any(speed):
+        return vel
+    out = np.empty((vel.shape[1], len(vel))).T
+    for c in range(vel.shape[1]):
+        np.subtract(vel[:, c], speed[c], out=out[:, c])
+    return out
+
+
+def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
                     d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None) -> None:
-    """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays) from the
-    per-sample geometry of their body: rigid motion with rotation, declared curved surfaces (and planes
-    of rotating bodies) through :meth:`~mpsshear.geometry.Surface.sample_geometry`, osculating circles
-    and cylinders of estimated curved walls."""
-    wall_r = wall[rest]
-    x = take_rows(scene.point, wall_r) + take_rows(disp, rest)
-    vel_r = take_rows(vel, rest)
+    """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays; None: every pair,
+    without copies) from the per-sample geometry of their body: rigid motion with rotation, declared
+    curved surfaces (and planes of rotating bodies) through
+    :meth:`~mpsshear.geometry.Surface.sample_components`, osculating circles, cylinders and spheres of
+    estimated curved walls."""
+    if rest is None:
+        wall_r, disp_r, vel_r = wall, disp, vel
+    else:
+        wall_r, disp_r, vel_r = wall[rest], take_rows(disp, rest), take_rows(vel, rest)
+    x = _at_walls(scene.point, wall_r, disp_r)
     body = np.take(scene.body, wall_r)
+    n_rest = len(wall_r)
     for b, spec in enumerate(scene.bodies):
         sub = np.flatnonzero(body == b)
         if not len(sub):
             continue
-        whole = len(sub) == len(rest)  # one body: its samples are all of them, no copies
-        mine = rest if whole else rest[sub]
-        x_m = x if whole else x[sub]
-        rel = (vel_r if whole else vel_r[sub]) - geometry.rigid_velocity(spec.motion, x_m)
+        whole = len(sub) == n_rest  # one body: its samples are all of them, no copies
+        mine = (slice(None) if rest is None else rest) if whole else (sub if rest is None else rest[sub])
+        x_m = x if whole else take_rows(x, sub)
+        rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
         wall_m = wall_r if whole else wall_r[sub]
         if spec.surface is not None:
-            # the surface answers: the sample's true distance and the frame at its own foot point
-            d[mine], t_j = spec.surface.sample_geometry(x_m, fluid[mine], x_m - scene.point[wall_m], scene.normal[wall_m],
-                                                        scene.tangents[wall_m])
+            # the surface answers: the sample's true distance and its velocity along the frame at its own foot
+            d_m, u[mine] = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
+                                                          scene.tangents, rel)
+            d[mine] = d_m
             circle = spec.surface.fit_circle
             if circle is not None:
-                rho[mine] = circle[0] + circle[1] * d[mine]
+                rho[mine] = circle[0] + circle[1] * d_m
             else:  # a curved 2D mesh's osculating circles (NaN elsewhere)
                 circ = np.flatnonzero(np.isfinite(scene.circle_radius[wall_m]))
-                rho[mine[circ]] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d[mine[circ]]
-            u[mine] = _along(t_j, rel)
+                if len(circ):
+                    at = np.arange(len(d))[mine][circ]
+                    rho[at] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d_m[circ]
             continue
         _estimated_samples(scene, mine, wall_m, x_m, rel, d, u, rho)
 
 
-def _estimated_samples(scene: Scene, mine: np.ndarray, wall_m: np.ndarray, x_m: np.ndarray, rel: np.ndarray,
+def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, rel: np.ndarray,
                        d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
-    """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices) of wall points
-    ``wall_m``, at ``x_m`` (P, d) [m] with velocities ``rel`` (P, d) [m/s] relative to the wall's motion.
-    Osculating circles and cylinders, osculating spheres (the frame at the foot continued from the wall
-    point's, :func:`mpsshear.geometry.continued_frame`, formed column by column), and the wall point's
-    own frame elsewhere; the per-wall tables are read by column gathers, not (P, d-1, d) row gathers."""
+    """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices, or a slice of all
+    of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] with velocities ``rel`` (P, d) [m/s] relative
+    to the wall's motion. Osculating circles and cylinders, osculating spheres (the frame at the foot
+    continued from the wall point's, :func:`mpsshear.geometry.base.sphere_foot_components`, column by
+    column), and the wall point's own frame elsewhere; the per-wall tables are read by column gathers."""
     circ_w = np.isfinite(scene.circle_radius[wall_m])
     ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
         else np.zeros(len(wall_m), bool)
+    if isinstance(mine, slice):
+        if not circ_w.any() and ball_w.all():  # every sample on an osculating sphere: no index arrays, no copies
+            _ball_samples(scene, wall_m, x_m, rel, d, u)
+            return
+        mine = np.arange(len(d))[mine]
     plain = np.flatnonzero(~circ_w & ~ball_w)
     if len(plain):  # (points on a curved wall without a fitted circle or sphere: their own frame)
         u[mine[plain]] = _along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
@@ -287,16 +373,23 @@ def _estimated_samples(scene: Scene, mine: np.ndarray, wall_m: np.ndarray, x_m: 
     ball = np.flatnonzero(ball_w)
     if len(ball):  # estimated sphere-like 3D wall: distance to its osculating sphere, frame at the foot
         whole = len(ball) == len(wall_m)
-        w_s = wall_m if whole else wall_m[ball]
-        rel_s = (x_m if whole else take_rows(x_m, ball)) - take_rows(scene.sphere_center, w_s)
-        r_s = np.linalg.norm(rel_s, axis=1)
-        side = np.take(scene.sphere_side, w_s)
-        d[mine[ball]] = side * (r_s - np.take(scene.sphere_radius, w_s))
-        n_s = side[:, None] * rel_s / np.where(r_s > 0, r_s, 1.0)[:, None]
-        # continued_frame's t1 = t - (t . n) n normalised, t2 = n x t1, and the components along them
-        t1 = take_rows(scene.tangents[:, 0], w_s)
-        t1 -= np.einsum("pd,pd->p", t1, n_s)[:, None] * n_s
-        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-        rel_b = rel if whole else take_rows(rel, ball)
-        u[mine[ball], 0] = _rowdot(t1, rel_b)
-        u[mine[ball], 1] = _rowdot(np.cross(n_s, t1), rel_b)
+        d_b = np.empty(len(ball))
+        u_b = np.empty((2, len(ball))).T
+        _ball_samples(scene, wall_m if whole else wall_m[ball], x_m if whole else take_rows(x_m, ball),
+                      rel if whole else take_rows(rel, ball), d_b, u_b)
+        d[mine[ball]] = d_b
+        u[mine[ball]] = u_b
+
+
+def _ball_samples(scene: Scene, w_s: np.ndarray, x_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
+                  u: np.ndarray) -> None:
+    """``d`` (P,) and ``u`` (P, 2) of samples at ``x_s`` (P, 3) [m] (velocities ``rel`` (P, 3) relative to the
+    wall) whose wall points ``w_s`` (P,) have osculating spheres: the distance to the sphere and the
+    velocity along the frame at the foot continued from the wall point's (written in place; ``x_s`` is
+    overwritten with the offsets from the centres, then the foot normals)."""
+    tmp = np.empty(len(w_s))
+    for c in range(3):  # (x - c_i) column by column
+        x_s[:, c] -= np.take(scene.sphere_center[:, c], w_s, out=tmp)
+    d[:], u[:] = geometry.sphere_foot_components(
+        x_s, np.take(scene.sphere_radius, w_s), np.take(scene.sphere_side, w_s),
+        [np.take(scene.tangents[:, 0, c], w_s) for c in range(3)], rel)

@@ -124,9 +124,12 @@ class Scene:
     sphere_center: np.ndarray | None = None
     sphere_radius: np.ndarray | None = None
     sphere_side: np.ndarray | None = None
-    #: the last tangential surface gather (:func:`mpsshear.estimators.gather.gather`), shared by the fits
-    #: that ask for the same samples; emptied once the snapshot's estimate is done
+    #: the widest surface gather (:func:`mpsshear.estimators.gather.gather`), whose subsets serve every fit
+    #: within its walls and reach; emptied once the snapshot's estimate is done
     samples_cache: dict = field(default_factory=dict)
+    #: [m] the largest surface-centred radius the fits of this scene will ask for (0: unknown): the first
+    #: gather searches that far, once, and the others take its subsets
+    gather_reach: float = 0.0
 
     @property
     def n_walls(self) -> int:

@@ -159,6 +159,12 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
     if auto:
         fit_radius = AutoRadius(radius, spacing)
         reach *= float(max(fit_radius.candidates) / radius)
+    # the largest surface-centred radius a scene's fits ask for of every wall point (the fit, each candidate
+    # of "auto", the under_resolved check, the wall pressure, a method's own pressure fit): one search that
+    # far per scene, the others its subsets (estimators/gather.py); a fallback's wider radius searches afresh
+    gather_reach = max(float(max(fit_radius.candidates)) if auto else radius, resolution.RADIUS * spacing,
+                       wall_pressure.PRESSURE_REACH * max(radius, wall_pressure.MIN_RADIUS_SPACINGS * spacing),
+                       getattr(module, "PRESSURE_REACH", 0.0) * radius)
 
     per_time = []
     # walls given as geometry (no wall particles, or a mesh) are estimated at surface sample points
@@ -169,6 +175,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
         pressure = snap["pressure"].values if "pressure" in snap else None
 
         def estimate(sc, pressure=pressure):
+            sc.gather_reach = gather_reach
             extra = {}
             if getattr(module, "USES_CONTEXT", False):
                 extra["context"] = {"case": case, "viscosity": mu,
@@ -186,7 +193,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
         # particles the data cannot hold (mpsshear.particle_checks): copies merged, stray solids set aside
         kind_t, coarse = particle_checks.screen(snap["position"].values, snap["velocity"].values, snap["kind"].values,
                                                 case, spacing=spacing, box=box, wall_offset=float(wall_offset),
-                                                source=str(source), said=said)
+                                                source=str(source), said=said,
+                                                reach=reach + spacing + abs(float(wall_offset)))
         scene, out = estimate_snapshot(
             snap["position"].values, snap["velocity"].values, kind_t, case,
             build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,

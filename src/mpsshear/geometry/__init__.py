@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpsshear.geometry.base import Surface, coordinate_frame, continued_frame
+from mpsshear.geometry.base import Surface, coordinate_frame, continued_frame, sphere_foot_components
 from mpsshear.geometry.base import unit as _unit
 from mpsshear.geometry.estimated import (axis_tangents, estimate_normals, local_curvature, osculating_cylinder,
                                          osculating_surfaces,
@@ -32,7 +32,7 @@ from mpsshear.geometry.motion import fit_rigid_motion, parse_motion, rigid_gradi
 from mpsshear.geometry.rows import facing_mask, surface_elements
 
 __all__ = [
-    "Surface", "KINDS", "parse_surface", "cylinder_side", "signed_distance", "tangent_basis", "continued_frame",
+    "Surface", "KINDS", "parse_surface", "cylinder_side", "signed_distance", "tangent_basis", "continued_frame", "sphere_foot_components",
     "assign_bodies", "estimate_normals", "refine_normals", "facing_mask", "surface_elements", "local_curvature",
     "osculating_cylinder", "osculating_surfaces", "axis_tangents", "rigid_velocity", "rigid_gradient",
     "fit_rigid_motion", "parse_motion",

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Surface", "RoundSurface", "unit", "coordinate_frame", "continued_frame"]
+__all__ = ["Surface", "RoundSurface", "unit", "coordinate_frame", "continued_frame", "sphere_foot_components"]
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -52,6 +52,61 @@ def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
     t1 = tangents[:, 0] - np.einsum("pd,pd->p", tangents[:, 0], normal)[:, None] * normal
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
     return np.stack([t1, np.cross(normal, t1)], axis=1)
+
+
+def sphere_foot_components(rel: np.ndarray, radius, side, t0: list, velocity: np.ndarray):
+    """The true distance and the velocity components of samples around spheres, column by column.
+
+    ``rel`` (P, 3) [m] each sample's offset from its sphere's centre (Fortran order best; overwritten
+    with the foot normal), ``radius`` [m] and ``side`` (+1 fluid outside, -1 inside): scalars or (P,);
+    ``t0``: the three (P,) columns of the first tangent of each sample's wall point (overwritten);
+    ``velocity`` (P, 3) [m/s] relative to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m] and
+    ``u`` (P, 2) [m/s], the velocity along :func:`continued_frame` at the foot (``t1 = t0 - (t0 . n) n``
+    normalised, ``t2 = n x t1``): the same numbers as forming those frames, to round-off of the dot
+    products, in place in a few (P,) buffers (fresh large arrays cost a pass each in page faults) and
+    without (P, 2, 3) frames."""
+    n_pairs = len(rel)
+    n = [rel[:, c] for c in range(3)]
+    r = np.multiply(n[0], n[0])
+    tmp = np.empty(n_pairs)
+    for c in (1, 2):
+        r += np.multiply(n[c], n[c], out=tmp)
+    np.sqrt(r, out=r)
+    d = np.subtract(r, radius)
+    d *= side  # (side = +-1: exact)
+    r[r <= 0] = 1.0
+    flip = np.ndim(side) or side != 1.0
+    for c in range(3):  # the foot normal side rel / |rel| (side * (rel / r): the same bits as (side rel) / r)
+        n[c] /= r
+        if flip:
+            n[c] *= side
+    a = r  # (r is spent: its buffer holds t0 . n, then |t1|)
+    np.multiply(t0[0], n[0], out=a)
+    for c in (1, 2):
+        a += np.multiply(t0[c], n[c], out=tmp)
+    t1 = t0
+    for c in range(3):  # t1 = t0 - (t0 . n) n, in the t0 buffers
+        t1[c] -= np.multiply(a, n[c], out=tmp)
+    norm = a
+    np.multiply(t1[0], t1[0], out=norm)
+    for c in (1, 2):
+        norm += np.multiply(t1[c], t1[c], out=tmp)
+    np.sqrt(norm, out=norm)
+    for c in range(3):
+        t1[c] /= norm
+    u = np.empty((2, n_pairs)).T
+    u0, u1 = u[:, 0], u[:, 1]
+    np.multiply(t1[0], velocity[:, 0], out=u0)
+    for c in (1, 2):
+        u0 += np.multiply(t1[c], velocity[:, c], out=tmp)
+    u1[:] = 0.0
+    other = norm  # (spent too)
+    for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # (n x t1)_c = n_i t1_j - n_j t1_i
+        np.multiply(n[i], t1[j], out=tmp)
+        tmp -= np.multiply(n[j], t1[i], out=other)
+        tmp *= velocity[:, c]
+        u1 += tmp
+    return d, u
 
 
 class Surface:
@@ -142,6 +197,24 @@ class Surface:
         wall point's."""
         d, n = self.signed_distance(x)
         return d, self.frame(n)
+
+    def sample_components(self, x: np.ndarray, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
+                          normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray):
+        """Per fluid sample: its true signed distance (P,) [m] and its velocity components (P, d-1) [m/s]
+        along the frame at its own foot point (:meth:`sample_geometry`'s frame). ``x`` (P, d) [m] the
+        samples, ``fluid`` (P,) their index in the scene's fluid, ``wall`` (P,) their wall point's row in
+        the per-wall tables ``point`` (M, d) [m], ``normal`` (M, d), ``tangents`` (M, d-1, d); ``velocity``
+        (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames."""
+        w_point = np.take(point, wall, axis=0)
+        d, t = self.sample_geometry(x, fluid, x - w_point, np.take(normal, wall, axis=0),
+                                    np.take(tangents, wall, axis=0))
+        u = np.empty((t.shape[1], len(d))).T
+        for k in range(t.shape[1]):  # a loop over tangents, then axes: row-wise dots column by column
+            col = u[:, k]
+            np.multiply(t[:, k, 0], velocity[:, 0], out=col)
+            for c in range(1, velocity.shape[1]):
+                col += t[:, k, c] * velocity[:, c]
+        return d, u
 
     def check_particles(self, points: np.ndarray, where: str) -> None:
         """Refuse (EstimatorError with ``where`` and the fix) a surface its facing wall particles

@@ -8,7 +8,7 @@ import numpy as np
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
 from mpsshear.geometry.rows import _rowdot_rows
-from mpsshear.neighbors import Box, nearest_k, pairs_within
+from mpsshear.neighbors import Box, near_mask, nearest_k, pairs_within, take_rows
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
            "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
@@ -45,13 +45,29 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     quality = np.where(evals[:, 1] > 0, quality, 1.0)
     # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
     # memory O(N k); a fixed-radius search of 12 spacings made 1e8-1e9 pairs at 1e5-1e6 particles)
-    _, fdisp, ffound = nearest_k(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
-                                 box=box)
-    toward = fdisp.sum(axis=1)
+    toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius, radius, box)
     dot = np.einsum("ij,ij->i", toward, normal)
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
     return _unit(normal), quality, oriented
+
+
+def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int, reach: float, first: float,
+                  box: Box | None) -> np.ndarray:
+    """Summed displacement (N, d) [m] from each wall point (N, d) to its ``k`` nearest fluid particles (F, d)
+    within ``reach`` [m]. Searched first among the fluid within ``first`` [m] of the wall points (a tree over
+    that band, not the whole reach): a point with ``k`` neighbours there has its ``k`` nearest there; the
+    points with fewer are searched again over the whole reach."""
+    first = min(float(first), float(reach))
+    band = np.flatnonzero(near_mask(fluid_position, wall_position, first, box=box, refine=2)) \
+        if len(fluid_position) and len(wall_position) else np.zeros(0, dtype=np.intp)
+    _, disp, found = nearest_k(take_rows(fluid_position, band), wall_position, k, first, box=box)
+    toward = disp.sum(axis=1)
+    short = np.flatnonzero(found.sum(axis=1) < k)
+    if len(short) and first < reach:
+        _, disp, _ = nearest_k(fluid_position, take_rows(wall_position, short), k, reach, box=box)
+        toward[short] = disp.sum(axis=1)
+    return toward
 
 
 def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):

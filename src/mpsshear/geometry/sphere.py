@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from mpsshear.errors import CaseError
-from mpsshear.geometry.base import RoundSurface, continued_frame
+from mpsshear.geometry.base import RoundSurface, continued_frame, sphere_foot_components
 from mpsshear.geometry.samples import SurfaceSamples
 
 __all__ = ["Sphere", "sphere_points"]
@@ -75,6 +75,15 @@ class Sphere(RoundSurface):
         """The sample's true distance, and the frame at its foot continued from its wall point's."""
         d, n = self.signed_distance(x)
         return d, continued_frame(tangents, n)
+
+    def sample_components(self, x, fluid, wall, point, normal, tangents, velocity):
+        """:meth:`sample_geometry`'s distance and the velocity along its frames, column by column
+        (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames)."""
+        rel = np.empty((3, len(x))).T
+        for c in range(3):
+            np.subtract(x[:, c], self.center[c], out=rel[:, c])
+        return sphere_foot_components(rel, self.radius, self.side, [np.take(tangents[:, 0, c], wall) for c in range(3)],
+                                      velocity)
 
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """``2 round(2 pi a^2 / h^2)`` points of equal area (:func:`sphere_points`): their areas sum to
