@@ -180,3 +180,29 @@ def test_coincident_search_reads_the_particles_near_walls():
     np.testing.assert_array_equal(k_all, k_near)
     assert said_all == said_near and len(said_all) == 1
     assert f"{int(wall.sum())} particles ({int(wall.sum())} wall) are exact copies" in next(iter(said_all))
+
+
+def test_coincident_cells_in_one_key_sort_as_the_axes_do(monkeypatch):
+    """The cells sorted by one int64 key find the pairs, the copies and the first differing pair that the
+    lexicographic sort of the axes does (three copies in one cell included)."""
+    ds, pos, vel, kind = _channel_arrays()
+    l0 = case_of(ds)["spacing"]
+    some = np.flatnonzero(kind == FLUID)[[5, 77, 300]]
+    copies = [np.concatenate([a, a[some], a[some[:1]]]) for a in (pos, vel, kind)]
+    one_key = particle_checks.coincident(*copies, l0)
+    monkeypatch.setattr(particle_checks, "_flat_cells", lambda keys: None)
+    axes = particle_checks.coincident(*copies, l0)
+    np.testing.assert_array_equal(one_key[0], axes[0])
+    assert one_key[1] == axes[1] and "4 particles (4 fluid) are exact copies" in one_key[1]
+    differ = [c.copy() for c in copies]
+    differ[1][-2:] += [0.01, 0.0]
+    messages = []
+    for flat in (True, False):
+        if flat:
+            monkeypatch.undo()
+        else:
+            monkeypatch.setattr(particle_checks, "_flat_cells", lambda keys: None)
+        with pytest.raises(EstimatorError) as err:
+            particle_checks.coincident(*differ, l0)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1] and messages[0].startswith("snapshot: 2 pairs of particles")

@@ -107,7 +107,10 @@ def near_walls(position: np.ndarray, kind: np.ndarray, finite: np.ndarray, surfa
         np.zeros(len(fluid), bool)
     for surface in surfaces:  # (fluid near a wall without particles: its surface sample points read it)
         keep |= np.abs(geometry.signed_distance(surface, fluid_pos, normals=False)[0]) <= reach
-    return np.union1d(solid, fluid[keep])
+    chosen = np.zeros(len(position), bool)  # (a mask, not union1d: no sort or hash of the indices)
+    chosen[solid] = True
+    chosen[fluid[keep]] = True
+    return np.flatnonzero(chosen)
 
 
 def _nearest_distance(surfaces: list[dict], points: np.ndarray) -> np.ndarray:
@@ -155,9 +158,15 @@ def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spa
     # cells of COINCIDENT_SPACINGS, sorted: particles in one cell are neighbours in the order (a sort costs
     # a fifth of a k-d tree's build at 6e5 particles; a pair split by a cell face, at most one in 1e3, is missed)
     keys = np.floor(take_rows(position, used) / (COINCIDENT_SPACINGS * spacing)).astype(np.int64)
-    order = np.lexsort(keys.T[::-1])
-    keys = keys[order]
-    same_cell = np.flatnonzero(np.all(keys[1:] == keys[:-1], axis=1))
+    flat = _flat_cells(keys)
+    if flat is None:  # (cell ranges too wide for one int64 key: the axes sorted one after the other)
+        order = np.lexsort(keys.T[::-1])
+        keys = keys[order]
+        same_cell = np.flatnonzero(np.all(keys[1:] == keys[:-1], axis=1))
+    else:  # the same order as the lexsort of the axes (one key, lexicographic; stable), a third of its time
+        order = np.argsort(flat, kind="stable")
+        flat = flat[order]
+        same_cell = np.flatnonzero(flat[1:] == flat[:-1])
     if not len(same_cell):
         return kind, None
     i, j = used[order[same_cell]], used[order[same_cell + 1]]
@@ -182,6 +191,20 @@ def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spa
     message = (f"{source}: {len(later)} particles ({what}) are exact copies of others (same position, kind and "
                "velocity): merged, each counted once; the file holds them twice (check how it was written)")
     return merged, message
+
+
+def _flat_cells(keys: np.ndarray) -> np.ndarray | None:
+    """One int64 key (N,) per row of cell indices ``keys`` (N, d), ordered as the rows lexicographically
+    (axis 0 first), or None when the cells' ranges overflow it."""
+    low = keys.min(axis=0)
+    span = keys.max(axis=0) - low + 1
+    if float(np.prod(span.astype(float))) >= 2.0 ** 62:
+        return None
+    flat = np.zeros(len(keys), dtype=np.int64)
+    for k in range(keys.shape[1]):  # a loop over axes: (((k0 s1) + k1) s2 + k2)
+        flat *= span[k]
+        flat += keys[:, k] - low[k]
+    return flat
 
 
 def position_resolution(position: np.ndarray, spacing: float) -> float:
