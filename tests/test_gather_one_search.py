@@ -206,3 +206,25 @@ def test_coincident_cells_in_one_key_sort_as_the_axes_do(monkeypatch):
             particle_checks.coincident(*differ, l0)
         messages.append(str(err.value))
     assert messages[0] == messages[1] and messages[0].startswith("snapshot: 2 pairs of particles")
+
+
+def test_coincident_search_reads_the_fluid_near_a_wall_given_as_geometry():
+    """The top wall without particles (given as geometry by its declared plane): a differing pair in the
+    fluid row under it is still refused with the restriction; one in the middle, far from both, is not read."""
+    ds, pos, vel, kind = _channel_arrays()
+    case = case_of(ds)
+    l0 = case["spacing"]
+    box = make_box(case["periodic"], 2)
+    mid = 0.5 * (pos[kind == FLUID, 1].min() + pos[kind == FLUID, 1].max())
+    keep = (kind == FLUID) | (pos[:, 1] < mid)  # the top wall's rows removed
+    pos, vel, kind = pos[keep], vel[keep], kind[keep]
+    fluid = np.flatnonzero(kind == FLUID)
+    y = pos[fluid, 1]
+    for i, refused in ((fluid[np.argmax(y)], True), (fluid[np.argmin(np.abs(y - mid))], False)):
+        args = [np.concatenate([a, a[[i]]]) for a in (pos, vel, kind)]
+        args[1][-1] += [0.01, 0.0]
+        if refused:
+            with pytest.raises(EstimatorError, match=r"1 pairs of particles lie at one position"):
+                particle_checks.screen(*args, case, spacing=l0, box=box, reach=3 * l0)
+        else:
+            particle_checks.screen(*args, case, spacing=l0, box=box, reach=3 * l0)

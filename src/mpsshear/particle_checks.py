@@ -79,7 +79,7 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
     finite = finite_rows(position)
     mesh = any(w.get("surface") and not set(w["surface"]) & ANALYTIC for w in walls)
     within = None if reach is None or mesh else near_walls(position, kind, finite, [x for x in surfaces if x is not None],
-                                                          reach, box)
+                                                          reach, box, OFF_SPACINGS * spacing + abs(wall_offset))
     kind, message = coincident(position, velocity, kind, spacing, source=source, within=within)
     _say(message, said)
     coarse, message = resolution_verdict(position_resolution(position, spacing), position, source=source)
@@ -95,17 +95,20 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
 
 
 def near_walls(position: np.ndarray, kind: np.ndarray, finite: np.ndarray, surfaces: list, reach: float,
-               box: Box) -> np.ndarray:
+               box: Box, band: float = 0.0) -> np.ndarray:
     """Indices (ascending) of the particles a wall result can read: every finite wall and dummy particle,
     and the finite fluid within ``reach`` [m] of one of them (a cell-grid superset,
-    :func:`mpsshear.neighbors.near_mask`) or of a declared analytic surface of ``surfaces`` (walls given
-    as geometry). ``position`` (N, d) [m], ``kind`` (N,), ``finite`` (N,) bool."""
+    :func:`mpsshear.neighbors.near_mask`) or of a declared analytic surface of ``surfaces`` with no solid
+    particle within ``band`` [m] of it (a wall given as geometry: its surface sample points read the fluid
+    near it). ``position`` (N, d) [m], ``kind`` (N,), ``finite`` (N,) bool."""
     solid = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
     fluid = np.flatnonzero(finite & (kind == FLUID))
     fluid_pos = take_rows(position, fluid)
-    keep = near_mask(fluid_pos, take_rows(position, solid), reach, box=box) if len(solid) else \
-        np.zeros(len(fluid), bool)
-    for surface in surfaces:  # (fluid near a wall without particles: its surface sample points read it)
+    solid_pos = take_rows(position, solid)
+    keep = near_mask(fluid_pos, solid_pos, reach, box=box) if len(solid) else np.zeros(len(fluid), bool)
+    for surface in surfaces:
+        if len(solid) and np.any(np.abs(geometry.signed_distance(surface, solid_pos, normals=False)[0]) <= band):
+            continue  # (a wall of particles: the fluid its fits read lies within reach of them)
         keep |= np.abs(geometry.signed_distance(surface, fluid_pos, normals=False)[0]) <= reach
     chosen = np.zeros(len(position), bool)  # (a mask, not union1d: no sort or hash of the indices)
     chosen[solid] = True
