@@ -1,5 +1,5 @@
 """One pressure fit serves the wall pressure and the balance's tangential pressure gradient, and in 3D it
-reads the samples the shear fits share (issue 18, speed)."""
+needs no search beyond the one the shear fit and the resolution indicator share (issue 18, speed)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,7 @@ import mpsshear
 from mpsshear import synthetic
 from mpsshear.datamodel import case_of
 from mpsshear.estimators import gather as gather_mod
-from mpsshear.estimators import profile, shared, wall_pressure
-from mpsshear.estimators.scene import build_scene
-from mpsshear.neighbors import make_box
+from mpsshear.estimators import wall_pressure
 
 from body_flows import sphere_flow
 
@@ -67,43 +65,19 @@ def test_linear_pressure_gives_the_wall_value_and_gradient_from_one_fit(monkeypa
     assert np.abs(g / G - 1).max() <= tol * p0 / (abs(G) * reach)
 
 
-def test_3d_shear_indicator_and_pressure_fits_share_one_gather(monkeypatch):
+def test_3d_shear_indicator_and_pressure_fits_share_one_search(monkeypatch):
     """On a declared Stokes sphere the shear fit (3.6 spacings), the resolution indicator (4.6) and the
-    pressure fit (4.6) read one gather at 4.6 spacings; only the balance check (1.5 and 2 radii, a strided
-    sample) gathers apart, and the pressure is fitted once."""
+    pressure fit (the cubic's 4.6) are served by one search at 4.6 spacings; only the balance check (1.5 and
+    2 radii, a strided sample) searches apart, and the pressure is fitted once."""
     ds, _ = sphere_flow(per_radius=6, layers=7, declare=True)
     case = dict(case_of(ds), body_force=[0.0, 0.0, 0.0])  # known: the default fits compatible with the balance
     l0 = case["spacing"]
-    radii = _counting(monkeypatch, profile, "gather")  # the balance check's own (not shared)
-    shared_radii = _counting(monkeypatch, shared, "gather")
+    searches = _counting(monkeypatch, gather_mod, "_gather")
     fits = _counting(monkeypatch, wall_pressure, "batched_lstsq")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = mpsshear.wall_shear(ds, case=case)
     assert json.loads(res.attrs["balance_sources"])["sphere"]["pressure_gradient"] == "pressure field fit"
-    assert [round(float(np.max(r)) / l0, 6) for r, _ in shared_radii] == [4.6]
-    assert sorted(round(float(np.max(r)) / l0, 6) for r, _ in radii) == [5.4, 7.2]
+    assert sorted(round(float(np.max(r)) / l0, 6) for r, _ in searches) == [4.6, 5.4, 7.2]
     assert len(fits) == 1
     assert np.isfinite(res["wall_pressure"].values).all()
-
-
-def test_shared_samples_within_a_radius_are_the_fresh_gather():
-    """The pairs handed out at 3.6 spacings from the shared gather at 4.6 are the pairs, and the numbers, of a
-    gather made afresh at 3.6 (the same distance test on the same distances), in the order of a group's pairs
-    up to the search's own order."""
-    ds, _ = sphere_flow(per_radius=6, layers=7, declare=False)
-    case = case_of(ds)
-    l0 = case["spacing"]
-    snap = ds.isel(time=0)
-    scene = build_scene(snap["position"].values, snap["velocity"].values, snap["kind"].values, case, spacing=l0,
-                        box=make_box(None, 3), search_radius=6 * l0, wall_offset=0.0)
-    walls = np.flatnonzero(~scene.bad)
-    handed = shared.shared_samples(scene, 3.6 * l0, walls, centre="surface", tangential=False)
-    fresh = gather_mod.gather(scene, 3.6 * l0, walls, centre="surface", tangential=True)
-    assert len(handed.d) == len(fresh.d) < len(scene.samples_cache["shared"][2].d)
-    a = np.lexsort((handed.fluid, handed.wall))
-    b = np.lexsort((fresh.fluid, fresh.wall))
-    for name in ("wall", "fluid", "d", "s", "u", "distance", "displacement", "rho"):
-        np.testing.assert_array_equal(getattr(handed, name)[a], getattr(fresh, name)[b], err_msg=name)
-    assert shared.shared_samples(scene, 4.6 * l0, walls, centre="surface", tangential=True) \
-        is scene.samples_cache["shared"][2]

@@ -35,7 +35,6 @@ from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.auto_radius import choose as choose_radius
 from mpsshear.estimators.lsq import batched_lstsq
 from mpsshear.estimators.gather import gather
-from mpsshear.estimators.shared import shared_samples
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene
 
 #: default factor of a ``"radius"`` fallback step
@@ -138,7 +137,7 @@ def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, 
 
 
 def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False,
-             share: bool = False, known_apart: bool = False) -> dict:
+             known_apart: bool = False) -> dict:
     """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m].
 
     ``pair_weights``: also return, per sample pair (P,), its fluid particle (``pair_fluid``, index into
@@ -150,10 +149,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     m = len(walls)
     local = np.full(scene.n_walls, -1)
     local[walls] = np.arange(m)
-    if share:
-        samples = shared_samples(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
-    else:
-        samples = gather(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
+    samples = gather(scene, radius, walls, centre=spec.centre, tangential=spec.tangential)
     # group = position in `walls`: the scene's own wall index when `walls` is all of them in order
     g = samples.wall if np.array_equal(walls, np.arange(scene.n_walls)) else np.take(local, samples.wall)
     # one radius for all (the first pass): a scalar, no (P,) gather (the same quotients)
@@ -170,8 +166,6 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     else:
         d, s, u, dist, rho_all = samples.d, samples.s, samples.u, samples.distance, samples.rho
         fluid = samples.fluid if pair_weights else None
-    if not spec.tangential:
-        s = None  # (shared samples carry s; this basis does not read it)
     x = d / r_pair
     d_hat = x
     y = u
@@ -355,7 +349,7 @@ def run(scene: Scene, spec: FitSpec, radius, fallback, walls: np.ndarray | None 
         behind[idx] = res["behind"]
         return idx[failed]
 
-    pending = store(walls, fit_once(scene, spec, walls, radii[walls], share=True))
+    pending = store(walls, fit_once(scene, spec, walls, radii[walls]))
     current = spec
     for name, factor in parse_fallback(fallback):
         if not len(pending):

@@ -41,12 +41,10 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.profile import FitSpec, basis_cubic, fit_once
-from mpsshear.estimators.shared import INDICATOR_RADIUS
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY
 
-#: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic (held by
-#: profile.py, which gathers the samples the fits share at least this far)
-RADIUS = INDICATOR_RADIUS
+#: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
+RADIUS = 4.6
 #: the indicator above which a trusted estimate is ``under_resolved`` (measured: see the module doc;
 #: between the good estimates' 99th percentile, 0.453, and the smallest of the bad, 0.558)
 THRESHOLD = 0.5
@@ -66,7 +64,7 @@ def indicator(scene) -> np.ndarray:
     walls = np.flatnonzero(~scene.bad)
     if not len(walls):
         return out
-    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing), share=True)
+    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing))
     coef = res["coefficients"]  # (M, 4, k)
     b = np.linalg.norm(coef[:, 1, :], axis=-1)
     e = np.linalg.norm(coef[:, 3, :], axis=-1)

@@ -43,8 +43,8 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.gather import gather
 from mpsshear.estimators.profile import MAX_CONDITION, basis_tangential
-from mpsshear.estimators.shared import INDICATOR_RADIUS, shared_samples
 
 #: the pressure fit reaches this many times the shear fit's radius, per dimension, and at least
 #: :data:`CUBIC_MIN_SPACINGS` (see :func:`reach_for`). Measured (docs/bodies.md, "One pressure fit", seeds 0-4): 2D
@@ -54,9 +54,9 @@ from mpsshear.estimators.shared import INDICATOR_RADIUS, shared_samples
 PRESSURE_REACH = {2: 1.5, 3: 1.0}
 #: [spacings] the cubic in d needs four distinct wall-normal layers: fluid from one spacing out, so it reaches
 #: at least 4.6 spacings (at 3.6 every fit on an unjittered 3D pipe was rank deficient); the resolution
-#: indicator's radius, so that in 3D the fit reads the samples the shear fits share
-#: (:func:`mpsshear.estimators.profile.shared_samples`)
-CUBIC_MIN_SPACINGS = INDICATOR_RADIUS
+#: indicator's radius too, so that in 3D the scene's one search (:func:`mpsshear.estimators.gather.gather`)
+#: reaches no further for it
+CUBIC_MIN_SPACINGS = 4.6
 #: the fit's form: "cubic" (every monomial of degree <= 3 in d and s, :func:`basis_cubic_surface`) or
 #: "quadratic" (<= 2, :func:`mpsshear.estimators.profile.basis_tangential`)
 PRESSURE_BASIS = "cubic"
@@ -93,6 +93,13 @@ def reach_for(scene, radius) -> np.ndarray:
     return np.maximum(reach, CUBIC_MIN_SPACINGS * scene.spacing) if PRESSURE_BASIS == "cubic" else reach
 
 
+def largest_reach(dimension: int, radius: float, spacing: float) -> float:
+    """The reach [m] :func:`reach_for` gives a shear-fit radius ``radius`` [m] in ``dimension`` (2 or 3) at
+    ``spacing`` [m]: how far a scene's one search must reach for the pressure fit."""
+    reach = _reach_factor(dimension) * max(float(radius), MIN_RADIUS_SPACINGS * spacing)
+    return max(reach, CUBIC_MIN_SPACINGS * spacing) if PRESSURE_BASIS == "cubic" else reach
+
+
 def _reach_factor(dimension: int) -> float:
     return float(PRESSURE_REACH[dimension] if isinstance(PRESSURE_REACH, dict) else PRESSURE_REACH)
 
@@ -124,8 +131,7 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         return out
     reach = np.asarray(reach, dtype=float)
     uniform = bool(np.all(reach == reach[0]))
-    # at the shear fit's radius (3D) these are the shear fit's own samples (kept on the scene, not gathered twice)
-    samples = shared_samples(scene, float(reach[0]) if uniform else reach, walls, centre="surface", tangential=True)
+    samples = gather(scene, float(reach[0]) if uniform else reach, walls, centre="surface", tangential=True)
     local = np.full(m, -1)
     local[walls] = np.arange(len(walls))
     g = np.take(local, samples.wall)

@@ -163,10 +163,8 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
     # of "auto", the under_resolved check, the wall pressure, a method's own pressure fit): one search that
     # far per scene, the others its subsets (estimators/gather.py); a fallback's wider radius, or a fit
     # wider than this guess, searches afresh (the same samples: only the time is at stake)
-    gather_reach = max(float(max(fit_radius.candidates)) if auto else radius, resolution.RADIUS * spacing,
-                       getattr(wall_pressure, "PRESSURE_REACH", 1.0)
-                       * max(radius, getattr(wall_pressure, "MIN_RADIUS_SPACINGS", 0.0) * spacing),
-                       getattr(module, "PRESSURE_REACH", 0.0) * radius)
+    largest = float(max(fit_radius.candidates)) if auto else radius
+    gather_reach = max(largest, resolution.RADIUS * spacing, wall_pressure.largest_reach(dim, largest, spacing))
 
     per_time = []
     # walls given as geometry (no wall particles, or a mesh) are estimated at surface sample points
