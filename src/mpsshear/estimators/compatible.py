@@ -41,8 +41,9 @@ variables ``balance_pressure_gradient`` [Pa/m], ``balance_body_force`` [m/s^2],
 - tangential pressure gradient: zero where the wall is periodic along the tangent (the case's
   ``periodic`` axes, or the azimuth of a declared cylinder when the case's reference flow is
   Taylor-Couette: the flow is taken as invariant along a periodic tangent); elsewhere from the snapshot's ``pressure`` field, by a least-squares fit of
-  the fluid pressure around the wall point, quadratic in the normal and tangential coordinates,
-  over 1.5 times the radius (its standard error is returned as ``balance_pressure_gradient_std``);
+  the fluid pressure around the wall point, the wall pressure's own cubic in the normal and tangential
+  coordinates (:func:`mpsshear.estimators.wall_pressure.fit`: one fit for both; 1.5 radii in 2D, at least 4.6
+  spacings in 3D; its standard error is returned as ``balance_pressure_gradient_std``);
   else unknown. ``wall_shear(..., pressure_gradient="field")`` fits the pressure everywhere,
   ``"periodic"`` never. Why periodic first: on the reference solver's Poiseuille runs (resolutions
   20 / 40 / 100, a = 0.5 / 5 / 10, both schemes, t = 0.5 and 1 s) the MPS pressure is so noisy that

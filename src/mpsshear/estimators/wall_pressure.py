@@ -1,11 +1,13 @@
 """Pressure at the wall surface, per wall point, for every method: ``wall_pressure`` [Pa] and its status.
 
-The fluid's pressure is fitted around each wall point as ``compatible`` fits it for the tangential
-gradient of its wall momentum balance (:func:`mpsshear.estimators.compatible.pressure_gradient`):
-the same gathered samples (:func:`mpsshear.estimators.scene.gather`, centred on the surface point,
-``d`` the true distance to the surface, ``s`` the tangential coordinates) over ``PRESSURE_REACH``
-times the fit radius, one order higher: ``p = sum c_ab d^a s^b`` with a + |b| <= 3 (:func:`basis_cubic_surface`);
-the wall pressure is the fit's value at the surface point, ``c_00``. Why cubic: the value is an
+The fluid's pressure is fitted once around each wall point (:func:`fit`) and serves twice: the wall pressure
+is the fit's value at the surface point, ``c_00``, and ``compatible``'s wall momentum balance takes its
+tangential gradient from the same fit's coefficients of s (:func:`mpsshear.estimators.compatible.pressure_gradient`;
+before, a second, quadratic fit over the same samples). The samples are gathered centred on the surface point
+(:func:`mpsshear.estimators.gather.gather`: ``d`` the true distance to the surface, ``s`` the tangential
+coordinates) over :func:`reach_for` (``PRESSURE_REACH`` times the fit radius per dimension, the cubic at least
+``CUBIC_MIN_SPACINGS``), and ``p = sum c_ab d^a s^b`` with a + |b| <= 3 (:func:`basis_cubic_surface`). The reach
+and form were chosen by measurement (docs/bodies.md, "One pressure fit"). Why cubic: the value is an
 extrapolation from the fluid (one spacing and more away) to the surface, and the quadratic's
 truncation dominated. Measured on exact Stokes flows (fluid jittered by 0.15 spacings, MPS wall rows,
 ``quadratic``'s radius 3.6 spacings), median / max error over max |p| and the standard deviation of
@@ -13,7 +15,7 @@ the cubic's wall value per unit pressure noise: 2D cylinder in strain a/l0 = 20:
 cubic 0.32 / 0.53 % (noise 1.6); 3D Stokes sphere (undeclared, fitted in flat frames) a/l0 = 10: 5.5 / 11.5 % against
 2.7 / 5.8 % (0.43); a/l0 = 20: 1.1 / 2.6 % against 0.32 / 0.79 % (0.62); declared as a sphere (true
 distances) or undeclared on osculating spheres, a/l0 = 10, cubic: 1.2 / 2.5 %, pressure force -2.3 % / +0.1 %
-(``benchmarks/measure_forces.py``). A quadratic over the velocity
+(``benchmarks/measure_forces.py``), all at 1.5 radii. A quadratic over the velocity
 fit's radius alone (1.0 times) was 0.59 / 2.6 / 0.47 % median with noise 1.3 / 0.8 / 0.95.
 
 Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
@@ -232,7 +234,7 @@ def result_variables(per_time, nt: int, nw: int) -> dict:
     return {
         "wall_pressure": (("time", "wall"), value, {
             "units": "Pa", "long_name": "fluid pressure at the wall surface point, from a fit of the fluid's "
-                                        "pressure (quadratic in wall distance and tangential coordinates)"}),
+                                        "pressure (cubic in wall distance and tangential coordinates)"}),
         "wall_pressure_std": (("time", "wall"), std, {"units": "Pa", "long_name": "standard error of wall_pressure"}),
         "pressure_status": (("time", "wall"), status, attrs),
     }
