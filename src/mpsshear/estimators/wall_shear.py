@@ -164,7 +164,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
     # far per scene, the others its subsets (estimators/gather.py); a fallback's wider radius, or a fit
     # wider than this guess, searches afresh (the same samples: only the time is at stake)
     largest = float(max(fit_radius.candidates)) if auto else radius
-    gather_reach = max(largest, resolution.RADIUS * spacing, wall_pressure.largest_reach(dim, largest, spacing))
+    # (the wall pressure's reach only where there is a pressure to fit: a 2D strip without one searched 5.4 spacings)
+    gather_reach = max(largest, resolution.RADIUS * spacing,
+                       wall_pressure.largest_reach(dim, largest, spacing) if "pressure" in ds else 0.0)
 
     per_time = []
     # walls given as geometry (no wall particles, or a mesh) are estimated at surface sample points
