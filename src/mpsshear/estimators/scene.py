@@ -171,7 +171,9 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
         close = best <= 4.0 * spacing if undeclared else np.ones(len(solid_pos), bool)
         body[close] = np.asarray(declared)[nearest[close]]
     rest = np.flatnonzero(body < 0)
-    if len(rest):
+    if len(rest) and len(undeclared) == 1:  # one wall without a surface takes them all, however they connect
+        body[rest] = undeclared[0]
+    elif len(rest):
         labels = _components(solid_pos[rest], spacing, box)
         n_comp = labels.max() + 1
         if undeclared and n_comp == len(undeclared):
@@ -181,8 +183,6 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
             case_walls.extend(names)
             surfaces.extend([None] * n_comp)
             body[rest] = labels
-        elif len(undeclared) == 1:
-            body[rest] = undeclared[0]
         else:
             raise EstimatorError(
                 f"{source}: the wall particles without a declared surface form {n_comp} separate walls but the "
