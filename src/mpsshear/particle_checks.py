@@ -215,11 +215,16 @@ def position_resolution(position: np.ndarray, spacing: float) -> float:
     (N, d) [m] is a float32 value, float32's step at the largest magnitude on any axis; else float64's.
     A float32 file read into float64 keeps float32 values, so this sees how it was stored."""
     pts = np.asarray(position)
-    pts = pts[finite_rows(pts)]
+    finite = finite_rows(pts)
+    if not finite.all():
+        pts = pts[finite]
     if not len(pts) or not spacing > 0:
         return 0.0
-    top = np.max(np.abs(pts), axis=0)
-    single = pts.dtype == np.float32 or np.array_equal(pts.astype(np.float32).astype(pts.dtype), pts)
+    top = np.array([max(pts[:, k].max(), -pts[:, k].min()) for k in range(pts.shape[1])])  # max |x| per axis
+    # float64 values off float32's grid in a strided sample settle it without the whole array's round trip
+    sample = pts[:: max(1, len(pts) // 4096)]
+    single = pts.dtype == np.float32 or (np.array_equal(sample.astype(np.float32).astype(pts.dtype), sample)
+                                         and np.array_equal(pts.astype(np.float32).astype(pts.dtype), pts))
     step = np.spacing(top.astype(np.float32)).astype(float) if single else np.spacing(top.astype(float))
     return float(step.max()) / float(spacing)
 
