@@ -13,6 +13,11 @@
 Wall particles off every declared surface (a stray block) are the scene's: flagged off_surface, named in
 one warning, never projected (their feet no longer share the wall row's elements, estimators/scene.py).
 Imports the data model, the errors, the neighbour search and the geometry (below the estimators).
+
+Speed (issue 18): with ``reach`` (as ``wall_shear`` calls it) the coincident search reads the solid
+particles and the fluid within the scene's reach of them (and of declared walls without particles) only,
+its cells sorted by one int64 key: ``screen`` 0.07-0.10 s of CPU before, 0.03-0.04 s after on the a/l0 = 20
+sphere of benchmarks/bench_bodies.py, and in a 3.77x larger box 0.33 s before, 0.09 s after.
 """
 
 from __future__ import annotations

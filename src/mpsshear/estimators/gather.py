@@ -5,7 +5,16 @@ wall surface, tangential coordinates ``s`` and the tangential velocity ``u`` rel
 rigid motion, all as flat pair arrays (:class:`Samples`). On a curved surface (a declared cylinder,
 sphere or mesh, an estimated wall's osculating circle or cylinder) ``d`` is the sample's true distance
 to the surface and ``u`` is along the tangent frame at the sample's own foot point (the surface
-answers both: :meth:`mpsshear.geometry.Surface.sample_geometry`).
+answers both: :meth:`mpsshear.geometry.Surface.sample_components`).
+
+One search per scene (issue 18, speed): the first surface gather searches at ``scene.gather_reach``, the
+largest radius the fits ask for of every wall point, and every later request is a subset of it by
+distance masks; before, each fit searched and formed the per-sample frames afresh (on the undeclared
+a/l0 = 20 sphere of benchmarks/bench_bodies.py, 5,027 wall points: three searches, 3.6, 4.6 and 5.4
+spacings, 2.5e6 pairs; now one, 1.37e6). The frames of declared and osculating spheres are formed column
+by column in place (:func:`mpsshear.geometry.sphere_foot_components`). cProfile CPU seconds of ``gather``
+in one default ``wall_shear`` there (the machine shared, load 5-12: the pairs of runs side by side):
+undeclared 0.94-2.7 before, 0.42 after; declared 1.2-1.9 before, 0.31 after.
 """
 
 from __future__ import annotations

@@ -6,6 +6,11 @@ element): which wall particle belongs to which wall, which face the fluid, and t
 stands on (declared, or estimated from the particles). The checks of the case against the particles
 are :mod:`mpsshear.estimators.scene_checks`; the fluid samples the fits read are gathered by
 :func:`mpsshear.estimators.gather.gather`. Below every estimator's fit; above the geometry.
+
+Speed (issue 18): the sign of the rough normals is read from the fluid within the PCA radius first
+(:func:`mpsshear.geometry.estimate_normals`), and one wall without a declared surface takes the unassigned
+solids without a connected-components search: ``build_scene`` 0.31-0.52 s of CPU before, 0.29 s after on
+the undeclared a/l0 = 20 sphere of benchmarks/bench_bodies.py (declared: 0.11-0.21 s, 0.13 s).
 """
 
 from __future__ import annotations
