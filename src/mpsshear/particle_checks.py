@@ -16,8 +16,9 @@ Imports the data model, the errors, the neighbour search and the geometry (below
 
 Speed (issue 18): with ``reach`` (as ``wall_shear`` calls it) the coincident search reads the solid
 particles and the fluid within the scene's reach of them (and of declared walls without particles) only,
-its cells sorted by one int64 key: ``screen`` 0.07-0.10 s of CPU before, 0.03-0.04 s after on the a/l0 = 20
-sphere of benchmarks/bench_bodies.py, and in a 3.77x larger box 0.33 s before, 0.09 s after.
+its cells sorted by one int64 key: ``screen`` 0.076 / 0.097 s of CPU before, 0.028 / 0.036 s after on the
+a/l0 = 20 sphere of benchmarks/bench_bodies.py (undeclared / declared; cProfile, before and after run one
+after the other), and in a 3.77x larger box 0.33 s before, 0.05 s after.
 """
 
 from __future__ import annotations

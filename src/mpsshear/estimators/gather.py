@@ -13,8 +13,9 @@ distance masks; before, each fit searched and formed the per-sample frames afres
 a/l0 = 20 sphere of benchmarks/bench_bodies.py, 5,027 wall points: three searches, 3.6, 4.6 and 5.4
 spacings, 2.5e6 pairs; now one, 1.37e6). The frames of declared and osculating spheres are formed column
 by column in place (:func:`mpsshear.geometry.sphere_foot_components`). cProfile CPU seconds of ``gather``
-in one default ``wall_shear`` there (the machine shared, load 5-12: the pairs of runs side by side):
-undeclared 0.94-2.7 before, 0.42 after; declared 1.2-1.9 before, 0.31 after.
+in one default ``wall_shear`` there, the code before and after run one after the other (2 cores at load
+3.7): undeclared 1.085 before, 0.301 after; declared 1.364 before, 0.318 after (the bare cKDTree search of
+bench_bodies.py: 0.09-0.11 s).
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ are :mod:`mpsshear.estimators.scene_checks`; the fluid samples the fits read are
 
 Speed (issue 18): the sign of the rough normals is read from the fluid within the PCA radius first
 (:func:`mpsshear.geometry.estimate_normals`), and one wall without a declared surface takes the unassigned
-solids without a connected-components search: ``build_scene`` 0.31-0.52 s of CPU before, 0.29 s after on
-the undeclared a/l0 = 20 sphere of benchmarks/bench_bodies.py (declared: 0.11-0.21 s, 0.13 s).
+solids without a connected-components search: ``build_scene`` 0.327 s of CPU before, 0.270 s after on the
+undeclared a/l0 = 20 sphere of benchmarks/bench_bodies.py (declared: 0.174 s, 0.121 s; cProfile, before and
+after run one after the other).
 """
 
 from __future__ import annotations
