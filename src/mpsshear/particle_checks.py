@@ -13,6 +13,12 @@
 Wall particles off every declared surface (a stray block) are the scene's: flagged off_surface, named in
 one warning, never projected (their feet no longer share the wall row's elements, estimators/scene.py).
 Imports the data model, the errors, the neighbour search and the geometry (below the estimators).
+
+Speed (issue 18): with ``reach`` (as ``wall_shear`` calls it) the coincident search reads the solid
+particles and the fluid within the scene's reach of them (and of declared walls without particles) only,
+its cells sorted by one int64 key: ``screen`` 0.076 / 0.097 s of CPU before, 0.028 / 0.036 s after on the
+a/l0 = 20 sphere of benchmarks/bench_bodies.py (undeclared / declared; cProfile, before and after run one
+after the other), and in a 3.77x larger box 0.33 s before, 0.05 s after.
 """
 
 from __future__ import annotations
@@ -215,11 +221,16 @@ def position_resolution(position: np.ndarray, spacing: float) -> float:
     (N, d) [m] is a float32 value, float32's step at the largest magnitude on any axis; else float64's.
     A float32 file read into float64 keeps float32 values, so this sees how it was stored."""
     pts = np.asarray(position)
-    pts = pts[finite_rows(pts)]
+    finite = finite_rows(pts)
+    if not finite.all():
+        pts = pts[finite]
     if not len(pts) or not spacing > 0:
         return 0.0
-    top = np.max(np.abs(pts), axis=0)
-    single = pts.dtype == np.float32 or np.array_equal(pts.astype(np.float32).astype(pts.dtype), pts)
+    top = np.array([max(pts[:, k].max(), -pts[:, k].min()) for k in range(pts.shape[1])])  # max |x| per axis
+    # float64 values off float32's grid in a strided sample settle it without the whole array's round trip
+    sample = pts[:: max(1, len(pts) // 4096)]
+    single = pts.dtype == np.float32 or (np.array_equal(sample.astype(np.float32).astype(pts.dtype), sample)
+                                         and np.array_equal(pts.astype(np.float32).astype(pts.dtype), pts))
     step = np.spacing(top.astype(np.float32)).astype(float) if single else np.spacing(top.astype(float))
     return float(step.max()) / float(spacing)
 

@@ -6,6 +6,12 @@ element): which wall particle belongs to which wall, which face the fluid, and t
 stands on (declared, or estimated from the particles). The checks of the case against the particles
 are :mod:`mpsshear.estimators.scene_checks`; the fluid samples the fits read are gathered by
 :func:`mpsshear.estimators.gather.gather`. Below every estimator's fit; above the geometry.
+
+Speed (issue 18): the sign of the rough normals is read from the fluid within the PCA radius first
+(:func:`mpsshear.geometry.estimate_normals`), and one wall without a declared surface takes the unassigned
+solids without a connected-components search: ``build_scene`` 0.327 s of CPU before, 0.270 s after on the
+undeclared a/l0 = 20 sphere of benchmarks/bench_bodies.py (declared: 0.174 s, 0.121 s; cProfile, before and
+after run one after the other).
 """
 
 from __future__ import annotations
@@ -171,7 +177,9 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
         close = best <= 4.0 * spacing if undeclared else np.ones(len(solid_pos), bool)
         body[close] = np.asarray(declared)[nearest[close]]
     rest = np.flatnonzero(body < 0)
-    if len(rest):
+    if len(rest) and len(undeclared) == 1:  # one wall without a surface takes them all, however they connect
+        body[rest] = undeclared[0]
+    elif len(rest):
         labels = _components(solid_pos[rest], spacing, box)
         n_comp = labels.max() + 1
         if undeclared and n_comp == len(undeclared):
@@ -181,8 +189,6 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
             case_walls.extend(names)
             surfaces.extend([None] * n_comp)
             body[rest] = labels
-        elif len(undeclared) == 1:
-            body[rest] = undeclared[0]
         else:
             raise EstimatorError(
                 f"{source}: the wall particles without a declared surface form {n_comp} separate walls but the "
