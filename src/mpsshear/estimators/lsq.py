@@ -2,11 +2,15 @@
 
 Every pair (wall particle m, fluid neighbour j) contributes one row ``phi_j`` (p,) of a design
 matrix, a weight ``w_j`` and a right-hand side ``u_j`` (k,). Per group the normal matrix
-``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are accumulated in pair
-order (p(p+1)/2 + p k passes over the pairs, no Python loop over groups: a CSR matrix of ones times
-the products where the pairs are sorted by group, ``np.bincount`` otherwise, the same additions),
-then all groups are solved at once through a batched symmetric eigendecomposition (a pseudo-inverse that cuts
-eigenvalues below ``rcond * max``).
+``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are batched BLAS products
+over blocks of groups of similar size, each group's rows padded to its block's largest count (copies of
+its own first row at weight 0) so that a block is one stacked matrix product; blocks hold at most about
+:data:`BLOCK_BYTES`, so memory stays linear in the groups whatever the pair count (issue 18: on the a/l0 = 20
+sphere's 20-column pressure fit, 7.9e5 pairs, about twice as fast as the p(p+1)/2 group sums it replaced,
+the same numbers to round-off: ``tests/test_lsq_blocks.py``). Each block is then solved at once: the
+eigenvalues give the condition, the plain inverse where no eigenvalue is cut (every well-posed fit) and a
+pseudo-inverse from the eigendecomposition that cuts eigenvalues below ``rcond * max`` elsewhere; the
+residuals are formed sample by sample from the same padded rows.
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
 radius), so the condition numbers are scale free: they do not change with units or magnitudes.
@@ -44,16 +48,6 @@ class Fit:
         value = np.einsum("mp,mpk->mk", c, self.coef)
         var = np.einsum("mp,mpq,mq->m", c, self.cov_shape, c)[:, None] * self.sigma2
         return value, np.sqrt(np.maximum(var, 0.0))
-
-
-def _columns(a: np.ndarray) -> list[np.ndarray]:
-    """The columns of a (P, n) array as contiguous (P,) arrays (views when it is Fortran-ordered)."""
-    a = np.asarray(a, dtype=float)
-    if a.ndim == 1:
-        return [np.ascontiguousarray(a)]
-    if not a.flags.f_contiguous:
-        a = np.asfortranarray(a)
-    return [a[:, c] for c in range(a.shape[1])]
 
 
 class _GroupSums:
@@ -207,11 +201,11 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
                   weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False) -> Fit:
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
 
-    ``group`` (P,) int in [0, n_groups); ``design`` (P, p) (Fortran order avoids a copy); ``rhs``
+    ``group`` (P,) int in [0, n_groups); ``design`` (P, p) (row-major avoids a copy); ``rhs``
     (P, k); ``weight`` (P,) >= 0 (default 1). ``rcond`` cuts normal-matrix eigenvalues below
     ``rcond * largest`` (a minimum-norm solution where the fit is singular: the caller flags it by
-    ``condition``). ``ones_column``: the caller promises that column 0 of ``design`` is all ones
-    (an intercept), so its products are not formed (the sums are the same numbers).
+    ``condition``). ``ones_column``: the caller's promise that column 0 of ``design`` is all ones (an
+    intercept); the block products form its sums as any other column's, so it changes nothing now.
     """
     design = np.asarray(design, dtype=float)
     rhs = np.asarray(rhs, dtype=float)
