@@ -54,19 +54,20 @@ the wall pressure and the balance's tangential gradient (a cubic at the resoluti
 3D, the shear fit's and indicator's samples; 1.5 radii in 2D; docs/bodies.md "One pressure fit"),
 ``batched_lstsq`` by blocks of BLAS products (groups padded to their block's largest count, <= 32 MB a block)
 with the plain inverse where no eigenvalue is cut. Before / after, CPU, best of 2, consecutive runs of
-``timed`` on 2 cores under load from other sessions (before = main at the start of that work):
+``timed`` on a quiet machine (load average 0.6 on 2 cores; before = main at the start of that work):
 
-    scene                         before: b/a   c/a    after: b/a   c/a
-    sphere a/l0 = 20, undeclared          23.8  22.5          15.9   7.7   (this script's own run: 8.9 / 8.4)
-    sphere a/l0 = 20, declared            26.2  28.4           7.7   8.1   (6.7 / 6.7)
-    strip res 20, 5e4 l0, 2D               4.4   4.0           2.7   3.0   (2.5 / 3.0)
+    scene                         before: b/a   c/a    after: b/a   c/a   (this script's own run after: b/a  c/a)
+    sphere a/l0 = 20, undeclared          20.8  23.1           7.6   7.6                                  8.1  8.8
+    sphere a/l0 = 20, declared            20.6  20.2           6.4   6.5                                  7.8  7.7
+    strip res 20, 5e4 l0, 2D               3.6   3.4           3.5   2.9                                  2.3  3.4
 
-(the quadratic's 15.9 is one slow call of a loaded machine: 7.7-8.9 in the other runs). Not within 3x on the
-sphere: of the default's ~0.8 s (bare search 0.1 s), the pressure fit is ~0.3 s (a 20-column cubic on 7.9e5
-pairs, half of it the 5,027 small eigenvalue and inverse problems), the scene and its one search ~0.4 s
-(build_scene, gather's per-sample frames), the shear fit and the indicator ~0.1 s
-(docs/benchmarks/bench_bodies_profile.txt). The quadratic pressure fit at the shear fit's radius
-(``wall_pressure.PRESSURE_BASIS = "quadratic"``) saves about 0.2 s more at twice the wall-pressure error.
+Not within 3x on the sphere. The default's profile there (quiet, CPU 0.66 s against the bare search's
+0.085 s): the pressure fit 0.37 s (the one search and per-sample frames of 7.9e5 pairs 0.11 s, the 20-column
+fit 0.22 s, of which 0.09 s the 5,027 small eigenvalue and inverse problems), build_scene 0.19 s, the shear
+fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks/bench_bodies_profile.txt).
+3x is 0.25 s: it would take the quadratic pressure fit at the shear fit's radius
+(``wall_pressure.PRESSURE_BASIS = "quadratic"``: about 0.15 s less, the wall pressure at twice the error)
+and a scene built in a third of today's time.
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
