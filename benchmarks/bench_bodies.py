@@ -49,6 +49,26 @@ the pressure fits over 1.5 radii (about 1.7e6 sample pairs at 5,027 wall points:
 10-column field fit and the wall pressure's 20-column fit, normal matrices by group sums) are most of
 the time. The profile: docs/benchmarks/bench_bodies_profile.txt.
 
+Then issue 18's speed work on the fits (h/fits, with h/scan's one search per scene merged): one pressure fit for
+the wall pressure and the balance's tangential gradient (a cubic at the resolution indicator's 4.6 spacings in
+3D, the shear fit's and indicator's samples; 1.5 radii in 2D; docs/bodies.md "One pressure fit"),
+``batched_lstsq`` by blocks of BLAS products (groups padded to their block's largest count, <= 32 MB a block)
+with the plain inverse where no eigenvalue is cut. Before / after, CPU, best of 2, consecutive runs of
+``timed`` on a quiet machine (load average 0.6 on 2 cores; before = main at the start of that work):
+
+    scene                         before: b/a   c/a    after: b/a   c/a   (this script's own run after: b/a  c/a)
+    sphere a/l0 = 20, undeclared          20.8  23.1           7.6   7.6                                  8.1  8.8
+    sphere a/l0 = 20, declared            20.6  20.2           6.4   6.5                                  7.8  7.7
+    strip res 20, 5e4 l0, 2D               3.6   3.4           3.5   2.9                                  2.3  3.4
+
+Not within 3x on the sphere. The default's profile there (quiet, CPU 0.66 s against the bare search's
+0.085 s): the pressure fit 0.37 s (the one search and per-sample frames of 7.9e5 pairs 0.11 s, the 20-column
+fit 0.22 s, of which 0.09 s the 5,027 small eigenvalue and inverse problems), build_scene 0.19 s, the shear
+fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks/bench_bodies_profile.txt).
+3x is 0.25 s: it would take the quadratic pressure fit at the shear fit's radius
+(``wall_pressure.PRESSURE_BASIS = "quadratic"``: about 0.15 s less, the wall pressure at twice the error)
+and a scene built in a third of today's time.
+
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
 = 10 and a 5e3-column strip).
