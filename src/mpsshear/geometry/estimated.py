@@ -193,6 +193,20 @@ def axis_tangents(axis: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return np.stack([t1, np.cross(normal, t1)], axis=1)
 
 
+def grouped_normal_equations(query: np.ndarray, basis: list, z: np.ndarray, n: int):
+    """The normal equations of ``z = sum_j c_j basis_j`` per group: ``query`` (K,) the group of each pair
+    (0..n-1), ``basis`` p arrays (K,), ``z`` (K,); returns ``gram`` (n, p, p) and ``rhs`` (n, p) (group
+    sums by bincount; p is at most 6 here, so the p (p + 1) / 2 sums are cheap)."""
+    p = len(basis)
+    gram = np.empty((n, p, p))
+    rhs = np.empty((n, p))
+    for a in range(p):
+        rhs[:, a] = np.bincount(query, basis[a] * z, n)
+        for b in range(a, p):
+            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
+    return gram, rhs
+
+
 def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
     """Coefficients (n, p) of the quadric of :func:`_quadric_residual` (2D ``[a, b, c]``, 3D
     ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]."""
@@ -205,12 +219,7 @@ def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int
     else:
         basis = [np.ones_like(z), s[0], s[1], s[0] ** 2, s[0] * s[1], s[1] ** 2]
     p = len(basis)
-    gram = np.empty((n, p, p))
-    rhs = np.empty((n, p))
-    for a in range(p):
-        rhs[:, a] = np.bincount(query, basis[a] * z, n)
-        for b in range(a, p):
-            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
+    gram, rhs = grouped_normal_equations(query, basis, z, n)
     count = np.maximum(np.bincount(query, minlength=n), 1)
     zz = np.bincount(query, z * z, n)
     ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)

@@ -33,7 +33,7 @@ import numpy as np
 
 from mpsshear.geometry.base import coordinate_frame
 from mpsshear.geometry.base import unit as _unit
-from mpsshear.geometry.estimated import SPHERICAL_RATIO, _quadric_fit, axis_tangents
+from mpsshear.geometry.estimated import SPHERICAL_RATIO, _quadric_fit, axis_tangents, grouped_normal_equations
 from mpsshear.geometry.rows import _rowdot_rows
 from mpsshear.neighbors import Box, pairs_within
 
@@ -56,12 +56,7 @@ def _algebraic(query: np.ndarray, basis: list, z: np.ndarray, n: int):
     """Per-query least squares ``z = sum_j coef_j basis_j`` over the pairs (sorted by ``query``):
     coefficients (n, p) (NaN where fewer pairs than p + 1 or singular) and RMS residual (n,) [m]."""
     p = len(basis)
-    gram = np.empty((n, p, p))
-    rhs = np.empty((n, p))
-    for a in range(p):
-        rhs[:, a] = np.bincount(query, basis[a] * z, n)
-        for b in range(a, p):
-            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
+    gram, rhs = grouped_normal_equations(query, basis, z, n)
     count = np.bincount(query, minlength=n)
     scale = np.sqrt(np.maximum(np.einsum("ijj->ij", gram), 1e-300))
     g = gram / scale[:, :, None] / scale[:, None, :]
