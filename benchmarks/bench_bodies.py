@@ -92,31 +92,17 @@ import mpsshear
 from mpsshear import estimators, synthetic
 from mpsshear.estimators.status import FAILED, FLAGS
 from mpsshear.datamodel import DUMMY, FLUID, WALL, case_of, snapshot_dataset
+from timing import best_of  # benchmarks/timing.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 PROFILE = ROOT / "docs" / "benchmarks" / "bench_bodies_profile.txt"
 GLYCERIN = synthetic.GLYCERIN
 
 
-def best_of(fn, repeat):
-    """Smallest wall-clock time [s] of ``repeat`` calls of ``fn``, and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
 def cpu_of(fn, repeat):
     """Smallest process CPU time [s] of ``repeat`` calls of ``fn`` (steadier than the wall clock on a
     machine with more runnable processes than cores)."""
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
+    return best_of(fn, repeat, clock=time.process_time)[0]
 
 
 # ----------------------------------------------------------------------------------------------

@@ -83,19 +83,10 @@ from mpsshear import analytic, synthetic
 from mpsshear.datamodel import FLUID, case_of
 from mpsshear.estimators import METHODS
 from mpsshear.estimators import status as st
+from timing import best_of  # benchmarks/timing.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 PNG = ROOT / "docs" / "benchmarks" / "estimators_error_vs_cost.png"
-
-
-def best_of(fn, repeat=3):
-    """Smallest wall-clock time [s] of ``repeat`` calls (the machine is shared), and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def rel_error(ds, res, walls=None):

@@ -20,15 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from timing import best_of  # benchmarks/timing.py, beside this script
+
 
 def _best_time(fn, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        gc.collect()
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+    """Smallest wall-clock time [s] of ``repeat`` calls, a garbage collection before each."""
+    return best_of(fn, repeat, collect=True)[0]
 
 
 def _peak(fn) -> tuple[int, object]:

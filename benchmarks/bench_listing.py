@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -28,15 +27,7 @@ import numpy as np
 from mpsshear.io import list_snapshots, read_snapshot, registry, solvers
 from mpsshear.io import testing as T
 from mpsshear.io.table_of import components_of, names_of
-
-
-def _best(fn, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+from timing import best_of  # benchmarks/timing.py, beside this script
 
 
 def _write(folder: Path, frames: int, n: int) -> None:
@@ -72,9 +63,9 @@ def main(argv=None) -> None:
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            listing = _best(lambda: list_snapshots(folder), args.repeat)
-            old = _best(first_only, args.repeat)
-            read = _best(lambda: read_snapshot(refs[0]), args.repeat)
+            listing = best_of(lambda: list_snapshots(folder), args.repeat)[0]
+            old = best_of(first_only, args.repeat)[0]
+            read = best_of(lambda: read_snapshot(refs[0]), args.repeat)[0]
     per_frame = listing / args.frames
     print(f"{args.frames} frames x {args.n} particles (2 files per frame)")
     print(f"list_snapshots (each file judged):   {listing:.4f} s ({per_frame * 1e3:.3f} ms per frame)")
