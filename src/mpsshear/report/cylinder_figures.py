@@ -49,6 +49,30 @@ def _regimes(rows: pd.DataFrame) -> list[str]:
     return sorted(set(rows["regime"]), key=float)
 
 
+def _panels(table: pd.DataFrame, columns, width: float, height: float):
+    """A figure of one panel per regime (row) and ``columns`` entry (column), each ``width`` x ``height``
+    inches; returns ``(fig, axes, panels)``, ``panels`` a list of ``(ax, regime key, column, label, rows
+    of that regime)``."""
+    rows = _rows(table)
+    regimes = _regimes(rows)
+    fig = Figure(figsize=(width * len(columns), height * max(1, len(regimes))))
+    axes = fig.subplots(max(1, len(regimes)), len(columns), squeeze=False)
+    panels = [(axes[i, j], key, col, label, rows[rows["regime"] == key])
+              for i, key in enumerate(regimes) for j, (col, label) in enumerate(columns)]
+    return fig, axes, panels
+
+
+def _log_log(ax, xlabel: str, ylabel: str, title: str) -> None:
+    """Log-log axes with plain tick labels, their labels, a title and a grid."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    _plain_log(ax)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+
+
 def _slope_guides(ax, x: np.ndarray, y0: float) -> None:
     """Dashed grey lines of slopes -1 and -2 through (x.min(), y0), over the range of x."""
     xs = np.array([x.min(), x.max()], float)
@@ -63,38 +87,26 @@ def force_resolution_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]
     a/l0, log-log: one panel per regime (row) and force (column), one line per method (filled
     markers: error above zero, open: below), slope -1 and -2 guides. ``drawn[(regime, column,
     method)] = (a/l0 (n,), |error| [%] (n,))``."""
-    rows = _rows(table)
-    regimes = _regimes(rows)
-    fig = Figure(figsize=(4.3 * len(FORCES), 3.6 * max(1, len(regimes))))
-    axes = fig.subplots(max(1, len(regimes)), len(FORCES), squeeze=False)
+    fig, axes, panels = _panels(table, FORCES, 4.3, 3.6)
     drawn = {}
-    for i, key in enumerate(regimes):
-        sub = rows[rows["regime"] == key]
-        for j, (col, label) in enumerate(FORCES):
-            ax = axes[i, j]
-            for method in methods:
-                g = sub[sub["method"] == method].sort_values("resolution")
-                err = g[col].to_numpy(float)
-                keep = np.isfinite(err) & (err != 0)
-                if not keep.any():
-                    continue
-                res, err = g["resolution"].to_numpy(float)[keep], err[keep]
-                colour, marker = _style(method)
-                ax.plot(res, 100 * np.abs(err), "-", color=colour, lw=0.9)
-                ax.plot([], [], "-", marker=marker, color=colour, lw=0.9, ms=6, label=method)
-                for face, sel in ((colour, err > 0), ("none", err < 0)):
-                    ax.plot(res[sel], 100 * np.abs(err[sel]), marker, color=colour, mfc=face, ms=6, ls="none")
-                drawn[(key, col, method)] = (res, 100 * np.abs(err))
-            resolutions = np.array(sorted(set(sub["resolution"])), float)
-            first = sub[sub["resolution"] == resolutions.min()][col].abs() if len(resolutions) else pd.Series([], dtype=float)
-            _slope_guides(ax, resolutions, 100 * float(first.median()) if len(first) else np.nan)
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            _plain_log(ax)
-            ax.set_xlabel("a / l0 (spacings per radius)")
-            ax.set_ylabel(f"|{label}| [%]")
-            ax.set_title(f"{regime_title(key)}: {label}", fontsize=10)
-            ax.grid(alpha=0.3, which="both")
+    for ax, key, col, label, sub in panels:
+        for method in methods:
+            g = sub[sub["method"] == method].sort_values("resolution")
+            err = g[col].to_numpy(float)
+            keep = np.isfinite(err) & (err != 0)
+            if not keep.any():
+                continue
+            res, err = g["resolution"].to_numpy(float)[keep], err[keep]
+            colour, marker = _style(method)
+            ax.plot(res, 100 * np.abs(err), "-", color=colour, lw=0.9)
+            ax.plot([], [], "-", marker=marker, color=colour, lw=0.9, ms=6, label=method)
+            for face, sel in ((colour, err > 0), ("none", err < 0)):
+                ax.plot(res[sel], 100 * np.abs(err[sel]), marker, color=colour, mfc=face, ms=6, ls="none")
+            drawn[(key, col, method)] = (res, 100 * np.abs(err))
+        resolutions = np.array(sorted(set(sub["resolution"])), float)
+        first = sub[sub["resolution"] == resolutions.min()][col].abs() if len(resolutions) else pd.Series([], dtype=float)
+        _slope_guides(ax, resolutions, 100 * float(first.median()) if len(first) else np.nan)
+        _log_log(ax, "a / l0 (spacings per radius)", f"|{label}| [%]", f"{regime_title(key)}: {label}")
     _legend_below(fig, axes)
     fig.suptitle("Cylinder array: force error against resolution (filled: above, open: below the reference)",
                  fontsize=11)
@@ -117,35 +129,24 @@ def speed_error_figure(table: pd.DataFrame, methods) -> tuple[Figure, dict]:
     """Estimator time [s per snapshot] against |F_tot / balance - 1| and tau_w L2/max [%], log-log:
     one panel per regime (row) and error (column), one point per a/l0 (labelled) and method (colour).
     ``drawn[(regime, column, method)] = (error [%] (n,), seconds (n,), a/l0 (n,))``."""
-    rows = _rows(table)
-    regimes = _regimes(rows)
-    fig = Figure(figsize=(5.4 * len(SPEED_ERRORS), 3.9 * max(1, len(regimes))))
-    axes = fig.subplots(max(1, len(regimes)), len(SPEED_ERRORS), squeeze=False)
+    fig, axes, panels = _panels(table, SPEED_ERRORS, 5.4, 3.9)
     drawn = {}
-    for i, key in enumerate(regimes):
-        sub = rows[rows["regime"] == key]
-        for j, (col, label) in enumerate(SPEED_ERRORS):
-            ax = axes[i, j]
-            for method in methods:
-                g = sub[sub["method"] == method].sort_values("resolution")
-                err, sec = 100 * np.abs(g[col].to_numpy(float)), g["seconds"].to_numpy(float)
-                keep = np.isfinite(err) & (err > 0) & np.isfinite(sec) & (sec > 0)
-                if not keep.any():
-                    continue
-                colour, marker = _style(method)
-                res = g["resolution"].to_numpy(float)[keep]
-                ax.plot(err[keep], sec[keep], marker=marker, color=colour, ls="-", lw=0.8, ms=6, label=method)
-                for x, y, r in zip(err[keep], sec[keep], res):
-                    ax.annotate(f"{r:g}", (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points", color=colour)
-                drawn[(key, col, method)] = (err[keep], sec[keep], res)
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-            _plain_log(ax)
-            ax.set_xlabel(f"{label} [%]")
-            ax.set_ylabel("estimator time [s per snapshot]")
-            ax.margins(x=0.12, y=0.15)
-            ax.set_title(f"{regime_title(key)}: time against {label} (labels: a/l0)", fontsize=10)
-            ax.grid(alpha=0.3, which="both")
+    for ax, key, col, label, sub in panels:
+        for method in methods:
+            g = sub[sub["method"] == method].sort_values("resolution")
+            err, sec = 100 * np.abs(g[col].to_numpy(float)), g["seconds"].to_numpy(float)
+            keep = np.isfinite(err) & (err > 0) & np.isfinite(sec) & (sec > 0)
+            if not keep.any():
+                continue
+            colour, marker = _style(method)
+            res = g["resolution"].to_numpy(float)[keep]
+            ax.plot(err[keep], sec[keep], marker=marker, color=colour, ls="-", lw=0.8, ms=6, label=method)
+            for x, y, r in zip(err[keep], sec[keep], res):
+                ax.annotate(f"{r:g}", (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points", color=colour)
+            drawn[(key, col, method)] = (err[keep], sec[keep], res)
+        _log_log(ax, f"{label} [%]", "estimator time [s per snapshot]",
+                 f"{regime_title(key)}: time against {label} (labels: a/l0)")
+        ax.margins(x=0.12, y=0.15)
     _legend_below(fig, axes)
     return fig, drawn
 
