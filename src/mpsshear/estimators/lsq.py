@@ -51,8 +51,8 @@ class Fit:
 
 
 class _GroupSums:
-    """Per-group sums (n_groups,) over the pairs of ``group`` (P,), with scratch buffers (P,) for the
-    products: no fresh (P,) temporary per sum.
+    """Per-group sums (n_groups,) over the pairs of ``group`` (P,) (the weighted fits' counts and weight
+    sums).
 
     The sums add in pair order from 0, as ``np.bincount`` does, so they depend only on the values
     summed. Where the pairs are sorted by group (as the estimators give them) they are the product
@@ -62,42 +62,19 @@ class _GroupSums:
     def __init__(self, group: np.ndarray, n_groups: int):
         self.group = np.asarray(group, dtype=np.intp)
         self.n = n_groups
-        self.scratch = np.empty(len(self.group))
-        self._second = None
-        self._counts = np.bincount(self.group, minlength=n_groups)
+        counts = np.bincount(self.group, minlength=n_groups)
         p = len(self.group)
         self._ones = None
         if 0 < p < np.iinfo(np.int32).max and bool(np.all(self.group[1:] >= self.group[:-1])):
             offset = np.zeros(n_groups + 1, dtype=np.int32)
-            np.cumsum(self._counts, out=offset[1:])
+            np.cumsum(counts, out=offset[1:])
             self._ones = csr_matrix((np.ones(p), np.arange(p, dtype=np.int32), offset), shape=(n_groups, p))
-
-    def count(self) -> np.ndarray:
-        """Pairs per group (n_groups,) int."""
-        return self._counts
 
     def of(self, values: np.ndarray) -> np.ndarray:
         """Sums of ``values`` (P,)."""
         if self._ones is not None:
             return self._ones @ np.asarray(values, dtype=float)
         return np.bincount(self.group, values, self.n)
-
-    def of_product(self, a: np.ndarray, b: np.ndarray, *, second: bool = False) -> np.ndarray:
-        """Sums of ``a * b`` (P,), formed in a scratch buffer (``second``: the other one, when ``a`` or
-        ``b`` is the first)."""
-        return self.of(np.multiply(a, b, out=self.buffer(second)))
-
-    def buffer(self, second: bool = False) -> np.ndarray:
-        """A (P,) scratch buffer (two of them)."""
-        if not second:
-            return self.scratch
-        if self._second is None:
-            self._second = np.empty(len(self.group))
-        return self._second
-
-    def spread(self, per_group: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``per_group[group]`` (P,) into ``out`` (the indices are in range by construction)."""
-        return np.take(per_group, self.group, out=out, mode="clip")
 
 
 #: bytes of one padded block of the design (groups x their largest count x columns): memory stays linear in the
