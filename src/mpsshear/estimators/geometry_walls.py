@@ -306,14 +306,13 @@ def estimate_snapshot(position: np.ndarray, velocity: np.ndarray, kind: np.ndarr
     if meshes and solid.any():
         # wall particles of a meshed wall are the mesh's (it is sampled): set aside from the particle walls
         idx = np.flatnonzero(solid)
-        own = np.zeros(len(idx), bool)
         nearest = np.full(len(idx), np.inf)
-        owner = np.full(len(idx), -1)
+        owner = np.full(len(idx), -1)  # the nearest mesh within the band, -1 for none
         for i, surface in meshes.items():
             d, _ = surface.signed_distance(take_rows(position, idx), box=box, normals=False)
-            own |= np.abs(d) <= MESH_PARTICLE_BAND * spacing
             closer = (np.abs(d) <= MESH_PARTICLE_BAND * spacing) & (np.abs(d) < nearest)
             owner[closer], nearest[closer] = i, np.abs(d[closer])
+        own = owner >= 0
         for i in meshes:  # a meshed wall without a declared motion: fitted from its own particles
             mine = idx[owner == i]
             if walls[i].get("motion") is None and len(mine):
