@@ -19,6 +19,7 @@ radius), so the condition numbers are scale free: they do not change with units 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -77,9 +78,21 @@ class _GroupSums:
         return np.bincount(self.group, values, self.n)
 
 
-#: bytes of one padded block of the design (groups x their largest count x columns): memory stays linear in the
-#: groups, whatever the pair count, and a block fits the caches of a BLAS product well enough
-BLOCK_BYTES = 32 * 2**20
+#: bytes of one padded block (groups x their largest count x columns): memory stays linear in the groups, whatever
+#: the pair count, and a block stays in the caches between its products (measured, issue 18: 4 MB)
+BLOCK_BYTES = 4 * 2**20
+
+
+@dataclass(frozen=True)
+class BlockBasis:
+    """A design formed block by block from per-sample coordinates, never as a whole (P, p) array.
+
+    ``columns`` p; ``fill(variables, ones, out)`` writes the p columns into ``out`` (p, *S) from the
+    coordinates ``variables`` (q arrays of shape S) and ``ones`` (S,) (the constant column: 1 at a sample,
+    0 at a padded lane, where every coordinate is 0 too, so every column of a polynomial basis is 0 there)."""
+
+    columns: int
+    fill: Callable
 
 
 def _group_order(group: np.ndarray, n_groups: int, counts: np.ndarray):
@@ -92,37 +105,59 @@ def _group_order(group: np.ndarray, n_groups: int, counts: np.ndarray):
     return np.argsort(group, kind="stable"), start
 
 
-def _blocks(counts: np.ndarray, p: int, k: int):
+def _blocks(counts: np.ndarray, row_bytes: int):
     """Groups (non-empty) in blocks of similar counts, sorted by count: ``(groups (n,), width)`` with ``width``
-    the block's largest count, each block's padded design at most about :data:`BLOCK_BYTES`."""
+    the block's largest count, each block at most about :data:`BLOCK_BYTES` at ``row_bytes`` a padded row."""
     order = np.argsort(counts, kind="stable")
     order = order[counts[order] > 0]
     c = counts[order]
-    rows = max(BLOCK_BYTES // (8 * (2 * p + 2 * k + 2)), 1)  # padded rows a block: design, weighted copy, rhs, residual
+    rows = max(BLOCK_BYTES // row_bytes, 1)
     i = 0
     while i < len(order):
-        width = int(c[i])
         # the largest j with (j - i) * c[j - 1] <= rows (c sorted ascending), at least one group
         n = max(int(np.searchsorted(c[i:] * np.arange(1, len(c) - i + 1), rows, side="right")), 1)
         j = min(i + n, len(order))
-        width = int(c[j - 1])
-        yield order[i:j], width
+        yield order[i:j], int(c[j - 1])
         i = j
 
 
-def _pseudo_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (n, p) ascending of the symmetric ``A`` (n, p, p) and its pseudo-inverse (n, p, p) cutting
-    eigenvalues below ``rcond`` times the largest. Where none is cut (every well-posed fit) the inverse is
-    the plain one (LU), which is the same matrix to round-off and 5x faster than the eigendecomposition;
-    the eigenvectors are formed only for the others."""
+def _pseudo_inverse(A: np.ndarray, rcond: float, limit: float | None):
+    """The pseudo-inverse (n, p, p) of the symmetric ``A`` (n, p, p), cutting eigenvalues below ``rcond`` times
+    the largest, and the condition number ``sqrt(cond2(A))`` (n,) of the design whose normal matrix it is.
+
+    Where none is cut (every well-posed fit) the inverse is the plain one (LU): the same matrix to round-off,
+    5x faster than the eigendecomposition; the eigenvectors are formed only for the others. ``limit``
+    (None: every condition exact): where the Frobenius bound ``cond2(A) <= |A|_F |A^-1|_F <= p cond2(A)``
+    settles that the condition is at most ``limit`` and no eigenvalue is cut, the eigenvalues are not
+    computed and the condition returned is ``sqrt`` of that bound (an upper bound, at most ``sqrt(p)`` times
+    the exact value); everywhere else it is exact."""
+    n, p = A.shape[0], A.shape[1]
+    A_inv = np.empty_like(A)
+    condition = np.empty(n)
+    todo = np.arange(n)
+    if limit is not None and n:
+        try:
+            inv = np.linalg.inv(A)
+        except np.linalg.LinAlgError:  # some block member singular to LU: every one the long way
+            inv = None
+        if inv is not None:
+            with np.errstate(over="ignore", invalid="ignore"):
+                bound = np.sqrt(np.einsum("nij,nij->n", A, A) * np.einsum("nij,nij->n", inv, inv))
+            settled = np.isfinite(bound) & (bound <= min(float(limit) ** 2, 0.5 / rcond))
+            A_inv[settled] = inv[settled]
+            condition[settled] = np.sqrt(bound[settled])
+            todo = np.flatnonzero(~settled)
+            if not len(todo):
+                return A_inv, condition
+            A = A[todo]
     evals = np.linalg.eigvalsh(A)
     top = evals[:, -1:]
     keep = evals > rcond * np.where(top > 0, top, 1.0)
     full = keep.all(axis=1)
-    A_inv = np.empty_like(A)
+    sub = np.empty_like(A)
     if full.any():
         try:
-            A_inv[full] = np.linalg.inv(A[full])
+            sub[full] = np.linalg.inv(A[full])
         except np.linalg.LinAlgError:  # singular to LU though not to the eigenvalues: every one the long way
             full[:] = False
     rest = np.flatnonzero(~full)
@@ -130,80 +165,121 @@ def _pseudo_inverse(A: np.ndarray, rcond: float) -> tuple[np.ndarray, np.ndarray
         vals, vecs = np.linalg.eigh(A[rest])
         cut = vals > rcond * np.where(vals[:, -1:] > 0, vals[:, -1:], 1.0)
         inv = np.where(cut, 1.0 / np.where(cut, vals, 1.0), 0.0)
-        A_inv[rest] = (vecs * inv[:, None, :]) @ np.ascontiguousarray(vecs.transpose(0, 2, 1))
-    return evals, A_inv
+        sub[rest] = (vecs * inv[:, None, :]) @ np.ascontiguousarray(vecs.transpose(0, 2, 1))
+    A_inv[todo] = sub
+    lo, hi = evals[:, 0], top[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        condition[todo] = np.where((lo > 0) & (hi > 0), np.sqrt(hi / np.where(lo > 0, lo, 1.0)), np.inf)
+    return A_inv, condition
 
 
-def _solve_blocks(design: np.ndarray, rhs: np.ndarray, w: np.ndarray | None, counts: np.ndarray, n_groups: int,
-                  perm, start: np.ndarray, rcond: float):
-    """Per group: ``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p), their eigenvalues,
-    the pseudo-inverse of A, the coefficients ``A^-1 sum w phi u^T`` (n_groups, p, k) and the weighted
-    residual sums (n_groups, k), block by block: each block's groups padded to its largest count with
-    copies of the group's own first row at weight 0 (so a non-finite value stays in its own group), the
-    sums batched BLAS products, the residuals formed sample by sample from the same padded rows (not from
-    the sums: no cancellation)."""
-    p, k = design.shape[1], rhs.shape[1]
+def _padded(columns: np.ndarray) -> np.ndarray:
+    """``columns`` (P, c) row-major with a zero row P appended (P + 1, c): the row padded lanes point at."""
+    out = np.empty((columns.shape[0] + 1, columns.shape[1]))
+    out[:-1] = columns
+    out[-1] = 0.0
+    return out
+
+
+def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarray | None, counts: np.ndarray,
+                  n_groups: int, perm, start: np.ndarray, rcond: float, limit: float | None):
+    """Per group: ``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p), the pseudo-inverse of A,
+    the condition (see :func:`_pseudo_inverse`), the coefficients ``A^-1 sum w phi u^T`` (n_groups, p, k) and the
+    weighted residual sums (n_groups, k), block by block.
+
+    ``source``: the design (P + 1, p) or, with ``basis``, the coordinates (q, P + 1), each with a zero sample
+    P appended; ``rhs`` (P + 1, k) and ``w`` (P + 1,) the same. Each block's groups are padded to its largest
+    count with lanes pointing at sample P: zero rows at zero weight, which add nothing to any sum and leave a
+    non-finite value in its own group. The sums are batched BLAS products, the residuals formed sample by
+    sample from the same padded rows (not from the sums: no cancellation)."""
+    pad = rhs.shape[0] - 1
+    p = basis.columns if basis is not None else source.shape[1]
+    k = rhs.shape[1]
     A = np.zeros((n_groups, p, p))
     B = A if w is None else np.zeros((n_groups, p, p))
-    evals = np.zeros((n_groups, p))
+    condition = np.full(n_groups, np.inf)
     A_inv = np.zeros((n_groups, p, p))
     coef = np.zeros((n_groups, p, k))
     rss = np.zeros((n_groups, k))
-    for groups, width in _blocks(counts, p, k):
+    row_bytes = 8 * (p * (1 if w is None else 2) + 2 * k + 2)  # a padded row: design (and its weighted copy), rhs, residual
+    for groups, width in _blocks(counts, row_bytes):
         lane = np.arange(width)
         valid = lane[None, :] < counts[groups][:, None]  # (n, width)
         pos = start[groups][:, None] + np.where(valid, lane[None, :], 0)
         if perm is not None:
             pos = np.take(perm, pos)
-        X = np.take(design, pos, axis=0)  # (n, width, p)
+        pos[~valid] = pad
+        if basis is None:
+            X = np.take(source, pos, axis=0)  # (n, width, p)
+            Xt = X.transpose(0, 2, 1)
+        else:
+            cols = np.empty((p,) + pos.shape)  # (p, n, width): each column one contiguous pass
+            basis.fill([np.take(v, pos) for v in source], valid.astype(float), cols)
+            Xt = cols.transpose(1, 0, 2)  # (n, p, width), a BLAS operand as it stands (leading dimension n width)
+            X = cols.transpose(1, 2, 0)
         U = np.take(rhs, pos, axis=0)  # (n, width, k)
-        wp = valid.astype(float) if w is None else np.where(valid, np.take(w, pos), 0.0)
-        Xw = X * wp[:, :, None]
-        Xt = Xw.transpose(0, 2, 1)
-        if w is not None:
-            B[groups] = (Xw * wp[:, :, None]).transpose(0, 2, 1) @ X
-        A_b = Xt @ X
+        if w is None:
+            A_b = Xt @ X  # the same buffer twice: a symmetric rank-k update
+            R_b = Xt @ U
+        else:
+            wp = np.take(w, pos)
+            Xwt = Xt * wp[:, None, :]
+            A_b = Xwt @ X
+            B[groups] = (Xwt * wp[:, None, :]) @ X
+            R_b = Xwt @ U
         A[groups] = A_b
-        evals[groups], inv_b = _pseudo_inverse(A_b, rcond)
+        inv_b, condition[groups] = _pseudo_inverse(A_b, rcond, limit)
         A_inv[groups] = inv_b
-        coef_b = inv_b @ (Xt @ U)
+        coef_b = inv_b @ R_b
         coef[groups] = coef_b
-        resid = U - X @ coef_b
+        resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
         resid *= resid
-        rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
-    return A, B, evals, A_inv, coef, rss
+        rss[groups] = resid.sum(axis=1) if w is None else np.einsum("nw,nwk->nk", wp, resid)
+    return A, B, condition, A_inv, coef, rss
 
 
-def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_groups: int, *,
-                  weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False) -> Fit:
+def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
+                  weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False,
+                  basis: BlockBasis | None = None, condition_limit: float | None = None) -> Fit:
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
 
-    ``group`` (P,) int in [0, n_groups); ``design`` (P, p) (row-major avoids a copy); ``rhs``
-    (P, k); ``weight`` (P,) >= 0 (default 1). ``rcond`` cuts normal-matrix eigenvalues below
-    ``rcond * largest`` (a minimum-norm solution where the fit is singular: the caller flags it by
-    ``condition``). ``ones_column``: the caller's promise that column 0 of ``design`` is all ones (an
-    intercept); the block products form its sums as any other column's, so it changes nothing now.
+    ``group`` (P,) int in [0, n_groups); ``design`` (P, p), or with ``basis`` the q per-sample coordinates it
+    is formed from (a sequence of q arrays (P,)), block by block (:class:`BlockBasis`); ``rhs`` (P, k);
+    ``weight`` (P,) >= 0 (default 1). ``rcond`` cuts normal-matrix eigenvalues below ``rcond * largest``
+    (a minimum-norm solution where the fit is singular: the caller flags it by ``condition``).
+    ``condition_limit``: the caller reads ``condition`` only against this limit, so where it is provably
+    below the limit it may be an upper bound (see :func:`_pseudo_inverse` and :class:`Fit`); None: exact.
+    ``ones_column``: the caller's promise that column 0 of the design is all ones (an intercept); the block
+    products form its sums as any other column's, so it changes nothing now.
     """
-    design = np.asarray(design, dtype=float)
     rhs = np.asarray(rhs, dtype=float)
     if rhs.ndim == 1:
         rhs = rhs[:, None]
-    w = None if weight is None else np.asarray(weight, dtype=float)
-    # row-major: the blocks gather whole rows (a row gather from a column-major array is 20x slower)
-    design = np.ascontiguousarray(design)
-    rhs = np.ascontiguousarray(rhs)
     group = np.asarray(group, dtype=np.intp)
+    n = len(group)
+    if basis is None:
+        source = _padded(np.asarray(design, dtype=float))  # row-major: the blocks gather whole rows
+    else:
+        source = np.empty((len(design), n + 1))
+        for i, v in enumerate(design):
+            source[i, :n] = v
+        source[:, n] = 0.0
+    w = None
+    if weight is not None:
+        w = np.empty(n + 1)
+        w[:n] = weight
+        w[n] = 0.0
     counts = np.bincount(group, minlength=n_groups)
     if w is None:
         count = counts
         wsum = count.astype(float)
     else:
         sums = _GroupSums(group, n_groups)
-        count = sums.of((w > 0).astype(float))
-        wsum = sums.of(w)
+        count = sums.of((w[:n] > 0).astype(float))
+        wsum = sums.of(w[:n])
     perm, start = _group_order(group, n_groups, counts)
-    A, B, evals, A_inv, coef, rss = _solve_blocks(design, rhs, w, counts, n_groups, perm, start, rcond)
-    top = evals[:, -1:]
+    A, B, condition, A_inv, coef, rss = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm,
+                                                      start, rcond, condition_limit)
     AB = A_inv @ B
     cov_shape = AB @ A_inv
     trace = np.trace(AB, axis1=1, axis2=2)
@@ -212,6 +288,4 @@ def batched_lstsq(group: np.ndarray, design: np.ndarray, rhs: np.ndarray, n_grou
         sigma2 = np.where(dof[:, None] > 1e-12 * np.maximum(wsum[:, None], 1e-300), rss / dof[:, None], np.nan)
         var = np.diagonal(cov_shape, axis1=1, axis2=2)[:, :, None] * sigma2[:, None, :]
         std = np.sqrt(np.maximum(var, 0.0))
-        lo = evals[:, 0]
-        condition = np.where((lo > 0) & (top[:, 0] > 0), np.sqrt(top[:, 0] / np.where(lo > 0, lo, 1.0)), np.inf)
     return Fit(coef, std, condition, count.astype(np.int64), rss, cov_shape, sigma2, A_inv)
