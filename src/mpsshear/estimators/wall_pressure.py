@@ -44,7 +44,7 @@ from itertools import combinations_with_replacement
 import numpy as np
 
 from mpsshear.estimators import status as st
-from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.lsq import BlockBasis, batched_lstsq
 from mpsshear.estimators.gather import gather
 from mpsshear.estimators.profile import MAX_CONDITION, basis_tangential
 
@@ -68,21 +68,36 @@ MIN_RADIUS_SPACINGS = 3.6
 VARIABLES = ("wall_pressure", "wall_pressure_std", "pressure_status")
 
 
+def _cubic_combos(q: int) -> list[tuple]:
+    """The monomials of degree <= 3 in q variables, as tuples of variable indices, the constant first."""
+    return [()] + [c for order in (1, 2, 3) for c in combinations_with_replacement(range(q), order)]
+
+
+def fill_cubic_surface(variables: list, ones: np.ndarray, out: np.ndarray) -> None:
+    """Write every monomial of degree <= 3 in ``variables`` (q arrays of one shape S: d and the tangential
+    coordinates) into ``out`` (p, *S), the constant ``ones`` (S,) first: the fill of :data:`CUBIC_BLOCKS`."""
+    out[0] = ones
+    column = {(): 0}
+    for c, combo in enumerate(_cubic_combos(len(variables))[1:], start=1):  # a loop over the 10 or 20 columns
+        if len(combo) == 1:
+            out[c] = variables[combo[0]]
+        else:  # the column of the combo's first factors times its last (the same products, formed in place)
+            np.multiply(out[column[combo[:-1]]], variables[combo[-1]], out=out[c])
+        column[combo] = c
+
+
+#: the cubic formed block by block inside the fit (:class:`mpsshear.estimators.lsq.BlockBasis`), per dimension:
+#: the (P, 20) design of a 3D fit is never formed as a whole
+CUBIC_BLOCKS = {dim: BlockBasis(len(_cubic_combos(dim)), fill_cubic_surface) for dim in (2, 3)}
+
+
 def basis_cubic_surface(d: np.ndarray, s: np.ndarray) -> np.ndarray:
     """(P, p) Fortran-ordered design of every monomial of degree <= 3 in ``d`` (P,) and the tangential
     coordinates ``s`` (P, k): 10 columns in 2D, 20 in 3D; column 0 is the constant."""
     variables = [np.ascontiguousarray(d)] + [np.ascontiguousarray(s[:, i]) for i in range(s.shape[1])]
-    combos = [()] + [c for order in (1, 2, 3) for c in combinations_with_replacement(range(len(variables)), order)]
-    out = np.empty((len(combos), len(d))).T
-    out[:, 0] = 1.0
-    column = {(): 0}
-    for c, combo in enumerate(combos[1:], start=1):  # a loop over the 10 or 20 columns, not samples
-        if len(combo) == 1:
-            out[:, c] = variables[combo[0]]
-        else:  # the column of the combo's first factors times its last (the same products, formed in place)
-            np.multiply(out[:, column[combo[:-1]]], variables[combo[-1]], out=out[:, c])
-        column[combo] = c
-    return out
+    out = np.empty((len(_cubic_combos(len(variables))), len(d)))
+    fill_cubic_surface(variables, np.ones(len(d)), out)
+    return out.T
 
 
 def reach_for(scene, radius) -> np.ndarray:
@@ -144,15 +159,20 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         d, s = samples.d[good], samples.s[good]
     else:
         d, s = samples.d, samples.s
-    if uniform:
-        design, cols = _design(d / reach[0], s / reach[0])
+    scale = reach[0] if uniform else reach[g]
+    if PRESSURE_BASIS == "cubic":  # the coordinates only: the fit forms the design block by block
+        variables = [d / scale] + [s[:, i] / scale for i in range(k)]
+        cols, p_columns = 2 + np.arange(k), CUBIC_BLOCKS[scene.dimension].columns  # [1, d, s_1 .. s_k, ...]
+        del samples, d, s
+        fit_ = batched_lstsq(g, variables, p[:, None], len(walls), ones_column=True, basis=CUBIC_BLOCKS[scene.dimension],
+                             condition_limit=MAX_CONDITION)
     else:
-        scale = reach[g]
-        design, cols = _design(d / scale, s / scale[:, None])
-    del samples, d, s
-    fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True)
+        design, cols = _design(d / scale, s / (scale if uniform else scale[:, None]))
+        p_columns = design.shape[1]
+        del samples, d, s
+        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION)
     count = np.bincount(g, minlength=len(walls))
-    need = design.shape[1] + 1
+    need = p_columns + 1
     ok = (count >= need) & (fit_.condition <= MAX_CONDITION)
     out["value"][walls] = np.where(ok, fit_.coef[:, 0, 0], np.nan)
     out["std"][walls] = np.where(ok, fit_.std_error[:, 0, 0], np.nan)
