@@ -79,8 +79,8 @@ class _GroupSums:
 
 
 #: bytes of one padded block (groups x their largest count x columns): memory stays linear in the groups, whatever
-#: the pair count, and a block stays in the caches between its products (measured, issue 18: 4 MB)
-BLOCK_BYTES = 4 * 2**20
+#: the pair count, and a block stays in the caches between its products (measured, issue 18: 0.5-8 MB within 10 %, 2 MB the best)
+BLOCK_BYTES = 2 * 2**20
 
 
 @dataclass(frozen=True)
@@ -233,8 +233,11 @@ def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarr
         coef_b = inv_b @ R_b
         coef[groups] = coef_b
         resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
-        resid *= resid
-        rss[groups] = resid.sum(axis=1) if w is None else np.einsum("nw,nwk->nk", wp, resid)
+        if w is None:
+            rss[groups] = np.einsum("nwk,nwk->nk", resid, resid)
+        else:
+            resid *= resid
+            rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
     return A, B, condition, A_inv, coef, rss
 
 
@@ -280,9 +283,13 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     perm, start = _group_order(group, n_groups, counts)
     A, B, condition, A_inv, coef, rss = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm,
                                                       start, rcond, condition_limit)
-    AB = A_inv @ B
-    cov_shape = AB @ A_inv
-    trace = np.trace(AB, axis1=1, axis2=2)
+    if w is None:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity), trace(A^+ A) the rank
+        cov_shape = A_inv
+        trace = np.einsum("nij,nji->n", A_inv, A)
+    else:
+        AB = A_inv @ B
+        cov_shape = AB @ A_inv
+        trace = np.trace(AB, axis1=1, axis2=2)
     dof = wsum - trace
     with np.errstate(divide="ignore", invalid="ignore"):
         sigma2 = np.where(dof[:, None] > 1e-12 * np.maximum(wsum[:, None], 1e-300), rss / dof[:, None], np.nan)
