@@ -33,7 +33,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.auto_radius import AutoRadius
 from mpsshear.estimators.auto_radius import choose as choose_radius
-from mpsshear.estimators.lsq import batched_lstsq
+from mpsshear.estimators.lsq import BlockBasis, batched_lstsq
 from mpsshear.estimators.gather import gather
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY, Scene
 
@@ -207,21 +207,29 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
         s_hat = s_hat.copy()
         rc = radius_c[g[pc]]
         s_hat[pc, 0] = rc * np.arcsin(np.clip(s[pc, 0] / rho_all[pc], -1.0, 1.0)) / (r_pair if uniform else r_pair[pc])
-    design = spec.basis(x, s_hat)
-    if spec.cylinder_cubic and pc is not None and pc.any():
-        column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
-        design[pc, column] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
-    if spec.known_curvature is not None and scene.dimension == 3:
-        _couple_mean_curvature(scene, walls, g, design, spec.slope_column, x, r_pair, pc)
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     factor = None
-    if pair_weights and pc is not None and pc.any():
-        factor = np.ones(len(g))
-        factor[pc] = radius_c[g[pc]] / rho_all[pc]  # y = (R / r) u on cylinders
-    # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
-    del samples, s, x, d_hat, dist, rho_all
-    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
-    p = design.shape[1]
+    blocks = _BLOCKS.get(spec.basis)
+    if blocks is not None and not pair_weights and not (spec.cylinder_cubic and pc is not None and pc.any()) \
+            and not (spec.known_curvature is not None and scene.dimension == 3):
+        # a polynomial in x alone, not modified per pair: the fit forms it block by block from x
+        del samples, s, d_hat, dist, rho_all
+        fit = batched_lstsq(g, [x], y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept, basis=blocks)
+        del x
+    else:
+        design = spec.basis(x, s_hat)
+        if spec.cylinder_cubic and pc is not None and pc.any():
+            column = spec.slope_column + 1 if spec.cubic_column is None else spec.cubic_column
+            design[pc, column] = (radius_c[g[pc]] / rho_all[pc]) * d_hat[pc] ** 3
+        if spec.known_curvature is not None and scene.dimension == 3:
+            _couple_mean_curvature(scene, walls, g, design, spec.slope_column, x, r_pair, pc)
+        if pair_weights and pc is not None and pc.any():
+            factor = np.ones(len(g))
+            factor[pc] = radius_c[g[pc]] / rho_all[pc]  # y = (R / r) u on cylinders
+        # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
+        del samples, s, x, d_hat, dist, rho_all
+        fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
+    p = fit.coef.shape[1]
     contrast = np.zeros((m, p))
     contrast[:, spec.slope_column] = np.where(cyl, -2.0 * side / (radius_c * scale), 1.0 / radius)
     if spec.intercept:
@@ -410,6 +418,20 @@ def basis_cubic(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def _fill_quadratic(variables: list, ones: np.ndarray, out: np.ndarray) -> None:
+    """:func:`basis_quadratic`'s columns into ``out`` (3, *S) from ``variables = [d]``: the same products."""
+    d = variables[0]
+    out[0] = ones
+    out[1] = d
+    np.multiply(d, d, out=out[2])
+
+
+def _fill_cubic(variables: list, ones: np.ndarray, out: np.ndarray) -> None:
+    """:func:`basis_cubic`'s columns into ``out`` (4, *S) from ``variables = [d]``: the same products."""
+    _fill_quadratic(variables, ones, out)
+    np.multiply(out[2], variables[0], out=out[3])
+
+
 def basis_compatible(d: np.ndarray, s: np.ndarray | None) -> np.ndarray:
     """``[1, d, d^3]``: the profile whose d^2 term is known from the wall momentum balance (``compatible``)."""
     out = np.empty((3, len(d))).T
@@ -456,6 +478,11 @@ def basis_tangential(d: np.ndarray, s: np.ndarray) -> np.ndarray:
             np.multiply(sc[i], sc[j], out=out[:, c])
             c += 1
     return out
+
+
+#: the bases in d alone whose design :func:`fit_once` lets the fit form block by block (never the whole (P, p)
+#: array) where no column is modified per pair
+_BLOCKS = {basis_quadratic: BlockBasis(3, _fill_quadratic), basis_cubic: BlockBasis(4, _fill_cubic)}
 
 
 def wendland(q: np.ndarray) -> np.ndarray:
