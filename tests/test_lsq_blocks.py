@@ -83,3 +83,129 @@ def test_singular_groups_get_the_minimum_norm_solution():
         X, U = design[20 * g:20 * g + 20], rhs[20 * g:20 * g + 20]
         want = np.linalg.lstsq(X, U, rcond=None)[0]
         np.testing.assert_allclose(fit.coef[g], want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def _fits_agree(fit, ref, cond_a):
+    """Two fits of the same groups agree to the normal equations' round-off (relative ``50 p cond(A) eps``
+    per group, ``cond_a`` (n_groups,) the normal matrix's condition)."""
+    p = fit.coef.shape[1]
+    for g in range(len(cond_a)):
+        tol = 50 * p * cond_a[g] * EPS
+        np.testing.assert_allclose(fit.coef[g], ref.coef[g], rtol=0, atol=tol * np.abs(ref.coef[g]).max())
+        np.testing.assert_allclose(fit.rss[g], ref.rss[g], rtol=tol, atol=tol * np.abs(ref.rss[g]).max())
+        np.testing.assert_allclose(fit.cov_shape[g], ref.cov_shape[g], rtol=0, atol=tol * np.abs(ref.cov_shape[g]).max())
+    np.testing.assert_array_equal(fit.count, ref.count)
+
+
+@pytest.mark.parametrize("shuffled", [False, True])
+@pytest.mark.parametrize("weighted", [False, True])
+@pytest.mark.parametrize("block_bytes", [lsq.BLOCK_BYTES, 3000])
+def test_block_basis_is_the_explicit_design(monkeypatch, shuffled, weighted, block_bytes):
+    """The 3D pressure cubic formed block by block from the coordinates (d, s_1, s_2) gives every group the
+    fit of the explicit (P, 20) design (:func:`wall_pressure.basis_cubic_surface`) to round-off, padded or not,
+    sorted or not, weighted or not."""
+    from mpsshear.estimators import wall_pressure as wp
+
+    monkeypatch.setattr(lsq, "BLOCK_BYTES", block_bytes)
+    rng = np.random.default_rng(11)
+    n_groups = 12
+    counts = rng.integers(25, 60, n_groups)
+    counts[5] = 0
+    group = np.repeat(np.arange(n_groups), counts)
+    coords = rng.uniform(-1.0, 1.0, (len(group), 3))
+    rhs = rng.standard_normal((len(group), 2))
+    weight = rng.uniform(0.0, 1.0, len(group)) if weighted else None
+    if shuffled:
+        order = rng.permutation(len(group))
+        group, coords, rhs = group[order], coords[order], rhs[order]
+        weight = None if weight is None else weight[order]
+    design = wp.basis_cubic_surface(coords[:, 0], coords[:, 1:])
+    assert design.shape[1] == wp.CUBIC_BLOCKS[3].columns == 20
+    ref = lsq.batched_lstsq(group, design, rhs, n_groups, weight=weight)
+    fit = lsq.batched_lstsq(group, list(coords.T), rhs, n_groups, weight=weight, basis=wp.CUBIC_BLOCKS[3])
+    cond_a = np.array([np.linalg.cond(design[group == g].T @ design[group == g]) if counts[g] else 1.0
+                       for g in range(n_groups)])
+    _fits_agree(fit, ref, cond_a)
+    np.testing.assert_allclose(fit.condition[counts > 0], ref.condition[counts > 0], rtol=50 * 20 * cond_a.max() * EPS)
+    assert not np.isfinite(fit.condition[5]) and fit.count[5] == 0
+
+
+def test_condition_limit_is_exact_where_it_decides():
+    """With ``condition_limit`` the condition is exact above the limit and an upper bound within sqrt(p) of
+    the exact value below it (the Frobenius bound), so ``condition <= limit`` decides as the exact value does;
+    the solutions are the exact-condition fit's to round-off, and a singular group still gets the
+    minimum-norm solution."""
+    rng = np.random.default_rng(5)
+    p, n_groups, rows = 4, 40, 30
+    group = np.repeat(np.arange(n_groups), rows)
+    design = rng.standard_normal((len(group), p))
+    design[:, 0] = 1.0
+    # column 3 nearly a copy of column 2 by a factor spanning the limit: design conditions about 1 to 1e5
+    eps = np.repeat(np.logspace(0, -5, n_groups), rows)
+    design[:, 3] = design[:, 2] + eps * design[:, 3]
+    design[-rows:, 3] = design[-rows:, 2]  # the last group singular
+    rhs = rng.standard_normal((len(group), 1))
+    limit = 500.0
+    exact = lsq.batched_lstsq(group, design, rhs, n_groups)
+    fit = lsq.batched_lstsq(group, design, rhs, n_groups, condition_limit=limit)
+    np.testing.assert_array_equal(fit.condition <= limit, exact.condition <= limit)
+    assert 0 < np.sum(exact.condition <= limit) < n_groups - 1  # the limit falls inside the range
+    above = exact.condition > limit
+    np.testing.assert_array_equal(fit.condition[above], exact.condition[above])
+    below = ~above
+    tol = 1e-10
+    assert np.all(fit.condition[below] >= exact.condition[below] * (1 - tol))
+    assert np.all(fit.condition[below] <= np.sqrt(p) * exact.condition[below] * (1 + tol))
+    cond_a = np.minimum(exact.condition, 1e6) ** 2
+    _fits_agree(fit, exact, cond_a)
+    X, U = design[-rows:], rhs[-rows:]
+    want = np.linalg.lstsq(X, U, rcond=None)[0]
+    np.testing.assert_allclose(fit.coef[-1], want, rtol=0, atol=1e-10 * np.abs(want).max())
+
+
+def _scene_of(ds):
+    """The scene the resolution indicator sees in ``wall_shear(ds)`` (the default method)."""
+    import warnings
+
+    import mpsshear
+    from mpsshear.estimators import resolution
+
+    seen = []
+    with pytest.MonkeyPatch.context() as mp:
+        original = resolution.indicator
+        mp.setattr(resolution, "indicator", lambda scene: (seen.append(scene), original(scene))[1])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            mpsshear.wall_shear(ds)
+    return seen[0]
+
+
+@pytest.mark.parametrize("make", ["sphere", "annulus"])
+def test_fit_once_block_basis_is_the_explicit_design(monkeypatch, make):
+    """``fit_once`` with the cubic formed block by block (the resolution indicator's fit) gives what the
+    explicit design gives, on a declared sphere (plane variables) and in a Taylor-Couette annulus (the
+    cylinder variables): coefficients, their errors and the slopes to round-off (relative ``50 p cond eps``
+    with cond the design's condition squared; the errors on the scale of their values), the same counts and
+    statuses, the condition to the same."""
+    from body_flows import sphere_flow
+
+    from mpsshear import synthetic
+    from mpsshear.estimators import profile, resolution
+
+    ds = sphere_flow(per_radius=6, layers=7, declare=True)[0] if make == "sphere" else synthetic.taylor_couette_annulus(15)
+    scene = _scene_of(ds)
+    walls = np.flatnonzero(~scene.bad)
+    radius = np.full(len(walls), resolution.RADIUS * scene.spacing)
+    fast = profile.fit_once(scene, resolution.SPEC, walls, radius)
+    monkeypatch.setattr(profile, "_BLOCKS", {})
+    plain = profile.fit_once(scene, resolution.SPEC, walls, radius)
+    np.testing.assert_array_equal(fast["status"], plain["status"])
+    np.testing.assert_array_equal(fast["n_neighbors"], plain["n_neighbors"])
+    ok = plain["status"] < 10
+    assert ok.sum() >= len(walls) // 2  # most fits compared (the rest fail alike: statuses equal)
+    tol = 50 * 4 * np.nanmax(plain["condition"][ok]) ** 2 * EPS
+    np.testing.assert_allclose(fast["condition"][ok], plain["condition"][ok], rtol=tol)
+    # the errors against their values' scale: on the exact annulus they are round-off themselves
+    for key, scale in (("coefficients", "coefficients"), ("coefficient_std", "coefficients"),
+                       ("shear_rate", "shear_rate"), ("std_error", "shear_rate")):
+        np.testing.assert_allclose(fast[key][ok], plain[key][ok], rtol=0, atol=tol * np.nanmax(np.abs(plain[scale][ok])))
