@@ -3,14 +3,19 @@
 Every pair (wall particle m, fluid neighbour j) contributes one row ``phi_j`` (p,) of a design
 matrix, a weight ``w_j`` and a right-hand side ``u_j`` (k,). Per group the normal matrix
 ``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are batched BLAS products
-over blocks of groups of similar size, each group's rows padded to its block's largest count (copies of
-its own first row at weight 0) so that a block is one stacked matrix product; blocks hold at most about
-:data:`BLOCK_BYTES`, so memory stays linear in the groups whatever the pair count (issue 18: on the a/l0 = 20
-sphere's 20-column pressure fit, 7.9e5 pairs, about twice as fast as the p(p+1)/2 group sums it replaced,
-the same numbers to round-off: ``tests/test_lsq_blocks.py``). Each block is then solved at once: the
-eigenvalues give the condition, the plain inverse where no eigenvalue is cut (every well-posed fit) and a
+over blocks of groups of similar size, each group's rows padded to its block's largest count (lanes that
+point at an appended zero sample: zero rows at zero weight, so an unweighted block needs no weight pass)
+so that a block is one stacked matrix product; blocks hold at most about :data:`BLOCK_BYTES`, so memory
+stays linear in the groups whatever the pair count and a block stays in cache between its products. The
+design is either given whole (P, p) or formed block by block from the per-sample coordinates
+(:class:`BlockBasis`: the pressure fit's 20-column cubic is never formed as a (P, 20) array). Each block
+is then solved at once: the plain inverse where no eigenvalue is cut (every well-posed fit) and a
 pseudo-inverse from the eigendecomposition that cuts eigenvalues below ``rcond * max`` elsewhere; the
-residuals are formed sample by sample from the same padded rows.
+condition from the eigenvalues, or, where the caller reads it only against a limit
+(``condition_limit``), from the Frobenius bound where that settles it. The residuals are formed sample
+by sample from the same padded rows. Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20
+columns): 0.26 s CPU before (whole design, 32 MB blocks, eigenvalues everywhere), 0.10 s now, the same
+numbers to round-off (``tests/test_lsq_blocks.py``).
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
 radius), so the condition numbers are scale free: they do not change with units or magnitudes.
@@ -31,7 +36,10 @@ class Fit:
 
     ``coef`` (M, p, k); ``std_error`` (M, p, k) from the residuals (homoscedastic noise, sandwich
     covariance ``s^2 A^-1 B A^-1``); ``condition`` (M,) 2-norm condition number of the weighted,
-    scaled design matrix (``sqrt`` of the normal matrix's eigenvalue ratio, inf when singular);
+    scaled design matrix (``sqrt`` of the normal matrix's eigenvalue ratio, inf when singular) — exact,
+    except where the fit was asked with a ``condition_limit`` L and the value is at most L: there it may
+    be the upper bound ``sqrt(|A|_F |A^-1|_F)``, between the exact value and ``sqrt(p)`` times it (so
+    ``condition <= L`` decides as the exact value would; above L it is exact);
     ``count`` (M,) rows used; ``rss`` (M, k) weighted residual sum of squares.
     """
 
