@@ -79,7 +79,8 @@ def _check_fit(scene, spec: FitSpec, walls: np.ndarray, radius: float, curvature
     # the free fit of u itself, the known term taken from its x^2 coefficient after: the same contradiction as
     # fitting u minus the known term (the basis holds x^2 alone), without that term's round-off in the fit
     # (a wrong term 1e6 times the measured one, mm against SI, left the measured curvature to the fit's 1e-12)
-    fit = fit_once(scene, check_spec, walls, np.full(len(walls), float(radius)), known_apart=True)
+    fit = fit_once(scene, check_spec, walls, np.full(len(walls), float(radius)), known_apart=True,
+                   exact_condition=False)  # its condition is read against spec.max_condition only
     good = (fit["status"] < 10) & (fit["condition"] <= spec.max_condition)  # below too_few_neighbors, well posed
     coef, std = fit["coefficients"].copy(), fit["coefficient_std"].copy()  # (M, 4, k)
     coef[:, 2, :] -= fit["known_coefficient"]

@@ -137,8 +137,12 @@ def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, 
 
 
 def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False,
-             known_apart: bool = False) -> dict:
+             known_apart: bool = False, exact_condition: bool = True) -> dict:
     """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m].
+
+    ``exact_condition=False``: the caller reads ``condition`` only against ``spec.max_condition`` (through
+    ``status`` or itself), so at or below it the value may be an upper bound within sqrt(p) of the exact one
+    (:class:`mpsshear.estimators.lsq.Fit`); the statuses are the same.
 
     ``pair_weights``: also return, per sample pair (P,), its fluid particle (``pair_fluid``, index into
     the scene's fluid), its wall (``pair_group``, position in ``walls``) and the weight of that fluid
@@ -209,12 +213,14 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
         s_hat[pc, 0] = rc * np.arcsin(np.clip(s[pc, 0] / rho_all[pc], -1.0, 1.0)) / (r_pair if uniform else r_pair[pc])
     weight = None if spec.weight is None else spec.weight(dist / r_pair)
     factor = None
+    limit = None if exact_condition else spec.max_condition
     blocks = _BLOCKS.get(spec.basis)
     if blocks is not None and not pair_weights and not (spec.cylinder_cubic and pc is not None and pc.any()) \
             and not (spec.known_curvature is not None and scene.dimension == 3):
         # a polynomial in x alone, not modified per pair: the fit forms it block by block from x
         del samples, s, d_hat, dist, rho_all
-        fit = batched_lstsq(g, [x], y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept, basis=blocks)
+        fit = batched_lstsq(g, [x], y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept, basis=blocks,
+                            condition_limit=limit)
         del x
     else:
         design = spec.basis(x, s_hat)
@@ -228,7 +234,8 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             factor[pc] = radius_c[g[pc]] / rho_all[pc]  # y = (R / r) u on cylinders
         # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
         del samples, s, x, d_hat, dist, rho_all
-        fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
+        fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept,
+                            condition_limit=limit)
     p = fit.coef.shape[1]
     contrast = np.zeros((m, p))
     contrast[:, spec.slope_column] = np.where(cyl, -2.0 * side / (radius_c * scale), 1.0 / radius)

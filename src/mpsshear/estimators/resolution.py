@@ -64,7 +64,8 @@ def indicator(scene) -> np.ndarray:
     walls = np.flatnonzero(~scene.bad)
     if not len(walls):
         return out
-    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing))
+    # the condition is read only through the status: exact where it decides (no eigenvalues where well posed)
+    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing), exact_condition=False)
     coef = res["coefficients"]  # (M, 4, k)
     b = np.linalg.norm(coef[:, 1, :], axis=-1)
     e = np.linalg.norm(coef[:, 3, :], axis=-1)
