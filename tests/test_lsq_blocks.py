@@ -197,7 +197,7 @@ def test_fit_once_block_basis_is_the_explicit_design(monkeypatch, make):
     walls = np.flatnonzero(~scene.bad)
     radius = np.full(len(walls), resolution.RADIUS * scene.spacing)
     fast = profile.fit_once(scene, resolution.SPEC, walls, radius)
-    monkeypatch.setattr(profile, "_BLOCKS", {})
+    monkeypatch.setattr(profile, "BLOCKS", {})
     plain = profile.fit_once(scene, resolution.SPEC, walls, radius)
     np.testing.assert_array_equal(fast["status"], plain["status"])
     np.testing.assert_array_equal(fast["n_neighbors"], plain["n_neighbors"])

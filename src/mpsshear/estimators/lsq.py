@@ -189,27 +189,72 @@ def _padded(columns: np.ndarray) -> np.ndarray:
     return out
 
 
+class _Parts:
+    """One fit's per-group arrays, filled block by block: ``A``, ``B`` (n_groups, p, p) (B is A unweighted),
+    ``condition`` (n_groups,), ``A_inv`` (n_groups, p, p), ``coef`` (n_groups, p, k), ``rss`` (n_groups, k)."""
+
+    def __init__(self, n_groups: int, p: int, k: int, weighted: bool):
+        self.A = np.zeros((n_groups, p, p))
+        self.B = np.zeros((n_groups, p, p)) if weighted else self.A
+        self.condition = np.full(n_groups, np.inf)
+        self.A_inv = np.zeros((n_groups, p, p))
+        self.coef = np.zeros((n_groups, p, k))
+        self.rss = np.zeros((n_groups, k))
+
+    def solve(self, groups, A_b, R_b, X, U, wp, rcond: float, limit: float | None) -> None:
+        """Solve a block's ``groups`` (n,) from their ``A_b`` (n, p, p) and ``R_b`` (n, p, k), the residuals
+        sample by sample from the padded rows ``X`` (n, width, p), ``U`` (n, width, k) at weights ``wp``
+        (n, width; None: 1, the padded lanes being zero rows)."""
+        self.A[groups] = A_b
+        inv_b, self.condition[groups] = _pseudo_inverse(A_b, rcond, limit)
+        self.A_inv[groups] = inv_b
+        coef_b = inv_b @ R_b
+        self.coef[groups] = coef_b
+        resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
+        if wp is None:
+            self.rss[groups] = np.einsum("nwk,nwk->nk", resid, resid)
+        else:
+            resid *= resid
+            self.rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
+
+    def fit(self, count: np.ndarray, wsum: np.ndarray, weighted: bool) -> Fit:
+        """The :class:`Fit` of these sums, ``count`` (n_groups,) rows and ``wsum`` (n_groups,) weights a group."""
+        if not weighted:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity), trace(A^+ A) the rank
+            cov_shape = self.A_inv
+            trace = np.einsum("nij,nji->n", self.A_inv, self.A)
+        else:
+            AB = self.A_inv @ self.B
+            cov_shape = AB @ self.A_inv
+            trace = np.trace(AB, axis1=1, axis2=2)
+        dof = wsum - trace
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sigma2 = np.where(dof[:, None] > 1e-12 * np.maximum(wsum[:, None], 1e-300), self.rss / dof[:, None], np.nan)
+            var = np.diagonal(cov_shape, axis1=1, axis2=2)[:, :, None] * sigma2[:, None, :]
+            std = np.sqrt(np.maximum(var, 0.0))
+        return Fit(self.coef, std, self.condition, count.astype(np.int64), self.rss, cov_shape, sigma2, self.A_inv)
+
+
 def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarray | None, counts: np.ndarray,
-                  n_groups: int, perm, start: np.ndarray, rcond: float, limit: float | None):
+                  n_groups: int, perm, start: np.ndarray, rcond: float, limit: float | None, also=None):
     """Per group: ``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p), the pseudo-inverse of A,
     the condition (see :func:`_pseudo_inverse`), the coefficients ``A^-1 sum w phi u^T`` (n_groups, p, k) and the
-    weighted residual sums (n_groups, k), block by block.
+    weighted residual sums (n_groups, k), block by block (a :class:`_Parts`; with ``also``, unweighted, a second).
 
     ``source``: the design (P + 1, p) or, with ``basis``, the coordinates (q, P + 1), each with a zero sample
-    P appended; ``rhs`` (P + 1, k) and ``w`` (P + 1,) the same. Each block's groups are padded to its largest
-    count with lanes pointing at sample P: zero rows at zero weight, which add nothing to any sum and leave a
-    non-finite value in its own group. The sums are batched BLAS products, the residuals formed sample by
-    sample from the same padded rows (not from the sums: no cancellation)."""
+    P appended; ``rhs`` (P + 1, k) and ``w`` (P + 1,) the same; ``also``: ``(columns (p2,), rhs2 (P + 1, k2),
+    limit2)``, the fit of rhs2 on those columns of the design alone (its normal matrix A's sub-matrix). Each
+    block's groups are padded to its largest count with lanes pointing at sample P: zero rows at zero weight,
+    which add nothing to any sum and leave a non-finite value in its own group. The sums are batched BLAS
+    products, the residuals formed sample by sample from the same padded rows (not from the sums: no
+    cancellation)."""
     pad = rhs.shape[0] - 1
     p = basis.columns if basis is not None else source.shape[1]
     k = rhs.shape[1]
-    A = np.zeros((n_groups, p, p))
-    B = A if w is None else np.zeros((n_groups, p, p))
-    condition = np.full(n_groups, np.inf)
-    A_inv = np.zeros((n_groups, p, p))
-    coef = np.zeros((n_groups, p, k))
-    rss = np.zeros((n_groups, k))
-    row_bytes = 8 * (p * (1 if w is None else 2) + 2 * k + 2)  # a padded row: design (and its weighted copy), rhs, residual
+    main = _Parts(n_groups, p, k, w is not None)
+    sub = None if also is None else _Parts(n_groups, len(also[0]), also[1].shape[1], False)
+    extra = 0 if also is None else len(also[0]) + 2 * also[1].shape[1]
+    # a padded row: design (and its weighted copy), rhs, residual (and the second fit's)
+    row_bytes = 8 * (p * (1 if w is None else 2) + 2 * k + 2 + extra)
     for groups, width in _blocks(counts, row_bytes):
         lane = np.arange(width)
         valid = lane[None, :] < counts[groups][:, None]  # (n, width)
@@ -226,6 +271,7 @@ def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarr
             Xt = cols.transpose(1, 0, 2)  # (n, p, width), a BLAS operand as it stands (leading dimension n width)
             X = cols.transpose(1, 2, 0)
         U = np.take(rhs, pos, axis=0)  # (n, width, k)
+        wp = None
         if w is None:
             A_b = Xt @ X  # the same buffer twice: a symmetric rank-k update
             R_b = Xt @ U
@@ -233,25 +279,20 @@ def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarr
             wp = np.take(w, pos)
             Xwt = Xt * wp[:, None, :]
             A_b = Xwt @ X
-            B[groups] = (Xwt * wp[:, None, :]) @ X
+            main.B[groups] = (Xwt * wp[:, None, :]) @ X
             R_b = Xwt @ U
-        A[groups] = A_b
-        inv_b, condition[groups] = _pseudo_inverse(A_b, rcond, limit)
-        A_inv[groups] = inv_b
-        coef_b = inv_b @ R_b
-        coef[groups] = coef_b
-        resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
-        if w is None:
-            rss[groups] = np.einsum("nwk,nwk->nk", resid, resid)
-        else:
-            resid *= resid
-            rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
-    return A, B, condition, A_inv, coef, rss
+        main.solve(groups, A_b, R_b, X, U, wp, rcond, limit)
+        if sub is not None:
+            c = np.asarray(also[0])
+            X2 = np.take(X, c, axis=2) if basis is None else cols[c].transpose(1, 2, 0)
+            U2 = np.take(also[1], pos, axis=0)
+            sub.solve(groups, A_b[:, c[:, None], c[None, :]], X2.transpose(0, 2, 1) @ U2, X2, U2, None, rcond, also[2])
+    return main, sub
 
 
 def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
                   weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False,
-                  basis: BlockBasis | None = None, condition_limit: float | None = None) -> Fit:
+                  basis: BlockBasis | None = None, condition_limit: float | None = None, also=None):
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
 
     ``group`` (P,) int in [0, n_groups); ``design`` (P, p), or with ``basis`` the q per-sample coordinates it
@@ -262,6 +303,11 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     below the limit it may be an upper bound (see :func:`_pseudo_inverse` and :class:`Fit`); None: exact.
     ``ones_column``: the caller's promise that column 0 of the design is all ones (an intercept); the block
     products form its sums as any other column's, so it changes nothing now.
+
+    ``also`` (unweighted only): ``(columns (p2,), rhs2 (P, k2), limit2)``, a second fit over the same samples,
+    of ``rhs2`` against the design's ``columns`` alone (``limit2`` its ``condition_limit``), formed from the same
+    blocks; then the result is the pair ``(Fit, Fit)``. The second is the fit of that sub-design on its own,
+    to round-off.
     """
     rhs = np.asarray(rhs, dtype=float)
     if rhs.ndim == 1:
@@ -277,6 +323,8 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
         source[:, n] = 0.0
     w = None
     if weight is not None:
+        if also is not None:
+            raise ValueError("batched_lstsq: `also` (a second fit on a column subset) is for unweighted fits only")
         w = np.empty(n + 1)
         w[:n] = weight
         w[n] = 0.0
@@ -289,18 +337,11 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
         count = sums.of((w[:n] > 0).astype(float))
         wsum = sums.of(w[:n])
     perm, start = _group_order(group, n_groups, counts)
-    A, B, condition, A_inv, coef, rss = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm,
-                                                      start, rcond, condition_limit)
-    if w is None:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity), trace(A^+ A) the rank
-        cov_shape = A_inv
-        trace = np.einsum("nij,nji->n", A_inv, A)
-    else:
-        AB = A_inv @ B
-        cov_shape = AB @ A_inv
-        trace = np.trace(AB, axis1=1, axis2=2)
-    dof = wsum - trace
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sigma2 = np.where(dof[:, None] > 1e-12 * np.maximum(wsum[:, None], 1e-300), rss / dof[:, None], np.nan)
-        var = np.diagonal(cov_shape, axis1=1, axis2=2)[:, :, None] * sigma2[:, None, :]
-        std = np.sqrt(np.maximum(var, 0.0))
-    return Fit(coef, std, condition, count.astype(np.int64), rss, cov_shape, sigma2, A_inv)
+    second = None
+    if also is not None:
+        rhs2 = np.asarray(also[1], dtype=float)
+        second = (np.asarray(also[0], dtype=np.intp), _padded(rhs2[:, None] if rhs2.ndim == 1 else rhs2), also[2])
+    main, sub = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm, start, rcond, condition_limit,
+                              second)
+    fit = main.fit(count, wsum, w is not None)
+    return fit if sub is None else (fit, sub.fit(count, wsum, False))
