@@ -209,3 +209,78 @@ def test_fit_once_block_basis_is_the_explicit_design(monkeypatch, make):
     for key, scale in (("coefficients", "coefficients"), ("coefficient_std", "coefficients"),
                        ("shear_rate", "shear_rate"), ("std_error", "shear_rate")):
         np.testing.assert_allclose(fast[key][ok], plain[key][ok], rtol=0, atol=tol * np.nanmax(np.abs(plain[scale][ok])))
+
+
+def test_indicator_from_the_pressure_fit_is_its_own_fit():
+    """On a declared 3D sphere the pressure fit's samples are the resolution indicator's (4.6 spacings, one
+    search), so the indicator's cubic comes from the pressure fit's blocks (its columns 1, d, d^2, d^3 and the
+    velocities as a second fit): the coefficients and their errors are those the indicator's own fit gives,
+    to round-off (relative ``50 p cond^2 eps``), with the same statuses, and so is the indicator."""
+    import warnings
+
+    from body_flows import sphere_flow
+
+    import mpsshear
+    from mpsshear.datamodel import case_of
+    from mpsshear.estimators import resolution
+
+    ds, _ = sphere_flow(per_radius=6, layers=7, declare=True)
+    case = dict(case_of(ds), body_force=[0.0, 0.0, 0.0])  # known: the default fits the pressure (compatible)
+    seen = []
+    original = resolution.indicator
+
+    def spy(scene):
+        walls = np.flatnonzero(~scene.bad)
+        kept = scene.samples_cache.get(resolution.KEPT)
+        shared, shared_ratio = resolution._cubic_fit(scene, walls), original(scene)
+        scene.samples_cache.pop(resolution.KEPT, None)
+        own, own_ratio = resolution._cubic_fit(scene, walls), original(scene)
+        seen.append((kept is not None, shared, own, shared_ratio, own_ratio))
+        return own_ratio
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(resolution, "indicator", spy)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            mpsshear.wall_shear(ds, case=case)
+    assert len(seen) == 1
+    kept, shared, own, shared_ratio, own_ratio = seen[0]
+    assert kept  # the pressure fit gave the indicator's fit
+    np.testing.assert_array_equal(shared["status"], own["status"])
+    ok = own["status"] < 10
+    assert ok.sum() >= 100
+    tol = 50 * 4 * resolution.SPEC.max_condition ** 2 * EPS
+    for key in ("coefficients", "coefficient_std"):
+        np.testing.assert_allclose(shared[key][ok], own[key][ok], rtol=0,
+                                   atol=tol * np.abs(own["coefficients"][ok]).max())
+    np.testing.assert_array_equal(shared_ratio > resolution.THRESHOLD, own_ratio > resolution.THRESHOLD)
+    np.testing.assert_allclose(shared_ratio, own_ratio, rtol=tol, atol=tol)
+
+
+@pytest.mark.parametrize("block_bytes", [lsq.BLOCK_BYTES, 3000])
+def test_also_is_the_sub_designs_own_fit(monkeypatch, block_bytes):
+    """``also``: the second fit, of other right-hand sides on a column subset, is the fit of that sub-design
+    on its own (explicit array) to round-off, whole design or block basis; weighted fits refuse it."""
+    from mpsshear.estimators import wall_pressure as wp
+
+    monkeypatch.setattr(lsq, "BLOCK_BYTES", block_bytes)
+    rng = np.random.default_rng(13)
+    n_groups = 10
+    counts = rng.integers(25, 60, n_groups)
+    group = rng.permutation(np.repeat(np.arange(n_groups), counts))
+    coords = rng.uniform(-1.0, 1.0, (len(group), 3))
+    rhs, rhs2 = rng.standard_normal((len(group), 1)), rng.standard_normal((len(group), 2))
+    design = wp.basis_cubic_surface(coords[:, 0], coords[:, 1:])
+    cols = wp.D_COLUMNS[3]
+    sub = np.ascontiguousarray(design[:, cols])
+    np.testing.assert_array_equal(sub[:, 3], coords[:, 0] ** 2 * coords[:, 0])  # 1, d, d^2, d^3
+    want = lsq.batched_lstsq(group, sub, rhs2, n_groups)
+    cond_a = np.array([np.linalg.cond(sub[group == g].T @ sub[group == g]) for g in range(n_groups)])
+    for fit_args in ((design, {}), (list(coords.T), {"basis": wp.CUBIC_BLOCKS[3]})):
+        main, second = lsq.batched_lstsq(group, fit_args[0], rhs, n_groups, also=(cols, rhs2, None), **fit_args[1])
+        _fits_agree(second, want, cond_a)
+        np.testing.assert_allclose(second.condition, want.condition, rtol=50 * 4 * cond_a.max() * EPS)
+        alone = lsq.batched_lstsq(group, fit_args[0], rhs, n_groups, **fit_args[1])
+        np.testing.assert_array_equal(main.coef, alone.coef)
+    with pytest.raises(ValueError, match="unweighted"):
+        lsq.batched_lstsq(group, design, rhs, n_groups, weight=np.ones(len(group)), also=(cols, rhs2, None))

@@ -139,6 +139,43 @@ def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, 
     return slope, std
 
 
+def cylinder_walls(scene: Scene, spec: FitSpec, walls: np.ndarray):
+    """Which of ``walls`` (M,) ``spec`` fits in the cylinder variables (M,) bool (declared cylinders, estimated
+    osculating circles; none unless ``spec.curved`` with a surface centre), their radius [m] and side (M,)."""
+    m = len(walls)
+    cyl = np.zeros(m, bool)
+    radius_c = np.ones(m)
+    side = np.ones(m)
+    if spec.curved and spec.centre == "surface":
+        for b, body in enumerate(scene.bodies):
+            circle = None if body.surface is None else body.surface.fit_circle
+            if circle is not None:
+                mine = scene.body[walls] == b
+                cyl[mine] = True
+                radius_c[mine], side[mine] = circle
+        circ = np.isfinite(scene.circle_radius[walls])  # estimated curved walls (osculating circles)
+        cyl[circ] = True
+        radius_c[circ] = scene.circle_radius[walls][circ]
+        side[circ] = scene.circle_side[walls][circ]
+    return cyl, radius_c, side
+
+
+def fit_status(fit, max_condition: float) -> np.ndarray:
+    """(M,) int8 status of a :class:`~mpsshear.estimators.lsq.Fit`: ``rank_deficient`` above ``max_condition``,
+    ``too_few_neighbors`` with fewer rows than columns, ``no_fluid`` with none, else ok."""
+    n, p = fit.count, fit.coef.shape[1]
+    status = np.zeros(len(n), dtype=np.int8)
+    status[fit.condition > max_condition] = st.RANK_DEFICIENT
+    status[n < p] = st.TOO_FEW
+    status[n == 0] = st.NO_FLUID
+    return status
+
+
+def coefficient_std(fit) -> np.ndarray:
+    """(M, p, k) standard errors of a :class:`~mpsshear.estimators.lsq.Fit`'s coefficients from its residuals."""
+    return np.sqrt(np.maximum(np.einsum("mpp->mp", fit.cov_shape)[:, :, None] * fit.sigma2[:, None, :], 0.0))
+
+
 def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False,
              known_apart: bool = False, exact_condition: bool = True) -> dict:
     """One fit for the wall particles ``walls`` (M,) with per-wall ``radius`` (M,) [m].
@@ -176,20 +213,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
     x = d / r_pair
     d_hat = x
     y = u
-    cyl = np.zeros(m, bool)
-    radius_c = np.ones(m)
-    side = np.ones(m)
-    if spec.curved and spec.centre == "surface":
-        for b, body in enumerate(scene.bodies):
-            circle = None if body.surface is None else body.surface.fit_circle
-            if circle is not None:
-                mine = scene.body[walls] == b
-                cyl[mine] = True
-                radius_c[mine], side[mine] = circle
-        circ = np.isfinite(scene.circle_radius[walls])  # estimated curved walls (osculating circles)
-        cyl[circ] = True
-        radius_c[circ] = scene.circle_radius[walls][circ]
-        side[circ] = scene.circle_side[walls][circ]
+    cyl, radius_c, side = cylinder_walls(scene, spec, walls)
     scale = np.abs((radius_c / np.maximum(radius_c + side * radius, 1e-300 * radius_c)) ** 2 - 1.0)
     pc = (np.take(cyl, g) & np.isfinite(rho_all)) if cyl.any() else None
     if pc is not None and pc.any():
@@ -260,16 +284,13 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             lam *= factor
         extra = {"pair_fluid": fluid, "pair_group": g, "pair_weight": lam, "sigma2": fit.sigma2}
     n = fit.count
-    status = np.zeros(m, dtype=np.int8)
-    status[fit.condition > spec.max_condition] = st.RANK_DEFICIENT
-    status[n < p] = st.TOO_FEW
-    status[n == 0] = st.NO_FLUID
+    status = fit_status(fit, spec.max_condition)
     behind = np.bincount(g[d < -1e-6 * scene.spacing], minlength=m) > 0
     return {"shear_rate": slope, "std_error": std, "condition": fit.condition, "n_neighbors": n,
             "status": status, "behind": behind,
             # (M, p, k) in the fit's variables, and their standard errors from the residuals
             "coefficients": fit.coef,
-            "coefficient_std": np.sqrt(np.maximum(np.einsum("mpp->mp", fit.cov_shape)[:, :, None] * fit.sigma2[:, None, :], 0.0)),
+            "coefficient_std": coefficient_std(fit),
             # (M, k) the known term's coefficient of x^2 (known_apart: not subtracted, the fit's x^2 column holds it)
             "known_coefficient": known,
             **extra}

@@ -40,7 +40,8 @@ from __future__ import annotations
 import numpy as np
 
 from mpsshear.estimators import status as st
-from mpsshear.estimators.profile import FitSpec, basis_cubic, fit_once
+from mpsshear.estimators.gather import gather
+from mpsshear.estimators.profile import FitSpec, basis_cubic, coefficient_std, cylinder_walls, fit_once, fit_status
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY
 
 #: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
@@ -53,6 +54,40 @@ SIGNIFICANCE = 3.0
 
 
 SPEC = FitSpec(basis=basis_cubic, slope_column=1, intercept=True)
+#: where a fit over the same samples kept the indicator's own fit (:func:`keep`): ``scene.samples_cache[KEPT]``
+KEPT = "indicator_fit"
+
+
+def shares(scene, walls: np.ndarray, reach: float) -> bool:
+    """Whether a fit of the surface-centred samples of ``walls`` within ``reach`` [m] sees the indicator's own
+    samples in its variables (``d / reach``): the indicator's walls (every good one, in order), its radius, and
+    no wall the indicator fits in the cylinder variables. Such a fit can give the indicator's cubic as a
+    second fit on its columns ``1, d, d^2, d^3`` (the 3D pressure fit: :func:`keep`)."""
+    walls = np.asarray(walls)
+    good = np.flatnonzero(~scene.bad)
+    return (reach == RADIUS * scene.spacing and len(walls) == len(good) and np.array_equal(walls, good)
+            and not cylinder_walls(scene, SPEC, walls)[0].any())
+
+
+def keep(scene, walls: np.ndarray, u: np.ndarray, fit) -> None:
+    """Keep ``fit`` (a :class:`~mpsshear.estimators.lsq.Fit` of the samples' velocities ``u`` against
+    ``1, d, d^2, d^3`` over the samples :func:`shares` accepted) as the indicator's fit, for the samples
+    whose velocity array is ``u`` itself (the scene's one search: a later gather serving other samples
+    serves another array)."""
+    scene.samples_cache[KEPT] = (np.asarray(walls), u, fit)
+
+
+def _cubic_fit(scene, walls: np.ndarray) -> dict:
+    """The indicator's cubic at ``walls``: the kept fit where the same samples were fitted (:func:`keep`),
+    else :func:`fit_once` (the condition read only through the status: exact where it decides)."""
+    radius = np.full(len(walls), RADIUS * scene.spacing)
+    kept = scene.samples_cache.get(KEPT)
+    if kept is not None and np.array_equal(kept[0], walls):
+        if gather(scene, radius, walls, centre="surface", tangential=False).u is kept[1]:
+            fit = kept[2]
+            return {"coefficients": fit.coef, "coefficient_std": coefficient_std(fit),
+                    "status": fit_status(fit, SPEC.max_condition)}
+    return fit_once(scene, SPEC, walls, radius, exact_condition=False)
 
 
 def indicator(scene) -> np.ndarray:
@@ -64,8 +99,7 @@ def indicator(scene) -> np.ndarray:
     walls = np.flatnonzero(~scene.bad)
     if not len(walls):
         return out
-    # the condition is read only through the status: exact where it decides (no eigenvalues where well posed)
-    res = fit_once(scene, SPEC, walls, np.full(len(walls), RADIUS * scene.spacing), exact_condition=False)
+    res = _cubic_fit(scene, walls)
     coef = res["coefficients"]  # (M, 4, k)
     b = np.linalg.norm(coef[:, 1, :], axis=-1)
     e = np.linalg.norm(coef[:, 3, :], axis=-1)

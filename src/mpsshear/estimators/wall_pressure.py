@@ -18,6 +18,11 @@ distances) or undeclared on osculating spheres, a/l0 = 10, cubic: 1.2 / 2.5 %, p
 (``benchmarks/measure_forces.py``), all at 1.5 radii. A quadratic over the velocity
 fit's radius alone (1.0 times) was 0.59 / 2.6 / 0.47 % median with noise 1.3 / 0.8 / 0.95.
 
+In 3D the cubic's samples are the resolution indicator's (4.6 spacings, the scene's one search), so the same
+blocks also fit the velocities on the cubic's columns ``1, d, d^2, d^3`` (``batched_lstsq(..., also=...)``): the
+indicator's own fit to round-off, kept for it (:func:`mpsshear.estimators.resolution.keep`) where
+:func:`mpsshear.estimators.resolution.shares` says the samples and variables are its own.
+
 Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
 
 The reach is ``PRESSURE_REACH`` times the radius the shear fit used at that point (its fallback or
@@ -43,6 +48,7 @@ from itertools import combinations_with_replacement
 
 import numpy as np
 
+from mpsshear.estimators import resolution
 from mpsshear.estimators import status as st
 from mpsshear.estimators.lsq import BlockBasis, batched_lstsq
 from mpsshear.estimators.gather import gather
@@ -89,6 +95,8 @@ def fill_cubic_surface(variables: list, ones: np.ndarray, out: np.ndarray) -> No
 #: the cubic formed block by block inside the fit (:class:`mpsshear.estimators.lsq.BlockBasis`), per dimension:
 #: the (P, 20) design of a 3D fit is never formed as a whole
 CUBIC_BLOCKS = {dim: BlockBasis(len(_cubic_combos(dim)), fill_cubic_surface) for dim in (2, 3)}
+#: the cubic's columns ``1, d, d^2, d^3`` per dimension: the resolution indicator's basis, in its order
+D_COLUMNS = {dim: [_cubic_combos(dim).index(c) for c in ((), (0,), (0, 0), (0, 0, 0))] for dim in (2, 3)}
 
 
 def basis_cubic_surface(d: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -163,9 +171,15 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
     if PRESSURE_BASIS == "cubic":  # the coordinates only: the fit forms the design block by block
         variables = [d / scale] + [s[:, i] / scale for i in range(k)]
         cols, p_columns = 2 + np.arange(k), CUBIC_BLOCKS[scene.dimension].columns  # [1, d, s_1 .. s_k, ...]
+        # the indicator's cubic in d over the same samples, from the same blocks (its columns of this design)
+        u = samples.u if good.all() and uniform and resolution.shares(scene, walls, float(reach[0])) else None
+        also = None if u is None else (D_COLUMNS[scene.dimension], u, resolution.SPEC.max_condition)
         del samples, d, s
         fit_ = batched_lstsq(g, variables, p[:, None], len(walls), ones_column=True, basis=CUBIC_BLOCKS[scene.dimension],
-                             condition_limit=MAX_CONDITION)
+                             condition_limit=MAX_CONDITION, also=also)
+        if u is not None:
+            fit_, cubic = fit_
+            resolution.keep(scene, walls, u, cubic)
     else:
         design, cols = _design(d / scale, s / (scale if uniform else scale[:, None]))
         p_columns = design.shape[1]
