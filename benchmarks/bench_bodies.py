@@ -69,6 +69,16 @@ fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks
 (``wall_pressure.PRESSURE_BASIS = "quadratic"``: about 0.15 s less, the wall pressure at twice the error)
 and a scene built in a third of today's time.
 
+2026-12-25, h/lsq (the fits; measured with ``/work/wt/_p9/sphere_speed.py``, CPU, best of 3, interleaved
+with main's code on the same machine, load average 1.4-1.7 on 2 cores): the default against the bare search,
+sphere a/l0 = 20 undeclared 8.0-8.6x -> 6.2x (0.69-0.74 -> 0.54-0.57 s), declared 6.4-6.5x -> 4.7x
+(0.53-0.57 -> 0.41 s). The fits' own CPU (the pressure fit without its search, the shear fits, the resolution
+indicator) 0.27-0.29 -> 0.11-0.12 s: the pressure cubic formed block by block from (d, s) inside
+``batched_lstsq`` (no (P, 20) design, no Fortran->C copy), blocks of 2 MB padded with a zero sample (no weight
+pass), the condition's eigenvalues only where the Frobenius bound does not settle ``MAX_CONDITION``, the
+indicator's cubic fitted in the pressure fit's blocks (the same samples in 3D). Results identical to round-off
+(wall shear stress and wall pressure within 1.2e-12 of the maximum, statuses equal, on 7 scenes).
+
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
 = 10 and a 5e3-column strip).

@@ -93,7 +93,8 @@ def _cubic_fit(scene, walls: np.ndarray) -> dict:
 def indicator(scene) -> np.ndarray:
     """(M,) ``|e| / |b|`` of the cubic fit at every wall particle of ``scene``; 0 where it does not fit,
     where ``e`` is within :data:`SIGNIFICANCE` standard errors of zero, and where the geometry is in
-    doubt (``poor_normal``, an uncorrected curved 3D wall: those flags say so)."""
+    doubt (``poor_normal``, an uncorrected curved 3D wall: those flags say so). The cubic fit is the one the 3D
+    pressure fit kept where it read the same samples (:func:`keep`; to round-off the same), else its own."""
     m = scene.n_walls
     out = np.full(m, np.nan)
     walls = np.flatnonzero(~scene.bad)
