@@ -139,7 +139,7 @@ def _pseudo_inverse(A: np.ndarray, rcond: float, limit: float | None):
     settles that the condition is at most ``limit`` and no eigenvalue is cut, the eigenvalues are not
     computed and the condition returned is ``sqrt`` of that bound (an upper bound, at most ``sqrt(p)`` times
     the exact value); everywhere else it is exact."""
-    n, p = A.shape[0], A.shape[1]
+    n = A.shape[0]
     A_inv = np.empty_like(A)
     condition = np.empty(n)
     todo = np.arange(n)
