@@ -29,7 +29,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.scene_checks import (check_declared, check_motion, check_periodic, check_row_offset,
                                               may_rotate, orient_planes, warn_off_surface)
-from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_within, take_rows
+from mpsshear.neighbors import Box, PairList, finite_rows, near_mask, pairs_among, pairs_within, take_rows
 
 
 #: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
@@ -196,6 +196,50 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
     return body, surfaces
 
 
+def _shared_radius(pca_radius: float, spacing: float, wall_offset: float, dim: int) -> float:
+    """[m] the one search among an estimated wall's particles: the rough PCA's radius, and wide enough for
+    the refine, the osculating surfaces and (3D) the density elements of the surface points, which stand
+    up to ``wall_offset`` off the particles (twice that between two points; a relative margin of 1e-9)."""
+    if dim != 3:
+        return max(pca_radius, FACING_PCA_RADIUS * spacing)
+    dense = geometry.DENSITY_REACH * spacing
+    if wall_offset:
+        dense = (dense + 2.0 * abs(wall_offset)) * (1.0 + 1e-9)
+    return max(pca_radius, FACING_PCA_RADIUS * spacing, dense)
+
+
+def _among(shared: dict, rows: np.ndarray, radius: float, points: np.ndarray | None = None,
+           box: Box | None = None):
+    """The pairs among the wall rows ``rows`` (ascending) closer than ``radius`` [m], same body only, from
+    each estimated body's one search (``shared``: body -> (its wall rows, their pairs)), numbered as
+    ``rows``: what a search among ``rows`` would give, less the pairs across bodies (which every user of
+    these pairs drops). ``points`` (len(rows), d): measure between these instead
+    (:func:`~mpsshear.neighbors.pairs_among`)."""
+    parts = []
+    for mine, pairs in shared.values():
+        at = np.searchsorted(mine, rows)
+        hit = np.flatnonzero(mine[np.minimum(at, len(mine) - 1)] == rows)
+        if not len(hit):
+            continue
+        sub = pairs_among(pairs, at[hit], len(mine), radius, box=box,
+                          points=None if points is None else take_rows(points, hit))
+        if len(hit) == len(rows):
+            return sub
+        parts.append((hit, sub))
+    if not parts:
+        empty = np.zeros(0, dtype=np.intp)
+        return PairList(empty, empty, np.zeros(len(rows) + 1, dtype=np.intp), np.zeros((0, box.length.size)),
+                        np.zeros(0))
+    q = np.concatenate([hit[sub.query] for hit, sub in parts])
+    order = np.argsort(q, kind="stable")
+    q = q[order]
+    index = np.concatenate([hit[sub.index] for hit, sub in parts])[order]
+    disp = np.concatenate([sub.displacement for _, sub in parts])[order]
+    dist = np.concatenate([sub.distance for _, sub in parts])[order]
+    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(rows)))]).astype(np.intp)
+    return PairList(q, index, offset, disp, dist)
+
+
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
                 box: Box, search_radius: float, wall_offset: float, source: str = "snapshot",
                 neighbors=pairs_within, said: set | None = None) -> Scene:
@@ -245,6 +289,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     estimated = np.zeros(len(w_pos), bool)
     point = w_pos.copy()
     w_dist = np.full(len(w_pos), np.nan)  # signed distance to the declared surface (NaN: estimated)
+    shared = {}  # body -> (its wall rows, the pairs among them within _shared_radius)
     for b, body in enumerate(bodies):
         mine = np.flatnonzero(w_body == b)
         if not len(mine):
@@ -256,20 +301,19 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             point[mine] = w_pos[mine] - dist[:, None] * n
         else:
             # rough normals (refined below from the facing row alone): PCA over the body's wall-kind
-            # particles (MPS: the one wall row; SPH: all rows, which tilts them at open ends)
-            solid_mine = (solid_body == b) & is_wall
+            # particles (MPS: the one wall row; SPH: all rows, which tilts them at open ends); their one
+            # search serves every later neighbourhood among them (refine, osculating surfaces, densities)
             pca_radius = ROUGH_PCA_SPACINGS * spacing
-            rough_pos, orient_radius = take_rows(solid_pos, solid_mine), 2.5 * pca_radius
+            rough_pos, orient_radius = take_rows(w_pos, mine), 2.5 * pca_radius
+            shared_radius = _shared_radius(pca_radius, spacing, wall_offset, dim)
+            shared[b] = (mine, pairs_within(rough_pos, rough_pos, shared_radius, box=box))
+            rough_pairs = shared[b][1] if shared_radius == pca_radius else \
+                pairs_among(shared[b][1], mine, len(mine), pca_radius)
             # the sign reads fluid within orient_radius only: the tree over that band, not the whole snapshot
             near = near_mask(fluid_pos_all, rough_pos, orient_radius, box=box, refine=2)
-            n_all, q_all, _ = geometry.estimate_normals(rough_pos, take_rows(fluid_pos_all, np.flatnonzero(near)),
-                                                        pca_radius, box=box, orient_radius=orient_radius)
-            # rows of the solid subset that are wall particles, in the order of `mine`
-            lookup = np.full(len(solid_pos), -1)
-            lookup[np.flatnonzero(solid_mine)] = np.arange(solid_mine.sum())
-            rows = lookup[np.flatnonzero(is_wall)[mine]]
-            normal[mine] = n_all[rows]
-            quality[mine] = q_all[rows]
+            normal[mine], quality[mine], _ = geometry.estimate_normals(
+                rough_pos, take_rows(fluid_pos_all, np.flatnonzero(near)), pca_radius, box=box,
+                orient_radius=orient_radius, pairs=rough_pairs)
             estimated[mine] = True
             point[mine] = w_pos[mine] + wall_offset * normal[mine]
 
@@ -277,12 +321,12 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     if estimated.any():
         # the rough normals above see every row of a multi-row wall (poor quality, tilted at open ends):
         # estimate again from the facing row alone, then keep the particles still facing with those
-        for b, body in enumerate(bodies):
-            rows = np.flatnonzero(facing & estimated & (w_body == b))
-            if len(rows):
-                normal[rows], quality[rows] = geometry.refine_normals(
-                    take_rows(w_pos, rows), take_rows(normal, rows), FACING_PCA_RADIUS * spacing, box=box)
-                point[rows] = w_pos[rows] + wall_offset * normal[rows]
+        refined = np.flatnonzero(facing & estimated)
+        fit = {}  # the refine's quadric fit, which the osculating surfaces reuse where their pairs are its
+        normal[refined], quality[refined] = geometry.refine_normals(
+            take_rows(w_pos, refined), take_rows(normal, refined), FACING_PCA_RADIUS * spacing, box=box,
+            pairs=_among(shared, refined, FACING_PCA_RADIUS * spacing), fit=fit if dim == 3 else None)
+        point[refined] = w_pos[refined] + wall_offset * normal[refined]
         again = np.flatnonzero(facing & estimated)
         facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
                                              spacing, box=box)
@@ -328,7 +372,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         # corner, a poor normal)
         est = np.flatnonzero(estimated)
         osc = geometry.osculating_surfaces(take_rows(w_pos, est), take_rows(normal, est), w_body[est],
-                                           FACING_PCA_RADIUS * spacing, box=box)
+                                           FACING_PCA_RADIUS * spacing, box=box,
+                                           pairs=_among(shared, sel[est], FACING_PCA_RADIUS * spacing), fit=fit)
         curv, axis, largest, cylindrical = osc["curvature"], osc["axis"], osc["largest"], osc["cylindrical"]
         curving = largest * search_radius > NO_CURVATURE_MIN
         fits = curving & cylindrical & (quality[est] <= POOR_NORMAL_QUALITY) & (np.abs(curv) * search_radius > 1e-6)
@@ -370,9 +415,12 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         # large on quasi-uniform rows); flat rows, edges and outliers keep the nearest-distance areas
         curved = est[fits | round_]
         if len(curved):
+            est_point = take_rows(point, est)
+            moved = None if np.array_equal(est_point, take_rows(w_pos, est)) else est_point
             area, inner = geometry.density_elements(
-                take_rows(point, est), take_rows(normal, est), w_body[est], spacing, box=box,
-                axis=None if circle_axis is None else take_rows(circle_axis, est), radius=circle_radius[est])
+                est_point, take_rows(normal, est), w_body[est], spacing, box=box,
+                axis=None if circle_axis is None else take_rows(circle_axis, est), radius=circle_radius[est],
+                pairs=_among(shared, sel[est], geometry.DENSITY_REACH * spacing, points=moved, box=box))
             take = (fits | round_) & inner & (area > 0.5 * element[est]) & (area < 2.0 * element[est])
             element[est[take]] = area[take]
     w_vel = take_rows(velocity, w_part)

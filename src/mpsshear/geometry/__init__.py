@@ -29,7 +29,7 @@ from mpsshear.geometry.estimated import (axis_tangents, estimate_normals, local_
                                          refine_normals)
 from mpsshear.geometry.kinds import KINDS, assign_bodies, parse_surface
 from mpsshear.geometry.motion import fit_rigid_motion, parse_motion, rigid_gradient, rigid_velocity
-from mpsshear.geometry.rows import density_elements, facing_mask, surface_elements
+from mpsshear.geometry.rows import DENSITY_REACH, density_elements, facing_mask, surface_elements
 
 __all__ = [
     "Surface", "KINDS", "parse_surface", "cylinder_side", "signed_distance", "tangent_basis", "continued_frame", "sphere_foot_components",

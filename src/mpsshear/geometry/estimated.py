@@ -4,11 +4,12 @@ osculating circles (2D) and cylinders (3D), curvature."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
 from mpsshear.geometry.rows import _rowdot_rows
-from mpsshear.neighbors import Box, near_mask, nearest_k, pairs_within, take_rows
+from mpsshear.neighbors import Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within, take_rows
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
            "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
@@ -19,7 +20,7 @@ ORIENT_NEIGHBORS = 16
 
 
 def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radius: float, *,
-                     box: Box | None = None, orient_radius: float | None = None):
+                     box: Box | None = None, orient_radius: float | None = None, pairs: PairList | None = None):
     """Normals (N, d) at wall particles from PCA of the wall neighbourhood, oriented toward the fluid.
 
     The normal is the covariance eigenvector of least variance over the wall particles within
@@ -28,28 +29,30 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     middle covariance eigenvalue (0 on a flat wall, near 1 at corners and in clutter) and
     ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign. The sign is that
     of the summed displacement to the :data:`ORIENT_NEIGHBORS` nearest fluid particles within
-    ``orient_radius`` (bounded memory at any particle count).
+    ``orient_radius`` (bounded memory at any particle count). ``pairs``: the wall particles' pairs within
+    ``radius`` when the caller has searched already (:func:`~mpsshear.neighbors.pairs_among`).
     """
     n, dim = wall_position.shape
-    pairs = pairs_within(wall_position, wall_position, radius, box=box)
-    q, disp = pairs.query, pairs.displacement
-    count = np.maximum(np.bincount(q, minlength=n), 1)
-    mean = np.stack([np.bincount(q, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
-    cov = np.zeros((n, dim, dim))
-    for a in range(dim):
-        for b in range(a, dim):
-            cov[:, a, b] = cov[:, b, a] = np.bincount(q, disp[:, a] * disp[:, b], n) / count - mean[:, a] * mean[:, b]
-    evals, evecs = np.linalg.eigh(cov)
+    if pairs is None:
+        pairs = pairs_within(wall_position, wall_position, radius, box=box)
+    evals, evecs = _pca_lines(pairs.query, pairs.displacement, n)
     normal = evecs[:, :, 0]
     quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
     quality = np.where(evals[:, 1] > 0, quality, 1.0)
     # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
     # memory O(N k); a fixed-radius search of 12 spacings made 1e8-1e9 pairs at 1e5-1e6 particles)
-    toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius, radius, box)
+    toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
+                           min(radius, ORIENT_FIRST * radius), box)
     dot = np.einsum("ij,ij->i", toward, normal)
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
     return _unit(normal), quality, oriented
+
+
+#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius: the
+#: ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it (fluid rows
+#: from one spacing out; 3.4 spacings at a 4.8-spacing PCA radius); the few with fewer there are searched again
+ORIENT_FIRST = 0.7
 
 
 def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int, reach: float, first: float,
@@ -61,13 +64,41 @@ def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int,
     first = min(float(first), float(reach))
     band = np.flatnonzero(near_mask(fluid_position, wall_position, first, box=box, refine=2)) \
         if len(fluid_position) and len(wall_position) else np.zeros(0, dtype=np.intp)
-    _, disp, found = nearest_k(take_rows(fluid_position, band), wall_position, k, first, box=box)
-    toward = disp.sum(axis=1)
-    short = np.flatnonzero(found.sum(axis=1) < k)
+    toward, short = _summed_nearest(take_rows(fluid_position, band), wall_position, k, first, box)
     if len(short) and first < reach:
-        _, disp, _ = nearest_k(fluid_position, take_rows(wall_position, short), k, reach, box=box)
-        toward[short] = disp.sum(axis=1)
+        toward[short] = _summed_nearest(fluid_position, take_rows(wall_position, short), k, reach, box)[0]
     return toward
+
+
+def _summed_nearest(points: np.ndarray, queries: np.ndarray, k: int, radius: float, box: Box | None,
+                    chunk: int = 100_000):
+    """Summed displacement (M, d) [m] from each query (M, d) to its ``k`` nearest ``points`` (N, d) within
+    ``radius`` [m] (minimum image; summed nearest first, as ``nearest_k``'s displacements summed over their
+    axis 1), and the queries (indices) with fewer than ``k`` there. Memory O(chunk k)."""
+    m, dim = queries.shape
+    toward = np.zeros((m, dim))
+    if not len(points) or not m:
+        return toward, np.arange(m)
+    k_eff = min(k, len(points))
+    origin, span = _frame(points, queries)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    q_tree, _ = _tree_coordinates(queries, box, origin, span)
+    tree = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
+    short = []
+    for start in range(0, m, chunk):  # a loop over chunks of queries, not particles
+        stop = min(start + chunk, m)
+        dist, idx = tree.query(q_tree[start:stop], k=k_eff, distance_upper_bound=radius)
+        dist, idx = dist.reshape(stop - start, k_eff), idx.reshape(stop - start, k_eff)
+        hit = np.isfinite(dist)
+        short.append(start + np.flatnonzero(hit.sum(axis=1) < k))
+        idx = np.where(hit, idx, 0)
+        d, _ = displacements(points, queries, idx.ravel(), np.repeat(np.arange(start, stop), k_eff), box=box)
+        for c in range(dim):  # a loop over axes; the neighbours summed in order, nearest first
+            col = np.where(hit, d[:, c].reshape(stop - start, k_eff), 0.0)
+            acc = toward[start:stop, c]
+            for j in range(k_eff):
+                acc += col[:, j]
+    return toward, np.concatenate(short)
 
 
 def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
@@ -84,7 +115,8 @@ def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
     return np.linalg.eigh(cov)
 
 
-def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
+def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None,
+                   pairs: PairList | None = None, fit: dict | None = None):
     """Normals (N, d) re-estimated from the facing row itself, with a quality that ignores deeper rows.
 
     ``position`` (N, d) [m] are the wall particles that face the fluid (one row of a multi-row wall,
@@ -94,20 +126,26 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     faces of a thin plate stay apart), signed like the rough normal. A straight row gives an exact
     normal even where its neighbourhood is one-sided (an open wall end). Returns ``(normal,
     quality)``: ``quality`` (N,) = smallest / middle eigenvalue (0 on a flat row, near 1 at a corner;
-    1 where fewer than two neighbours span the row).
+    1 where fewer than two neighbours span the row). ``pairs``: the facing particles' pairs within
+    ``radius``, when searched already; ``fit``: a dict that receives the local quadric fit (its pairs and
+    coefficients, for :func:`osculating_surfaces` to reuse where its pairs and normals are the same).
     """
     position = np.asarray(position, dtype=float)
     n, dim = position.shape
-    pairs = pairs_within(position, position, radius, box=box)
+    if pairs is None:
+        pairs = pairs_within(position, position, radius, box=box)
     agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
     q = pairs.query[agree]
-    evals, evecs = _pca_lines(q, pairs.displacement[agree], n)
+    evals, evecs = _pca_lines(q, take_rows(pairs.displacement, agree), n)
     out = evecs[:, :, 0]
     spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
     quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
     sign = np.where(np.einsum("ij,ij->i", out, normal) < 0, -1.0, 1.0)
     out = _unit(out * sign[:, None])
-    resid = _quadric_residual(q, pairs.displacement[agree], out, n)
+    disp = take_rows(pairs.displacement, agree)
+    coef, resid = _quadric_fit(q, disp, out, n)
+    if fit is not None:
+        fit.update(query=q, displacement=disp, normal=out, coef=coef)
     return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
 
 
@@ -137,7 +175,7 @@ SPHERICAL_RATIO = 0.5
 
 
 def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
-                        box: Box | None = None) -> dict:
+                        box: Box | None = None, pairs: PairList | None = None, fit: dict | None = None) -> dict:
     """The cylinder and the sphere that osculate a 3D facing wall row at each of its points (N, 3) [m].
 
     Over the same-``body`` (N,) points within ``radius`` [m] whose normals (N, 3) do not oppose the
@@ -151,15 +189,21 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
     [1/m] the quadric's largest principal curvature magnitude (0 on a flat row), ``cylindrical`` (bool:
     the least curvature below a tenth of the largest), ``sphere_curvature`` [1/m] and ``spherical``
     (bool: both principal curvatures of one sign, the smaller at least :data:`SPHERICAL_RATIO` of the
-    larger).
+    larger). ``pairs``: the points' pairs within ``radius``, when searched already; ``fit``: the quadric fit
+    of :func:`refine_normals`, reused where its pairs and normals are these (the same numbers).
     """
     position = np.asarray(position, dtype=float)
     n = len(position)
-    pairs = pairs_within(position, position, radius, box=box)
+    if pairs is None:
+        pairs = pairs_within(position, position, radius, box=box)
     agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
         (np.take(body, pairs.index) == np.take(body, pairs.query))
-    q, disp = pairs.query[agree], pairs.displacement[agree]
-    coef, _ = _quadric_fit(q, disp, normal, n)
+    q, disp = pairs.query[agree], take_rows(pairs.displacement, agree)
+    if fit and len(fit["query"]) == len(q) and np.array_equal(fit["normal"], normal) and \
+            np.array_equal(fit["query"], q) and np.array_equal(fit["displacement"], disp):
+        coef = fit["coef"]
+    else:
+        coef, _ = _quadric_fit(q, disp, normal, n)
     sym = np.empty((n, 2, 2))
     sym[:, 0, 0], sym[:, 1, 1] = coef[:, 3], coef[:, 5]
     sym[:, 0, 1] = sym[:, 1, 0] = 0.5 * coef[:, 4]

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from mpsshear.neighbors import Box, displacements, pairs_within
+from mpsshear.neighbors import Box, _frame, _tree_coordinates, displacements, pairs_within
 
 __all__ = ["facing_mask", "surface_elements", "density_elements"]
 
@@ -80,19 +81,32 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
             one = np.where(np.isfinite(plus), plus, minus)
             elem = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, spacing))
         else:
-            pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
-            keep = pairs.index != pairs.query
-            q, dist = pairs.query[keep], pairs.distance[keep]
-            order = np.lexsort((dist, q))
-            q, dist = q[order], dist[order]
-            start = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(idx)))])
-            rank = np.arange(len(q)) - start[q]
-            near = rank < k - 1
-            cnt = np.bincount(q[near], minlength=len(idx))
-            mean = np.bincount(q[near], dist[near], len(idx)) / np.maximum(cnt, 1)
-            elem = np.where(cnt > 0, mean**2, spacing**2)
+            elem = _nearest_mean_squared(pts, k - 1, 3.0 * spacing, spacing, box)
         out[idx] = elem
     return out
+
+
+def _nearest_mean_squared(pts: np.ndarray, k: int, radius: float, spacing: float, box) -> np.ndarray:
+    """Squared mean distance (n,) [m^2] from each point of ``pts`` (n, d) to its ``k`` nearest other points
+    within ``radius`` [m] (``spacing^2`` where none): a k-nearest query, the distances then measured as
+    :func:`~mpsshear.neighbors.pairs_within` measures them and summed nearest first."""
+    n = len(pts)
+    origin, span = _frame(pts, pts[:0])
+    coords, size = _tree_coordinates(pts, box, origin, span)
+    tree = cKDTree(coords, boxsize=size, balanced_tree=False, compact_nodes=False)
+    found, idx = tree.query(coords, k=min(k + 1, n), distance_upper_bound=radius)
+    found, idx = found.reshape(n, -1), idx.reshape(n, -1)
+    own = np.arange(n)[:, None]
+    other = np.isfinite(found) & (idx != own)
+    # the k first other points of each row (the point itself is among the k + 1, or k + 1 others are)
+    other &= np.cumsum(other, axis=1) <= k
+    q, j = np.nonzero(other)  # row-major: by point, nearest first
+    _, dist = displacements(pts, pts, idx[q, j], q, box=box)
+    inside = dist < radius
+    q, dist = q[inside], dist[inside]
+    cnt = np.bincount(q, minlength=n)
+    mean = np.bincount(q, dist, n) / np.maximum(cnt, 1)
+    return np.where(cnt > 0, mean ** 2, spacing ** 2)
 
 
 def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subset=None):
@@ -119,7 +133,7 @@ DENSITY_EDGE = 0.2
 
 def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, spacing: float, *,
                      axis: np.ndarray | None = None, radius: np.ndarray | None = None,
-                     box: Box | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     box: Box | None = None, pairs=None) -> tuple[np.ndarray, np.ndarray]:
     """Areas (N,) [m^2] of the points (N, 3) [m] of a curved 3D wall row from its own density: the integral
     of a Gaussian of width ``DENSITY_SIGMA`` spacings over the surface divided by its sum over the
     same-``body`` points within ``DENSITY_REACH`` spacings (the point itself included).
@@ -131,13 +145,15 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
     (NaN elsewhere), the arc across the axis combined with the offset along it (a cylinder is developable:
     exact). Returns ``(area, interior)``: ``interior`` (N,) bool False at an edge of the row
     (:data:`DENSITY_EDGE`) and everywhere when a periodic box is shorter than twice the reach (its minimum
-    images would miss neighbours)."""
+    images would miss neighbours). ``pairs``: the points' pairs within ``DENSITY_REACH`` spacings, when
+    searched already (:func:`~mpsshear.neighbors.pairs_among`)."""
     point = np.asarray(point, dtype=float)
     n = len(point)
     sigma, reach = DENSITY_SIGMA * spacing, DENSITY_REACH * spacing
     if box is not None and np.any(box.periodic & (box.length < 2.0 * reach)) or n == 0:
         return np.full(n, spacing ** 2), np.zeros(n, bool)
-    pairs = pairs_within(point, point, reach, box=box)
+    if pairs is None:
+        pairs = pairs_within(point, point, reach, box=box)
     same = np.take(body, pairs.index) == np.take(body, pairs.query)
     q = pairs.query[same]
     disp = np.asarray(pairs.displacement)[same]

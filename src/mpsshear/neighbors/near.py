@@ -1,10 +1,51 @@
-"""Which points may lie near a set of anchors: a cell-grid superset, no tree over all points."""
+"""Which points may lie near a set of anchors: a cell-grid superset, no tree over all points; and the
+pairs of one search among a subset of its points (:func:`pairs_among`: one search serves several radii)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from mpsshear.neighbors.box import Box, column_max, column_min
+from mpsshear.neighbors.box import Box, column_max, column_min, take_rows
+from mpsshear.neighbors.pairs import PairList, displacements
+
+
+def pairs_among(pairs: PairList, rows: np.ndarray, n: int, radius: float, *, points: np.ndarray | None = None,
+                box: Box | None = None) -> PairList:
+    """The pairs of a search among ``n`` points (``pairs``, :func:`~mpsshear.neighbors.pairs_within` of the
+    points with themselves) whose two ends are both in ``rows`` (ascending, unique) and closer than ``radius``
+    [m], renumbered ``0 .. len(rows) - 1`` in the order of ``rows``: the same pairs, displacements and
+    distances as a search among ``points[rows]`` at ``radius`` (the order within one query may differ).
+
+    ``points`` (len(rows), d) [m]: measure the distances between these instead (points moved from the
+    searched ones, such as surface points off the particle centres; the search's radius must exceed
+    ``radius`` by twice the largest move). Sorted by query, as a :class:`PairList`."""
+    rows = np.asarray(rows, dtype=np.intp)
+    m = len(rows)
+    if m == n:  # every point (rows = 0 .. n - 1): no renumbering
+        q, j = pairs.query, pairs.index
+        pick = None
+    else:
+        local = np.full(n, -1, dtype=np.intp)
+        local[rows] = np.arange(m)
+        q, j = np.take(local, pairs.query), np.take(local, pairs.index)
+        pick = (q >= 0) & (j >= 0)
+    if points is None:
+        close = pairs.distance < radius
+        pick = close if pick is None else pick & close
+    if pick is not None:
+        pick = np.flatnonzero(pick)
+        q, j = q[pick], j[pick]
+    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=m))]).astype(np.intp)
+    if points is None:
+        disp = pairs.displacement if pick is None else take_rows(pairs.displacement, pick)
+        return PairList(q, j, offset, disp, pairs.distance if pick is None else pairs.distance[pick])
+    disp, dist = displacements(points, points, j, q, box=box, offset=offset)
+    keep = dist < radius
+    if keep.all():
+        return PairList(q, j, offset, disp, dist)
+    q = q[keep]
+    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=m))]).astype(np.intp)
+    return PairList(q, j[keep], offset, take_rows(disp, keep), dist[keep])
 
 
 def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Box | None = None,
