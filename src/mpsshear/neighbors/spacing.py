@@ -100,11 +100,25 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> fl
         inner = (np.abs(local) <= 0.5 * half).all(axis=1)
         if inner.sum() < 2 or len(local) < 100:
             continue
-        dist, _ = cKDTree(local).query(local[inner], k=2)
-        found.append(dist[:, 1])
+        found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half))
     if sum(len(f) for f in found) < 100:
         return nearest_distance(points)
     return float(np.median(np.concatenate(found)))
+
+
+def _inner_nearest(local: np.ndarray, inner: np.ndarray, inner_half: np.ndarray, core_half: np.ndarray) -> np.ndarray:
+    """Distance (I,) [m] from each ``inner`` point of ``local`` (n, d) [m, centred on the window] to its nearest
+    other point of ``local``. A tree over the core box of half-widths ``core_half`` (d,) only (about a third of
+    the window's points in 3D): an inner point (within ``inner_half``) nearer to a core point than the core
+    box's margin has its nearest there; the others (sparse or clustered data) are asked of the whole window."""
+    core = (np.abs(local) <= core_half).all(axis=1)
+    pts = local[inner]
+    dist, _ = cKDTree(local[core], balanced_tree=False, compact_nodes=False).query(pts, k=2)
+    dist = dist[:, 1]
+    unsure = np.flatnonzero(~(dist <= float(np.min(core_half - inner_half))))
+    if len(unsure):
+        dist[unsure] = cKDTree(local, balanced_tree=False, compact_nodes=False).query(pts[unsure], k=2)[0][:, 1]
+    return dist
 
 
 def _fluid_points(data, box: Box | None):
