@@ -8,7 +8,7 @@ from scipy.spatial import cKDTree
 
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
-from mpsshear.geometry.rows import _rowdot_rows
+from mpsshear.geometry.rows import _rowdot_rows, group_sums
 from mpsshear.neighbors import Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within, take_rows
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
@@ -106,12 +106,17 @@ def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
     ``(evals (n, d) ascending, evecs (n, d, d) columns)``."""
     dim = disp.shape[1]
     count = np.maximum(np.bincount(query, minlength=n), 1)
-    mean = np.stack([np.bincount(query, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
-    cov = np.zeros((n, dim, dim))
+    upper = [(a, b) for a in range(dim) for b in range(a, dim)]
+    block = np.empty((dim + len(upper), len(query)))
     for a in range(dim):
-        for b in range(a, dim):
-            cov[:, a, b] = cov[:, b, a] = (np.bincount(query, disp[:, a] * disp[:, b], n) / count
-                                           - mean[:, a] * mean[:, b])
+        block[a] = disp[:, a]
+    for i, (a, b) in enumerate(upper):
+        np.multiply(disp[:, a], disp[:, b], out=block[dim + i])
+    sums = group_sums(query, block, n) / count[:, None]
+    mean = sums[:, :dim]
+    cov = np.empty((n, dim, dim))
+    for i, (a, b) in enumerate(upper):
+        cov[:, a, b] = cov[:, b, a] = sums[:, dim + i] - mean[:, a] * mean[:, b]
     return np.linalg.eigh(cov)
 
 
@@ -242,13 +247,17 @@ def grouped_normal_equations(query: np.ndarray, basis: list, z: np.ndarray, n: i
     (0..n-1), ``basis`` p arrays (K,), ``z`` (K,); returns ``gram`` (n, p, p) and ``rhs`` (n, p) (group
     sums by bincount; p is at most 6 here, so the p (p + 1) / 2 sums are cheap)."""
     p = len(basis)
-    gram = np.empty((n, p, p))
-    rhs = np.empty((n, p))
+    upper = [(a, b) for a in range(p) for b in range(a, p)]
+    block = np.empty((p + len(upper), len(query)))
     for a in range(p):
-        rhs[:, a] = np.bincount(query, basis[a] * z, n)
-        for b in range(a, p):
-            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
-    return gram, rhs
+        np.multiply(basis[a], z, out=block[a])
+    for i, (a, b) in enumerate(upper):
+        np.multiply(basis[a], basis[b], out=block[p + i])
+    sums = group_sums(query, block, n)
+    gram = np.empty((n, p, p))
+    for i, (a, b) in enumerate(upper):
+        gram[:, a, b] = gram[:, b, a] = sums[:, p + i]
+    return gram, np.ascontiguousarray(sums[:, :p])
 
 
 def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
