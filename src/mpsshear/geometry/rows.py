@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from mpsshear.neighbors import Box, _frame, _tree_coordinates, displacements, pairs_within
+from mpsshear.neighbors import Box, _frame, _tree_coordinates, displacements, pairs_within, take_rows
 
 __all__ = ["facing_mask", "surface_elements", "density_elements", "group_sums"]
 
@@ -25,12 +25,42 @@ def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.nda
     centre = np.empty(position.shape)
     for c in range(position.shape[1]):  # a loop over axes
         centre[:, c] = position[:, c] + (1.05 * spacing) * normal[:, c]
-    cand = pairs_within(solid_position, centre, 0.95 * spacing, box=box)
-    disp, dist = displacements(solid_position, position, cand.index, cand.query, box=box)
-    along = _rowdot_rows(disp, normal, cand.query)
+    query, index = _candidates(solid_position, centre, 0.95 * spacing, box)
+    disp, dist = displacements(solid_position, position, index, query, box=box)
+    along = _rowdot_rows(disp, normal, query)
     across = np.sqrt(np.maximum(dist**2 - along**2, 0.0))
     shadow = (dist < 1.6 * spacing) & (along > 0.5 * spacing) & (across < 0.75 * spacing)
-    return np.bincount(cand.query[shadow], minlength=len(position)) == 0
+    return np.bincount(query[shadow], minlength=len(position)) == 0
+
+
+#: solid particles a k-nearest query returns per centre of :func:`facing_mask` (a lattice holds at most 4
+#: within 0.95 spacings; a centre with this many is searched again by radius)
+FACING_CANDIDATES = 8
+
+
+def _candidates(points: np.ndarray, centre: np.ndarray, radius: float, box) -> tuple[np.ndarray, np.ndarray]:
+    """``(query, index)``: every point of ``points`` (N, d) within ``radius`` [m] of each ``centre`` (M, d)
+    [m] (a superset at the boundary), unordered: the :data:`FACING_CANDIDATES` nearest by a k-nearest query
+    (a third of a radius search's time on a sphere's 5e3 wall points), the centres that found that many
+    searched again by radius."""
+    m = len(centre)
+    if not len(points) or not m:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    k = min(FACING_CANDIDATES, len(points))
+    origin, span = _frame(points, centre)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    c_tree, _ = _tree_coordinates(centre, box, origin, span)
+    dist, idx = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False).query(
+        c_tree, k=k, distance_upper_bound=radius)
+    hit = np.isfinite(dist.reshape(m, k))
+    full = np.flatnonzero(hit[:, -1]) if k == FACING_CANDIDATES else np.zeros(0, dtype=np.intp)
+    hit[full] = False
+    query, col = np.nonzero(hit)
+    index = idx.reshape(m, k)[query, col]
+    if len(full):
+        again = pairs_within(points, take_rows(centre, full), radius, box=box)
+        query, index = np.concatenate([query, full[again.query]]), np.concatenate([index, again.index])
+    return query, index
 
 
 def _rowdot_rows(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
