@@ -214,9 +214,22 @@ def _among(shared: dict, rows: np.ndarray, radius: float, points: np.ndarray | N
     each estimated body's one search (``shared``: body -> (its wall rows, their pairs)), numbered as
     ``rows``: what a search among ``rows`` would give, less the pairs across bodies (which every user of
     these pairs drops). ``points`` (len(rows), d): measure between these instead
-    (:func:`~mpsshear.neighbors.pairs_among`)."""
+    (:func:`~mpsshear.neighbors.pairs_among`). The last answer at each radius is kept in ``shared`` and
+    given again for the same rows (the osculating surfaces ask for the refine's pairs)."""
+    memo = shared.setdefault("answers", {})
+    last = memo.get(radius)
+    if points is None and last is not None and np.array_equal(last[0], rows):
+        return last[1]
+    pairs = _among_bodies([v for k, v in shared.items() if k != "answers"], rows, radius, points, box)
+    if points is None:
+        memo[radius] = (rows, pairs)
+    return pairs
+
+
+def _among_bodies(shared: list, rows: np.ndarray, radius: float, points: np.ndarray | None, box: Box | None):
+    """:func:`_among` without the kept answers: ``shared`` a list of (wall rows, their pairs)."""
     parts = []
-    for mine, pairs in shared.values():
+    for mine, pairs in shared:
         at = np.searchsorted(mine, rows)
         hit = np.flatnonzero(mine[np.minimum(at, len(mine) - 1)] == rows)
         if not len(hit):
@@ -309,11 +322,10 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             shared[b] = (mine, pairs_within(rough_pos, rough_pos, shared_radius, box=box))
             rough_pairs = shared[b][1] if shared_radius == pca_radius else \
                 pairs_among(shared[b][1], mine, len(mine), pca_radius)
-            # the sign reads fluid within orient_radius only: the tree over that band, not the whole snapshot
-            near = near_mask(fluid_pos_all, rough_pos, orient_radius, box=box, refine=2)
+            # the sign reads fluid within orient_radius only (estimate_normals: trees over the bands of fluid
+            # near the wall, not over the whole snapshot)
             normal[mine], quality[mine], _ = geometry.estimate_normals(
-                rough_pos, take_rows(fluid_pos_all, np.flatnonzero(near)), pca_radius, box=box,
-                orient_radius=orient_radius, pairs=rough_pairs)
+                rough_pos, fluid_pos_all, pca_radius, box=box, orient_radius=orient_radius, pairs=rough_pairs)
             estimated[mine] = True
             point[mine] = w_pos[mine] + wall_offset * normal[mine]
 

@@ -66,7 +66,9 @@ def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int,
         if len(fluid_position) and len(wall_position) else np.zeros(0, dtype=np.intp)
     toward, short = _summed_nearest(take_rows(fluid_position, band), wall_position, k, first, box)
     if len(short) and first < reach:
-        toward[short] = _summed_nearest(fluid_position, take_rows(wall_position, short), k, reach, box)[0]
+        few = take_rows(wall_position, short)
+        wide = np.flatnonzero(near_mask(fluid_position, few, reach, box=box, refine=2))  # (a band around those)
+        toward[short] = _summed_nearest(take_rows(fluid_position, wide), few, k, reach, box)[0]
     return toward
 
 

@@ -200,9 +200,12 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
         return np.full(n, spacing ** 2), np.zeros(n, bool)
     if pairs is None:
         pairs = pairs_within(point, point, reach, box=box)
-    same = np.take(body, pairs.index) == np.take(body, pairs.query)
-    q = pairs.query[same]
-    disp = np.asarray(pairs.displacement)[same]
+    if n and np.all(body == body[0]):  # one body: every pair
+        q, disp = pairs.query, np.asarray(pairs.displacement)
+    else:
+        same = np.take(body, pairs.index) == np.take(body, pairs.query)
+        q = pairs.query[same]
+        disp = take_rows(pairs.displacement, same)
     d2 = np.einsum("pd,pd->p", disp, disp)
     if axis is not None and radius is not None:
         cyl = np.isfinite(np.take(radius, q))
