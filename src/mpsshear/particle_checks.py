@@ -30,7 +30,7 @@ import numpy as np
 from mpsshear import geometry
 from mpsshear.datamodel import AXES, DUMMY, FLUID, OTHER, WALL
 from mpsshear.errors import EstimatorError
-from mpsshear.neighbors import Box, finite_rows, near_mask, take_rows
+from mpsshear.neighbors import Box, column_max, column_min, finite_rows, near_mask, take_rows
 
 __all__ = ["screen", "coincident", "near_walls", "check_kinds", "position_resolution", "resolution_verdict", "check_declared_planes",
            "COINCIDENT_SPACINGS", "RESOLUTION_WARN_SPACINGS", "RESOLUTION_FAIL_SPACINGS"]
@@ -173,6 +173,8 @@ def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spa
         keys = keys[order]
         same_cell = np.flatnonzero(np.all(keys[1:] == keys[:-1], axis=1))
     else:  # the same order as the lexsort of the axes (one key, lexicographic; stable), a third of its time
+        if not np.any(np.diff(np.sort(flat)) == 0):  # no two in one cell (the usual answer): a plain sort says so
+            return kind, None
         order = np.argsort(flat, kind="stable")
         flat = flat[order]
         same_cell = np.flatnonzero(flat[1:] == flat[:-1])
@@ -205,8 +207,8 @@ def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spa
 def _flat_cells(keys: np.ndarray) -> np.ndarray | None:
     """One int64 key (N,) per row of cell indices ``keys`` (N, d), ordered as the rows lexicographically
     (axis 0 first), or None when the cells' ranges overflow it."""
-    low = keys.min(axis=0)
-    span = keys.max(axis=0) - low + 1
+    low = column_min(keys)  # (column by column: reductions along the short axis are several times slower)
+    span = column_max(keys) - low + 1
     if float(np.prod(span.astype(float))) >= 2.0 ** 62:
         return None
     flat = np.zeros(len(keys), dtype=np.int64)

@@ -97,7 +97,7 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> fl
         for k in range(1, dim):  # a loop over axes
             inside = inside[np.abs(np.take(points[:, k], inside) - points[centre, k]) <= half[k]]
         local = take_rows(points, inside) - points[centre]
-        inner = (np.abs(local) <= 0.5 * half).all(axis=1)
+        inner = _within(local, 0.5 * half)
         if inner.sum() < 2 or len(local) < 100:
             continue
         found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half))
@@ -106,12 +106,20 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> fl
     return float(np.median(np.concatenate(found)))
 
 
+def _within(local: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(n,) bool: the rows of ``local`` (n, d) inside the box ``|x_k| <= half_k`` (column by column)."""
+    out = np.abs(local[:, 0]) <= half[0]
+    for k in range(1, local.shape[1]):  # a loop over axes
+        out &= np.abs(local[:, k]) <= half[k]
+    return out
+
+
 def _inner_nearest(local: np.ndarray, inner: np.ndarray, inner_half: np.ndarray, core_half: np.ndarray) -> np.ndarray:
     """Distance (I,) [m] from each ``inner`` point of ``local`` (n, d) [m, centred on the window] to its nearest
     other point of ``local``. A tree over the core box of half-widths ``core_half`` (d,) only (about a third of
     the window's points in 3D): an inner point (within ``inner_half``) nearer to a core point than the core
     box's margin has its nearest there; the others (sparse or clustered data) are asked of the whole window."""
-    core = (np.abs(local) <= core_half).all(axis=1)
+    core = _within(local, core_half)
     pts = local[inner]
     dist, _ = cKDTree(local[core], balanced_tree=False, compact_nodes=False).query(pts, k=2)
     dist = dist[:, 1]
