@@ -35,8 +35,7 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     n, dim = wall_position.shape
     if pairs is None:
         pairs = pairs_within(wall_position, wall_position, radius, box=box)
-    evals, evecs = _pca_lines(pairs.query, pairs.displacement, n)
-    normal = evecs[:, :, 0]
+    evals, normal, cov = _pca_lines(pairs.query, pairs.displacement, n)
     quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
     quality = np.where(evals[:, 1] > 0, quality, 1.0)
     # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
@@ -44,6 +43,9 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
                            min(radius, ORIENT_FIRST * radius), box)
     dot = np.einsum("ij,ij->i", toward, normal)
+    if not dot.all():  # no fluid in reach: the sign is LAPACK's, as it always was there
+        none = np.flatnonzero(dot == 0)
+        normal[none] = np.linalg.eigh(cov[none])[1][:, :, 0]
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
     return _unit(normal), quality, oriented
@@ -105,7 +107,8 @@ def _summed_nearest(points: np.ndarray, queries: np.ndarray, k: int, radius: flo
 
 def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
     """Covariance eigen-decomposition per query point of the displacements (P, d) of its pairs:
-    ``(evals (n, d) ascending, evecs (n, d, d) columns)``."""
+    ``(evals (n, d) ascending, smallest (n, d) the unit eigenvector of the smallest, cov (n, d, d))``
+    (:func:`_smallest_eigen`: the eigenvector's sign is arbitrary, the callers orient it)."""
     dim = disp.shape[1]
     count = np.maximum(np.bincount(query, minlength=n), 1)
     upper = [(a, b) for a in range(dim) for b in range(a, dim)]
@@ -119,7 +122,54 @@ def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
     cov = np.empty((n, dim, dim))
     for i, (a, b) in enumerate(upper):
         cov[:, a, b] = cov[:, b, a] = sums[:, dim + i] - mean[:, a] * mean[:, b]
-    return np.linalg.eigh(cov)
+    evals, smallest = _smallest_eigen(cov)
+    return evals, smallest, cov
+
+
+#: a 3x3 covariance takes the closed-form eigenvalues where its two smallest are at least this fraction of its
+#: spread apart (the eigenvector then as accurate as LAPACK's, whose error also grows as 1 / gap); LAPACK elsewhere
+CLOSED_FORM_GAP = 0.01
+
+
+def _smallest_eigen(cov: np.ndarray):
+    """Eigenvalues (n, d) ascending and the unit eigenvector (n, d) of the smallest of symmetric (n, d, d)
+    matrices. 3x3: the trigonometric closed form (Smith 1961) and the cross product of two rows of
+    ``cov - lambda_0 I`` (a fifth of LAPACK's per-matrix time at 5e3 matrices), LAPACK (``eigh``) where the
+    smallest two are closer than :data:`CLOSED_FORM_GAP` of the spread (corners, lines, isotropic clutter).
+    The sign of the eigenvector is arbitrary in either."""
+    n, dim = cov.shape[:2]
+    if dim != 3 or n == 0:
+        evals, evecs = np.linalg.eigh(cov)
+        return evals, evecs[:, :, 0]
+    a00, a11, a22 = cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]
+    a01, a02, a12 = cov[:, 0, 1], cov[:, 0, 2], cov[:, 1, 2]
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.arccos(np.clip(det / (2.0 * p ** 3), -1.0, 1.0)) / 3.0
+    top = q + 2.0 * p * np.cos(phi)
+    low = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    evals = np.stack([low, 3.0 * q - low - top, top], axis=1)
+    rows = [np.stack([a00 - low, a01, a02], axis=1), np.stack([a01, a11 - low, a12], axis=1),
+            np.stack([a02, a12, a22 - low], axis=1)]
+    best = np.zeros((n, 3))
+    size = np.zeros(n)
+    for i, j in ((0, 1), (0, 2), (1, 2)):  # the longest of the three cross products
+        c = np.cross(rows[i], rows[j])
+        length = np.einsum("ij,ij->i", c, c)
+        better = length > size
+        best[better], size[better] = c[better], length[better]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vec = best / np.sqrt(size)[:, None]
+        good = (p > 0) & (evals[:, 1] - evals[:, 0] > CLOSED_FORM_GAP * (top - low)) & (size > 0) & \
+            np.isfinite(vec).all(axis=1)
+    exact = np.flatnonzero(~good)
+    if len(exact):
+        e, v = np.linalg.eigh(cov[exact])
+        evals[exact], vec[exact] = e, v[:, :, 0]
+    return evals, vec
 
 
 def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None,
@@ -143,13 +193,16 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
         pairs = pairs_within(position, position, radius, box=box)
     agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
     q = pairs.query[agree]
-    evals, evecs = _pca_lines(q, take_rows(pairs.displacement, agree), n)
-    out = evecs[:, :, 0]
+    disp = take_rows(pairs.displacement, agree)
+    evals, out, cov = _pca_lines(q, disp, n)
     spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
     quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
+    dot = np.einsum("ij,ij->i", out, normal)
+    if not dot.all():  # across the rough normal: the sign is LAPACK's, as it always was there
+        across = np.flatnonzero(dot == 0)
+        out[across] = np.linalg.eigh(cov[across])[1][:, :, 0]
     sign = np.where(np.einsum("ij,ij->i", out, normal) < 0, -1.0, 1.0)
     out = _unit(out * sign[:, None])
-    disp = take_rows(pairs.displacement, agree)
     coef, resid = _quadric_fit(q, disp, out, n)
     if fit is not None:
         fit.update(query=q, displacement=disp, normal=out, coef=coef)
