@@ -7,7 +7,7 @@ from scipy.spatial import cKDTree
 
 from mpsshear.neighbors import Box, _frame, _tree_coordinates, displacements, pairs_within, take_rows
 
-__all__ = ["facing_mask", "surface_elements", "density_elements", "group_sums"]
+__all__ = ["facing_mask", "surface_elements", "density_elements", "group_sums", "spherical_cell_areas"]
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,
@@ -223,3 +223,39 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
     interior = np.linalg.norm(mean, axis=1) <= DENSITY_EDGE * sigma * total
     norm = 2.0 * np.pi * sigma ** 2 * (1.0 - np.exp(-0.5 * (reach / sigma) ** 2))
     return norm / np.maximum(total, 1e-300), interior
+
+
+def spherical_cell_areas(unit: np.ndarray, threshold: float = 1e-6) -> np.ndarray:
+    """Areas (N,) of the spherical Voronoi cells of points (N, 3) on the unit sphere, as
+    ``scipy.spatial.SphericalVoronoi(unit).calculate_areas()`` (the same cells, summed in another order;
+    its refusals too: a ``ValueError`` for points of rank below 3 or two closer than ``threshold``).
+
+    The Voronoi vertices are the outward unit normals of the convex hull's facets (qhull); each hull edge
+    ``(i, j)`` between facets ``f``, ``g`` is the Voronoi edge from ``c_f`` to ``c_g``, which bounds the
+    cells of ``i`` and ``j``: each cell is the fan of spherical triangles ``(p_i, c_f, c_g)`` over its
+    edges (solid angles by Van Oosterom and Strackee), with no sorting of each cell's vertices (scipy's
+    per-cell loop: a third of the time at 5e3 points)."""
+    from scipy.spatial import ConvexHull
+
+    unit = np.asarray(unit, dtype=float)
+    n = len(unit)
+    if np.linalg.matrix_rank(unit - unit[0], tol=threshold) < 3:
+        raise ValueError("Rank of input points must be at least 3")
+    if cKDTree(unit, balanced_tree=False, compact_nodes=False).query_pairs(threshold):
+        raise ValueError("Duplicate generators present.")
+    hull = ConvexHull(unit)
+    centre = hull.equations[:, :3]
+    facets, across = hull.simplices, hull.neighbors
+    area = np.zeros(n)
+    for k in range(3):  # the edge opposite vertex k of every facet, once (from the facet of smaller index)
+        f = np.flatnonzero(np.arange(len(facets)) < across[:, k])
+        g = across[f, k]
+        c_f, c_g = centre[f], centre[g]
+        fg = np.einsum("ij,ij->i", c_f, c_g)
+        cross = np.cross(c_f, c_g)
+        for v in (facets[f, (k + 1) % 3], facets[f, (k + 2) % 3]):
+            p = unit[v]
+            det = np.einsum("ij,ij->i", p, cross)
+            den = 1.0 + np.einsum("ij,ij->i", p, c_f) + fg + np.einsum("ij,ij->i", c_g, p)
+            area += np.bincount(v, np.abs(2.0 * np.arctan2(det, den)), n)
+    return area

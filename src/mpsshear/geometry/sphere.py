@@ -14,6 +14,7 @@ import numpy as np
 
 from mpsshear.errors import CaseError
 from mpsshear.geometry.base import RoundSurface, continued_frame, sphere_foot_components
+from mpsshear.geometry.rows import spherical_cell_areas
 from mpsshear.geometry.samples import SurfaceSamples
 
 __all__ = ["Sphere", "sphere_points"]
@@ -99,14 +100,12 @@ class Sphere(RoundSurface):
         summed 2.9-3.3 % high on the lattice layouts of benchmarks/measure_sphere_geometry.py). Where a
         cell is more than twice or less than half the neighbour-distance element (the edge of a partly
         covered sphere, where a cell reaches into the uncovered part), that element is kept."""
-        from scipy.spatial import SphericalVoronoi
-
         if len(point) < 4:
             return element
         rel = np.asarray(point, dtype=float) - self.center
         rel /= np.linalg.norm(rel, axis=1, keepdims=True)
         try:
-            area = SphericalVoronoi(rel, radius=1.0, center=np.zeros(3)).calculate_areas() * self.radius ** 2
+            area = spherical_cell_areas(rel) * self.radius ** 2  # (SphericalVoronoi's cells, without its sorting)
         except (ValueError, RuntimeError):  # duplicate or degenerate points (qhull): keep the plain elements
             return element
         ok = (area > 0.5 * element) & (area < 2.0 * element)
