@@ -214,13 +214,6 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
 RESIDUAL_SCALE = 0.05
 
 
-def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int) -> np.ndarray:
-    """RMS residual (n,) [m] of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the
-    normal, s along the tangents) through each point's neighbours (displacements (P, d), sorted by
-    ``query``): 0 on a straight row, a circle's arc to fourth order, a sphere or cylinder patch."""
-    return _quadric_fit(query, disp, normal, n)[1]
-
-
 def osculating_cylinder(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
                         box: Box | None = None):
     """The cylinder that osculates a 3D facing wall row at each of its points (N, 3) [m]: the first four
@@ -316,8 +309,10 @@ def grouped_normal_equations(query: np.ndarray, basis: list, z: np.ndarray, n: i
 
 
 def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
-    """Coefficients (n, p) of the quadric of :func:`_quadric_residual` (2D ``[a, b, c]``, 3D
-    ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]."""
+    """Coefficients (n, p) of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the normal (n, d),
+    s along the tangents) through each point's neighbours (displacements (P, d), sorted by ``query``;
+    2D ``[a, b, c]``, 3D ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]: 0 on a straight row,
+    a circle's arc to fourth order, a sphere or cylinder patch."""
     dim = disp.shape[1]
     tang = tangent_basis(normal)
     z = _rowdot_rows(disp, normal, query)
