@@ -271,13 +271,13 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
     z = _rowdot_rows(disp, normal, q)
     s = _rowdot_rows(disp, across, q)
     rr = s * s + z * z
-    den = np.bincount(q, rr * rr, n)
-    curvature = np.zeros(n)
-    np.divide(-2.0 * np.bincount(q, z * rr, n), den, out=curvature, where=den > 0)
     rr3 = np.einsum("pd,pd->p", disp, disp)  # the whole offset: s1^2 + s2^2 + z^2
-    den3 = np.bincount(q, rr3 * rr3, n)
+    sums = group_sums(q, np.stack([rr * rr, z * rr, rr3 * rr3, z * rr3]), n)
+    den, den3 = sums[:, 0], sums[:, 2]
+    curvature = np.zeros(n)
+    np.divide(-2.0 * sums[:, 1], den, out=curvature, where=den > 0)
     sphere = np.zeros(n)
-    np.divide(-2.0 * np.bincount(q, z * rr3, n), den3, out=sphere, where=den3 > 0)
+    np.divide(-2.0 * sums[:, 3], den3, out=sphere, where=den3 > 0)
     same_sign = evals[:, 0] * evals[:, 1] > 0
     return {"curvature": curvature, "axis": axis, "largest": largest, "cylindrical": small <= 0.1 * 0.5 * largest,
             "sphere_curvature": sphere, "spherical": same_sign & (small >= SPHERICAL_RATIO * 0.5 * largest)}
@@ -318,13 +318,35 @@ def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int
     z = _rowdot_rows(disp, normal, query)
     s = [_rowdot_rows(disp, tang[:, k], query) for k in range(dim - 1)]
     if dim == 2:
-        basis = [np.ones_like(z), s[0], s[0] ** 2]
+        basis = [None, s[0], s[0] * s[0]]
+        alias = {(1, 1): 2}  # gram entries that are sums of a basis function itself (the same numbers)
     else:
-        basis = [np.ones_like(z), s[0], s[1], s[0] ** 2, s[0] * s[1], s[1] ** 2]
+        basis = [None, s[0], s[1], s[0] * s[0], s[0] * s[1], s[1] * s[1]]
+        alias = {(1, 1): 3, (1, 2): 4, (2, 2): 5}
     p = len(basis)
-    gram, rhs = grouped_normal_equations(query, basis, z, n)
-    count = np.maximum(np.bincount(query, minlength=n), 1)
-    zz = np.bincount(query, z * z, n)
+    # one block of group sums: z, z b_a, b_a, the products b_a b_b not already a basis function, z^2
+    # (b_0 = 1 never formed: its products are the others themselves)
+    products = [(a, b) for a in range(1, p) for b in range(a, p) if (a, b) not in alias]
+    block = np.empty((2 * p + len(products), len(query)))
+    block[0] = z
+    for a in range(1, p):
+        np.multiply(basis[a], z, out=block[a])
+        block[p - 1 + a] = basis[a]
+    for i, (a, b) in enumerate(products):
+        np.multiply(basis[a], basis[b], out=block[2 * p - 1 + i])
+    np.multiply(z, z, out=block[-1])
+    sums = group_sums(query, block, n)
+    counts = np.bincount(query, minlength=n)
+    rhs = np.ascontiguousarray(sums[:, :p])
+    gram = np.empty((n, p, p))
+    gram[:, 0, 0] = counts
+    for a in range(1, p):
+        gram[:, 0, a] = gram[:, a, 0] = sums[:, p - 1 + a]
+    for (a, b), c in alias.items():
+        gram[:, a, b] = gram[:, b, a] = sums[:, p - 1 + c]
+    for i, (a, b) in enumerate(products):
+        gram[:, a, b] = gram[:, b, a] = sums[:, 2 * p - 1 + i]
+    count, zz = np.maximum(counts, 1), sums[:, -1]
     ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)
     coef = np.linalg.solve(gram + ridge, rhs[:, :, None])[:, :, 0]
     fitted = np.einsum("ij,ij->i", coef, rhs)

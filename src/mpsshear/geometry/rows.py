@@ -216,10 +216,10 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
             arc = 2.0 * r_c * np.arcsin(np.clip(chord / (2.0 * r_c), 0.0, 1.0))
             d2[cyl] = arc ** 2 + along ** 2
     w = np.exp(-0.5 * d2 / sigma ** 2)
-    total = np.bincount(q, w, n)
     # the weighted mean offset along the tangent plane: ~0 inside a row, about the width at its edge
     z = _rowdot_rows(disp, normal, q)
-    mean = np.stack([np.bincount(q, w * (disp[:, k] - z * np.take(normal[:, k], q)), n) for k in range(3)], axis=1)
+    sums = group_sums(q, np.stack([w] + [w * (disp[:, k] - z * np.take(normal[:, k], q)) for k in range(3)]), n)
+    total, mean = sums[:, 0], sums[:, 1:]
     interior = np.linalg.norm(mean, axis=1) <= DENSITY_EDGE * sigma * total
     norm = 2.0 * np.pi * sigma ** 2 * (1.0 - np.exp(-0.5 * (reach / sigma) ** 2))
     return norm / np.maximum(total, 1e-300), interior
