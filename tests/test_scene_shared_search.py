@@ -14,7 +14,7 @@ from scipy.spatial import SphericalVoronoi, cKDTree
 from mpsshear import geometry
 from mpsshear.geometry import estimated, rows
 from mpsshear.geometry.sphere import sphere_points
-from mpsshear.neighbors import make_box, nearest_k, pairs_among, pairs_within
+from mpsshear.neighbors import make_box, nearest_k, pairs_among, pairs_self, pairs_within
 from mpsshear.neighbors import spacing as spacing_mod
 
 EPS = np.finfo(float).eps
@@ -43,6 +43,19 @@ def test_pairs_among_a_wider_search_are_a_search_of_the_subset(periodic):
     want = pairs_within(moved, moved, 0.08, box=box)
     for a, b in zip(_sorted_pairs(got), _sorted_pairs(want)):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_pairs_self_are_pairs_within_of_the_points_with_themselves(periodic):
+    rng = np.random.default_rng(8)
+    pts = rng.uniform(0, 1, (1200, 3))
+    pts[7] = pts[3]  # a coincident pair: both orders, at distance 0
+    box = make_box({"x": [0.0, 1.0], "z": [0.0, 1.0]} if periodic else {}, 3)
+    got, want = pairs_self(pts, 0.1, box=box), pairs_within(pts, pts, 0.1, box=box)
+    for a, b in zip(_sorted_pairs(got), _sorted_pairs(want)):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(got.offset, want.offset)
+    assert np.all(np.diff(got.query) >= 0)
 
 
 def test_closed_form_eigenpairs_match_lapack():

@@ -29,7 +29,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.scene_checks import (check_declared, check_motion, check_periodic, check_row_offset,
                                               may_rotate, orient_planes, warn_off_surface)
-from mpsshear.neighbors import Box, PairList, finite_rows, near_mask, pairs_among, pairs_within, take_rows
+from mpsshear.neighbors import Box, PairList, finite_rows, near_mask, pairs_among, pairs_self, pairs_within, take_rows
 
 
 #: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
@@ -319,7 +319,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             pca_radius = ROUGH_PCA_SPACINGS * spacing
             rough_pos, orient_radius = take_rows(w_pos, mine), 2.5 * pca_radius
             shared_radius = _shared_radius(pca_radius, spacing, wall_offset, dim)
-            shared[b] = (mine, pairs_within(rough_pos, rough_pos, shared_radius, box=box))
+            shared[b] = (mine, pairs_self(rough_pos, shared_radius, box=box))
             rough_pairs = shared[b][1] if shared_radius == pca_radius else \
                 pairs_among(shared[b][1], mine, len(mine), pca_radius)
             # the sign reads fluid within orient_radius only (estimate_normals: trees over the bands of fluid
