@@ -4,11 +4,12 @@ osculating circles (2D) and cylinders (3D), curvature."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
-from mpsshear.geometry.rows import _rowdot_rows
-from mpsshear.neighbors import Box, near_mask, nearest_k, pairs_within, take_rows
+from mpsshear.geometry.rows import _rowdot_rows, group_sums
+from mpsshear.neighbors import Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within, take_rows
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
            "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
@@ -19,7 +20,7 @@ ORIENT_NEIGHBORS = 16
 
 
 def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radius: float, *,
-                     box: Box | None = None, orient_radius: float | None = None):
+                     box: Box | None = None, orient_radius: float | None = None, pairs: PairList | None = None):
     """Normals (N, d) at wall particles from PCA of the wall neighbourhood, oriented toward the fluid.
 
     The normal is the covariance eigenvector of least variance over the wall particles within
@@ -28,28 +29,32 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     middle covariance eigenvalue (0 on a flat wall, near 1 at corners and in clutter) and
     ``oriented`` (N,) bool, False where no fluid was near enough to fix the sign. The sign is that
     of the summed displacement to the :data:`ORIENT_NEIGHBORS` nearest fluid particles within
-    ``orient_radius`` (bounded memory at any particle count).
+    ``orient_radius`` (bounded memory at any particle count). ``pairs``: the wall particles' pairs within
+    ``radius`` when the caller has searched already (:func:`~mpsshear.neighbors.pairs_among`).
     """
     n, dim = wall_position.shape
-    pairs = pairs_within(wall_position, wall_position, radius, box=box)
-    q, disp = pairs.query, pairs.displacement
-    count = np.maximum(np.bincount(q, minlength=n), 1)
-    mean = np.stack([np.bincount(q, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
-    cov = np.zeros((n, dim, dim))
-    for a in range(dim):
-        for b in range(a, dim):
-            cov[:, a, b] = cov[:, b, a] = np.bincount(q, disp[:, a] * disp[:, b], n) / count - mean[:, a] * mean[:, b]
-    evals, evecs = np.linalg.eigh(cov)
-    normal = evecs[:, :, 0]
+    if pairs is None:
+        pairs = pairs_within(wall_position, wall_position, radius, box=box)
+    evals, normal, cov = _pca_lines(pairs.query, pairs.displacement, n)
     quality = evals[:, 0] / np.where(evals[:, 1] > 0, evals[:, 1], np.inf)
     quality = np.where(evals[:, 1] > 0, quality, 1.0)
     # the sign from the ORIENT_NEIGHBORS nearest fluid particles in reach (a k-nearest query in chunks:
     # memory O(N k); a fixed-radius search of 12 spacings made 1e8-1e9 pairs at 1e5-1e6 particles)
-    toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius, radius, box)
+    toward = _toward_fluid(fluid_position, wall_position, ORIENT_NEIGHBORS, orient_radius or 2 * radius,
+                           min(radius, ORIENT_FIRST * radius), box)
     dot = np.einsum("ij,ij->i", toward, normal)
+    if not dot.all():  # no fluid in reach: the sign is LAPACK's, as it always was there
+        none = np.flatnonzero(dot == 0)
+        normal[none] = np.linalg.eigh(cov[none])[1][:, :, 0]
     oriented = np.abs(dot) > 0
     normal = normal * np.where(dot < 0, -1.0, 1.0)[:, None]
     return _unit(normal), quality, oriented
+
+
+#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius: the
+#: ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it (fluid rows
+#: from one spacing out; 3.4 spacings at a 4.8-spacing PCA radius); the few with fewer there are searched again
+ORIENT_FIRST = 0.7
 
 
 def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int, reach: float, first: float,
@@ -61,30 +66,114 @@ def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int,
     first = min(float(first), float(reach))
     band = np.flatnonzero(near_mask(fluid_position, wall_position, first, box=box, refine=2)) \
         if len(fluid_position) and len(wall_position) else np.zeros(0, dtype=np.intp)
-    _, disp, found = nearest_k(take_rows(fluid_position, band), wall_position, k, first, box=box)
-    toward = disp.sum(axis=1)
-    short = np.flatnonzero(found.sum(axis=1) < k)
+    toward, short = _summed_nearest(take_rows(fluid_position, band), wall_position, k, first, box)
     if len(short) and first < reach:
-        _, disp, _ = nearest_k(fluid_position, take_rows(wall_position, short), k, reach, box=box)
-        toward[short] = disp.sum(axis=1)
+        few = take_rows(wall_position, short)
+        wide = np.flatnonzero(near_mask(fluid_position, few, reach, box=box, refine=2))  # (a band around those)
+        toward[short] = _summed_nearest(take_rows(fluid_position, wide), few, k, reach, box)[0]
     return toward
+
+
+def _summed_nearest(points: np.ndarray, queries: np.ndarray, k: int, radius: float, box: Box | None,
+                    chunk: int = 100_000):
+    """Summed displacement (M, d) [m] from each query (M, d) to its ``k`` nearest ``points`` (N, d) within
+    ``radius`` [m] (minimum image; summed nearest first, as ``nearest_k``'s displacements summed over their
+    axis 1), and the queries (indices) with fewer than ``k`` there. Memory O(chunk k)."""
+    m, dim = queries.shape
+    toward = np.zeros((m, dim))
+    if not len(points) or not m:
+        return toward, np.arange(m)
+    k_eff = min(k, len(points))
+    origin, span = _frame(points, queries)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    q_tree, _ = _tree_coordinates(queries, box, origin, span)
+    tree = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
+    short = []
+    for start in range(0, m, chunk):  # a loop over chunks of queries, not particles
+        stop = min(start + chunk, m)
+        dist, idx = tree.query(q_tree[start:stop], k=k_eff, distance_upper_bound=radius)
+        dist, idx = dist.reshape(stop - start, k_eff), idx.reshape(stop - start, k_eff)
+        hit = np.isfinite(dist)
+        short.append(start + np.flatnonzero(hit.sum(axis=1) < k))
+        idx = np.where(hit, idx, 0)
+        d, _ = displacements(points, queries, idx.ravel(), np.repeat(np.arange(start, stop), k_eff), box=box)
+        for c in range(dim):  # a loop over axes; the neighbours summed in order, nearest first
+            col = np.where(hit, d[:, c].reshape(stop - start, k_eff), 0.0)
+            acc = toward[start:stop, c]
+            for j in range(k_eff):
+                acc += col[:, j]
+    return toward, np.concatenate(short)
 
 
 def _pca_lines(query: np.ndarray, disp: np.ndarray, n: int):
     """Covariance eigen-decomposition per query point of the displacements (P, d) of its pairs:
-    ``(evals (n, d) ascending, evecs (n, d, d) columns)``."""
+    ``(evals (n, d) ascending, smallest (n, d) the unit eigenvector of the smallest, cov (n, d, d))``
+    (:func:`_smallest_eigen`: the eigenvector's sign is arbitrary, the callers orient it)."""
     dim = disp.shape[1]
     count = np.maximum(np.bincount(query, minlength=n), 1)
-    mean = np.stack([np.bincount(query, disp[:, k], n) for k in range(dim)], axis=1) / count[:, None]
-    cov = np.zeros((n, dim, dim))
+    upper = [(a, b) for a in range(dim) for b in range(a, dim)]
+    block = np.empty((dim + len(upper), len(query)))
     for a in range(dim):
-        for b in range(a, dim):
-            cov[:, a, b] = cov[:, b, a] = (np.bincount(query, disp[:, a] * disp[:, b], n) / count
-                                           - mean[:, a] * mean[:, b])
-    return np.linalg.eigh(cov)
+        block[a] = disp[:, a]
+    for i, (a, b) in enumerate(upper):
+        np.multiply(disp[:, a], disp[:, b], out=block[dim + i])
+    sums = group_sums(query, block, n) / count[:, None]
+    mean = sums[:, :dim]
+    cov = np.empty((n, dim, dim))
+    for i, (a, b) in enumerate(upper):
+        cov[:, a, b] = cov[:, b, a] = sums[:, dim + i] - mean[:, a] * mean[:, b]
+    evals, smallest = _smallest_eigen(cov)
+    return evals, smallest, cov
 
 
-def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None):
+#: a 3x3 covariance takes the closed-form eigenvalues where its two smallest are at least this fraction of its
+#: spread apart (the eigenvector then as accurate as LAPACK's, whose error also grows as 1 / gap); LAPACK elsewhere
+CLOSED_FORM_GAP = 0.01
+
+
+def _smallest_eigen(cov: np.ndarray):
+    """Eigenvalues (n, d) ascending and the unit eigenvector (n, d) of the smallest of symmetric (n, d, d)
+    matrices. 3x3: the trigonometric closed form (Smith 1961) and the cross product of two rows of
+    ``cov - lambda_0 I`` (a fifth of LAPACK's per-matrix time at 5e3 matrices), LAPACK (``eigh``) where the
+    smallest two are closer than :data:`CLOSED_FORM_GAP` of the spread (corners, lines, isotropic clutter).
+    The sign of the eigenvector is arbitrary in either."""
+    n, dim = cov.shape[:2]
+    if dim != 3 or n == 0:
+        evals, evecs = np.linalg.eigh(cov)
+        return evals, evecs[:, :, 0]
+    a00, a11, a22 = cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]
+    a01, a02, a12 = cov[:, 0, 1], cov[:, 0, 2], cov[:, 1, 2]
+    q = (a00 + a11 + a22) / 3.0
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.arccos(np.clip(det / (2.0 * p ** 3), -1.0, 1.0)) / 3.0
+    top = q + 2.0 * p * np.cos(phi)
+    low = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    evals = np.stack([low, 3.0 * q - low - top, top], axis=1)
+    rows = [np.stack([a00 - low, a01, a02], axis=1), np.stack([a01, a11 - low, a12], axis=1),
+            np.stack([a02, a12, a22 - low], axis=1)]
+    best = np.zeros((n, 3))
+    size = np.zeros(n)
+    for i, j in ((0, 1), (0, 2), (1, 2)):  # the longest of the three cross products
+        c = np.cross(rows[i], rows[j])
+        length = np.einsum("ij,ij->i", c, c)
+        better = length > size
+        best[better], size[better] = c[better], length[better]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vec = best / np.sqrt(size)[:, None]
+        good = (p > 0) & (evals[:, 1] - evals[:, 0] > CLOSED_FORM_GAP * (top - low)) & (size > 0) & \
+            np.isfinite(vec).all(axis=1)
+    exact = np.flatnonzero(~good)
+    if len(exact):
+        e, v = np.linalg.eigh(cov[exact])
+        evals[exact], vec[exact] = e, v[:, :, 0]
+    return evals, vec
+
+
+def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, box: Box | None = None,
+                   pairs: PairList | None = None, fit: dict | None = None):
     """Normals (N, d) re-estimated from the facing row itself, with a quality that ignores deeper rows.
 
     ``position`` (N, d) [m] are the wall particles that face the fluid (one row of a multi-row wall,
@@ -94,33 +183,35 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     faces of a thin plate stay apart), signed like the rough normal. A straight row gives an exact
     normal even where its neighbourhood is one-sided (an open wall end). Returns ``(normal,
     quality)``: ``quality`` (N,) = smallest / middle eigenvalue (0 on a flat row, near 1 at a corner;
-    1 where fewer than two neighbours span the row).
+    1 where fewer than two neighbours span the row). ``pairs``: the facing particles' pairs within
+    ``radius``, when searched already; ``fit``: a dict that receives the local quadric fit (its pairs and
+    coefficients, for :func:`osculating_surfaces` to reuse where its pairs and normals are the same).
     """
     position = np.asarray(position, dtype=float)
     n, dim = position.shape
-    pairs = pairs_within(position, position, radius, box=box)
+    if pairs is None:
+        pairs = pairs_within(position, position, radius, box=box)
     agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
     q = pairs.query[agree]
-    evals, evecs = _pca_lines(q, pairs.displacement[agree], n)
-    out = evecs[:, :, 0]
+    disp = take_rows(pairs.displacement, agree)
+    evals, out, cov = _pca_lines(q, disp, n)
     spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
     quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
+    dot = np.einsum("ij,ij->i", out, normal)
+    if not dot.all():  # across the rough normal: the sign is LAPACK's, as it always was there
+        across = np.flatnonzero(dot == 0)
+        out[across] = np.linalg.eigh(cov[across])[1][:, :, 0]
     sign = np.where(np.einsum("ij,ij->i", out, normal) < 0, -1.0, 1.0)
     out = _unit(out * sign[:, None])
-    resid = _quadric_residual(q, pairs.displacement[agree], out, n)
+    coef, resid = _quadric_fit(q, disp, out, n)
+    if fit is not None:
+        fit.update(query=q, displacement=disp, normal=out, coef=coef)
     return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
 
 
 #: a facing row whose RMS offset from its local quadric (arc) exceeds this fraction of the PCA radius,
 #: times sqrt(0.15) (scene.POOR_NORMAL_QUALITY), is no smooth curve: a corner or clutter
 RESIDUAL_SCALE = 0.05
-
-
-def _quadric_residual(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int) -> np.ndarray:
-    """RMS residual (n,) [m] of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the
-    normal, s along the tangents) through each point's neighbours (displacements (P, d), sorted by
-    ``query``): 0 on a straight row, a circle's arc to fourth order, a sphere or cylinder patch."""
-    return _quadric_fit(query, disp, normal, n)[1]
 
 
 def osculating_cylinder(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
@@ -137,7 +228,7 @@ SPHERICAL_RATIO = 0.5
 
 
 def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarray, radius: float, *,
-                        box: Box | None = None) -> dict:
+                        box: Box | None = None, pairs: PairList | None = None, fit: dict | None = None) -> dict:
     """The cylinder and the sphere that osculate a 3D facing wall row at each of its points (N, 3) [m].
 
     Over the same-``body`` (N,) points within ``radius`` [m] whose normals (N, 3) do not oppose the
@@ -151,15 +242,21 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
     [1/m] the quadric's largest principal curvature magnitude (0 on a flat row), ``cylindrical`` (bool:
     the least curvature below a tenth of the largest), ``sphere_curvature`` [1/m] and ``spherical``
     (bool: both principal curvatures of one sign, the smaller at least :data:`SPHERICAL_RATIO` of the
-    larger).
+    larger). ``pairs``: the points' pairs within ``radius``, when searched already; ``fit``: the quadric fit
+    of :func:`refine_normals`, reused where its pairs and normals are these (the same numbers).
     """
     position = np.asarray(position, dtype=float)
     n = len(position)
-    pairs = pairs_within(position, position, radius, box=box)
+    if pairs is None:
+        pairs = pairs_within(position, position, radius, box=box)
     agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
         (np.take(body, pairs.index) == np.take(body, pairs.query))
-    q, disp = pairs.query[agree], pairs.displacement[agree]
-    coef, _ = _quadric_fit(q, disp, normal, n)
+    q, disp = pairs.query[agree], take_rows(pairs.displacement, agree)
+    if fit and len(fit["query"]) == len(q) and np.array_equal(fit["normal"], normal) and \
+            np.array_equal(fit["query"], q) and np.array_equal(fit["displacement"], disp):
+        coef = fit["coef"]
+    else:
+        coef, _ = _quadric_fit(q, disp, normal, n)
     sym = np.empty((n, 2, 2))
     sym[:, 0, 0], sym[:, 1, 1] = coef[:, 3], coef[:, 5]
     sym[:, 0, 1] = sym[:, 1, 0] = 0.5 * coef[:, 4]
@@ -174,13 +271,13 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
     z = _rowdot_rows(disp, normal, q)
     s = _rowdot_rows(disp, across, q)
     rr = s * s + z * z
-    den = np.bincount(q, rr * rr, n)
-    curvature = np.zeros(n)
-    np.divide(-2.0 * np.bincount(q, z * rr, n), den, out=curvature, where=den > 0)
     rr3 = np.einsum("pd,pd->p", disp, disp)  # the whole offset: s1^2 + s2^2 + z^2
-    den3 = np.bincount(q, rr3 * rr3, n)
+    sums = group_sums(q, np.stack([rr * rr, z * rr, rr3 * rr3, z * rr3]), n)
+    den, den3 = sums[:, 0], sums[:, 2]
+    curvature = np.zeros(n)
+    np.divide(-2.0 * sums[:, 1], den, out=curvature, where=den > 0)
     sphere = np.zeros(n)
-    np.divide(-2.0 * np.bincount(q, z * rr3, n), den3, out=sphere, where=den3 > 0)
+    np.divide(-2.0 * sums[:, 3], den3, out=sphere, where=den3 > 0)
     same_sign = evals[:, 0] * evals[:, 1] > 0
     return {"curvature": curvature, "axis": axis, "largest": largest, "cylindrical": small <= 0.1 * 0.5 * largest,
             "sphere_curvature": sphere, "spherical": same_sign & (small >= SPHERICAL_RATIO * 0.5 * largest)}
@@ -198,30 +295,58 @@ def grouped_normal_equations(query: np.ndarray, basis: list, z: np.ndarray, n: i
     (0..n-1), ``basis`` p arrays (K,), ``z`` (K,); returns ``gram`` (n, p, p) and ``rhs`` (n, p) (group
     sums by bincount; p is at most 6 here, so the p (p + 1) / 2 sums are cheap)."""
     p = len(basis)
-    gram = np.empty((n, p, p))
-    rhs = np.empty((n, p))
+    upper = [(a, b) for a in range(p) for b in range(a, p)]
+    block = np.empty((p + len(upper), len(query)))
     for a in range(p):
-        rhs[:, a] = np.bincount(query, basis[a] * z, n)
-        for b in range(a, p):
-            gram[:, a, b] = gram[:, b, a] = np.bincount(query, basis[a] * basis[b], n)
-    return gram, rhs
+        np.multiply(basis[a], z, out=block[a])
+    for i, (a, b) in enumerate(upper):
+        np.multiply(basis[a], basis[b], out=block[p + i])
+    sums = group_sums(query, block, n)
+    gram = np.empty((n, p, p))
+    for i, (a, b) in enumerate(upper):
+        gram[:, a, b] = gram[:, b, a] = sums[:, p + i]
+    return gram, np.ascontiguousarray(sums[:, :p])
 
 
 def _quadric_fit(query: np.ndarray, disp: np.ndarray, normal: np.ndarray, n: int):
-    """Coefficients (n, p) of the quadric of :func:`_quadric_residual` (2D ``[a, b, c]``, 3D
-    ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]."""
+    """Coefficients (n, p) of the least-squares quadric ``z = a + b.s + s^T C s`` (z along the normal (n, d),
+    s along the tangents) through each point's neighbours (displacements (P, d), sorted by ``query``;
+    2D ``[a, b, c]``, 3D ``[a, b1, b2, c11, c12, c22]``) and its RMS residual (n,) [m]: 0 on a straight row,
+    a circle's arc to fourth order, a sphere or cylinder patch."""
     dim = disp.shape[1]
     tang = tangent_basis(normal)
     z = _rowdot_rows(disp, normal, query)
     s = [_rowdot_rows(disp, tang[:, k], query) for k in range(dim - 1)]
     if dim == 2:
-        basis = [np.ones_like(z), s[0], s[0] ** 2]
+        basis = [None, s[0], s[0] * s[0]]
+        alias = {(1, 1): 2}  # gram entries that are sums of a basis function itself (the same numbers)
     else:
-        basis = [np.ones_like(z), s[0], s[1], s[0] ** 2, s[0] * s[1], s[1] ** 2]
+        basis = [None, s[0], s[1], s[0] * s[0], s[0] * s[1], s[1] * s[1]]
+        alias = {(1, 1): 3, (1, 2): 4, (2, 2): 5}
     p = len(basis)
-    gram, rhs = grouped_normal_equations(query, basis, z, n)
-    count = np.maximum(np.bincount(query, minlength=n), 1)
-    zz = np.bincount(query, z * z, n)
+    # one block of group sums: z, z b_a, b_a, the products b_a b_b not already a basis function, z^2
+    # (b_0 = 1 never formed: its products are the others themselves)
+    products = [(a, b) for a in range(1, p) for b in range(a, p) if (a, b) not in alias]
+    block = np.empty((2 * p + len(products), len(query)))
+    block[0] = z
+    for a in range(1, p):
+        np.multiply(basis[a], z, out=block[a])
+        block[p - 1 + a] = basis[a]
+    for i, (a, b) in enumerate(products):
+        np.multiply(basis[a], basis[b], out=block[2 * p - 1 + i])
+    np.multiply(z, z, out=block[-1])
+    sums = group_sums(query, block, n)
+    counts = np.bincount(query, minlength=n)
+    rhs = np.ascontiguousarray(sums[:, :p])
+    gram = np.empty((n, p, p))
+    gram[:, 0, 0] = counts
+    for a in range(1, p):
+        gram[:, 0, a] = gram[:, a, 0] = sums[:, p - 1 + a]
+    for (a, b), c in alias.items():
+        gram[:, a, b] = gram[:, b, a] = sums[:, p - 1 + c]
+    for i, (a, b) in enumerate(products):
+        gram[:, a, b] = gram[:, b, a] = sums[:, 2 * p - 1 + i]
+    count, zz = np.maximum(counts, 1), sums[:, -1]
     ridge = 1e-12 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(p) + 1e-300 * np.eye(p)
     coef = np.linalg.solve(gram + ridge, rhs[:, :, None])[:, :, 0]
     fitted = np.einsum("ij,ij->i", coef, rhs)

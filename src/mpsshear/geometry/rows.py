@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from mpsshear.neighbors import Box, displacements, pairs_within
+from mpsshear.neighbors import Box, _frame, _tree_coordinates, displacements, pairs_within, take_rows
 
-__all__ = ["facing_mask", "surface_elements", "density_elements"]
+__all__ = ["facing_mask", "surface_elements", "density_elements", "group_sums", "spherical_cell_areas"]
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,
@@ -24,12 +25,42 @@ def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.nda
     centre = np.empty(position.shape)
     for c in range(position.shape[1]):  # a loop over axes
         centre[:, c] = position[:, c] + (1.05 * spacing) * normal[:, c]
-    cand = pairs_within(solid_position, centre, 0.95 * spacing, box=box)
-    disp, dist = displacements(solid_position, position, cand.index, cand.query, box=box)
-    along = _rowdot_rows(disp, normal, cand.query)
+    query, index = _candidates(solid_position, centre, 0.95 * spacing, box)
+    disp, dist = displacements(solid_position, position, index, query, box=box)
+    along = _rowdot_rows(disp, normal, query)
     across = np.sqrt(np.maximum(dist**2 - along**2, 0.0))
     shadow = (dist < 1.6 * spacing) & (along > 0.5 * spacing) & (across < 0.75 * spacing)
-    return np.bincount(cand.query[shadow], minlength=len(position)) == 0
+    return np.bincount(query[shadow], minlength=len(position)) == 0
+
+
+#: solid particles a k-nearest query returns per centre of :func:`facing_mask` (a lattice holds at most 4
+#: within 0.95 spacings; a centre with this many is searched again by radius)
+FACING_CANDIDATES = 8
+
+
+def _candidates(points: np.ndarray, centre: np.ndarray, radius: float, box) -> tuple[np.ndarray, np.ndarray]:
+    """``(query, index)``: every point of ``points`` (N, d) within ``radius`` [m] of each ``centre`` (M, d)
+    [m] (a superset at the boundary), unordered: the :data:`FACING_CANDIDATES` nearest by a k-nearest query
+    (a third of a radius search's time on a sphere's 5e3 wall points), the centres that found that many
+    searched again by radius."""
+    m = len(centre)
+    if not len(points) or not m:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    k = min(FACING_CANDIDATES, len(points))
+    origin, span = _frame(points, centre)
+    p_tree, size = _tree_coordinates(points, box, origin, span)
+    c_tree, _ = _tree_coordinates(centre, box, origin, span)
+    dist, idx = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False).query(
+        c_tree, k=k, distance_upper_bound=radius)
+    hit = np.isfinite(dist.reshape(m, k))
+    full = np.flatnonzero(hit[:, -1]) if k == FACING_CANDIDATES else np.zeros(0, dtype=np.intp)
+    hit[full] = False
+    query, col = np.nonzero(hit)
+    index = idx.reshape(m, k)[query, col]
+    if len(full):
+        again = pairs_within(points, take_rows(centre, full), radius, box=box)
+        query, index = np.concatenate([query, full[again.query]]), np.concatenate([index, again.index])
+    return query, index
 
 
 def _rowdot_rows(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
@@ -39,6 +70,22 @@ def _rowdot_rows(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarra
     for c in range(1, v.shape[1]):
         out += v[:, c] * np.take(table[:, c], row)
     return out
+
+
+def group_sums(query: np.ndarray, block: np.ndarray, n: int) -> np.ndarray:
+    """Sums (n, k) per group of the rows of ``block`` (k, P): ``out[g, i] = sum of block[i, p] over query[p] == g``,
+    ``query`` (P,) ints in 0 .. n - 1. Where ``query`` is sorted (a pair list's), one ``np.add.reduceat`` over
+    the contiguous rows (pairwise sums: 2.4x faster than one bincount per row, measured at 2.6e5 pairs x 9);
+    else one bincount per row."""
+    k, size = block.shape
+    if size and np.any(query[1:] < query[:-1]):
+        return np.stack([np.bincount(query, block[i], n) for i in range(k)], axis=1)
+    out = np.zeros((k, n))
+    if size:
+        counts = np.bincount(query, minlength=n)
+        has = counts > 0
+        out[:, has] = np.add.reduceat(block, (np.cumsum(counts) - counts)[has], axis=1)
+    return out.T
 
 
 def _group_min(group: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -80,19 +127,32 @@ def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, 
             one = np.where(np.isfinite(plus), plus, minus)
             elem = np.where(both, 0.5 * (plus + minus), np.where(np.isfinite(one), one, spacing))
         else:
-            pairs = pairs_within(pts, pts, 3.0 * spacing, box=box)
-            keep = pairs.index != pairs.query
-            q, dist = pairs.query[keep], pairs.distance[keep]
-            order = np.lexsort((dist, q))
-            q, dist = q[order], dist[order]
-            start = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(idx)))])
-            rank = np.arange(len(q)) - start[q]
-            near = rank < k - 1
-            cnt = np.bincount(q[near], minlength=len(idx))
-            mean = np.bincount(q[near], dist[near], len(idx)) / np.maximum(cnt, 1)
-            elem = np.where(cnt > 0, mean**2, spacing**2)
+            elem = _nearest_mean_squared(pts, k - 1, 3.0 * spacing, spacing, box)
         out[idx] = elem
     return out
+
+
+def _nearest_mean_squared(pts: np.ndarray, k: int, radius: float, spacing: float, box) -> np.ndarray:
+    """Squared mean distance (n,) [m^2] from each point of ``pts`` (n, d) to its ``k`` nearest other points
+    within ``radius`` [m] (``spacing^2`` where none): a k-nearest query, the distances then measured as
+    :func:`~mpsshear.neighbors.pairs_within` measures them and summed nearest first."""
+    n = len(pts)
+    origin, span = _frame(pts, pts[:0])
+    coords, size = _tree_coordinates(pts, box, origin, span)
+    tree = cKDTree(coords, boxsize=size, balanced_tree=False, compact_nodes=False)
+    found, idx = tree.query(coords, k=min(k + 1, n), distance_upper_bound=radius)
+    found, idx = found.reshape(n, -1), idx.reshape(n, -1)
+    own = np.arange(n)[:, None]
+    other = np.isfinite(found) & (idx != own)
+    # the k first other points of each row (the point itself is among the k + 1, or k + 1 others are)
+    other &= np.cumsum(other, axis=1) <= k
+    q, j = np.nonzero(other)  # row-major: by point, nearest first
+    _, dist = displacements(pts, pts, idx[q, j], q, box=box)
+    inside = dist < radius
+    q, dist = q[inside], dist[inside]
+    cnt = np.bincount(q, minlength=n)
+    mean = np.bincount(q, dist, n) / np.maximum(cnt, 1)
+    return np.where(cnt > 0, mean ** 2, spacing ** 2)
 
 
 def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subset=None):
@@ -119,7 +179,7 @@ DENSITY_EDGE = 0.2
 
 def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, spacing: float, *,
                      axis: np.ndarray | None = None, radius: np.ndarray | None = None,
-                     box: Box | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     box: Box | None = None, pairs=None) -> tuple[np.ndarray, np.ndarray]:
     """Areas (N,) [m^2] of the points (N, 3) [m] of a curved 3D wall row from its own density: the integral
     of a Gaussian of width ``DENSITY_SIGMA`` spacings over the surface divided by its sum over the
     same-``body`` points within ``DENSITY_REACH`` spacings (the point itself included).
@@ -131,16 +191,21 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
     (NaN elsewhere), the arc across the axis combined with the offset along it (a cylinder is developable:
     exact). Returns ``(area, interior)``: ``interior`` (N,) bool False at an edge of the row
     (:data:`DENSITY_EDGE`) and everywhere when a periodic box is shorter than twice the reach (its minimum
-    images would miss neighbours)."""
+    images would miss neighbours). ``pairs``: the points' pairs within ``DENSITY_REACH`` spacings, when
+    searched already (:func:`~mpsshear.neighbors.pairs_among`)."""
     point = np.asarray(point, dtype=float)
     n = len(point)
     sigma, reach = DENSITY_SIGMA * spacing, DENSITY_REACH * spacing
     if box is not None and np.any(box.periodic & (box.length < 2.0 * reach)) or n == 0:
         return np.full(n, spacing ** 2), np.zeros(n, bool)
-    pairs = pairs_within(point, point, reach, box=box)
-    same = np.take(body, pairs.index) == np.take(body, pairs.query)
-    q = pairs.query[same]
-    disp = np.asarray(pairs.displacement)[same]
+    if pairs is None:
+        pairs = pairs_within(point, point, reach, box=box)
+    if n and np.all(body == body[0]):  # one body: every pair
+        q, disp = pairs.query, np.asarray(pairs.displacement)
+    else:
+        same = np.take(body, pairs.index) == np.take(body, pairs.query)
+        q = pairs.query[same]
+        disp = take_rows(pairs.displacement, same)
     d2 = np.einsum("pd,pd->p", disp, disp)
     if axis is not None and radius is not None:
         cyl = np.isfinite(np.take(radius, q))
@@ -151,10 +216,46 @@ def density_elements(point: np.ndarray, normal: np.ndarray, body: np.ndarray, sp
             arc = 2.0 * r_c * np.arcsin(np.clip(chord / (2.0 * r_c), 0.0, 1.0))
             d2[cyl] = arc ** 2 + along ** 2
     w = np.exp(-0.5 * d2 / sigma ** 2)
-    total = np.bincount(q, w, n)
     # the weighted mean offset along the tangent plane: ~0 inside a row, about the width at its edge
     z = _rowdot_rows(disp, normal, q)
-    mean = np.stack([np.bincount(q, w * (disp[:, k] - z * np.take(normal[:, k], q)), n) for k in range(3)], axis=1)
+    sums = group_sums(q, np.stack([w] + [w * (disp[:, k] - z * np.take(normal[:, k], q)) for k in range(3)]), n)
+    total, mean = sums[:, 0], sums[:, 1:]
     interior = np.linalg.norm(mean, axis=1) <= DENSITY_EDGE * sigma * total
     norm = 2.0 * np.pi * sigma ** 2 * (1.0 - np.exp(-0.5 * (reach / sigma) ** 2))
     return norm / np.maximum(total, 1e-300), interior
+
+
+def spherical_cell_areas(unit: np.ndarray, threshold: float = 1e-6) -> np.ndarray:
+    """Areas (N,) of the spherical Voronoi cells of points (N, 3) on the unit sphere, as
+    ``scipy.spatial.SphericalVoronoi(unit).calculate_areas()`` (the same cells, summed in another order;
+    its refusals too: a ``ValueError`` for points of rank below 3 or two closer than ``threshold``).
+
+    The Voronoi vertices are the outward unit normals of the convex hull's facets (qhull); each hull edge
+    ``(i, j)`` between facets ``f``, ``g`` is the Voronoi edge from ``c_f`` to ``c_g``, which bounds the
+    cells of ``i`` and ``j``: each cell is the fan of spherical triangles ``(p_i, c_f, c_g)`` over its
+    edges (solid angles by Van Oosterom and Strackee), with no sorting of each cell's vertices (scipy's
+    per-cell loop: a third of the time at 5e3 points)."""
+    from scipy.spatial import ConvexHull
+
+    unit = np.asarray(unit, dtype=float)
+    n = len(unit)
+    if np.linalg.matrix_rank(unit - unit[0], tol=threshold) < 3:
+        raise ValueError("Rank of input points must be at least 3")
+    if cKDTree(unit, balanced_tree=False, compact_nodes=False).query_pairs(threshold):
+        raise ValueError("Duplicate generators present.")
+    hull = ConvexHull(unit)
+    centre = hull.equations[:, :3]
+    facets, across = hull.simplices, hull.neighbors
+    area = np.zeros(n)
+    for k in range(3):  # the edge opposite vertex k of every facet, once (from the facet of smaller index)
+        f = np.flatnonzero(np.arange(len(facets)) < across[:, k])
+        g = across[f, k]
+        c_f, c_g = centre[f], centre[g]
+        fg = np.einsum("ij,ij->i", c_f, c_g)
+        cross = np.cross(c_f, c_g)
+        for v in (facets[f, (k + 1) % 3], facets[f, (k + 2) % 3]):
+            p = unit[v]
+            det = np.einsum("ij,ij->i", p, cross)
+            den = 1.0 + np.einsum("ij,ij->i", p, c_f) + fg + np.einsum("ij,ij->i", c_g, p)
+            area += np.bincount(v, np.abs(2.0 * np.arctan2(det, den)), n)
+    return area
