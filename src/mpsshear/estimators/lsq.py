@@ -256,10 +256,9 @@ def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarr
     for groups, width in _blocks(counts, row_bytes):
         lane = np.arange(width)
         valid = lane[None, :] < counts[groups][:, None]  # (n, width)
-        pos = start[groups][:, None] + np.where(valid, lane[None, :], 0)
-        if perm is not None:
+        pos = np.where(valid, start[groups][:, None] + lane[None, :], pad)
+        if perm is not None:  # (ending in pad itself: the padded lanes stay at the zero sample)
             pos = np.take(perm, pos)
-        pos[~valid] = pad
         if basis is None:
             X = np.take(source, pos, axis=0)  # (n, width, p)
             Xt = X.transpose(0, 2, 1)
@@ -335,6 +334,8 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
         count = sums.of((w[:n] > 0).astype(float))
         wsum = sums.of(w[:n])
     perm, start = _group_order(group, n_groups, counts)
+    if perm is not None:
+        perm = np.append(perm, n)  # the zero sample maps to itself
     second = None
     if also is not None:
         rhs2 = np.asarray(also[1], dtype=float)
