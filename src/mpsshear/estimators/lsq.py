@@ -152,6 +152,8 @@ def _pseudo_inverse(A: np.ndarray, rcond: float, limit: float | None):
             with np.errstate(over="ignore", invalid="ignore"):
                 bound = np.sqrt(np.einsum("nij,nij->n", A, A) * np.einsum("nij,nij->n", inv, inv))
             settled = np.isfinite(bound) & (bound <= min(float(limit) ** 2, 0.5 / rcond))
+            if settled.all():  # the common case: no copy
+                return inv, np.sqrt(bound)
             A_inv[settled] = inv[settled]
             condition[settled] = np.sqrt(bound[settled])
             todo = np.flatnonzero(~settled)
@@ -190,12 +192,15 @@ def _padded(columns: np.ndarray) -> np.ndarray:
 
 
 class _Parts:
-    """One fit's per-group arrays, filled block by block: ``A``, ``B`` (n_groups, p, p) (B is A unweighted),
-    ``condition`` (n_groups,), ``A_inv`` (n_groups, p, p), ``coef`` (n_groups, p, k), ``rss`` (n_groups, k)."""
+    """One fit's per-group arrays, filled block by block: weighted, ``A`` and ``B`` (n_groups, p, p), unweighted
+    (B = A) ``trace`` (n_groups,) of ``A^+ A`` instead; ``condition`` (n_groups,), ``A_inv`` (n_groups, p, p),
+    ``coef`` (n_groups, p, k), ``rss`` (n_groups, k)."""
 
     def __init__(self, n_groups: int, p: int, k: int, weighted: bool):
-        self.A = np.zeros((n_groups, p, p))
-        self.B = np.zeros((n_groups, p, p)) if weighted else self.A
+        self.weighted = weighted
+        self.A = np.zeros((n_groups, p, p)) if weighted else None
+        self.B = np.zeros((n_groups, p, p)) if weighted else None
+        self.trace = None if weighted else np.zeros(n_groups)
         self.condition = np.full(n_groups, np.inf)
         self.A_inv = np.zeros((n_groups, p, p))
         self.coef = np.zeros((n_groups, p, k))
@@ -205,9 +210,12 @@ class _Parts:
         """Solve a block's ``groups`` (n,) from their ``A_b`` (n, p, p) and ``R_b`` (n, p, k), the residuals
         sample by sample from the padded rows ``X`` (n, width, p), ``U`` (n, width, k) at weights ``wp``
         (n, width; None: 1, the padded lanes being zero rows)."""
-        self.A[groups] = A_b
         inv_b, self.condition[groups] = _pseudo_inverse(A_b, rcond, limit)
         self.A_inv[groups] = inv_b
+        if self.weighted:
+            self.A[groups] = A_b
+        else:  # trace(A^+ A): the rank (the covariance's degrees of freedom)
+            self.trace[groups] = np.einsum("nij,nji->n", inv_b, A_b)
         coef_b = inv_b @ R_b
         self.coef[groups] = coef_b
         resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
@@ -217,11 +225,11 @@ class _Parts:
             resid *= resid
             self.rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
 
-    def fit(self, count: np.ndarray, wsum: np.ndarray, weighted: bool) -> Fit:
+    def fit(self, count: np.ndarray, wsum: np.ndarray) -> Fit:
         """The :class:`Fit` of these sums, ``count`` (n_groups,) rows and ``wsum`` (n_groups,) weights a group."""
-        if not weighted:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity), trace(A^+ A) the rank
+        if not self.weighted:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity)
             cov_shape = self.A_inv
-            trace = np.einsum("nij,nji->n", self.A_inv, self.A)
+            trace = self.trace
         else:
             AB = self.A_inv @ self.B
             cov_shape = AB @ self.A_inv
@@ -342,5 +350,5 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
         second = (np.asarray(also[0], dtype=np.intp), _padded(rhs2[:, None] if rhs2.ndim == 1 else rhs2), also[2])
     main, sub = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm, start, rcond, condition_limit,
                               second)
-    fit = main.fit(count, wsum, w is not None)
-    return fit if sub is None else (fit, sub.fit(count, wsum, False))
+    fit = main.fit(count, wsum)
+    return fit if sub is None else (fit, sub.fit(count, wsum))
