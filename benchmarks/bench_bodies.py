@@ -70,10 +70,10 @@ fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks
 and a scene built in a third of today's time.
 
 2026-12-25, h/lsq (the fits; measured with ``/work/wt/_p9/sphere_speed.py``, CPU, best of 3, interleaved
-with main's code on the same machine, load average 1.4-1.7 on 2 cores): the default against the bare search,
-sphere a/l0 = 20 undeclared 8.0-8.6x -> 6.2x (0.69-0.74 -> 0.54-0.57 s), declared 6.4-6.5x -> 4.7x
-(0.53-0.57 -> 0.41 s). The fits' own CPU (the pressure fit without its search, the shear fits, the resolution
-indicator) 0.27-0.29 -> 0.11-0.12 s: the pressure cubic formed block by block from (d, s) inside
+with main's code on the same machine, load average 1.4-2.3 on 2 cores, three runs): the default against the bare
+search, sphere a/l0 = 20 undeclared 8.0-8.6x -> 6.2-6.4x (0.69-0.74 -> 0.52-0.57 s), declared 6.4-7.0x ->
+4.7-5.1x (0.53-0.57 -> 0.41-0.44 s). The fits' own CPU (the pressure fit without its search, the shear fits, the
+resolution indicator) 0.27-0.30 -> 0.12 s (2.3x): the pressure cubic formed block by block from (d, s) inside
 ``batched_lstsq`` (no (P, 20) design, no Fortran->C copy), blocks of 2 MB padded with a zero sample (no weight
 pass), the condition's eigenvalues only where the Frobenius bound does not settle ``MAX_CONDITION``, the
 indicator's cubic fitted in the pressure fit's blocks (the same samples in 3D). Results identical to round-off
