@@ -212,20 +212,19 @@ def _shared_radius(pca_radius: float, spacing: float, wall_offset: float, dim: i
 
 
 def _among(shared: dict, rows: np.ndarray, radius: float, points: np.ndarray | None = None,
-           box: Box | None = None):
+           box: Box | None = None, kept: dict | None = None):
     """The pairs among the wall rows ``rows`` (ascending) closer than ``radius`` [m], same body only, from
     each estimated body's one search (``shared``: body -> (its wall rows, their pairs)), numbered as
     ``rows``: what a search among ``rows`` would give, less the pairs across bodies (which every user of
     these pairs drops). ``points`` (len(rows), d): measure between these instead
-    (:func:`~mpsshear.neighbors.pairs_among`). The last answer at each radius is kept in ``shared`` and
-    given again for the same rows (the osculating surfaces ask for the refine's pairs)."""
-    memo = shared.setdefault("answers", {})
-    last = memo.get(radius)
+    (:func:`~mpsshear.neighbors.pairs_among`). ``kept``: the last answer at each radius, given again for
+    the same rows (the osculating surfaces ask for the refine's pairs)."""
+    last = None if kept is None else kept.get(radius)
     if points is None and last is not None and np.array_equal(last[0], rows):
         return last[1]
-    pairs = _among_bodies([v for k, v in shared.items() if k != "answers"], rows, radius, points, box)
-    if points is None:
-        memo[radius] = (rows, pairs)
+    pairs = _among_bodies(list(shared.values()), rows, radius, points, box)
+    if points is None and kept is not None:
+        kept[radius] = (rows, pairs)
     return pairs
 
 
@@ -306,6 +305,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     point = w_pos.copy()
     w_dist = np.full(len(w_pos), np.nan)  # signed distance to the declared surface (NaN: estimated)
     shared = {}  # body -> (its wall rows, the pairs among them within _shared_radius)
+    kept = {}  # radius -> (rows, pairs): _among's last answers
     for b, body in enumerate(bodies):
         mine = np.flatnonzero(w_body == b)
         if not len(mine):
@@ -340,7 +340,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         fit = {}  # the refine's quadric fit, which the osculating surfaces reuse where their pairs are its
         normal[refined], quality[refined] = geometry.refine_normals(
             take_rows(w_pos, refined), take_rows(normal, refined), FACING_PCA_RADIUS * spacing, box=box,
-            pairs=_among(shared, refined, FACING_PCA_RADIUS * spacing), fit=fit if dim == 3 else None)
+            pairs=_among(shared, refined, FACING_PCA_RADIUS * spacing, kept=kept), fit=fit if dim == 3 else None)
         point[refined] = w_pos[refined] + wall_offset * normal[refined]
         again = np.flatnonzero(facing & estimated)
         facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
@@ -386,9 +386,9 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
         # (d to it, the frame at each sample's foot); no_curvature where it curves otherwise (a saddle, a
         # corner, a poor normal)
         est = np.flatnonzero(estimated)
+        osc_pairs = _among(shared, sel[est], FACING_PCA_RADIUS * spacing, kept=kept)
         osc = geometry.osculating_surfaces(take_rows(w_pos, est), take_rows(normal, est), w_body[est],
-                                           FACING_PCA_RADIUS * spacing, box=box,
-                                           pairs=_among(shared, sel[est], FACING_PCA_RADIUS * spacing), fit=fit)
+                                           FACING_PCA_RADIUS * spacing, box=box, pairs=osc_pairs, fit=fit)
         curv, axis, largest, cylindrical = osc["curvature"], osc["axis"], osc["largest"], osc["cylindrical"]
         curving = largest * search_radius > NO_CURVATURE_MIN
         fits = curving & cylindrical & (quality[est] <= POOR_NORMAL_QUALITY) & (np.abs(curv) * search_radius > 1e-6)

@@ -9,7 +9,8 @@ from scipy.spatial import cKDTree
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
 from mpsshear.geometry.rows import _rowdot_rows, group_sums
-from mpsshear.neighbors import Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within, take_rows
+from mpsshear.neighbors import (Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within,
+                                take_rows)
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
            "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
