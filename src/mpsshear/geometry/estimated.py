@@ -193,8 +193,7 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     if pairs is None:
         pairs = pairs_within(position, position, radius, box=box)
     agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
-    q = pairs.query[agree]
-    disp = take_rows(pairs.displacement, agree)
+    q, disp = _kept_pairs(pairs, agree)
     evals, out, cov = _pca_lines(q, disp, n)
     spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
     quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
@@ -208,6 +207,18 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     if fit is not None:
         fit.update(query=q, displacement=disp, normal=out, coef=coef)
     return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
+
+
+def _kept_pairs(pairs: PairList, keep: np.ndarray):
+    """``(query, displacement)`` of the pairs where ``keep`` (P,) is True (the arrays themselves when every one is)."""
+    if keep.all():
+        return pairs.query, pairs.displacement
+    return pairs.query[keep], take_rows(pairs.displacement, keep)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal arrays (the same object, or equal element by element)."""
+    return a is b or np.array_equal(a, b)
 
 
 #: a facing row whose RMS offset from its local quadric (arc) exceeds this fraction of the PCA radius,
@@ -252,9 +263,9 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
         pairs = pairs_within(position, position, radius, box=box)
     agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
         (np.take(body, pairs.index) == np.take(body, pairs.query))
-    q, disp = pairs.query[agree], take_rows(pairs.displacement, agree)
+    q, disp = _kept_pairs(pairs, agree)
     if fit and len(fit["query"]) == len(q) and np.array_equal(fit["normal"], normal) and \
-            np.array_equal(fit["query"], q) and np.array_equal(fit["displacement"], disp):
+            _same(fit["query"], q) and _same(fit["displacement"], disp):
         coef = fit["coef"]
     else:
         coef, _ = _quadric_fit(q, disp, normal, n)
