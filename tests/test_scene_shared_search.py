@@ -185,3 +185,24 @@ def test_refine_and_osculating_from_shared_pairs_match_their_own_search():
         np.testing.assert_allclose(o1[key], o2[key], rtol=1e-10, atol=1e-12 / a)
     for key in ("cylindrical", "spherical"):
         np.testing.assert_array_equal(o1[key], o2[key])
+
+
+def test_shared_pairs_of_two_bodies_are_a_search_of_the_rows_without_the_pairs_across():
+    from mpsshear.estimators.scene import _among
+
+    rng = np.random.default_rng(9)
+    pts = rng.uniform(0, 1, (1000, 3))
+    body = rng.integers(0, 2, 1000)  # two walls whose rows interleave in the particle order
+    shared = {}
+    for b in (0, 1):
+        mine = np.flatnonzero(body == b)
+        shared[b] = (mine, pairs_self(pts[mine], 0.15))
+    rows_ = np.sort(rng.choice(1000, 600, replace=False))
+    kept = {}
+    got = _among(shared, rows_, 0.1, kept=kept)
+    full = pairs_within(pts[rows_], pts[rows_], 0.1)
+    same = body[rows_][full.query] == body[rows_][full.index]
+    for a, b in zip(_sorted_pairs(got), _sorted_pairs(full.subset(same))):
+        np.testing.assert_array_equal(a, b)
+    assert np.all(np.diff(got.query) >= 0)
+    assert _among(shared, rows_.copy(), 0.1, kept=kept) is got  # the same rows again: the kept answer
