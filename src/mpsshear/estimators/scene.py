@@ -32,7 +32,7 @@ from mpsshear.errors import EstimatorError
 from mpsshear.estimators import status as st
 from mpsshear.estimators.scene_checks import (check_declared, check_motion, check_periodic, check_row_offset,
                                               may_rotate, orient_planes, warn_off_surface)
-from mpsshear.neighbors import Box, PairList, finite_rows, near_mask, pairs_among, pairs_self, pairs_within, take_rows
+from mpsshear.neighbors import Box, finite_rows, near_mask, pairs_among_groups, pairs_self, pairs_within, take_rows
 
 
 #: estimated normals with quality above this are flagged poor_normal (geometry.refine_normals: the facing
@@ -199,16 +199,21 @@ def _assign(case_walls: list[dict], solid_pos: np.ndarray, fluid_pos: np.ndarray
     return body, surfaces
 
 
-def _shared_radius(pca_radius: float, spacing: float, wall_offset: float, dim: int) -> float:
-    """[m] the one search among an estimated wall's particles: the rough PCA's radius, and wide enough for
-    the refine, the osculating surfaces and (3D) the density elements of the surface points, which stand
-    up to ``wall_offset`` off the particles (twice that between two points; a relative margin of 1e-9)."""
+def _later_radius(spacing: float, wall_offset: float, dim: int) -> float:
+    """[m] the pairs among an estimated wall's facing particles that the refine, the osculating surfaces and
+    (3D) the density elements of the surface points read; the surface points stand up to ``wall_offset`` off
+    the particles (twice that between two points; a relative margin of 1e-9)."""
     if dim != 3:
-        return max(pca_radius, FACING_PCA_RADIUS * spacing)
+        return FACING_PCA_RADIUS * spacing
     dense = geometry.DENSITY_REACH * spacing
     if wall_offset:
         dense = (dense + 2.0 * abs(wall_offset)) * (1.0 + 1e-9)
-    return max(pca_radius, FACING_PCA_RADIUS * spacing, dense)
+    return max(FACING_PCA_RADIUS * spacing, dense)
+
+
+#: a wall whose facing particles are fewer than this fraction of its wall-kind ones (SPH rows) searches among
+#: them afresh for the later neighbourhoods, rather than cutting them from the rough normals' search
+RESEARCH_FRACTION = 0.6
 
 
 def _among(shared: dict, rows: np.ndarray, radius: float, points: np.ndarray | None = None,
@@ -222,37 +227,10 @@ def _among(shared: dict, rows: np.ndarray, radius: float, points: np.ndarray | N
     last = None if kept is None else kept.get(radius)
     if points is None and last is not None and np.array_equal(last[0], rows):
         return last[1]
-    pairs = _among_bodies(list(shared.values()), rows, radius, points, box)
+    pairs = pairs_among_groups(list(shared.values()), rows, radius, points=points, box=box)
     if points is None and kept is not None:
         kept[radius] = (rows, pairs)
     return pairs
-
-
-def _among_bodies(shared: list, rows: np.ndarray, radius: float, points: np.ndarray | None, box: Box | None):
-    """:func:`_among` without the kept answers: ``shared`` a list of (wall rows, their pairs)."""
-    parts = []
-    for mine, pairs in shared:
-        at = np.searchsorted(mine, rows)
-        hit = np.flatnonzero(mine[np.minimum(at, len(mine) - 1)] == rows)
-        if not len(hit):
-            continue
-        sub = pairs_among(pairs, at[hit], len(mine), radius, box=box,
-                          points=None if points is None else take_rows(points, hit))
-        if len(hit) == len(rows):
-            return sub
-        parts.append((hit, sub))
-    if not parts:
-        empty = np.zeros(0, dtype=np.intp)
-        return PairList(empty, empty, np.zeros(len(rows) + 1, dtype=np.intp), np.zeros((0, box.length.size)),
-                        np.zeros(0))
-    q = np.concatenate([hit[sub.query] for hit, sub in parts])
-    order = np.argsort(q, kind="stable")
-    q = q[order]
-    index = np.concatenate([hit[sub.index] for hit, sub in parts])[order]
-    disp = np.concatenate([sub.displacement for _, sub in parts])[order]
-    dist = np.concatenate([sub.distance for _, sub in parts])[order]
-    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(rows)))]).astype(np.intp)
-    return PairList(q, index, offset, disp, dist)
 
 
 def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: dict, *, spacing: float,
@@ -304,7 +282,7 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     estimated = np.zeros(len(w_pos), bool)
     point = w_pos.copy()
     w_dist = np.full(len(w_pos), np.nan)  # signed distance to the declared surface (NaN: estimated)
-    shared = {}  # body -> (its wall rows, the pairs among them within _shared_radius)
+    shared = {}  # body -> (wall rows, the pairs among them: the rough normals', then _later_radius's)
     kept = {}  # radius -> (rows, pairs): _among's last answers
     for b, body in enumerate(bodies):
         mine = np.flatnonzero(w_body == b)
@@ -321,10 +299,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             # search serves every later neighbourhood among them (refine, osculating surfaces, densities)
             pca_radius = ROUGH_PCA_SPACINGS * spacing
             rough_pos, orient_radius = take_rows(w_pos, mine), 2.5 * pca_radius
-            shared_radius = _shared_radius(pca_radius, spacing, wall_offset, dim)
-            shared[b] = (mine, pairs_self(rough_pos, shared_radius, box=box))
-            rough_pairs = shared[b][1] if shared_radius == pca_radius else \
-                pairs_among(shared[b][1], mine, len(mine), pca_radius)
+            shared[b] = (mine, pairs_self(rough_pos, pca_radius, box=box))
+            rough_pairs = shared[b][1]
             # the sign reads fluid within orient_radius only (estimate_normals: trees over the bands of fluid
             # near the wall, not over the whole snapshot)
             normal[mine], quality[mine], _ = geometry.estimate_normals(
@@ -336,12 +312,19 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     if estimated.any():
         # the rough normals above see every row of a multi-row wall (poor quality, tilted at open ends):
         # estimate again from the facing row alone, then keep the particles still facing with those
+        later = _later_radius(spacing, wall_offset, dim)
+        for b, (mine, pairs) in list(shared.items()):
+            rows = mine[facing[mine]]
+            if later > ROUGH_PCA_SPACINGS * spacing or len(rows) < RESEARCH_FRACTION * len(mine):
+                shared[b] = (rows, pairs_self(take_rows(w_pos, rows), later, box=box))
         refined = np.flatnonzero(facing & estimated)
         fit = {}  # the refine's quadric fit, which the osculating surfaces reuse where their pairs are its
         normal[refined], quality[refined] = geometry.refine_normals(
             take_rows(w_pos, refined), take_rows(normal, refined), FACING_PCA_RADIUS * spacing, box=box,
             pairs=_among(shared, refined, FACING_PCA_RADIUS * spacing, kept=kept), fit=fit if dim == 3 else None)
         point[refined] = w_pos[refined] + wall_offset * normal[refined]
+        if dim == 2:
+            shared.clear()  # (its last use: the memory of the pairs back)
         again = np.flatnonzero(facing & estimated)
         facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
                                              spacing, box=box)
@@ -438,6 +421,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
                 pairs=_among(shared, sel[est], geometry.DENSITY_REACH * spacing, points=moved, box=box))
             take = (fits | round_) & inner & (area > 0.5 * element[est]) & (area < 2.0 * element[est])
             element[est[take]] = area[take]
+        shared.clear()  # (their last use: the memory of the pairs back)
+        kept.clear()
     w_vel = take_rows(velocity, w_part)
     bad = ~finite_rows(w_vel)
     flag = np.zeros(len(sel), np.int8)

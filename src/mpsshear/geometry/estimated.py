@@ -52,10 +52,11 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     return _unit(normal), quality, oriented
 
 
-#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius: the
-#: ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it (fluid rows
-#: from one spacing out; 3.4 spacings at a 4.8-spacing PCA radius); the few with fewer there are searched again
-ORIENT_FIRST = 0.7
+#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius (4.1 spacings
+#: at 4.8): the ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it
+#: (fluid rows from one spacing out); the few with fewer there (deeper SPH rows) are searched again. Measured on
+#: the a/l0 = 20 MPS sphere and the a/l0 = 10 SPH one: 24 / 19 ms at 0.7, 22 / 13 ms at 0.85, 28 / 14 ms at 1
+ORIENT_FIRST = 0.85
 
 
 def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int, reach: float, first: float,

@@ -17,13 +17,14 @@ Every name is importable from ``mpsshear.neighbors`` as before the split.
 
 from mpsshear.neighbors.box import (Box, _frame, _tree_coordinates, column_max, column_min, finite_rows, make_box,
                                     minimum_image, take_rows)
-from mpsshear.neighbors.near import _anchor_keys, _dilated_grid, near_mask, pairs_among, pairs_self
+from mpsshear.neighbors.near import (_anchor_keys, _dilated_grid, near_mask, pairs_among, pairs_among_groups,
+                                    pairs_self)
 from mpsshear.neighbors.pairs import PairList, displacements, nearest_distance, nearest_k, pairs_within
 from mpsshear.neighbors.spacing import (SPACING_FULL_FLUID, SPACING_MIN_FLUID, SPACING_RATIO, SPACING_SAMPLE,
                                         SPACING_SPARSE_LOW, check_spacing, fluid_spacing, spacing_mismatch)
 
-__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "pairs_among", "pairs_self",
-           "nearest_distance", "minimum_image",
+__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "pairs_among", "pairs_among_groups",
+           "pairs_self", "nearest_distance", "minimum_image",
            "finite_rows", "column_min", "column_max", "take_rows",
            "displacements", "fluid_spacing", "nearest_k", "check_spacing", "spacing_mismatch", "SPACING_RATIO",
            "SPACING_MIN_FLUID", "SPACING_SAMPLE", "SPACING_FULL_FLUID", "SPACING_SPARSE_LOW"]

@@ -190,3 +190,37 @@ def _dilated_grid(ac: list, size: np.ndarray, strides: np.ndarray, periodic: np.
                 grid[tuple(head)] |= source[tuple(tail)]
                 grid[tuple(tail)] |= source[tuple(head)]
     return grid.ravel()
+
+
+def pairs_among_groups(groups: list, rows: np.ndarray, radius: float, *, points: np.ndarray | None = None,
+                       box: Box | None = None) -> PairList:
+    """:func:`pairs_among` over several searches: ``groups`` a list of ``(members, pairs)``, each the point
+    indices (ascending) of one group and the pairs of a search among them (numbered as ``members``); returns
+    the pairs among ``rows`` (ascending indices into the same point set) closer than ``radius`` [m] whose two
+    ends are in one group, numbered as ``rows`` and sorted by query (the pairs across groups never appear:
+    each group searched alone). ``points`` (len(rows), d): measure between these instead."""
+    parts = []
+    for members, pairs in groups:
+        if not len(members):
+            continue
+        at = np.searchsorted(members, rows)
+        hit = np.flatnonzero(members[np.minimum(at, len(members) - 1)] == rows)
+        if not len(hit):
+            continue
+        sub = pairs_among(pairs, at[hit], len(members), radius, box=box,
+                          points=None if points is None else take_rows(points, hit))
+        if len(hit) == len(rows):
+            return sub
+        parts.append((hit, sub))
+    if not parts:
+        dim = points.shape[1] if points is not None else next((p.displacement.shape[1] for _, p in groups), 3)
+        empty = np.zeros(0, dtype=np.intp)
+        return PairList(empty, empty, np.zeros(len(rows) + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
+    q = np.concatenate([hit[sub.query] for hit, sub in parts])
+    order = np.argsort(q, kind="stable")
+    q = q[order]
+    index = np.concatenate([hit[sub.index] for hit, sub in parts])[order]
+    disp = np.concatenate([sub.displacement for _, sub in parts])[order]
+    dist = np.concatenate([sub.distance for _, sub in parts])[order]
+    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=len(rows)))]).astype(np.intp)
+    return PairList(q, index, offset, disp, dist)
