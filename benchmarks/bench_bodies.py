@@ -69,27 +69,29 @@ fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks
 (``wall_pressure.PRESSURE_BASIS = "quadratic"``: about 0.15 s less, the wall pressure at twice the error)
 and a scene built in a third of today's time.
 
-2026-12-25, h/build (building the scene, issue 18): one self-join search among an undeclared wall's particles
-(``neighbors.pairs_self``) cut to every smaller neighbourhood (``neighbors.pairs_among``: the refine, the
-osculating surfaces, the density elements; the refine's quadric fit reused by the osculating surfaces), the 3x3
-PCA eigenpairs in closed form (LAPACK where the two smallest are within 1 % of the spread), the group sums in one
-``np.add.reduceat`` a block, the orientation's 16-nearest sums over a narrower band, 3D surface elements and
-facing candidates from k-nearest queries, the sphere's Voronoi areas from the hull directly
-(``geometry.rows.spherical_cell_areas``), and the spacing and coincident-particle checks cheaper for the same
-answers. CPU, best of 5, interleaved runs of the start commit (4cb4619) and the branch, load average ~1.5 on 2
-cores: ``build_scene`` alone by ``benchmarks/bench_scene.py``, the default ``wall_shear`` against the bare
-cKDTree build + ball query as in this script:
+2026-12-25, h/build (building the scene, issue 18): the rough normals' search among an undeclared wall's
+particles is a self-join (``neighbors.pairs_self``) cut to every smaller neighbourhood (``neighbors.pairs_among``:
+the refine, the osculating surfaces, the density elements; a second search among the facing row where it is a
+small part of the wall-kind rows or the surface points stand off them, SPH), the refine's quadric fit reused by
+the osculating surfaces, the 3x3 PCA eigenpairs in closed form (LAPACK where the two smallest are within 1 % of
+the spread), the group sums in one ``np.add.reduceat`` a block, the orientation's 16-nearest sums over a narrower
+band, 3D surface elements and facing candidates from k-nearest queries, the sphere's Voronoi areas from its hull
+directly (``geometry.rows.spherical_cell_areas``), and the spacing and coincident-particle checks cheaper for the
+same answers. CPU, best of 5, interleaved runs of the start commit (4cb4619) and the branch, load average 1.5-2
+on 2 cores: ``build_scene`` alone by ``benchmarks/bench_scene.py``, the default ``wall_shear`` against the bare
+cKDTree build + ball query as in this script (two runs of the branch around one of the start):
 
-    a/l0 = 20 sphere               build_scene before / after [s]    wall_shear default / bare search, before / after
-    undeclared                     0.204 / 0.088  (0.43)             7.96x / 6.19x   (0.680 / 0.535 s against 0.085 s)
-    declared                       0.076 / 0.033  (0.44)             6.29x / 5.22x   (0.537 / 0.490 s)
+    a/l0 = 20 sphere     build_scene before / after [s]    wall_shear default / bare search, before / after
+    undeclared           0.202 / 0.088  (0.44)             8.7x / 6.9x   (0.709 s / 0.552-0.625 s, bare 0.08-0.09 s)
+    declared             0.069 / 0.032  (0.47)             7.1x / 6.4x   (0.633 s / 0.535-0.576 s)
+    SPH rows, a/l0 = 10  0.089 / 0.051  (0.57)             (undeclared)
 
 check_spacing 30 -> 15 ms, particle_checks.screen 24 -> 9 ms. The normals, elements and curvatures equal
 before's to 1e-15 relative (sphere centres 6e-14 of the largest; declared sphere elements 1.7e-12: the Voronoi
 triangles summed in another order), wall_shear_stress within 9e-13 and wall_pressure within 1.2e-11 of its
-largest value on the 7 scenes of the check, every status equal. Short of the third for the undeclared build:
-what is left is the orientation's 16-nearest query (~17 ms, the same neighbours kept), the rough and refined
-PCA and the quadric fit over 3.6e5 and 1.4e5 pairs (~25 ms), the facing masks, densities and elements (~20 ms).
+largest value on the 7 scenes of the check, every status equal. Short of a third for the undeclared build: left
+are the orientation's 16-nearest query (~17 ms, the same neighbours kept), the rough and refined PCA and the
+quadric fit over 3.6e5 and 1.4e5 pairs (~25 ms), the facing masks, densities and elements (~20 ms).
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0

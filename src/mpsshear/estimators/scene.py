@@ -11,10 +11,11 @@ Speed (issue 18): the sign of the rough normals is read from the fluid within th
 (:func:`mpsshear.geometry.estimate_normals`), and one wall without a declared surface takes the unassigned
 solids without a connected-components search: ``build_scene`` 0.327 s of CPU before, 0.270 s after on the
 undeclared a/l0 = 20 sphere of benchmarks/bench_bodies.py (declared: 0.174 s, 0.121 s; cProfile, before and
-after run one after the other). Then one self-join search among an estimated wall's particles serves the rough
-normals, the refine, the osculating surfaces and the density elements (:func:`_among`, the refine's quadric fit
-reused), with closed-form PCA eigenpairs and k-nearest facing candidates and elements: 0.204 s -> 0.088 s
-undeclared, 0.076 s -> 0.033 s declared (benchmarks/bench_scene.py, interleaved runs).
+after run one after the other). Then the rough normals' self-join search among an estimated wall's particles
+serves the refine, the osculating surfaces and the density elements too (:func:`_among`; a second search among
+the facing row for SPH rows, :data:`RESEARCH_FRACTION`; the refine's quadric fit reused), with closed-form PCA
+eigenpairs and k-nearest facing candidates and elements: 0.202 s -> 0.088 s undeclared, 0.069 s -> 0.032 s
+declared (benchmarks/bench_scene.py, interleaved runs).
 """
 
 from __future__ import annotations
