@@ -9,7 +9,8 @@ from scipy.spatial import cKDTree
 from mpsshear.geometry.base import coordinate_frame as tangent_basis
 from mpsshear.geometry.base import unit as _unit
 from mpsshear.geometry.rows import _rowdot_rows, group_sums
-from mpsshear.neighbors import Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within, take_rows
+from mpsshear.neighbors import (Box, PairList, _frame, _tree_coordinates, displacements, near_mask, pairs_within,
+                                take_rows)
 
 __all__ = ["estimate_normals", "refine_normals", "osculating_cylinder", "osculating_surfaces", "axis_tangents",
            "local_curvature", "ORIENT_NEIGHBORS", "RESIDUAL_SCALE", "SPHERICAL_RATIO"]
@@ -51,10 +52,11 @@ def estimate_normals(wall_position: np.ndarray, fluid_position: np.ndarray, radi
     return _unit(normal), quality, oriented
 
 
-#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius: the
-#: ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it (fluid rows
-#: from one spacing out; 3.4 spacings at a 4.8-spacing PCA radius); the few with fewer there are searched again
-ORIENT_FIRST = 0.7
+#: the fluid band first searched for the orienting neighbours, as a fraction of the PCA radius (4.1 spacings
+#: at 4.8): the ORIENT_NEIGHBORS nearest fluid particles of a wall particle lie within about 2.6 spacings of it
+#: (fluid rows from one spacing out); the few with fewer there (deeper SPH rows) are searched again. Measured on
+#: the a/l0 = 20 MPS sphere and the a/l0 = 10 SPH one: 24 / 19 ms at 0.7, 22 / 13 ms at 0.85, 28 / 14 ms at 1
+ORIENT_FIRST = 0.85
 
 
 def _toward_fluid(fluid_position: np.ndarray, wall_position: np.ndarray, k: int, reach: float, first: float,
@@ -192,8 +194,7 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     if pairs is None:
         pairs = pairs_within(position, position, radius, box=box)
     agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
-    q = pairs.query[agree]
-    disp = take_rows(pairs.displacement, agree)
+    q, disp = _kept_pairs(pairs, agree)
     evals, out, cov = _pca_lines(q, disp, n)
     spans = evals[:, 1] > (1e-6 * radius) ** 2  # at least two neighbours apart along the row
     quality = np.where(spans, evals[:, 0] / np.where(spans, evals[:, 1], 1.0), 1.0)
@@ -207,6 +208,18 @@ def refine_normals(position: np.ndarray, normal: np.ndarray, radius: float, *, b
     if fit is not None:
         fit.update(query=q, displacement=disp, normal=out, coef=coef)
     return out, np.maximum(quality, (resid / (RESIDUAL_SCALE * radius)) ** 2)
+
+
+def _kept_pairs(pairs: PairList, keep: np.ndarray):
+    """``(query, displacement)`` of the pairs where ``keep`` (P,) is True (the arrays themselves when every one is)."""
+    if keep.all():
+        return pairs.query, pairs.displacement
+    return pairs.query[keep], take_rows(pairs.displacement, keep)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal arrays (the same object, or equal element by element)."""
+    return a is b or np.array_equal(a, b)
 
 
 #: a facing row whose RMS offset from its local quadric (arc) exceeds this fraction of the PCA radius,
@@ -251,9 +264,9 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
         pairs = pairs_within(position, position, radius, box=box)
     agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
         (np.take(body, pairs.index) == np.take(body, pairs.query))
-    q, disp = pairs.query[agree], take_rows(pairs.displacement, agree)
+    q, disp = _kept_pairs(pairs, agree)
     if fit and len(fit["query"]) == len(q) and np.array_equal(fit["normal"], normal) and \
-            np.array_equal(fit["query"], q) and np.array_equal(fit["displacement"], disp):
+            _same(fit["query"], q) and _same(fit["displacement"], disp):
         coef = fit["coef"]
     else:
         coef, _ = _quadric_fit(q, disp, normal, n)
