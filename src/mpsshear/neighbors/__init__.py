@@ -5,7 +5,7 @@ One job a module, each importing only those before it:
 - ``box.py``: :class:`Box` (periodic boxes, ``make_box``), the minimum image, cKDTree coordinates in a
   box, and the column-wise array helpers (``finite_rows``, ``take_rows``, ``column_min``/``column_max``);
 - ``pairs.py``: the queries, :func:`pairs_within` (a :class:`PairList`), :func:`displacements`,
-  :func:`nearest_distance`, :func:`nearest_k`;
+  :func:`nearest_distance`, :func:`nearest_k`, :func:`reuse_searches` (repeated searches served by one);
 - ``near.py``: :func:`near_mask`, the cheap superset of points near anchors (a cell grid, no tree);
 - ``spacing.py``: the fluid spacing (:func:`fluid_spacing`) and its check against a declared one
   (:func:`check_spacing`, :func:`spacing_mismatch`, :data:`SPACING_RATIO`).
@@ -16,11 +16,11 @@ Every name is importable from ``mpsshear.neighbors`` as before the split.
 from mpsshear.neighbors.box import (Box, _frame, _tree_coordinates, column_max, column_min, finite_rows, make_box,
                                     minimum_image, take_rows)
 from mpsshear.neighbors.near import _anchor_keys, _dilated_grid, near_mask
-from mpsshear.neighbors.pairs import PairList, displacements, nearest_distance, nearest_k, pairs_within
+from mpsshear.neighbors.pairs import PairList, displacements, nearest_distance, nearest_k, pairs_within, reuse_searches
 from mpsshear.neighbors.spacing import (SPACING_FULL_FLUID, SPACING_MIN_FLUID, SPACING_RATIO, SPACING_SAMPLE,
                                         SPACING_SPARSE_LOW, check_spacing, fluid_spacing, spacing_mismatch)
 
-__all__ = ["PairList", "Box", "make_box", "pairs_within", "near_mask", "nearest_distance", "minimum_image",
+__all__ = ["PairList", "Box", "make_box", "pairs_within", "reuse_searches", "near_mask", "nearest_distance", "minimum_image",
            "finite_rows", "column_min", "column_max", "take_rows",
            "displacements", "fluid_spacing", "nearest_k", "check_spacing", "spacing_mismatch", "SPACING_RATIO",
            "SPACING_MIN_FLUID", "SPACING_SAMPLE", "SPACING_FULL_FLUID", "SPACING_SPARSE_LOW"]

@@ -3,10 +3,16 @@
 A :class:`PairList` is the whole answer of a query: for query point ``i`` its neighbours are
 ``index[offset[i]:offset[i + 1]]`` (point indices, sorted by query) with displacements
 ``displacement[offset[i]:offset[i + 1]]`` (point - query, minimum image, [m]) and distances.
+
+Within :func:`reuse_searches` a search of the same points, queries and box as an earlier one, at a
+radius within its reach, is that search's subset (a scene's normals, refinement, osculating surfaces
+and surface elements ask the wall particles for their neighbours at 3.0-4.8 spacings: one search).
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,22 +110,98 @@ def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, qu
     return disp, dist
 
 
+#: the searches kept by :func:`reuse_searches` (None outside it): a list of :class:`_Kept`, newest last
+_KEPT: contextvars.ContextVar = contextvars.ContextVar("mpsshear_kept_searches", default=None)
+#: at most this many searches are kept at once (the oldest goes first)
+KEPT_SEARCHES = 4
+
+
+@dataclass(frozen=True)
+class _Kept:
+    """A search kept for reuse: copies of its points (N, d) and queries (M, d) [m] (the same object
+    for a search of a set against itself), its box, the radius [m] within which it holds every pair
+    and its answer."""
+
+    points: np.ndarray
+    queries: np.ndarray
+    box: Box | None
+    reach: float
+    pairs: PairList
+
+
+@contextlib.contextmanager
+def reuse_searches():
+    """Within the block, :func:`pairs_within` keeps its answers (the last :data:`KEPT_SEARCHES`) and
+    serves a later search of equal points, queries and box (compared by value) at a radius within a
+    kept one's from it: the pairs closer than the radius asked, each pair's numbers to the bit of a
+    fresh search's (the same displacements and the same test ``distance < radius``); only the order of
+    the pairs within one query may differ. The kept answers are let go at the end of the block."""
+    token = _KEPT.set([])
+    try:
+        yield
+    finally:
+        _KEPT.reset(token)
+
+
+def _same_box(a: Box | None, b: Box | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return np.array_equal(a.lower, b.lower) and np.array_equal(a.length, b.length)
+
+
+def _served(kept: list, points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: float,
+            box: Box | None) -> PairList | None:
+    """The answer of a search from a kept one that covers it (see :func:`reuse_searches`), else None."""
+    for k in reversed(kept):
+        if r_max > k.reach or k.points.shape != points.shape or k.queries.shape != queries.shape:
+            continue
+        if not (_same_box(k.box, box) and np.array_equal(k.points, points)
+                and (k.queries is k.points and queries is points or np.array_equal(k.queries, queries))):
+            continue
+        p = k.pairs
+        keep = np.flatnonzero(p.distance < (np.take(radius, p.query) if radius.ndim else radius))
+        qi = np.take(p.query, keep)
+        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=p.n_queries))]).astype(np.intp)
+        return PairList(qi, np.take(p.index, keep), offset, take_rows(p.displacement, keep),
+                        np.take(p.distance, keep))
+    return None
+
+
 def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
     """All (query, point) pairs closer than ``radius`` [m] (a scalar or (n_queries,) per query).
 
     ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
     (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
     The pair arrays are built column by column (``displacement`` is Fortran-ordered: contiguous
-    columns) and grouped by query with a counting sort.
+    columns) and grouped by query with a counting sort. Within :func:`reuse_searches`, a search
+    covered by a kept one is its subset.
     """
+    self_search = queries is points
     points = np.asarray(points, dtype=float)
-    queries = np.asarray(queries, dtype=float)
+    queries = points if self_search else np.asarray(queries, dtype=float)
     dim = points.shape[1] if points.ndim == 2 else queries.shape[1]
     radius = np.asarray(radius, dtype=float)
     r_max = float(radius.max()) if radius.size else 0.0
     if len(points) == 0 or len(queries) == 0 or r_max <= 0:
         empty = np.zeros(0, dtype=np.intp)
         return PairList(empty, empty, np.zeros(len(queries) + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
+    kept = _KEPT.get()
+    if kept is not None:
+        served = _served(kept, points, queries, radius, r_max, box)
+        if served is not None:
+            return served
+    pairs = _search(points, queries, radius, r_max, box)
+    if kept is not None:
+        copy = points.copy()
+        # (a per-query radius: every query's pairs are whole up to the smallest)
+        reach = float(radius.min()) if radius.ndim else r_max
+        kept.append(_Kept(copy, copy if self_search else queries.copy(), box, reach, pairs))
+        del kept[:-KEPT_SEARCHES]
+    return pairs
+
+
+def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: float, box: Box | None) -> PairList:
+    """:func:`pairs_within` of non-empty point sets at a positive largest radius ``r_max`` [m]."""
     origin, span = _frame(points, queries)
     p_tree, size = _tree_coordinates(points, box, origin, span)
     q_tree, _ = _tree_coordinates(queries, box, origin, span)
