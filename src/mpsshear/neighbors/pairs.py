@@ -19,7 +19,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
-from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, finite_rows, take_rows
+from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, column_max, column_min, finite_rows, take_rows
+from mpsshear.neighbors.cells import cell_grid_size, cell_pairs
 
 try:  # the C counting sort behind coo_matrix.tocsr (skips its index checks); the public path otherwise
     from scipy.sparse._sparsetools import coo_tocsr as _coo_tocsr
@@ -109,6 +110,11 @@ def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, qu
     np.sqrt(dist, out=dist)
     return disp, dist
 
+
+#: the cell grid searches (:func:`_use_cells`) only where points x queries reach this (small searches: trees)
+CELL_MIN_WORK = 1_000_000
+#: and only on grids of at most this many cells per point (clustered or far-apart sets: trees)
+CELL_GRID_PER_POINT = 8
 
 #: the searches kept by :func:`reuse_searches` (None outside it): a list of :class:`_Kept`, newest last
 _KEPT: contextvars.ContextVar = contextvars.ContextVar("mpsshear_kept_searches", default=None)
@@ -216,6 +222,10 @@ def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: 
         qi, pj, offset = _sort_by_query(np.concatenate([ij[:, 0], ij[:, 1], own]),
                                         np.concatenate([ij[:, 1], ij[:, 0], own]), len(queries), len(points))
         del ij
+    elif _use_cells(points, queries, r_max, box):
+        lower, ncell = cell_grid_size(points, r_max)
+        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell)
+        return _trimmed(qi, pj, disp, dist, radius, len(queries))
     else:
         q_tree, _ = _tree_coordinates(queries, box, origin, span)
         tq = cKDTree(q_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
@@ -223,11 +233,34 @@ def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: 
         qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries), len(points))
         del coo
     disp, dist = displacements(points, queries, pj, qi, box=box, offset=offset)
+    return _trimmed(qi, pj, disp, dist, radius, len(queries), offset)
+
+
+def _trimmed(qi: np.ndarray, pj: np.ndarray, disp: np.ndarray, dist: np.ndarray, radius: np.ndarray, n_queries: int,
+             offset: np.ndarray | None = None) -> PairList:
+    """The :class:`PairList` of pairs grouped by query, those closer than ``radius`` (scalar or per query)."""
     keep = dist < (np.take(radius, qi) if radius.ndim else radius)
     if not keep.all():
         qi, pj, disp, dist = qi[keep], pj[keep], take_rows(disp, keep), dist[keep]
-        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=len(queries)))]).astype(np.intp)
+        offset = None
+    if offset is None:
+        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=n_queries))]).astype(np.intp)
     return PairList(qi, pj, offset, disp, dist)
+
+
+def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> bool:
+    """Whether the cell grid (:mod:`mpsshear.neighbors.cells`) searches: no periodic axis, finite
+    coordinates, points x queries at least :data:`CELL_MIN_WORK` and a grid of at most
+    :data:`CELL_GRID_PER_POINT` cells per point (else the trees: clustered or far-apart sets)."""
+    if box is not None and box.periodic.any():
+        return False
+    if len(points) * len(queries) < CELL_MIN_WORK:
+        return False
+    if not (np.isfinite(column_min(points)).all() and np.isfinite(column_max(points)).all()
+            and np.isfinite(column_min(queries)).all() and np.isfinite(column_max(queries)).all()):
+        return False
+    _, ncell = cell_grid_size(points, r_max)
+    return float(np.prod(ncell.astype(float))) <= CELL_GRID_PER_POINT * len(points) + 1000
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:

@@ -1,0 +1,141 @@
+"""Fixed-radius pairs by a cell grid (open boxes): the points sorted by cell, each query reads rows of cells.
+
+The points are binned into cubic cells of side ``radius / CELLS_PER_RADIUS`` and sorted by cell (axis 0
+fastest), so that a row of cells along axis 0 is one contiguous run of the sorted points. For each query
+the rows of cells that may hold a point within ``radius`` (the exact gap from the query to each row, on
+the other axes, and the run of cells along axis 0 within reach) are read, and the candidates are tested
+on their displacements ``point - query`` (the numbers of :func:`mpsshear.neighbors.pairs.displacements`)
+and their lengths ``< radius``. Queries are taken in blocks of :data:`QUERY_BLOCK` so that the candidate
+arrays stay in cache. Pairs come out grouped by query.
+
+On the a/l0 = 20 sphere of benchmarks/bench_bodies.py (the gather's search: 54,398 near-wall fluid
+particles, 5,027 wall points, 4.6 spacings, 785,653 pairs; CPU best of 9): 0.033 s against 0.046 s for
+the two cKDTrees, sparse distance matrix, counting sort and displacements it replaces there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mpsshear.neighbors.box import column_min
+
+__all__ = ["cell_pairs", "cell_grid_size"]
+
+#: cells per search radius along each axis (3: about 2.1 candidates per pair in 3D, measured best of 2-4)
+CELLS_PER_RADIUS = 3
+#: queries per block (the candidate arrays of a block, ~1e5 entries, stay in cache)
+QUERY_BLOCK = 256
+#: relative margin on the reach of the rows read (rounding never drops a cell within reach)
+_MARGIN = 1e-9
+#: relative margin of the squared-length prefilter; the exact test is on the length itself
+_PREFILTER = 1e-12
+
+
+def cell_grid_size(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's lower corner (d,) [m] and its cells per axis (d,) int for ``points`` (N, d) [m] at
+    ``radius`` [m] (the caller refuses grids far larger than the points, then searches with a tree)."""
+    lower = column_min(points)
+    upper = np.array([points[:, c].max() for c in range(points.shape[1])])
+    cell = radius / CELLS_PER_RADIUS
+    return lower, (np.floor((upper - lower) / cell).astype(np.int64) + 1)
+
+
+def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np.ndarray, ncell: np.ndarray):
+    """``(query, index, displacement, distance)`` of all pairs with ``|points[index] - queries[query]|
+    < radius`` [m], grouped by query (within a query by cell); ``points`` (N, d), ``queries`` (M, d)
+    [m], no periodic axis; ``lower``, ``ncell`` from :func:`cell_grid_size`. ``displacement`` (P, d) [m]
+    is Fortran-ordered, ``point - query`` column by column, and ``distance`` (P,) [m] its length
+    summed axis by axis: the same bits as :func:`mpsshear.neighbors.pairs.displacements`."""
+    n, dim = points.shape
+    m = CELLS_PER_RADIUS
+    cell = radius / m
+    stride = np.cumprod(np.concatenate([[1], ncell[:-1]])).astype(np.int64)
+    key = np.zeros(n, dtype=np.int64)
+    for c in range(dim):  # a loop over axes
+        k = np.floor((points[:, c] - lower[c]) / cell).astype(np.int64)
+        np.clip(k, 0, ncell[c] - 1, out=k)
+        key += k * stride[c]
+    order = np.argsort(key, kind="stable")
+    start = np.zeros(int(np.prod(ncell)) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=len(start) - 1), out=start[1:])
+    cols = [np.take(points[:, c], order) for c in range(dim)]
+    q_cols = [np.ascontiguousarray(queries[:, c], dtype=float) for c in range(dim)]
+    first, length = _rows(queries, lower, cell, ncell, stride, start)
+    n_rows = first.shape[1]
+    r2 = radius * radius * (1.0 + _PREFILTER)
+    parts = []
+    for a in range(0, len(queries), QUERY_BLOCK):  # a loop over blocks of queries
+        b = min(a + QUERY_BLOCK, len(queries))
+        ln = length[a:b].ravel()
+        nz = np.flatnonzero(ln)
+        ln = ln[nz]
+        total = int(ln.sum())
+        if not total:
+            continue
+        # candidate j of a row starting at s: sorted point s + (j - the row's first candidate)
+        cand = np.repeat(first[a:b].ravel()[nz] - (np.cumsum(ln) - ln), ln)
+        cand += np.arange(total)
+        row_query = nz // n_rows + a
+        qi = np.repeat(row_query, ln)
+        disp = [np.subtract(np.take(cols[c], cand), np.repeat(np.take(q_cols[c], row_query), ln))
+                for c in range(dim)]
+        d2 = disp[0] * disp[0]
+        for c in range(1, dim):
+            d2 += disp[c] * disp[c]
+        near = np.flatnonzero(d2 < r2)
+        dist = np.sqrt(d2[near])
+        disp = [np.take(x, near) for x in disp]
+        qi, cand = np.take(qi, near), np.take(cand, near)
+        inside = dist < radius
+        if not inside.all():
+            dist, qi, cand, disp = dist[inside], qi[inside], cand[inside], [x[inside] for x in disp]
+        parts.append((qi, cand, disp, dist))
+    if not parts:
+        empty = np.zeros(0, dtype=np.intp)
+        return empty, empty, np.zeros((0, dim)), np.zeros(0)
+    query = np.concatenate([p[0] for p in parts]).astype(np.intp, copy=False)
+    index = np.take(order, np.concatenate([p[1] for p in parts])).astype(np.intp, copy=False)
+    disp = np.empty((dim, len(query)))
+    for c in range(dim):
+        np.concatenate([p[2][c] for p in parts], out=disp[c])
+    return query, index, disp.T, np.concatenate([p[3] for p in parts])
+
+
+def _rows(queries: np.ndarray, lower: np.ndarray, cell: float, ncell: np.ndarray, stride: np.ndarray,
+          start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per query (M,) and row of cells (R = (2m + 1)^(d-1) offsets on axes 1..d-1): the first sorted point
+    (M, R) and the number of sorted points (M, R) of the run of cells along axis 0 that may hold a point
+    within ``m`` cells of the query (0 for rows out of reach or off the grid)."""
+    dim = queries.shape[1]
+    m = CELLS_PER_RADIUS
+    offsets = np.arange(-m, m + 1)
+    grid = np.meshgrid(*[offsets] * (dim - 1), indexing="ij")
+    row_offset = [g.ravel()[None, :] for g in grid]  # (1, R) per axis 1..d-1
+    n_rows = row_offset[0].shape[1] if dim > 1 else 1
+    gap2 = np.zeros((len(queries), n_rows))
+    valid = np.ones((len(queries), n_rows), bool)
+    row_key = np.zeros((len(queries), n_rows), dtype=np.int64)
+    frac = []
+    for c in range(dim):  # a loop over axes: the query's cell and its place within it, in cells
+        scaled = (queries[:, c] - lower[c]) / cell
+        qc = np.floor(scaled)
+        frac.append((qc.astype(np.int64), scaled - qc))
+    for c in range(1, dim):
+        o = row_offset[c - 1]
+        qc, f = frac[c][0][:, None], frac[c][1][:, None]
+        gap = np.maximum(np.maximum(o - f, f - (o + 1)), 0.0)  # from the query to the row's cells, in cells
+        gap2 += gap * gap
+        at = qc + o
+        valid &= (at >= 0) & (at < ncell[c])
+        row_key += np.clip(at, 0, ncell[c] - 1) * stride[c]
+    reach = m * (1.0 + _MARGIN)
+    left = reach * reach - gap2
+    valid &= left > 0
+    half = np.sqrt(np.maximum(left, 0.0))  # how far along axis 0 the row is within reach, in cells
+    qc0, f0 = frac[0][0][:, None], frac[0][1][:, None]
+    lo = np.maximum(np.floor(f0 - half).astype(np.int64) + qc0, 0)
+    hi = np.minimum(np.ceil(f0 + half).astype(np.int64) - 1 + qc0, ncell[0] - 1)
+    valid &= hi >= lo
+    first = np.take(start, np.where(valid, row_key + lo, 0))
+    length = np.where(valid, np.take(start, np.where(valid, row_key + hi + 1, 0)) - first, 0)
+    return first, length
