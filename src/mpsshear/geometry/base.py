@@ -54,58 +54,76 @@ def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return np.stack([t1, np.cross(normal, t1)], axis=1)
 
 
+#: pairs per block of :func:`sphere_foot_components` (its scratch columns stay in cache)
+FOOT_BLOCK = 16384
+
+
 def sphere_foot_components(rel: np.ndarray, radius, side, t0: list, velocity: np.ndarray):
     """The true distance and the velocity components of samples around spheres, column by column.
 
-    ``rel`` (P, 3) [m] each sample's offset from its sphere's centre (Fortran order best; overwritten
-    with the foot normal), ``radius`` [m] and ``side`` (+1 fluid outside, -1 inside): scalars or (P,);
-    ``t0``: the three (P,) columns of the first tangent of each sample's wall point (overwritten);
-    ``velocity`` (P, 3) [m/s] relative to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m] and
-    ``u`` (P, 2) [m/s], the velocity along :func:`continued_frame` at the foot (``t1 = t0 - (t0 . n) n``
-    normalised, ``t2 = n x t1``): the same numbers as forming those frames, to round-off of the dot
-    products, in place in a few (P,) buffers (fresh large arrays cost a pass each in page faults) and
-    without (P, 2, 3) frames."""
+    ``rel`` (P, 3) [m] each sample's offset from its sphere's centre (Fortran order best; read only),
+    ``radius`` [m] and ``side`` (+1 fluid outside, -1 inside): scalars or (P,); ``t0``: the three (P,)
+    columns of the first tangent (unit) of each sample's wall point; ``velocity`` (P, 3) [m/s] relative
+    to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m] and ``u`` (P, 2) [m/s], the velocity
+    along :func:`continued_frame` at the foot normal ``n = side rel / |rel|`` (``t1 = t0 - (t0 . n) n``
+    normalised, ``t2 = n x t1``), without forming the frames: with ``a = t0 . rel``, ``|t1| =
+    sqrt(1 - a^2 / |rel|^2)``,
+
+        u1 = (t0 . v - a (rel . v) / |rel|^2) / |t1|,    u2 = side (rel . (t0 x v)) / (|rel| |t1|)
+
+    (the same numbers as forming the frames, to round-off). Blocks of :data:`FOOT_BLOCK` pairs in a few
+    scratch columns: the passes stay in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
     n_pairs = len(rel)
-    n = [rel[:, c] for c in range(3)]
-    r = np.multiply(n[0], n[0])
-    tmp = np.empty(n_pairs)
-    for c in (1, 2):
-        r += np.multiply(n[c], n[c], out=tmp)
-    np.sqrt(r, out=r)
-    d = np.subtract(r, radius)
-    d *= side  # (side = +-1: exact)
-    r[r <= 0] = 1.0
-    flip = np.ndim(side) or side != 1.0
-    for c in range(3):  # the foot normal side rel / |rel| (side * (rel / r): the same bits as (side rel) / r)
-        n[c] /= r
-        if flip:
-            n[c] *= side
-    a = r  # (r is spent: its buffer holds t0 . n, then |t1|)
-    np.multiply(t0[0], n[0], out=a)
-    for c in (1, 2):
-        a += np.multiply(t0[c], n[c], out=tmp)
-    t1 = t0
-    for c in range(3):  # t1 = t0 - (t0 . n) n, in the t0 buffers
-        t1[c] -= np.multiply(a, n[c], out=tmp)
-    norm = a
-    np.multiply(t1[0], t1[0], out=norm)
-    for c in (1, 2):
-        norm += np.multiply(t1[c], t1[c], out=tmp)
-    np.sqrt(norm, out=norm)
-    for c in range(3):
-        t1[c] /= norm
+    d = np.empty(n_pairs)
     u = np.empty((2, n_pairs)).T
-    u0, u1 = u[:, 0], u[:, 1]
-    np.multiply(t1[0], velocity[:, 0], out=u0)
-    for c in (1, 2):
-        u0 += np.multiply(t1[c], velocity[:, c], out=tmp)
-    u1[:] = 0.0
-    other = norm  # (spent too)
-    for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # (n x t1)_c = n_i t1_j - n_j t1_i
-        np.multiply(n[i], t1[j], out=tmp)
-        tmp -= np.multiply(n[j], t1[i], out=other)
-        tmp *= velocity[:, c]
-        u1 += tmp
+    per_pair_radius, per_pair_side = np.ndim(radius) > 0, np.ndim(side) > 0
+    flip = per_pair_side or side != 1.0
+    scratch = np.empty((7, min(FOOT_BLOCK, n_pairs)))
+    for lo in range(0, n_pairs, FOOT_BLOCK):  # a loop over blocks of pairs
+        hi = min(lo + FOOT_BLOCK, n_pairs)
+        x = [rel[lo:hi, c] for c in range(3)]
+        v = [velocity[lo:hi, c] for c in range(3)]
+        t = [col[lo:hi] for col in t0]
+        r2, a, rv, tv, w, tmp, tmp2 = (row[: hi - lo] for row in scratch)
+
+        def dot(p, q, out):  # p . q, column by column
+            np.multiply(p[0], q[0], out=out)
+            for c in (1, 2):
+                out += np.multiply(p[c], q[c], out=tmp)
+
+        dot(x, x, r2)
+        dot(t, x, a)
+        dot(x, v, rv)
+        dot(t, v, tv)
+        w[:] = 0.0
+        for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # rel . (t0 x v): (t0 x v)_c = t_i v_j - t_j v_i
+            np.multiply(t[i], v[j], out=tmp)
+            tmp -= np.multiply(t[j], v[i], out=tmp2)
+            tmp *= x[c]
+            w += tmp
+        r = d[lo:hi]
+        np.sqrt(r2, out=r)
+        r_safe = r
+        if not (r2 > 0).all():  # a sample at the centre: rel = 0, so a = rel . v = w = 0 and t1 = t0
+            r2[r2 <= 0] = 1.0
+            r_safe = np.sqrt(r2)
+        norm = tmp2  # |t1| = sqrt(1 - a^2 / r^2)
+        np.multiply(a, a, out=norm)
+        norm /= r2
+        np.subtract(1.0, norm, out=norm)
+        np.sqrt(norm, out=norm)
+        u0, u1 = u[lo:hi, 0], u[lo:hi, 1]
+        np.multiply(a, rv, out=tmp)
+        tmp /= r2
+        np.subtract(tv, tmp, out=u0)
+        u0 /= norm
+        np.multiply(r_safe, norm, out=tmp)
+        np.divide(w, tmp, out=u1)
+        if flip:
+            u1 *= side[lo:hi] if per_pair_side else side
+        r -= radius[lo:hi] if per_pair_radius else radius
+        if flip:
+            r *= side[lo:hi] if per_pair_side else side  # (side = +-1: exact)
     return d, u
 
 
