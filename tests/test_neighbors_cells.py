@@ -11,7 +11,7 @@ from mpsshear.neighbors import pairs as pairs_module
 
 def _tree(monkeypatch, *args, **kwargs):
     with monkeypatch.context() as m:
-        m.setattr(pairs_module, "_use_cells", lambda *a: False)
+        m.setattr(pairs_module, "_use_cells", lambda *a: 0)
         return pairs_within(*args, **kwargs)
 
 
@@ -32,11 +32,14 @@ def _layouts():
     return {"scattered": scattered, "lattice": (lattice, lat_q, 3 * h), "2d": flat2d, "per_query": per_query}
 
 
+@pytest.mark.parametrize("m", [1, 2, 3])
 @pytest.mark.parametrize("name", ["scattered", "lattice", "2d", "per_query"])
-def test_cells_give_the_trees_pairs_to_the_bit(name, monkeypatch):
+def test_cells_give_the_trees_pairs_to_the_bit(name, m, monkeypatch):
     points, queries, radius = _layouts()[name]
-    assert pairs_module._use_cells(points, queries, float(np.max(radius)), None)
-    cells = pairs_within(points, queries, radius)
+    assert pairs_module._use_cells(points, queries, float(np.max(radius)), None) == 3
+    with monkeypatch.context() as mp:
+        mp.setattr(pairs_module, "_use_cells", lambda *a: m)
+        cells = pairs_within(points, queries, radius)
     tree = _tree(monkeypatch, points, queries, radius)
     assert np.all(np.diff(cells.query) >= 0)
     np.testing.assert_array_equal(cells.offset, tree.offset)
@@ -53,7 +56,9 @@ def test_trees_where_a_grid_would_not_pay():
     rng = np.random.default_rng(12)
     pts = rng.uniform(0, 1, (3000, 3))
     q = rng.uniform(0, 1, (500, 3))
-    assert pairs_module._use_cells(pts, q, 0.15, None)
+    assert pairs_module._use_cells(pts, q, 0.15, None) == 3
+    assert pairs_module._use_cells(pts, q, 0.05, None) == 1  # sparse at this radius: the coarsest grid
+    assert not pairs_module._use_cells(pts, q, 0.02, None)  # sparser: the trees
     assert not pairs_module._use_cells(pts, q, 0.15, make_box({"x": [0.0, 1.0]}, 3))  # periodic: trees
     assert not pairs_module._use_cells(pts[:100], q[:100], 0.15, None)  # small: trees
     far = np.concatenate([pts, pts[:10] + 1e4])  # two clusters far apart: a grid of 1e15 cells

@@ -1,5 +1,6 @@
-"""sphere_foot_components (blocks of pairs, no frames formed) against the frames formed explicitly
-(continued_frame at each foot normal): distances exact, velocity components to round-off."""
+"""sphere_foot_components (blocks of pairs, per-wall tables gathered per block, no frames formed) against
+the frames formed explicitly (continued_frame at each foot normal): distances exact, velocity components
+to round-off; one declared sphere (scalars) and osculating spheres (tables)."""
 
 import numpy as np
 import pytest
@@ -8,26 +9,38 @@ from mpsshear.geometry import base
 from mpsshear.geometry.base import continued_frame, sphere_foot_components
 
 
-@pytest.mark.parametrize("side", [1.0, -1.0, "per pair"])
-def test_components_are_those_along_the_continued_frames(side, monkeypatch):
+@pytest.mark.parametrize("tables", [False, True])
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_components_are_those_along_the_continued_frames(side, tables, monkeypatch):
     monkeypatch.setattr(base, "FOOT_BLOCK", 1000)  # several blocks, the last one short
     rng = np.random.default_rng(5)
-    n_pairs = 4321
-    rel = np.asfortranarray(rng.normal(size=(n_pairs, 3)))
-    rel[7] = 0.0  # a sample at the centre: t1 = t0, t2 = 0
-    t0 = rng.normal(size=(n_pairs, 3))
-    t0 /= np.linalg.norm(t0, axis=1, keepdims=True)
+    n_walls, n_pairs = 300, 4321
+    wall = np.sort(rng.integers(0, n_walls, n_pairs))
+    tangent = rng.normal(size=(n_walls, 3))
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    if tables:  # osculating spheres: a centre, radius and side per wall point
+        centre, radius = rng.normal(size=(n_walls, 3)), rng.uniform(0.5, 2.0, n_walls)
+        sd = rng.choice([-1.0, 1.0], n_walls) * side
+        c_p, r_p, s_p = centre[wall], radius[wall], sd[wall]
+    else:
+        centre, radius, sd = rng.normal(size=3), 1.3, side
+        c_p, r_p, s_p = centre, radius, sd
+    x = np.asfortranarray(c_p + rng.normal(size=(n_pairs, 3)))
+    x[7] = c_p[7] if tables else c_p  # a sample at the centre: t1 = t0, t2 = 0
     vel = np.asfortranarray(rng.normal(size=(n_pairs, 3)))
-    sd = rng.choice([-1.0, 1.0], n_pairs) if side == "per pair" else side
-    radius = rng.uniform(0.5, 2.0, n_pairs)
-    d, u = sphere_foot_components(rel, radius, sd, [t0[:, c].copy() for c in range(3)], vel)
+    d, u = sphere_foot_components(x, wall, centre, radius, sd, tangent, vel)
+    rel = x - c_p
     r = np.linalg.norm(rel, axis=1)
-    normal = np.reshape(sd, (-1, 1)) * rel / np.where(r > 0, r, 1.0)[:, None]
+    normal = np.reshape(s_p, (-1, 1)) * rel / np.where(r > 0, r, 1.0)[:, None]
+    t0 = tangent[wall]
     frames = continued_frame(t0[:, None, :], normal)
     frames[7] = [t0[7], np.zeros(3)]
     expected = np.einsum("pkd,pd->pk", frames, vel)
-    np.testing.assert_array_equal(d, np.asarray(sd) * (r - radius))
+    np.testing.assert_array_equal(d, s_p * (r - r_p))
     # round-off: a few dozen operations of size |v| each, divided by |t1| >= 0.01 here
     assert np.all(np.linalg.norm(t0 - np.einsum("pd,pd->p", t0, normal)[:, None] * normal, axis=1)[r > 0] > 0.01)
     assert np.abs(u - expected).max() <= 1e-12 * np.abs(vel).max()
     assert np.isfinite(u).all()
+    d2, u2 = np.empty(n_pairs), np.empty((n_pairs, 2))
+    assert sphere_foot_components(x, wall, centre, radius, sd, tangent, vel, out=(d2, u2))[0] is d2
+    np.testing.assert_array_equal(u2, u)

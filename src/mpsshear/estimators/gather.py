@@ -395,11 +395,7 @@ def _ball_samples(scene: Scene, w_s: np.ndarray, x_s: np.ndarray, rel: np.ndarra
                   u: np.ndarray) -> None:
     """``d`` (P,) and ``u`` (P, 2) of samples at ``x_s`` (P, 3) [m] (velocities ``rel`` (P, 3) relative to the
     wall) whose wall points ``w_s`` (P,) have osculating spheres: the distance to the sphere and the
-    velocity along the frame at the foot continued from the wall point's (written in place; ``x_s`` is
-    overwritten with the offsets from the centres, then the foot normals)."""
-    tmp = np.empty(len(w_s))
-    for c in range(3):  # (x - c_i) column by column
-        x_s[:, c] -= np.take(scene.sphere_center[:, c], w_s, out=tmp)
-    d[:], u[:] = geometry.sphere_foot_components(
-        x_s, np.take(scene.sphere_radius, w_s), np.take(scene.sphere_side, w_s),
-        [np.take(scene.tangents[:, 0, c], w_s) for c in range(3)], rel)
+    velocity along the frame at the foot continued from the wall point's, written in place
+    (:func:`mpsshear.geometry.sphere_foot_components` reads the per-wall tables block by block)."""
+    geometry.sphere_foot_components(x_s, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
+                                    scene.tangents[:, 0], rel, out=(d, u))

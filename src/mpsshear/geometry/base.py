@@ -58,48 +58,60 @@ def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
 FOOT_BLOCK = 16384
 
 
-def sphere_foot_components(rel: np.ndarray, radius, side, t0: list, velocity: np.ndarray):
-    """The true distance and the velocity components of samples around spheres, column by column.
+def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, radius, side, tangent: np.ndarray,
+                           velocity: np.ndarray, out: tuple | None = None):
+    """The true distance and the velocity components of samples around spheres, in blocks of pairs.
 
-    ``rel`` (P, 3) [m] each sample's offset from its sphere's centre (Fortran order best; read only),
-    ``radius`` [m] and ``side`` (+1 fluid outside, -1 inside): scalars or (P,); ``t0``: the three (P,)
-    columns of the first tangent (unit) of each sample's wall point; ``velocity`` (P, 3) [m/s] relative
-    to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m] and ``u`` (P, 2) [m/s], the velocity
-    along :func:`continued_frame` at the foot normal ``n = side rel / |rel|`` (``t1 = t0 - (t0 . n) n``
-    normalised, ``t2 = n x t1``), without forming the frames: with ``a = t0 . rel``, ``|t1| =
-    sqrt(1 - a^2 / |rel|^2)``,
+    ``x`` (P, 3) [m] the samples (Fortran order best; read only); ``wall`` (P,) each sample's row in the
+    per-wall tables: ``centre`` (M, 3) [m] (or one (3,)), ``radius`` (M,) [m] and ``side`` (M,) (+1 fluid
+    outside, -1 inside; or scalars), ``tangent`` (M, 3) the first (unit) tangent of each wall point;
+    ``velocity`` (P, 3) [m/s] relative to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m],
+    ``rel = x - centre``, and ``u`` (P, 2) [m/s], the velocity along :func:`continued_frame` at the foot
+    normal ``n = side rel / |rel|`` (``t1 = t0 - (t0 . n) n`` normalised, ``t2 = n x t1``), without forming
+    the frames: with ``a = t0 . rel``, ``|t1| = sqrt(1 - a^2 / |rel|^2)``,
 
         u1 = (t0 . v - a (rel . v) / |rel|^2) / |t1|,    u2 = side (rel . (t0 x v)) / (|rel| |t1|)
 
-    (the same numbers as forming the frames, to round-off). Blocks of :data:`FOOT_BLOCK` pairs in a few
-    scratch columns: the passes stay in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
-    n_pairs = len(rel)
-    d = np.empty(n_pairs)
-    u = np.empty((2, n_pairs)).T
-    per_pair_radius, per_pair_side = np.ndim(radius) > 0, np.ndim(side) > 0
-    flip = per_pair_side or side != 1.0
-    scratch = np.empty((7, min(FOOT_BLOCK, n_pairs)))
+    (the same numbers as forming the frames, to round-off). ``out``: ``(d, u)`` arrays to write into.
+    Blocks of :data:`FOOT_BLOCK` pairs: the per-wall gathers and every pass stay in a few scratch columns
+    in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
+    n_pairs = len(x)
+    d, u = (np.empty(n_pairs), np.empty((2, n_pairs)).T) if out is None else out
+    centre = np.asarray(centre, dtype=float)
+    tables = {"c": [np.ascontiguousarray(centre[:, c]) for c in range(3)] if centre.ndim == 2 else None,
+              "t": [np.ascontiguousarray(tangent[:, c]) for c in range(3)],
+              "radius": np.asarray(radius, dtype=float) if np.ndim(radius) else None,
+              "side": np.asarray(side, dtype=float) if np.ndim(side) else None}
+    flip = tables["side"] is not None or side != 1.0
+    scratch = np.empty((13, min(FOOT_BLOCK, n_pairs)))
     for lo in range(0, n_pairs, FOOT_BLOCK):  # a loop over blocks of pairs
         hi = min(lo + FOOT_BLOCK, n_pairs)
-        x = [rel[lo:hi, c] for c in range(3)]
+        rows = [row[: hi - lo] for row in scratch]
+        r2, a, rv, tv, w, tmp, tmp2 = rows[:7]
+        rel, t = rows[7:10], rows[10:13]
+        at = wall[lo:hi]
+        for c in range(3):  # rel = x - centre, t = the wall point's tangent, gathered per block
+            if tables["c"] is None:
+                np.subtract(x[lo:hi, c], centre[c], out=rel[c])
+            else:
+                np.subtract(x[lo:hi, c], np.take(tables["c"][c], at, out=tmp), out=rel[c])
+            np.take(tables["t"][c], at, out=t[c])
         v = [velocity[lo:hi, c] for c in range(3)]
-        t = [col[lo:hi] for col in t0]
-        r2, a, rv, tv, w, tmp, tmp2 = (row[: hi - lo] for row in scratch)
 
-        def dot(p, q, out):  # p . q, column by column
-            np.multiply(p[0], q[0], out=out)
+        def dot(p, q, res):  # p . q, column by column
+            np.multiply(p[0], q[0], out=res)
             for c in (1, 2):
-                out += np.multiply(p[c], q[c], out=tmp)
+                res += np.multiply(p[c], q[c], out=tmp)
 
-        dot(x, x, r2)
-        dot(t, x, a)
-        dot(x, v, rv)
+        dot(rel, rel, r2)
+        dot(t, rel, a)
+        dot(rel, v, rv)
         dot(t, v, tv)
         w[:] = 0.0
         for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # rel . (t0 x v): (t0 x v)_c = t_i v_j - t_j v_i
             np.multiply(t[i], v[j], out=tmp)
             tmp -= np.multiply(t[j], v[i], out=tmp2)
-            tmp *= x[c]
+            tmp *= rel[c]
             w += tmp
         r = d[lo:hi]
         np.sqrt(r2, out=r)
@@ -119,11 +131,12 @@ def sphere_foot_components(rel: np.ndarray, radius, side, t0: list, velocity: np
         u0 /= norm
         np.multiply(r_safe, norm, out=tmp)
         np.divide(w, tmp, out=u1)
+        side_b = side if tables["side"] is None else np.take(tables["side"], at, out=tmp)
         if flip:
-            u1 *= side[lo:hi] if per_pair_side else side
-        r -= radius[lo:hi] if per_pair_radius else radius
+            u1 *= side_b
+        r -= radius if tables["radius"] is None else np.take(tables["radius"], at, out=tmp2)
         if flip:
-            r *= side[lo:hi] if per_pair_side else side  # (side = +-1: exact)
+            r *= side_b  # (side = +-1: exact)
     return d, u
 
 

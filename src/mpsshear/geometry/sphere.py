@@ -79,11 +79,7 @@ class Sphere(RoundSurface):
     def sample_components(self, x, fluid, wall, point, normal, tangents, velocity):
         """:meth:`sample_geometry`'s distance and the velocity along its frames, column by column
         (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames)."""
-        rel = np.empty((3, len(x))).T
-        for c in range(3):
-            np.subtract(x[:, c], self.center[c], out=rel[:, c])
-        return sphere_foot_components(rel, self.radius, self.side, [np.take(tangents[:, 0, c], wall) for c in range(3)],
-                                      velocity)
+        return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity)
 
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """``2 round(2 pi a^2 / h^2)`` points of equal area (:func:`sphere_points`): their areas sum to

@@ -21,7 +21,8 @@ from mpsshear.neighbors.box import column_min
 
 __all__ = ["cell_pairs", "cell_grid_size"]
 
-#: cells per search radius along each axis (3: about 2.1 candidates per pair in 3D, measured best of 2-4)
+#: the most cells per search radius along each axis (3: about 2.1 candidates per pair in 3D, measured
+#: best of 2-4); fewer where the points are sparse (see :func:`mpsshear.neighbors.pairs._use_cells`)
 CELLS_PER_RADIUS = 3
 #: queries per block (the candidate arrays of a block, ~1e5 entries, stay in cache)
 QUERY_BLOCK = 256
@@ -31,23 +32,26 @@ _MARGIN = 1e-9
 _PREFILTER = 1e-12
 
 
-def cell_grid_size(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+def cell_grid_size(points: np.ndarray, radius: float, m: int = CELLS_PER_RADIUS) -> tuple[np.ndarray, np.ndarray]:
     """The grid's lower corner (d,) [m] and its cells per axis (d,) int for ``points`` (N, d) [m] at
-    ``radius`` [m] (the caller refuses grids far larger than the points, then searches with a tree)."""
+    ``radius`` [m], ``m`` cells per radius (the caller refuses grids far larger than the points)."""
     lower = column_min(points)
     upper = np.array([points[:, c].max() for c in range(points.shape[1])])
-    cell = radius / CELLS_PER_RADIUS
-    return lower, (np.floor((upper - lower) / cell).astype(np.int64) + 1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = np.floor((upper - lower) / (radius / m)) + 1
+    return lower, span
 
 
-def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np.ndarray, ncell: np.ndarray):
+def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np.ndarray, ncell: np.ndarray,
+               m: int = CELLS_PER_RADIUS):
     """``(query, index, displacement, distance)`` of all pairs with ``|points[index] - queries[query]|
     < radius`` [m], grouped by query (within a query by cell); ``points`` (N, d), ``queries`` (M, d)
-    [m], no periodic axis; ``lower``, ``ncell`` from :func:`cell_grid_size`. ``displacement`` (P, d) [m]
+    [m], no periodic axis; ``lower``, ``ncell`` from :func:`cell_grid_size` at ``m`` cells per radius
+    (ncell as floats there: int here). ``displacement`` (P, d) [m]
     is Fortran-ordered, ``point - query`` column by column, and ``distance`` (P,) [m] its length
     summed axis by axis: the same bits as :func:`mpsshear.neighbors.pairs.displacements`."""
     n, dim = points.shape
-    m = CELLS_PER_RADIUS
+    ncell = np.asarray(ncell).astype(np.int64)
     cell = radius / m
     stride = np.cumprod(np.concatenate([[1], ncell[:-1]])).astype(np.int64)
     key = np.zeros(n, dtype=np.int64)
@@ -60,7 +64,7 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
     np.cumsum(np.bincount(key, minlength=len(start) - 1), out=start[1:])
     cols = [np.take(points[:, c], order) for c in range(dim)]
     q_cols = [np.ascontiguousarray(queries[:, c], dtype=float) for c in range(dim)]
-    first, length = _rows(queries, lower, cell, ncell, stride, start)
+    first, length = _rows(queries, lower, cell, ncell, stride, start, m)
     n_rows = first.shape[1]
     r2 = radius * radius * (1.0 + _PREFILTER)
     parts = []
@@ -102,12 +106,11 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
 
 
 def _rows(queries: np.ndarray, lower: np.ndarray, cell: float, ncell: np.ndarray, stride: np.ndarray,
-          start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+          start: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Per query (M,) and row of cells (R = (2m + 1)^(d-1) offsets on axes 1..d-1): the first sorted point
     (M, R) and the number of sorted points (M, R) of the run of cells along axis 0 that may hold a point
     within ``m`` cells of the query (0 for rows out of reach or off the grid)."""
     dim = queries.shape[1]
-    m = CELLS_PER_RADIUS
     offsets = np.arange(-m, m + 1)
     grid = np.meshgrid(*[offsets] * (dim - 1), indexing="ij")
     row_offset = [g.ravel()[None, :] for g in grid]  # (1, R) per axis 1..d-1

@@ -20,7 +20,7 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, column_max, column_min, finite_rows, take_rows
-from mpsshear.neighbors.cells import cell_grid_size, cell_pairs
+from mpsshear.neighbors.cells import CELLS_PER_RADIUS, cell_grid_size, cell_pairs
 
 try:  # the C counting sort behind coo_matrix.tocsr (skips its index checks); the public path otherwise
     from scipy.sparse._sparsetools import coo_tocsr as _coo_tocsr
@@ -222,9 +222,9 @@ def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: 
         qi, pj, offset = _sort_by_query(np.concatenate([ij[:, 0], ij[:, 1], own]),
                                         np.concatenate([ij[:, 1], ij[:, 0], own]), len(queries), len(points))
         del ij
-    elif _use_cells(points, queries, r_max, box):
-        lower, ncell = cell_grid_size(points, r_max)
-        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell)
+    elif (m := _use_cells(points, queries, r_max, box)):
+        lower, ncell = cell_grid_size(points, r_max, m)
+        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell, m)
         return _trimmed(qi, pj, disp, dist, radius, len(queries))
     else:
         q_tree, _ = _tree_coordinates(queries, box, origin, span)
@@ -248,19 +248,25 @@ def _trimmed(qi: np.ndarray, pj: np.ndarray, disp: np.ndarray, dist: np.ndarray,
     return PairList(qi, pj, offset, disp, dist)
 
 
-def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> bool:
-    """Whether the cell grid (:mod:`mpsshear.neighbors.cells`) searches: no periodic axis, finite
-    coordinates, points x queries at least :data:`CELL_MIN_WORK` and a grid of at most
-    :data:`CELL_GRID_PER_POINT` cells per point (else the trees: clustered or far-apart sets)."""
+def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> int:
+    """The cells per radius of the cell grid (:mod:`mpsshear.neighbors.cells`) that searches, or 0 for
+    the trees: no periodic axis, finite coordinates, points x queries at least :data:`CELL_MIN_WORK`,
+    and the most cells per radius (3, 2, 1) whose grid has at most :data:`CELL_GRID_PER_POINT` cells per
+    point (sparse points, a search radius below their spacing: fewer; clustered or far-apart sets: trees).
+    Measured on the a/l0 = 20 sphere: the gather's search 0.032 s at 3 against 0.046 s (trees); the
+    facing-row search (13,635 solids, 0.95 spacing, no pair) 0.0035 s at 1 against 0.006 s."""
     if box is not None and box.periodic.any():
-        return False
+        return 0
     if len(points) * len(queries) < CELL_MIN_WORK:
-        return False
+        return 0
     if not (np.isfinite(column_min(points)).all() and np.isfinite(column_max(points)).all()
             and np.isfinite(column_min(queries)).all() and np.isfinite(column_max(queries)).all()):
-        return False
-    _, ncell = cell_grid_size(points, r_max)
-    return float(np.prod(ncell.astype(float))) <= CELL_GRID_PER_POINT * len(points) + 1000
+        return 0
+    for m in range(CELLS_PER_RADIUS, 0, -1):
+        _, ncell = cell_grid_size(points, r_max, m)
+        if float(np.prod(ncell)) <= CELL_GRID_PER_POINT * len(points) + 1000:
+            return m
+    return 0
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
