@@ -40,7 +40,8 @@ class Samples:
     tangential coordinates along the wall particle's tangents; ``u`` (P, d-1) [m/s] velocity
     relative to the wall's rigid motion, along the tangents at the sample's own foot point;
     ``distance`` (P,) [m] from the search centre; ``displacement`` (P, d) [m]; ``rho`` (P,) [m]
-    the sample's distance from the axis of a declared cylinder wall (NaN on other walls).
+    the sample's distance from the axis of a declared cylinder wall or an osculating circle (NaN on
+    other walls; a read-only broadcast NaN where no wall of the gather has one).
     """
 
     wall: np.ndarray
@@ -191,9 +192,11 @@ def _served(kept: tuple, n_walls: int, walls_ok: np.ndarray, r, tangential: bool
         limit[walls_ok] = r
         keep = samples.distance < np.take(limit, samples.wall)
     idx = np.flatnonzero(keep)
+    rho = samples.rho
+    rho = np.broadcast_to(np.nan, (len(idx),)) if rho.ndim and rho.strides == (0,) else np.take(rho, idx)
     return Samples(np.take(samples.wall, idx), np.take(samples.fluid, idx), np.take(samples.d, idx),
                    take_rows(samples.s, idx) if tangential else None, take_rows(samples.u, idx),
-                   np.take(samples.distance, idx), take_rows(samples.displacement, idx), np.take(samples.rho, idx))
+                   np.take(samples.distance, idx), take_rows(samples.displacement, idx), rho)
 
 
 def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool) -> Samples:
@@ -209,7 +212,8 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     near_vel = np.asfortranarray(scene.fluid_velocity if all_fluid else take_rows(scene.fluid_velocity, near))
     finite_vel = finite_rows(near_vel)
     pairs = scene.neighbors(points, centres, r, box=scene.box)
-    wall = np.take(walls_ok, pairs.query)
+    identity = len(walls_ok) == scene.n_walls and bool(np.all(walls_ok == np.arange(scene.n_walls)))
+    wall = np.asarray(pairs.query) if identity else np.take(walls_ok, pairs.query)
     fluid = np.asarray(pairs.index) if all_fluid else np.take(near, pairs.index)
     disp = np.asarray(pairs.displacement)
     dist = np.asarray(pairs.distance)
@@ -225,7 +229,8 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
             rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
         u = _along_table(scene.tangents, rel, wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
-    rho = np.full(len(dist), np.nan)
+    # rho: NaN but at declared cylinders and osculating circles (elsewhere one read-only NaN, no (P,) array)
+    rho = np.full(len(dist), np.nan) if _has_rho(scene, walls_ok) else np.broadcast_to(np.nan, (len(dist),))
     simple_w, velocity_w, plane_w, plane_point_w = _flat_translation(scene)
     # d: the exact distance (x - p) . n to a declared plane (x = point_i + disp), else disp . n_i
     # (whether every pair is on a plane, or every pair simple, is decided on the wall particles)
@@ -265,6 +270,16 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho, fluid)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
+
+
+def _has_rho(scene: Scene, walls_ok: np.ndarray) -> bool:
+    """Whether any of the wall points ``walls_ok`` has a distance from an axis (:attr:`Samples.rho`): a
+    declared surface with a fitted circle (a cylinder), or an osculating circle or cylinder."""
+    if np.isfinite(scene.circle_radius[walls_ok]).any():
+        return True
+    bodies = np.unique(scene.body[walls_ok])
+    return any(0 <= b < len(scene.bodies) and scene.bodies[b].surface is not None
+               and scene.bodies[b].surface.fit_circle is not None for b in bodies)
 
 
 def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.ndarray, wall: np.ndarray,
