@@ -329,12 +329,13 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
     without copies) from the per-sample geometry of their body: rigid motion with rotation, declared
     curved surfaces (and planes of rotating bodies) through
     :meth:`~mpsshear.geometry.Surface.sample_components`, osculating circles, cylinders and spheres of
-    estimated curved walls."""
+    estimated curved walls. The samples' positions ``point_i + disp`` are formed only where a body needs
+    them whole (rotation, circles); a surface and the osculating spheres get the offsets, and one body's
+    surface writes into ``d``, ``u`` directly."""
     if rest is None:
         wall_r, disp_r, vel_r = wall, disp, vel
     else:
         wall_r, disp_r, vel_r = wall[rest], take_rows(disp, rest), take_rows(vel, rest)
-    x = _at_walls(scene.point, wall_r, disp_r)
     body = np.take(scene.body, wall_r)
     n_rest = len(wall_r)
     for b, spec in enumerate(scene.bodies):
@@ -343,14 +344,20 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
             continue
         whole = len(sub) == n_rest  # one body: its samples are all of them, no copies
         mine = (slice(None) if rest is None else rest) if whole else (sub if rest is None else rest[sub])
-        x_m = x if whole else take_rows(x, sub)
-        rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
+        disp_m = disp_r if whole else take_rows(disp_r, sub)
         wall_m = wall_r if whole else wall_r[sub]
+        rotating = bool(np.any(spec.motion["angular_velocity"]))
+        x_m = _at_walls(scene.point, wall_m, disp_m) if rotating else None
+        rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
         if spec.surface is not None:
             # the surface answers: the sample's true distance and its velocity along the frame at its own foot
-            d_m, u[mine] = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
-                                                          scene.tangents, rel)
-            d[mine] = d_m
+            into = (d, u) if whole and rest is None else None
+            d_m, u_m = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
+                                                      scene.tangents, rel, offset=disp_m, out=into)
+            if d_m is not d:
+                d[mine] = d_m
+            if u_m is not u:
+                u[mine] = u_m
             circle = spec.surface.fit_circle
             if circle is not None:
                 rho[mine] = circle[0] + circle[1] * d_m
@@ -360,22 +367,23 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
                     at = np.arange(len(d))[mine][circ]
                     rho[at] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d_m[circ]
             continue
-        _estimated_samples(scene, mine, wall_m, x_m, rel, d, u, rho)
+        _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho)
 
 
-def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, rel: np.ndarray,
-                       d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray | None, disp_m: np.ndarray,
+                       rel: np.ndarray, d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
     """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices, or a slice of all
-    of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] with velocities ``rel`` (P, d) [m/s] relative
-    to the wall's motion. Osculating circles and cylinders, osculating spheres (the frame at the foot
-    continued from the wall point's, :func:`mpsshear.geometry.base.sphere_foot_components`, column by
-    column), and the wall point's own frame elsewhere; the per-wall tables are read by column gathers."""
+    of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] (or None: not formed), ``point[wall_m] +
+    disp_m``, with velocities ``rel`` (P, d) [m/s] relative to the wall's motion. Osculating circles and
+    cylinders, osculating spheres (the frame at the foot continued from the wall point's,
+    :func:`mpsshear.geometry.base.sphere_foot_components`, block by block from the offsets), and the wall
+    point's own frame elsewhere; the per-wall tables are read by column gathers."""
     circ_w = np.isfinite(scene.circle_radius[wall_m])
     ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
         else np.zeros(len(wall_m), bool)
     if isinstance(mine, slice):
         if not circ_w.any() and ball_w.all():  # every sample on an osculating sphere: no index arrays, no copies
-            _ball_samples(scene, wall_m, x_m, rel, d, u)
+            _ball_samples(scene, wall_m, disp_m, rel, d, u)
             return
         mine = np.arange(len(d))[mine]
     plain = np.flatnonzero(~circ_w & ~ball_w)
@@ -384,7 +392,8 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, 
     circ = np.flatnonzero(circ_w)
     if len(circ):  # estimated curved wall: distance to its osculating circle
         w_c = wall_m[circ]
-        rel_c = x_m[circ] - scene.circle_center[w_c]
+        x_c = take_rows(x_m, circ) if x_m is not None else _at_walls(scene.point, w_c, take_rows(disp_m, circ))
+        rel_c = x_c - scene.circle_center[w_c]
         if scene.dimension == 3:  # an osculating cylinder: the offset across its axis
             a_c = scene.circle_axis[w_c]
             rel_c -= _rowdot(rel_c, a_c)[:, None] * a_c
@@ -400,17 +409,18 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, 
         whole = len(ball) == len(wall_m)
         d_b = np.empty(len(ball))
         u_b = np.empty((2, len(ball))).T
-        _ball_samples(scene, wall_m if whole else wall_m[ball], x_m if whole else take_rows(x_m, ball),
+        _ball_samples(scene, wall_m if whole else wall_m[ball], disp_m if whole else take_rows(disp_m, ball),
                       rel if whole else take_rows(rel, ball), d_b, u_b)
         d[mine[ball]] = d_b
         u[mine[ball]] = u_b
 
 
-def _ball_samples(scene: Scene, w_s: np.ndarray, x_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
+def _ball_samples(scene: Scene, w_s: np.ndarray, disp_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
                   u: np.ndarray) -> None:
-    """``d`` (P,) and ``u`` (P, 2) of samples at ``x_s`` (P, 3) [m] (velocities ``rel`` (P, 3) relative to the
-    wall) whose wall points ``w_s`` (P,) have osculating spheres: the distance to the sphere and the
-    velocity along the frame at the foot continued from the wall point's, written in place
-    (:func:`mpsshear.geometry.sphere_foot_components` reads the per-wall tables block by block)."""
-    geometry.sphere_foot_components(x_s, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
-                                    scene.tangents[:, 0], rel, out=(d, u))
+    """``d`` (P,) and ``u`` (P, 2) of samples at ``point[w_s] + disp_s`` ((P, 3) [m] offsets from their wall
+    points' surface points; velocities ``rel`` (P, 3) relative to the wall) whose wall points ``w_s`` (P,)
+    have osculating spheres: the distance to the sphere and the velocity along the frame at the foot
+    continued from the wall point's, written in place (:func:`mpsshear.geometry.sphere_foot_components`
+    forms the samples and reads the per-wall tables block by block)."""
+    geometry.sphere_foot_components(scene.point, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
+                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s)

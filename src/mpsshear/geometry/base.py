@@ -59,7 +59,7 @@ FOOT_BLOCK = 16384
 
 
 def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, radius, side, tangent: np.ndarray,
-                           velocity: np.ndarray, out: tuple | None = None):
+                           velocity: np.ndarray, out: tuple | None = None, offset: np.ndarray | None = None):
     """The true distance and the velocity components of samples around spheres, in blocks of pairs.
 
     ``x`` (P, 3) [m] the samples (Fortran order best; read only); ``wall`` (P,) each sample's row in the
@@ -73,9 +73,11 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
         u1 = (t0 . v - a (rel . v) / |rel|^2) / |t1|,    u2 = side (rel . (t0 x v)) / (|rel| |t1|)
 
     (the same numbers as forming the frames, to round-off). ``out``: ``(d, u)`` arrays to write into.
+    ``offset`` (P, 3) [m]: the samples are ``x[wall] + offset`` (``x`` then the per-wall table (M, 3) of
+    the points they are offset from), formed block by block (the same bits as forming them first).
     Blocks of :data:`FOOT_BLOCK` pairs: the per-wall gathers and every pass stay in a few scratch columns
     in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
-    n_pairs = len(x)
+    n_pairs = len(x) if offset is None else len(offset)
     d, u = (np.empty(n_pairs), np.empty((2, n_pairs)).T) if out is None else out
     centre = np.asarray(centre, dtype=float)
     tables = {"c": [np.ascontiguousarray(centre[:, c]) for c in range(3)] if centre.ndim == 2 else None,
@@ -91,10 +93,15 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
         rel, t = rows[7:10], rows[10:13]
         at = wall[lo:hi]
         for c in range(3):  # rel = x - centre, t = the wall point's tangent, gathered per block
+            if offset is None:
+                x_c = x[lo:hi, c]
+            else:  # x = point[wall] + offset, as the caller would form it
+                x_c = np.take(x[:, c], at, out=tmp2)
+                x_c += offset[lo:hi, c]
             if tables["c"] is None:
-                np.subtract(x[lo:hi, c], centre[c], out=rel[c])
+                np.subtract(x_c, centre[c], out=rel[c])
             else:
-                np.subtract(x[lo:hi, c], np.take(tables["c"][c], at, out=tmp), out=rel[c])
+                np.subtract(x_c, np.take(tables["c"][c], at, out=tmp), out=rel[c])
             np.take(tables["t"][c], at, out=t[c])
         v = [velocity[lo:hi, c] for c in range(3)]
 
@@ -234,13 +241,19 @@ class Surface:
         d, n = self.signed_distance(x)
         return d, self.frame(n)
 
-    def sample_components(self, x: np.ndarray, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
-                          normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray):
+    def sample_components(self, x: np.ndarray | None, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
+                          normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray, *,
+                          offset: np.ndarray | None = None, out: tuple | None = None):
         """Per fluid sample: its true signed distance (P,) [m] and its velocity components (P, d-1) [m/s]
         along the frame at its own foot point (:meth:`sample_geometry`'s frame). ``x`` (P, d) [m] the
         samples, ``fluid`` (P,) their index in the scene's fluid, ``wall`` (P,) their wall point's row in
         the per-wall tables ``point`` (M, d) [m], ``normal`` (M, d), ``tangents`` (M, d-1, d); ``velocity``
-        (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames."""
+        (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames.
+        ``x`` None: the samples are ``point[wall] + offset`` (``offset`` (P, d) [m]; a kind may read them
+        without forming them). ``out``: ``(d, u)`` arrays a kind may write into (the caller reads the
+        arrays returned)."""
+        if x is None:
+            x = np.take(point, wall, axis=0) + offset
         w_point = np.take(point, wall, axis=0)
         d, t = self.sample_geometry(x, fluid, x - w_point, np.take(normal, wall, axis=0),
                                     np.take(tangents, wall, axis=0))

@@ -76,10 +76,14 @@ class Sphere(RoundSurface):
         d, n = self.signed_distance(x)
         return d, continued_frame(tangents, n)
 
-    def sample_components(self, x, fluid, wall, point, normal, tangents, velocity):
-        """:meth:`sample_geometry`'s distance and the velocity along its frames, column by column
-        (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames)."""
-        return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity)
+    def sample_components(self, x, fluid, wall, point, normal, tangents, velocity, *, offset=None, out=None):
+        """:meth:`sample_geometry`'s distance and the velocity along its frames, block by block
+        (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames; with ``x`` None the
+        samples ``point[wall] + offset`` are formed there, block by block; written into ``out``)."""
+        if x is None:
+            return sphere_foot_components(point, wall, self.center, self.radius, self.side, tangents[:, 0], velocity,
+                                          out=out, offset=offset)
+        return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity, out=out)
 
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """``2 round(2 pi a^2 / h^2)`` points of equal area (:func:`sphere_points`): their areas sum to
