@@ -67,12 +67,26 @@ def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
 
 
-def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows),
-    column by column without the (P, d) gather of the table."""
-    out = v[:, 0] * np.take(table[:, 0], row)
-    for c in range(1, v.shape[1]):
-        out += v[:, c] * np.take(table[:, c], row)
+#: pairs per block of :func:`_rowdot_table` (the gathered table columns stay in cache)
+ROW_BLOCK = 16384
+
+
+def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows), column
+    by column in blocks of :data:`ROW_BLOCK` pairs (the table's columns gathered into one scratch column in
+    cache, no (P, d) or (P,) gathers; the same sums in the same order). ``out`` (P,): written into."""
+    n = len(row)
+    out = np.empty(n) if out is None else out
+    cols = [np.ascontiguousarray(table[:, c]) for c in range(v.shape[1])]
+    scratch = np.empty(min(ROW_BLOCK, n))
+    for lo in range(0, n, ROW_BLOCK):  # a loop over blocks of pairs
+        hi = min(lo + ROW_BLOCK, n)
+        at, o, tmp = row[lo:hi], out[lo:hi], scratch[: hi - lo]
+        np.multiply(v[lo:hi, 0], np.take(cols[0], at, out=tmp), out=o)
+        for c in range(1, v.shape[1]):
+            tmp = np.take(cols[c], at, out=tmp)
+            tmp *= v[lo:hi, c]
+            o += tmp
     return out
 
 
@@ -81,7 +95,7 @@ def _along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray) -> np.nda
     k = tangents.shape[1]
     out = np.empty((k, len(row))).T
     for a in range(k):
-        out[:, a] = _rowdot_table(v, tangents[:, a], row)
+        _rowdot_table(v, tangents[:, a], row, out=out[:, a])
     return out
 
 
