@@ -43,7 +43,7 @@ def test_cells_give_the_trees_pairs_to_the_bit(name, m, monkeypatch):
     tree = _tree(monkeypatch, points, queries, radius)
     assert np.all(np.diff(cells.query) >= 0)
     np.testing.assert_array_equal(cells.offset, tree.offset)
-    assert cells.displacement.flags.f_contiguous
+    assert cells.displacement.strides[0] == 8  # contiguous columns
     assert _as_dict(cells) == _as_dict(tree)
     # and brute force: exactly the pairs closer than the radius
     r = np.broadcast_to(np.asarray(radius, float), (len(queries),))

@@ -35,13 +35,14 @@ def column_max(a: np.ndarray) -> np.ndarray:
 
 def take_rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
     """Rows ``a[index]`` (n, d) of an (N, d) array (``index`` int, or a bool mask of length N), in
-    the memory order of ``a``: ``np.take`` along axis 0 for C order, column by column for Fortran
-    order (fancy row indexing ``a[index]`` of short rows is an order of magnitude slower)."""
+    the memory order of ``a``: ``np.take`` along axis 0 for C order, column by column (into a
+    Fortran-ordered result) where the columns are contiguous (Fortran order, or columns of a wider
+    buffer); fancy row indexing ``a[index]`` of short rows is an order of magnitude slower."""
     a = np.asarray(a)
     index = np.asarray(index)
     if index.dtype == bool:
         index = np.flatnonzero(index)
-    if a.ndim != 2 or not a.flags.f_contiguous or a.flags.c_contiguous:
+    if a.ndim != 2 or a.strides[0] != a.itemsize or a.flags.c_contiguous:
         return np.take(a, index, axis=0)
     out = np.empty((a.shape[1], len(index)), dtype=a.dtype)
     for c in range(a.shape[1]):  # a loop over axes

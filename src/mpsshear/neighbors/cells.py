@@ -47,9 +47,10 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
     """``(query, index, displacement, distance)`` of all pairs with ``|points[index] - queries[query]|
     < radius`` [m], grouped by query (within a query by cell); ``points`` (N, d), ``queries`` (M, d)
     [m], no periodic axis; ``lower``, ``ncell`` from :func:`cell_grid_size` at ``m`` cells per radius
-    (ncell as floats there: int here). ``displacement`` (P, d) [m]
-    is Fortran-ordered, ``point - query`` column by column, and ``distance`` (P,) [m] its length
-    summed axis by axis: the same bits as :func:`mpsshear.neighbors.pairs.displacements`."""
+    (ncell as floats there: int here). ``displacement`` (P, d) [m] has contiguous columns (views of a
+    buffer sized for every candidate, as the other outputs: the pages past the pairs are never touched),
+    ``point - query`` column by column, and ``distance`` (P,) [m] its length summed axis by axis: the
+    same bits as :func:`mpsshear.neighbors.pairs.displacements`."""
     n, dim = points.shape
     ncell = np.asarray(ncell).astype(np.int64)
     cell = radius / m
@@ -67,42 +68,62 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
     first, length = _rows(queries, lower, cell, ncell, stride, start, m)
     n_rows = first.shape[1]
     r2 = radius * radius * (1.0 + _PREFILTER)
-    parts = []
+    # the outputs, sized for every candidate (pages past the pairs are never touched), and one set of
+    # scratch columns for the largest block: no allocation per block
+    per_query = length.sum(axis=1)
+    n_cand = int(per_query.sum())
+    block_cand = np.add.reduceat(per_query, np.arange(0, len(queries), QUERY_BLOCK)) if len(queries) else per_query
+    width = int(block_cand.max()) if len(block_cand) else 0
+    query, index, dist = np.empty(n_cand, dtype=np.intp), np.empty(n_cand, dtype=np.intp), np.empty(n_cand)
+    disp = np.empty((dim, n_cand))
+    cand_s, qi_s = np.empty(width, dtype=np.intp), np.empty(width, dtype=np.intp)
+    diff_s, q_s, d2_s, keep_s = [np.empty((dim, width)), np.empty(width), np.empty(width), np.empty(width, bool)]
+    pos = 0
     for a in range(0, len(queries), QUERY_BLOCK):  # a loop over blocks of queries
         b = min(a + QUERY_BLOCK, len(queries))
         ln = length[a:b].ravel()
         nz = np.flatnonzero(ln)
-        ln = ln[nz]
-        total = int(ln.sum())
+        total = int(block_cand[a // QUERY_BLOCK])
         if not total:
             continue
-        # candidate j of a row starting at s: sorted point s + (j - the row's first candidate)
-        cand = np.repeat(first[a:b].ravel()[nz] - (np.cumsum(ln) - ln), ln)
-        cand += np.arange(total)
-        row_query = nz // n_rows + a
-        qi = np.repeat(row_query, ln)
-        disp = [np.subtract(np.take(cols[c], cand), np.repeat(np.take(q_cols[c], row_query), ln))
-                for c in range(dim)]
-        d2 = disp[0] * disp[0]
+        ln, run_first, run_query = ln[nz], first[a:b].ravel()[nz], nz // n_rows + a
+        run_start = np.cumsum(ln) - ln
+        # the candidates: runs of sorted points, as cumulative sums of steps (1 within a run, a jump at its start)
+        cand, qi = cand_s[:total], qi_s[:total]
+        cand.fill(1)
+        cand[run_start] = np.diff(run_first, prepend=0) - np.concatenate([[0], ln[:-1] - 1])
+        np.cumsum(cand, out=cand)
+        qi.fill(0)
+        qi[run_start] = np.diff(run_query, prepend=0)
+        np.cumsum(qi, out=qi)
+        diff, q_c, d2, keep = diff_s[:, :total], q_s[:total], d2_s[:total], keep_s[:total]
+        for c in range(dim):  # point - query, as displacements() forms it
+            np.take(cols[c], cand, out=diff[c])
+            np.subtract(diff[c], np.take(q_cols[c], qi, out=q_c), out=diff[c])
+        np.multiply(diff[0], diff[0], out=d2)
         for c in range(1, dim):
-            d2 += disp[c] * disp[c]
-        near = np.flatnonzero(d2 < r2)
-        dist = np.sqrt(d2[near])
-        disp = [np.take(x, near) for x in disp]
-        qi, cand = np.take(qi, near), np.take(cand, near)
-        inside = dist < radius
-        if not inside.all():
-            dist, qi, cand, disp = dist[inside], qi[inside], cand[inside], [x[inside] for x in disp]
-        parts.append((qi, cand, disp, dist))
-    if not parts:
-        empty = np.zeros(0, dtype=np.intp)
-        return empty, empty, np.zeros((0, dim)), np.zeros(0)
-    query = np.concatenate([p[0] for p in parts]).astype(np.intp, copy=False)
-    index = np.take(order, np.concatenate([p[1] for p in parts])).astype(np.intp, copy=False)
-    disp = np.empty((dim, len(query)))
-    for c in range(dim):
-        np.concatenate([p[2][c] for p in parts], out=disp[c])
-    return query, index, disp.T, np.concatenate([p[3] for p in parts])
+            d2 += np.multiply(diff[c], diff[c], out=q_c)
+        np.less(d2, r2, out=keep)
+        k = int(np.count_nonzero(keep))
+        if not k:
+            continue
+        end = pos + k
+        np.compress(keep, qi, out=query[pos:end])
+        np.compress(keep, cand, out=index[pos:end])
+        np.compress(keep, d2, out=dist[pos:end])
+        for c in range(dim):
+            np.compress(keep, diff[c], out=disp[c, pos:end])
+        np.sqrt(dist[pos:end], out=dist[pos:end])
+        inside = dist[pos:end] < radius
+        if not inside.all():  # (the squared-length margin let a pair at the radius itself through)
+            k = int(np.count_nonzero(inside))
+            for arr in (query, index, dist, *disp):
+                arr[pos:pos + k] = arr[pos:end][inside]
+            end = pos + k
+        pos = end
+    index = index[:pos]
+    np.take(order, index, out=index, mode="clip")  # in place (elementwise: each entry read before it is written)
+    return query[:pos], index, disp[:, :pos].T, dist[:pos]
 
 
 def _rows(queries: np.ndarray, lower: np.ndarray, cell: float, ncell: np.ndarray, stride: np.ndarray,

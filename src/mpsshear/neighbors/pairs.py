@@ -176,11 +176,12 @@ def _served(kept: list, points: np.ndarray, queries: np.ndarray, radius: np.ndar
 def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
     """All (query, point) pairs closer than ``radius`` [m] (a scalar or (n_queries,) per query).
 
-    ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
-    (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
-    The pair arrays are built column by column (``displacement`` is Fortran-ordered: contiguous
-    columns) and grouped by query with a counting sort. Within :func:`reuse_searches`, a search
-    covered by a kept one is its subset.
+    ``points`` (N, d) and ``queries`` (M, d) [m]. Open boxes with enough work: a cell grid
+    (:mod:`mpsshear.neighbors.cells`, :func:`_use_cells`); else one cKDTree per side and a sparse
+    distance matrix (C loops), or for a set among itself (``queries is points``) one tree and its
+    unordered pairs. With a per-query radius the search uses the largest and the pairs are then
+    trimmed. The pair arrays are built column by column (``displacement`` has contiguous columns)
+    and grouped by query. Within :func:`reuse_searches`, a search covered by a kept one is its subset.
     """
     self_search = queries is points
     points = np.asarray(points, dtype=float)
