@@ -65,8 +65,11 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
     np.cumsum(np.bincount(key, minlength=len(start) - 1), out=start[1:])
     cols = [np.take(points[:, c], order) for c in range(dim)]
     q_cols = [np.ascontiguousarray(queries[:, c], dtype=float) for c in range(dim)]
-    first, length = _rows(queries, lower, cell, ncell, stride, start, m)
-    n_rows = first.shape[1]
+    n_rows = (2 * m + 1) ** (dim - 1)
+    first, length = np.empty((len(queries), n_rows), dtype=np.int64), np.empty((len(queries), n_rows), dtype=np.int64)
+    for a in range(0, len(queries), QUERY_BLOCK):  # blocks of queries: the (block, rows) arrays stay in cache
+        b = min(a + QUERY_BLOCK, len(queries))
+        first[a:b], length[a:b] = _rows(queries[a:b], lower, cell, ncell, stride, start, m)
     r2 = radius * radius * (1.0 + _PREFILTER)
     # the outputs, sized for every candidate (pages past the pairs are never touched), and one set of
     # scratch columns for the largest block: no allocation per block
