@@ -66,3 +66,22 @@ def test_trees_where_a_grid_would_not_pay():
     bad = q.copy()
     bad[3, 1] = np.inf
     assert not pairs_module._use_cells(pts, bad, 0.15, None)
+
+
+@pytest.mark.parametrize("per_block", [7, 300, 10**9])
+def test_blocks_of_any_size_and_queries_out_of_reach(per_block, monkeypatch):
+    """Blocks smaller than one query's candidates, a few queries, one block: the same pairs; queries far from
+    every point (off the grid) and a radius with no pair give none."""
+    from mpsshear.neighbors import cells
+
+    rng = np.random.default_rng(13)
+    pts = rng.uniform(0, 1, (3000, 3))
+    queries = np.concatenate([rng.uniform(0, 1, (400, 3)), rng.uniform(5, 6, (20, 3))])
+    monkeypatch.setattr(cells, "CANDIDATES_PER_BLOCK", per_block)
+    monkeypatch.setattr(cells, "ROWS_PER_BLOCK", per_block)
+    got = pairs_within(pts, queries, 0.15)
+    assert _as_dict(got) == _as_dict(_tree(monkeypatch, pts, queries, 0.15))
+    assert got.counts()[400:].sum() == 0
+    lower, ncell = cells.cell_grid_size(pts, 0.15, 3)
+    q, i, d, r = cells.cell_pairs(pts, queries[400:], 0.15, lower, ncell, 3)
+    assert len(q) == len(i) == len(r) == d.shape[0] == 0 and d.shape[1] == 3

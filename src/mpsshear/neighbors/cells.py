@@ -5,8 +5,8 @@ fastest), so that a row of cells along axis 0 is one contiguous run of the sorte
 the rows of cells that may hold a point within ``radius`` (the exact gap from the query to each row, on
 the other axes, and the run of cells along axis 0 within reach) are read, and the candidates are tested
 on their displacements ``point - query`` (the numbers of :func:`mpsshear.neighbors.pairs.displacements`)
-and their lengths ``< radius``. Queries are taken in blocks of :data:`QUERY_BLOCK` so that the candidate
-arrays stay in cache. Pairs come out grouped by query.
+and their lengths ``< radius``. Queries are taken in blocks of about :data:`CANDIDATES_PER_BLOCK` candidates
+so that the candidate arrays stay in cache. Pairs come out grouped by query.
 
 On the a/l0 = 20 sphere of benchmarks/bench_bodies.py (the gather's search: 54,398 near-wall fluid
 particles, 5,027 wall points, 4.6 spacings, 785,653 pairs; CPU best of 9): 0.033 s against 0.046 s for
@@ -24,8 +24,11 @@ __all__ = ["cell_pairs", "cell_grid_size"]
 #: the most cells per search radius along each axis (3: about 2.1 candidates per pair in 3D, measured
 #: best of 2-4); fewer where the points are sparse (see :func:`mpsshear.neighbors.pairs._use_cells`)
 CELLS_PER_RADIUS = 3
-#: queries per block (the candidate arrays of a block, ~1e5 entries, stay in cache)
-QUERY_BLOCK = 256
+#: candidates per block of queries (the candidate arrays of a block stay in cache; measured best at
+#: 256 queries a block on the a/l0 = 20 sphere, ~8e4 candidates)
+CANDIDATES_PER_BLOCK = 80_000
+#: (query, row) entries per block of the rows' reach (12,544 = 256 queries x 49 rows in 3D)
+ROWS_PER_BLOCK = 12_544
 #: relative margin on the reach of the rows read (rounding never drops a cell within reach)
 _MARGIN = 1e-9
 #: relative margin of the squared-length prefilter; the exact test is on the length itself
@@ -67,26 +70,31 @@ def cell_pairs(points: np.ndarray, queries: np.ndarray, radius: float, lower: np
     q_cols = [np.ascontiguousarray(queries[:, c], dtype=float) for c in range(dim)]
     n_rows = (2 * m + 1) ** (dim - 1)
     first, length = np.empty((len(queries), n_rows), dtype=np.int64), np.empty((len(queries), n_rows), dtype=np.int64)
-    for a in range(0, len(queries), QUERY_BLOCK):  # blocks of queries: the (block, rows) arrays stay in cache
-        b = min(a + QUERY_BLOCK, len(queries))
+    step = max(ROWS_PER_BLOCK // n_rows, 1)
+    for a in range(0, len(queries), step):  # blocks of queries: the (block, rows) arrays stay in cache
+        b = min(a + step, len(queries))
         first[a:b], length[a:b] = _rows(queries[a:b], lower, cell, ncell, stride, start, m)
     r2 = radius * radius * (1.0 + _PREFILTER)
     # the outputs, sized for every candidate (pages past the pairs are never touched), and one set of
     # scratch columns for the largest block: no allocation per block
     per_query = length.sum(axis=1)
     n_cand = int(per_query.sum())
-    block_cand = np.add.reduceat(per_query, np.arange(0, len(queries), QUERY_BLOCK)) if len(queries) else per_query
+    # blocks of consecutive queries of about CANDIDATES_PER_BLOCK candidates (at least one query each)
+    cum = np.cumsum(per_query)
+    bounds = np.unique(np.concatenate([[0], np.searchsorted(cum, np.arange(CANDIDATES_PER_BLOCK, n_cand,
+                                                                             CANDIDATES_PER_BLOCK), "right"),
+                                       [len(queries)]]))
+    block_cand = np.diff(np.concatenate([[0], cum[bounds[1:] - 1]])) if len(queries) else np.zeros(0, np.int64)
     width = int(block_cand.max()) if len(block_cand) else 0
     query, index, dist = np.empty(n_cand, dtype=np.intp), np.empty(n_cand, dtype=np.intp), np.empty(n_cand)
     disp = np.empty((dim, n_cand))
     cand_s, qi_s = np.empty(width, dtype=np.intp), np.empty(width, dtype=np.intp)
     diff_s, q_s, d2_s, keep_s = [np.empty((dim, width)), np.empty(width), np.empty(width), np.empty(width, bool)]
     pos = 0
-    for a in range(0, len(queries), QUERY_BLOCK):  # a loop over blocks of queries
-        b = min(a + QUERY_BLOCK, len(queries))
+    for blk, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):  # a loop over blocks of queries
         ln = length[a:b].ravel()
         nz = np.flatnonzero(ln)
-        total = int(block_cand[a // QUERY_BLOCK])
+        total = int(block_cand[blk])
         if not total:
             continue
         ln, run_first, run_query = ln[nz], first[a:b].ravel()[nz], nz // n_rows + a
