@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 from mpsshear.neighbors import make_box, pairs_within
+from mpsshear.neighbors import cells as cells_module
 from mpsshear.neighbors import pairs as pairs_module
 
 
 def _tree(monkeypatch, *args, **kwargs):
     with monkeypatch.context() as m:
-        m.setattr(pairs_module, "_use_cells", lambda *a: 0)
+        m.setattr(pairs_module, "_use_cells", lambda *a: None)
         return pairs_within(*args, **kwargs)
 
 
@@ -36,9 +37,9 @@ def _layouts():
 @pytest.mark.parametrize("name", ["scattered", "lattice", "2d", "per_query"])
 def test_cells_give_the_trees_pairs_to_the_bit(name, m, monkeypatch):
     points, queries, radius = _layouts()[name]
-    assert pairs_module._use_cells(points, queries, float(np.max(radius)), None) == 3
+    assert pairs_module._use_cells(points, queries, float(np.max(radius)), None)[0] == 3
     with monkeypatch.context() as mp:
-        mp.setattr(pairs_module, "_use_cells", lambda *a: m)
+        mp.setattr(pairs_module, "_use_cells", lambda p, q, r, b, m=m: (m, *cells_module.cell_grid_size(p, r, m)))
         cells = pairs_within(points, queries, radius)
     tree = _tree(monkeypatch, points, queries, radius)
     assert np.all(np.diff(cells.query) >= 0)
@@ -56,8 +57,8 @@ def test_trees_where_a_grid_would_not_pay():
     rng = np.random.default_rng(12)
     pts = rng.uniform(0, 1, (3000, 3))
     q = rng.uniform(0, 1, (500, 3))
-    assert pairs_module._use_cells(pts, q, 0.15, None) == 3
-    assert pairs_module._use_cells(pts, q, 0.05, None) == 1  # sparse at this radius: the coarsest grid
+    assert pairs_module._use_cells(pts, q, 0.15, None)[0] == 3
+    assert pairs_module._use_cells(pts, q, 0.05, None)[0] == 1  # sparse at this radius: the coarsest grid
     assert not pairs_module._use_cells(pts, q, 0.02, None)  # sparser: the trees
     assert not pairs_module._use_cells(pts, q, 0.15, make_box({"x": [0.0, 1.0]}, 3))  # periodic: trees
     assert not pairs_module._use_cells(pts[:100], q[:100], 0.15, None)  # small: trees

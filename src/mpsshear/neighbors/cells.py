@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpsshear.neighbors.box import column_min
+from mpsshear.neighbors.box import column_max, column_min
 
 __all__ = ["cell_pairs", "cell_grid_size"]
 
@@ -35,11 +35,12 @@ _MARGIN = 1e-9
 _PREFILTER = 1e-12
 
 
-def cell_grid_size(points: np.ndarray, radius: float, m: int = CELLS_PER_RADIUS) -> tuple[np.ndarray, np.ndarray]:
-    """The grid's lower corner (d,) [m] and its cells per axis (d,) int for ``points`` (N, d) [m] at
-    ``radius`` [m], ``m`` cells per radius (the caller refuses grids far larger than the points)."""
-    lower = column_min(points)
-    upper = np.array([points[:, c].max() for c in range(points.shape[1])])
+def cell_grid_size(points: np.ndarray, radius: float, m: int = CELLS_PER_RADIUS,
+                   bounds: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's lower corner (d,) [m] and its cells per axis (d,) (floats) for ``points`` (N, d) [m] at
+    ``radius`` [m], ``m`` cells per radius (the caller refuses grids far larger than the points);
+    ``bounds``: the points' column minima and maxima (d,), when known."""
+    lower, upper = bounds if bounds is not None else (column_min(points), column_max(points))
     with np.errstate(over="ignore", invalid="ignore"):
         span = np.floor((upper - lower) / (radius / m)) + 1
     return lower, span

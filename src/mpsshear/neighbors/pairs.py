@@ -211,6 +211,11 @@ def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: 
             self_search: bool = False) -> PairList:
     """:func:`pairs_within` of non-empty point sets at a positive largest radius ``r_max`` [m];
     ``self_search``: ``queries`` is ``points`` (one tree, each unordered pair found once)."""
+    grid = None if self_search else _use_cells(points, queries, r_max, box)
+    if grid:
+        m, lower, ncell = grid
+        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell, m)
+        return _trimmed(qi, pj, disp, dist, radius, len(queries))
     origin, span = _frame(points, queries)
     p_tree, size = _tree_coordinates(points, box, origin, span)
     # sliding-midpoint trees without node shrinking: the same pairs, a 2-3x faster build (measured)
@@ -223,10 +228,6 @@ def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: 
         qi, pj, offset = _sort_by_query(np.concatenate([ij[:, 0], ij[:, 1], own]),
                                         np.concatenate([ij[:, 1], ij[:, 0], own]), len(queries), len(points))
         del ij
-    elif (m := _use_cells(points, queries, r_max, box)):
-        lower, ncell = cell_grid_size(points, r_max, m)
-        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell, m)
-        return _trimmed(qi, pj, disp, dist, radius, len(queries))
     else:
         q_tree, _ = _tree_coordinates(queries, box, origin, span)
         tq = cKDTree(q_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
@@ -249,25 +250,27 @@ def _trimmed(qi: np.ndarray, pj: np.ndarray, disp: np.ndarray, dist: np.ndarray,
     return PairList(qi, pj, offset, disp, dist)
 
 
-def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> int:
-    """The cells per radius of the cell grid (:mod:`mpsshear.neighbors.cells`) that searches, or 0 for
-    the trees: no periodic axis, finite coordinates, points x queries at least :data:`CELL_MIN_WORK`,
-    and the most cells per radius (3, 2, 1) whose grid has at most :data:`CELL_GRID_PER_POINT` cells per
-    point (sparse points, a search radius below their spacing: fewer; clustered or far-apart sets: trees).
-    Measured on the a/l0 = 20 sphere: the gather's search 0.032 s at 3 against 0.046 s (trees); the
-    facing-row search (13,635 solids, 0.95 spacing, no pair) 0.0035 s at 1 against 0.006 s."""
+def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> tuple | None:
+    """``(cells per radius, lower corner, cells per axis)`` of the cell grid (:mod:`mpsshear.neighbors.cells`)
+    that searches, or None for the trees: no periodic axis, finite coordinates, points x queries at least
+    :data:`CELL_MIN_WORK`, and the most cells per radius (3, 2, 1) whose grid has at most
+    :data:`CELL_GRID_PER_POINT` cells per point (sparse points, a search radius below their spacing: fewer;
+    clustered or far-apart sets: trees). Measured on the a/l0 = 20 sphere: the gather's search 0.032 s at 3
+    against 0.046 s (trees); the facing-row search (13,635 solids, 0.95 spacing, no pair) 0.0035 s at 1
+    against 0.006 s."""
     if box is not None and box.periodic.any():
-        return 0
+        return None
     if len(points) * len(queries) < CELL_MIN_WORK:
-        return 0
-    if not (np.isfinite(column_min(points)).all() and np.isfinite(column_max(points)).all()
+        return None
+    lower, upper = column_min(points), column_max(points)
+    if not (np.isfinite(lower).all() and np.isfinite(upper).all()
             and np.isfinite(column_min(queries)).all() and np.isfinite(column_max(queries)).all()):
-        return 0
+        return None
     for m in range(CELLS_PER_RADIUS, 0, -1):
-        _, ncell = cell_grid_size(points, r_max, m)
+        _, ncell = cell_grid_size(points, r_max, m, bounds=(lower, upper))
         if float(np.prod(ncell)) <= CELL_GRID_PER_POINT * len(points) + 1000:
-            return m
-    return 0
+            return m, lower, ncell
+    return None
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
