@@ -44,3 +44,24 @@ def test_components_are_those_along_the_continued_frames(side, tables, monkeypat
     d2, u2 = np.empty(n_pairs), np.empty((n_pairs, 2))
     assert sphere_foot_components(x, wall, centre, radius, sd, tangent, vel, out=(d2, u2))[0] is d2
     np.testing.assert_array_equal(u2, u)
+
+
+def test_samples_and_velocities_given_as_rows_are_the_same_numbers(monkeypatch):
+    """``offset`` (the samples as point[wall] + offset) and ``velocity_rows`` (the velocities as rows of a
+    table), formed block by block: the same bits as forming the arrays first."""
+    monkeypatch.setattr(base, "FOOT_BLOCK", 777)
+    rng = np.random.default_rng(6)
+    n_walls, n_fluid, n_pairs = 200, 900, 3000
+    wall = np.sort(rng.integers(0, n_walls, n_pairs))
+    point = rng.normal(size=(n_walls, 3))
+    tangent = rng.normal(size=(n_walls, 3))
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    offset = np.asfortranarray(rng.normal(size=(n_pairs, 3)))
+    table = np.asfortranarray(rng.normal(size=(n_fluid, 3)))
+    rows = rng.integers(0, n_fluid, n_pairs)
+    centre, radius, sd = rng.normal(size=(n_walls, 3)), rng.uniform(0.5, 2.0, n_walls), rng.choice([-1.0, 1.0], n_walls)
+    x = np.asfortranarray(point[wall] + offset)
+    d0, u0 = sphere_foot_components(x, wall, centre, radius, sd, tangent, np.asfortranarray(table[rows]))
+    d1, u1 = sphere_foot_components(point, wall, centre, radius, sd, tangent, table, offset=offset, velocity_rows=rows)
+    np.testing.assert_array_equal(d1, d0)
+    np.testing.assert_array_equal(u1, u0)

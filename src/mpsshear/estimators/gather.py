@@ -240,12 +240,13 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     fluid = np.asarray(pairs.index) if all_fluid else np.take(near, pairs.index)
     disp = np.asarray(pairs.displacement)
     dist = np.asarray(pairs.distance)
-    vel = take_rows(near_vel, pairs.index)
+    rows = np.asarray(pairs.index)  # the pairs' rows in near_vel: their velocities are gathered where needed
     if not finite_vel.all():
-        keep = np.flatnonzero(np.take(finite_vel, pairs.index))
-        wall, fluid, disp, vel, dist = wall[keep], fluid[keep], take_rows(disp, keep), take_rows(vel, keep), dist[keep]
+        keep = np.flatnonzero(np.take(finite_vel, rows))
+        wall, fluid, disp, rows, dist = wall[keep], fluid[keep], take_rows(disp, keep), rows[keep], dist[keep]
     s = _along_table(scene.tangents, disp, wall) if tangential else None
     if centre == "particle":
+        vel = take_rows(near_vel, rows)
         d = _rowdot_table(disp, scene.normal, wall)
         rel = np.empty_like(vel)
         for c in range(vel.shape[1]):
@@ -273,8 +274,9 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
             d[idx] = dp
     if not simple_w[walls_ok].any():  # every pair curved (a body's one curved wall): no flat pass at all
         u = np.empty((scene.dimension - 1, len(dist))).T
-        _curved_samples(scene, None, wall, disp, vel, d, u, rho, fluid)
+        _curved_samples(scene, None, wall, disp, near_vel, d, u, rho, fluid, vel_rows=rows)
         return Samples(wall, fluid, d, s, u, dist, disp, rho)
+    vel = take_rows(near_vel, rows)
     simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
     fast = None if simple is None else np.flatnonzero(simple)
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
@@ -347,14 +349,19 @@ def _relative_velocity(motion: dict, x: np.ndarray, vel: np.ndarray) -> np.ndarr
 
 
 def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
-                    d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None) -> None:
+                    d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None, *,
+                    vel_rows: np.ndarray | None = None) -> None:
     """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays; None: every pair,
     without copies) from the per-sample geometry of their body: rigid motion with rotation, declared
     curved surfaces (and planes of rotating bodies) through
     :meth:`~mpsshear.geometry.Surface.sample_components`, osculating circles, cylinders and spheres of
     estimated curved walls. The samples' positions ``point_i + disp`` are formed only where a body needs
     them whole (rotation, circles); a surface and the osculating spheres get the offsets, and one body's
-    surface writes into ``d``, ``u`` directly."""
+    surface writes into ``d``, ``u`` directly. ``vel_rows`` (P,): ``vel`` is a table (F, d) [m/s] and the
+    pairs' velocities its rows ``vel[vel_rows]``, gathered only where a body moves or its kind asks (a
+    sphere reads them block by block)."""
+    if vel_rows is not None and rest is not None:
+        vel, vel_rows = take_rows(vel, vel_rows), None
     if rest is None:
         wall_r, disp_r, vel_r = wall, disp, vel
     else:
@@ -371,12 +378,19 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
         wall_m = wall_r if whole else wall_r[sub]
         rotating = bool(np.any(spec.motion["angular_velocity"]))
         x_m = _at_walls(scene.point, wall_m, disp_m) if rotating else None
-        rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
+        rows_m = None if vel_rows is None else (vel_rows if whole else vel_rows[sub])
+        if rows_m is not None and (rotating or np.any(spec.motion["velocity"])):
+            rel, rows_m = _relative_velocity(spec.motion, x_m, take_rows(vel_r, rows_m)), None
+        elif rows_m is not None:  # a body at rest: the velocities themselves, still as rows of the table
+            rel = vel_r
+        else:
+            rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
         if spec.surface is not None:
             # the surface answers: the sample's true distance and its velocity along the frame at its own foot
             into = (d, u) if whole and rest is None else None
             d_m, u_m = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
-                                                      scene.tangents, rel, offset=disp_m, out=into)
+                                                      scene.tangents, rel, offset=disp_m, out=into,
+                                                      velocity_rows=rows_m)
             if d_m is not d:
                 d[mine] = d_m
             if u_m is not u:
@@ -390,25 +404,29 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
                     at = np.arange(len(d))[mine][circ]
                     rho[at] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d_m[circ]
             continue
-        _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho)
+        _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho, rel_rows=rows_m)
 
 
 def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray | None, disp_m: np.ndarray,
-                       rel: np.ndarray, d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+                       rel: np.ndarray, d: np.ndarray, u: np.ndarray, rho: np.ndarray, *,
+                       rel_rows: np.ndarray | None = None) -> None:
     """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices, or a slice of all
     of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] (or None: not formed), ``point[wall_m] +
     disp_m``, with velocities ``rel`` (P, d) [m/s] relative to the wall's motion. Osculating circles and
     cylinders, osculating spheres (the frame at the foot continued from the wall point's,
     :func:`mpsshear.geometry.base.sphere_foot_components`, block by block from the offsets), and the wall
-    point's own frame elsewhere; the per-wall tables are read by column gathers."""
+    point's own frame elsewhere; the per-wall tables are read by column gathers. ``rel_rows`` (P,): ``rel``
+    is a table (F, d) and the samples' velocities its rows."""
     circ_w = np.isfinite(scene.circle_radius[wall_m])
     ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
         else np.zeros(len(wall_m), bool)
     if isinstance(mine, slice):
         if not circ_w.any() and ball_w.all():  # every sample on an osculating sphere: no index arrays, no copies
-            _ball_samples(scene, wall_m, disp_m, rel, d, u)
+            _ball_samples(scene, wall_m, disp_m, rel, d, u, rel_rows)
             return
         mine = np.arange(len(d))[mine]
+    if rel_rows is not None:
+        rel = take_rows(rel, rel_rows)
     plain = np.flatnonzero(~circ_w & ~ball_w)
     if len(plain):  # (points on a curved wall without a fitted circle or sphere: their own frame)
         u[mine[plain]] = _along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
@@ -439,11 +457,12 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray |
 
 
 def _ball_samples(scene: Scene, w_s: np.ndarray, disp_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
-                  u: np.ndarray) -> None:
+                  u: np.ndarray, rel_rows: np.ndarray | None = None) -> None:
     """``d`` (P,) and ``u`` (P, 2) of samples at ``point[w_s] + disp_s`` ((P, 3) [m] offsets from their wall
     points' surface points; velocities ``rel`` (P, 3) relative to the wall) whose wall points ``w_s`` (P,)
     have osculating spheres: the distance to the sphere and the velocity along the frame at the foot
     continued from the wall point's, written in place (:func:`mpsshear.geometry.sphere_foot_components`
-    forms the samples and reads the per-wall tables block by block)."""
+    forms the samples and reads the per-wall tables block by block; ``rel_rows``: ``rel`` is a table whose
+    rows these are)."""
     geometry.sphere_foot_components(scene.point, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
-                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s)
+                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s, velocity_rows=rel_rows)

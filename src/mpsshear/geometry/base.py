@@ -59,7 +59,8 @@ FOOT_BLOCK = 16384
 
 
 def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, radius, side, tangent: np.ndarray,
-                           velocity: np.ndarray, out: tuple | None = None, offset: np.ndarray | None = None):
+                           velocity: np.ndarray, out: tuple | None = None, offset: np.ndarray | None = None,
+                           velocity_rows: np.ndarray | None = None):
     """The true distance and the velocity components of samples around spheres, in blocks of pairs.
 
     ``x`` (P, 3) [m] the samples (Fortran order best; read only); ``wall`` (P,) each sample's row in the
@@ -75,6 +76,8 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
     (the same numbers as forming the frames, to round-off). ``out``: ``(d, u)`` arrays to write into.
     ``offset`` (P, 3) [m]: the samples are ``x[wall] + offset`` (``x`` then the per-wall table (M, 3) of
     the points they are offset from), formed block by block (the same bits as forming them first).
+    ``velocity_rows`` (P,): the samples' velocities are ``velocity[velocity_rows]`` (``velocity`` then a
+    table (F, 3), Fortran order best), gathered block by block.
     Blocks of :data:`FOOT_BLOCK` pairs: the per-wall gathers and every pass stay in a few scratch columns
     in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
     n_pairs = len(x) if offset is None else len(offset)
@@ -85,7 +88,8 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
               "radius": np.asarray(radius, dtype=float) if np.ndim(radius) else None,
               "side": np.asarray(side, dtype=float) if np.ndim(side) else None}
     flip = tables["side"] is not None or side != 1.0
-    scratch = np.empty((13, min(FOOT_BLOCK, n_pairs)))
+    scratch = np.empty((16, min(FOOT_BLOCK, n_pairs)))
+    v_cols = None if velocity_rows is None else [velocity[:, c] for c in range(3)]
     for lo in range(0, n_pairs, FOOT_BLOCK):  # a loop over blocks of pairs
         hi = min(lo + FOOT_BLOCK, n_pairs)
         rows = [row[: hi - lo] for row in scratch]
@@ -103,7 +107,10 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
             else:
                 np.subtract(x_c, np.take(tables["c"][c], at, out=tmp), out=rel[c])
             np.take(tables["t"][c], at, out=t[c])
-        v = [velocity[lo:hi, c] for c in range(3)]
+        if v_cols is None:
+            v = [velocity[lo:hi, c] for c in range(3)]
+        else:
+            v = [np.take(v_cols[c], velocity_rows[lo:hi], out=rows[13 + c]) for c in range(3)]
 
         def dot(p, q, res):  # p . q, column by column
             np.multiply(p[0], q[0], out=res)
@@ -243,7 +250,8 @@ class Surface:
 
     def sample_components(self, x: np.ndarray | None, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
                           normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray, *,
-                          offset: np.ndarray | None = None, out: tuple | None = None):
+                          offset: np.ndarray | None = None, out: tuple | None = None,
+                          velocity_rows: np.ndarray | None = None):
         """Per fluid sample: its true signed distance (P,) [m] and its velocity components (P, d-1) [m/s]
         along the frame at its own foot point (:meth:`sample_geometry`'s frame). ``x`` (P, d) [m] the
         samples, ``fluid`` (P,) their index in the scene's fluid, ``wall`` (P,) their wall point's row in
@@ -251,9 +259,12 @@ class Surface:
         (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames.
         ``x`` None: the samples are ``point[wall] + offset`` (``offset`` (P, d) [m]; a kind may read them
         without forming them). ``out``: ``(d, u)`` arrays a kind may write into (the caller reads the
-        arrays returned)."""
+        arrays returned). ``velocity_rows`` (P,): the velocities are ``velocity[velocity_rows]`` (``velocity``
+        a table (F, d)), for a kind to gather as it reads them."""
         if x is None:
             x = np.take(point, wall, axis=0) + offset
+        if velocity_rows is not None:
+            velocity = np.take(velocity, velocity_rows, axis=0)
         w_point = np.take(point, wall, axis=0)
         d, t = self.sample_geometry(x, fluid, x - w_point, np.take(normal, wall, axis=0),
                                     np.take(tangents, wall, axis=0))

@@ -76,14 +76,17 @@ class Sphere(RoundSurface):
         d, n = self.signed_distance(x)
         return d, continued_frame(tangents, n)
 
-    def sample_components(self, x, fluid, wall, point, normal, tangents, velocity, *, offset=None, out=None):
+    def sample_components(self, x, fluid, wall, point, normal, tangents, velocity, *, offset=None, out=None,
+                          velocity_rows=None):
         """:meth:`sample_geometry`'s distance and the velocity along its frames, block by block
         (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames; with ``x`` None the
-        samples ``point[wall] + offset`` are formed there, block by block; written into ``out``)."""
+        samples ``point[wall] + offset`` are formed there, and the velocities ``velocity[velocity_rows]``
+        gathered there, block by block; written into ``out``)."""
         if x is None:
             return sphere_foot_components(point, wall, self.center, self.radius, self.side, tangents[:, 0], velocity,
-                                          out=out, offset=offset)
-        return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity, out=out)
+                                          out=out, offset=offset, velocity_rows=velocity_rows)
+        return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity, out=out,
+                                      velocity_rows=velocity_rows)
 
     def sample_points(self, spacing: float, box, near_fluid: np.ndarray, extent=None) -> SurfaceSamples:
         """``2 round(2 pi a^2 / h^2)`` points of equal area (:func:`sphere_points`): their areas sum to
