@@ -74,19 +74,20 @@ Then (h/gather, 2026-12-25) the scene's searches and the samples (``benchmarks/b
 ``pairs_within`` a cell grid in open boxes (neighbors/cells.py, the same pairs and numbers as the trees) and
 one tree with its unordered pairs for a set among itself; build_scene inside ``neighbors.reuse_searches``
 (its five self-searches of the wall particles, 3.0-4.8 spacings, one search); the sphere's samples formed
-block by block in cache, no frames, no positions, no copies. main / this branch, alternating runs of each,
-best, CPU, load average 2-2.7 on 2 cores:
+block by block in cache from the pairs' offsets and velocity rows (no frames, positions, velocities or
+copies). main / this branch, three alternating runs of each (best of 3 calls a run; the best run and the
+spread), CPU, load average 0.9-1.3 on 2 cores:
 
-    sphere a/l0 = 20          gather + pairs_within [s]   wall_shear [s]    ratio to the bare search
-    undeclared                0.177 / 0.120               0.69 / 0.63       8.0-9.0 / 7.7
-    declared                  0.120 / 0.098               0.55 / 0.52       6.6-7.3 / 6.6-6.9
+    sphere a/l0 = 20          gather + pairs_within [s]        wall_shear [s]            ratio to the bare search
+    undeclared                0.160-0.198 / 0.098-0.106        0.61-0.69 / 0.55-0.61     8.3-8.4 / 7.3-7.4
+    declared                  0.113-0.144 / 0.082-0.090        0.50-0.54 / 0.46-0.51     6.8 / 6.2-6.4
 
 (results on sphere_speed.py's 7 scenes: wall shear stress and wall pressure within 1.3e-11 of max of main's,
-statuses equal). Not the half the part aimed at: the cell search (0.035-0.045 s for 785k pairs, ~2.1
-candidates a pair) and the sphere components (0.016 s, ~50 passes a pair) are near what numpy column
-operations give; inside ``wall_shear`` the first touch of the gather's ~100 MB of pair arrays costs
-5-15k page faults (0.01-0.04 s, with glibc's default trimming; 0 with ``MALLOC_TRIM_THRESHOLD_`` and
-``MALLOC_MMAP_THRESHOLD_`` large).
+statuses equal; measure_bodies_targets.py 3: every figure as listed there). Not the half the part aimed
+at on the declared sphere: the cell search (0.035-0.045 s for 785k pairs, ~2.1 candidates a pair) and the
+sphere components (0.016 s, ~50 passes a pair) are near what numpy column operations give; inside
+``wall_shear`` the first touch of the gather's pair arrays costs 3-15k page faults (up to 0.04 s, with
+glibc's default trimming; none with ``MALLOC_TRIM_THRESHOLD_`` and ``MALLOC_MMAP_THRESHOLD_`` large).
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
