@@ -19,12 +19,14 @@ bench_bodies.py: 0.09-0.11 s).
 
 Then (h/gather, 2026-12-25): the search is a cell grid in open boxes (:mod:`mpsshear.neighbors.cells`); the
 sphere's frames are never formed (:func:`mpsshear.geometry.sphere_foot_components` reads the samples'
-offsets and the per-wall tables block by block in cache and writes into this gather's ``d``, ``u``); the
-positions ``point_i + disp`` are formed only for rotating bodies and osculating circles; the per-wall dot
+offsets, the velocity rows of a body at rest and the per-wall tables block by block in cache and writes into
+this gather's ``d``, ``u``); the positions ``point_i + disp`` are formed only for rotating bodies and
+osculating circles, the pairs' velocities only where a body moves or a pair is flat; the per-wall dot
 products (``s``, flat ``d`` and ``u``) run in blocks (:func:`_rowdot_table`); ``rho`` is one read-only
 NaN where no wall has an axis; and the wall rows of all walls in order are the pairs' query rows. The
-first gather of the a/l0 = 20 sphere alone (CPU, best of 7): 0.127-0.14 s before, 0.072-0.084 s after;
-inside ``wall_shear`` (fresh pages of its ~100 MB of pair arrays included) about 0.08 s.
+first gather of the a/l0 = 20 sphere alone (CPU, best of 7): 0.127-0.14 s before, 0.072-0.075 s after;
+inside ``wall_shear`` (fresh pages of its pair arrays included) about 0.07-0.08 s
+(benchmarks/bench_bodies.py's docstring has the whole part's before/after).
 """
 
 from __future__ import annotations
