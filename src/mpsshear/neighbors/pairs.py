@@ -281,7 +281,7 @@ def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int 
         return float("nan")
     origin, span = _frame(points, points[:0])
     coords, size = _tree_coordinates(points, box, origin, span)
-    tree = cKDTree(coords, boxsize=size)
+    tree = cKDTree(coords, boxsize=size, balanced_tree=False, compact_nodes=False)  # (the same distances)
     if len(points) > sample:
         pick = np.random.default_rng(seed).choice(len(points), sample, replace=False)
         coords = coords[pick]
@@ -308,7 +308,10 @@ def nearest_k(points: np.ndarray, queries: np.ndarray, k: int, radius: float, *,
     origin, span = _frame(points, queries)
     p_tree, size = _tree_coordinates(points, box, origin, span)
     q_tree, _ = _tree_coordinates(queries, box, origin, span)
-    tree = cKDTree(p_tree, boxsize=size)
+    # a sliding-midpoint tree without node shrinking, as pairs_within's: the same k nearest, about 0.4 of the
+    # build time (58k near-wall fluid particles: 0.005 s against 0.012 s); only the order among exactly
+    # equidistant points may differ
+    tree = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
     for start in range(0, m, chunk):  # a loop over chunks of queries, not particles
         stop = min(start + chunk, m)
         dist, idx = tree.query(q_tree[start:stop], k=k_eff, distance_upper_bound=radius)
