@@ -16,6 +16,17 @@ by column in place (:func:`mpsshear.geometry.sphere_foot_components`). cProfile 
 in one default ``wall_shear`` there, the code before and after run one after the other (2 cores at load
 3.7): undeclared 1.085 before, 0.301 after; declared 1.364 before, 0.318 after (the bare cKDTree search of
 bench_bodies.py: 0.09-0.11 s).
+
+Then (h/gather, 2026-12-25): the search is a cell grid in open boxes (:mod:`mpsshear.neighbors.cells`); the
+sphere's frames are never formed (:func:`mpsshear.geometry.sphere_foot_components` reads the samples'
+offsets, the velocity rows of a body at rest and the per-wall tables block by block in cache and writes into
+this gather's ``d``, ``u``); the positions ``point_i + disp`` are formed only for rotating bodies and
+osculating circles, the pairs' velocities only where a body moves or a pair is flat; the per-wall dot
+products (``s``, flat ``d`` and ``u``) run in blocks (:func:`_rowdot_table`); ``rho`` is one read-only
+NaN where no wall has an axis; and the wall rows of all walls in order are the pairs' query rows. The
+first gather of the a/l0 = 20 sphere alone (CPU, best of 7): 0.127-0.14 s before, 0.072-0.075 s after;
+inside ``wall_shear`` (fresh pages of its pair arrays included) about 0.07-0.08 s
+(benchmarks/bench_bodies.py's docstring has the whole part's before/after).
 """
 
 from __future__ import annotations
@@ -40,7 +51,8 @@ class Samples:
     tangential coordinates along the wall particle's tangents; ``u`` (P, d-1) [m/s] velocity
     relative to the wall's rigid motion, along the tangents at the sample's own foot point;
     ``distance`` (P,) [m] from the search centre; ``displacement`` (P, d) [m]; ``rho`` (P,) [m]
-    the sample's distance from the axis of a declared cylinder wall (NaN on other walls).
+    the sample's distance from the axis of a declared cylinder wall or an osculating circle (NaN on
+    other walls; a read-only broadcast NaN where no wall of the gather has one).
     """
 
     wall: np.ndarray
@@ -66,12 +78,26 @@ def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
 
 
-def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows),
-    column by column without the (P, d) gather of the table."""
-    out = v[:, 0] * np.take(table[:, 0], row)
-    for c in range(1, v.shape[1]):
-        out += v[:, c] * np.take(table[:, c], row)
+#: pairs per block of :func:`_rowdot_table` (the gathered table columns stay in cache)
+ROW_BLOCK = 16384
+
+
+def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows), column
+    by column in blocks of :data:`ROW_BLOCK` pairs (the table's columns gathered into one scratch column in
+    cache, no (P, d) or (P,) gathers; the same sums in the same order). ``out`` (P,): written into."""
+    n = len(row)
+    out = np.empty(n) if out is None else out
+    cols = [np.ascontiguousarray(table[:, c]) for c in range(v.shape[1])]
+    scratch = np.empty(min(ROW_BLOCK, n))
+    for lo in range(0, n, ROW_BLOCK):  # a loop over blocks of pairs
+        hi = min(lo + ROW_BLOCK, n)
+        at, o, tmp = row[lo:hi], out[lo:hi], scratch[: hi - lo]
+        np.multiply(v[lo:hi, 0], np.take(cols[0], at, out=tmp), out=o)
+        for c in range(1, v.shape[1]):
+            tmp = np.take(cols[c], at, out=tmp)
+            tmp *= v[lo:hi, c]
+            o += tmp
     return out
 
 
@@ -80,7 +106,7 @@ def _along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray) -> np.nda
     k = tangents.shape[1]
     out = np.empty((k, len(row))).T
     for a in range(k):
-        out[:, a] = _rowdot_table(v, tangents[:, a], row)
+        _rowdot_table(v, tangents[:, a], row, out=out[:, a])
     return out
 
 
@@ -191,9 +217,11 @@ def _served(kept: tuple, n_walls: int, walls_ok: np.ndarray, r, tangential: bool
         limit[walls_ok] = r
         keep = samples.distance < np.take(limit, samples.wall)
     idx = np.flatnonzero(keep)
+    rho = samples.rho
+    rho = np.broadcast_to(np.nan, (len(idx),)) if rho.ndim and rho.strides == (0,) else np.take(rho, idx)
     return Samples(np.take(samples.wall, idx), np.take(samples.fluid, idx), np.take(samples.d, idx),
                    take_rows(samples.s, idx) if tangential else None, take_rows(samples.u, idx),
-                   np.take(samples.distance, idx), take_rows(samples.displacement, idx), np.take(samples.rho, idx))
+                   np.take(samples.distance, idx), take_rows(samples.displacement, idx), rho)
 
 
 def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool) -> Samples:
@@ -209,23 +237,26 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     near_vel = np.asfortranarray(scene.fluid_velocity if all_fluid else take_rows(scene.fluid_velocity, near))
     finite_vel = finite_rows(near_vel)
     pairs = scene.neighbors(points, centres, r, box=scene.box)
-    wall = np.take(walls_ok, pairs.query)
+    identity = len(walls_ok) == scene.n_walls and bool(np.all(walls_ok == np.arange(scene.n_walls)))
+    wall = np.asarray(pairs.query) if identity else np.take(walls_ok, pairs.query)
     fluid = np.asarray(pairs.index) if all_fluid else np.take(near, pairs.index)
     disp = np.asarray(pairs.displacement)
     dist = np.asarray(pairs.distance)
-    vel = take_rows(near_vel, pairs.index)
+    rows = np.asarray(pairs.index)  # the pairs' rows in near_vel: their velocities are gathered where needed
     if not finite_vel.all():
-        keep = np.flatnonzero(np.take(finite_vel, pairs.index))
-        wall, fluid, disp, vel, dist = wall[keep], fluid[keep], take_rows(disp, keep), take_rows(vel, keep), dist[keep]
+        keep = np.flatnonzero(np.take(finite_vel, rows))
+        wall, fluid, disp, rows, dist = wall[keep], fluid[keep], take_rows(disp, keep), rows[keep], dist[keep]
     s = _along_table(scene.tangents, disp, wall) if tangential else None
     if centre == "particle":
+        vel = take_rows(near_vel, rows)
         d = _rowdot_table(disp, scene.normal, wall)
         rel = np.empty_like(vel)
         for c in range(vel.shape[1]):
             rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
         u = _along_table(scene.tangents, rel, wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
-    rho = np.full(len(dist), np.nan)
+    # rho: NaN but at declared cylinders and osculating circles (elsewhere one read-only NaN, no (P,) array)
+    rho = np.full(len(dist), np.nan) if _has_rho(scene, walls_ok) else np.broadcast_to(np.nan, (len(dist),))
     simple_w, velocity_w, plane_w, plane_point_w = _flat_translation(scene)
     # d: the exact distance (x - p) . n to a declared plane (x = point_i + disp), else disp . n_i
     # (whether every pair is on a plane, or every pair simple, is decided on the wall particles)
@@ -245,8 +276,9 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
             d[idx] = dp
     if not simple_w[walls_ok].any():  # every pair curved (a body's one curved wall): no flat pass at all
         u = np.empty((scene.dimension - 1, len(dist))).T
-        _curved_samples(scene, None, wall, disp, vel, d, u, rho, fluid)
+        _curved_samples(scene, None, wall, disp, near_vel, d, u, rho, fluid, vel_rows=rows)
         return Samples(wall, fluid, d, s, u, dist, disp, rho)
+    vel = take_rows(near_vel, rows)
     simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
     fast = None if simple is None else np.flatnonzero(simple)
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
@@ -265,6 +297,16 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho, fluid)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
+
+
+def _has_rho(scene: Scene, walls_ok: np.ndarray) -> bool:
+    """Whether any of the wall points ``walls_ok`` has a distance from an axis (:attr:`Samples.rho`): a
+    declared surface with a fitted circle (a cylinder), or an osculating circle or cylinder."""
+    if np.isfinite(scene.circle_radius[walls_ok]).any():
+        return True
+    bodies = np.unique(scene.body[walls_ok])
+    return any(0 <= b < len(scene.bodies) and scene.bodies[b].surface is not None
+               and scene.bodies[b].surface.fit_circle is not None for b in bodies)
 
 
 def _plane_distance(scene: Scene, plane_point_w: np.ndarray, plane_walls: np.ndarray, wall: np.ndarray,
@@ -309,17 +351,23 @@ def _relative_velocity(motion: dict, x: np.ndarray, vel: np.ndarray) -> np.ndarr
 
 
 def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
-                    d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None) -> None:
+                    d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None, *,
+                    vel_rows: np.ndarray | None = None) -> None:
     """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays; None: every pair,
     without copies) from the per-sample geometry of their body: rigid motion with rotation, declared
     curved surfaces (and planes of rotating bodies) through
     :meth:`~mpsshear.geometry.Surface.sample_components`, osculating circles, cylinders and spheres of
-    estimated curved walls."""
+    estimated curved walls. The samples' positions ``point_i + disp`` are formed only where a body needs
+    them whole (rotation, circles); a surface and the osculating spheres get the offsets, and one body's
+    surface writes into ``d``, ``u`` directly. ``vel_rows`` (P,): ``vel`` is a table (F, d) [m/s] and the
+    pairs' velocities its rows ``vel[vel_rows]``, gathered only where a body moves or its kind asks (a
+    sphere reads them block by block)."""
+    if vel_rows is not None and rest is not None:
+        vel, vel_rows = take_rows(vel, vel_rows), None
     if rest is None:
         wall_r, disp_r, vel_r = wall, disp, vel
     else:
         wall_r, disp_r, vel_r = wall[rest], take_rows(disp, rest), take_rows(vel, rest)
-    x = _at_walls(scene.point, wall_r, disp_r)
     body = np.take(scene.body, wall_r)
     n_rest = len(wall_r)
     for b, spec in enumerate(scene.bodies):
@@ -328,14 +376,27 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
             continue
         whole = len(sub) == n_rest  # one body: its samples are all of them, no copies
         mine = (slice(None) if rest is None else rest) if whole else (sub if rest is None else rest[sub])
-        x_m = x if whole else take_rows(x, sub)
-        rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
+        disp_m = disp_r if whole else take_rows(disp_r, sub)
         wall_m = wall_r if whole else wall_r[sub]
+        rotating = bool(np.any(spec.motion["angular_velocity"]))
+        x_m = _at_walls(scene.point, wall_m, disp_m) if rotating else None
+        rows_m = None if vel_rows is None else (vel_rows if whole else vel_rows[sub])
+        if rows_m is not None and (rotating or np.any(spec.motion["velocity"])):
+            rel, rows_m = _relative_velocity(spec.motion, x_m, take_rows(vel_r, rows_m)), None
+        elif rows_m is not None:  # a body at rest: the velocities themselves, still as rows of the table
+            rel = vel_r
+        else:
+            rel = _relative_velocity(spec.motion, x_m, vel_r if whole else take_rows(vel_r, sub))
         if spec.surface is not None:
             # the surface answers: the sample's true distance and its velocity along the frame at its own foot
-            d_m, u[mine] = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
-                                                          scene.tangents, rel)
-            d[mine] = d_m
+            into = (d, u) if whole and rest is None else None
+            d_m, u_m = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
+                                                      scene.tangents, rel, offset=disp_m, out=into,
+                                                      velocity_rows=rows_m)
+            if d_m is not d:
+                d[mine] = d_m
+            if u_m is not u:
+                u[mine] = u_m
             circle = spec.surface.fit_circle
             if circle is not None:
                 rho[mine] = circle[0] + circle[1] * d_m
@@ -345,31 +406,37 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
                     at = np.arange(len(d))[mine][circ]
                     rho[at] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d_m[circ]
             continue
-        _estimated_samples(scene, mine, wall_m, x_m, rel, d, u, rho)
+        _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho, rel_rows=rows_m)
 
 
-def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, rel: np.ndarray,
-                       d: np.ndarray, u: np.ndarray, rho: np.ndarray) -> None:
+def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray | None, disp_m: np.ndarray,
+                       rel: np.ndarray, d: np.ndarray, u: np.ndarray, rho: np.ndarray, *,
+                       rel_rows: np.ndarray | None = None) -> None:
     """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices, or a slice of all
-    of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] with velocities ``rel`` (P, d) [m/s] relative
-    to the wall's motion. Osculating circles and cylinders, osculating spheres (the frame at the foot
-    continued from the wall point's, :func:`mpsshear.geometry.base.sphere_foot_components`, column by
-    column), and the wall point's own frame elsewhere; the per-wall tables are read by column gathers."""
+    of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] (or None: not formed), ``point[wall_m] +
+    disp_m``, with velocities ``rel`` (P, d) [m/s] relative to the wall's motion. Osculating circles and
+    cylinders, osculating spheres (the frame at the foot continued from the wall point's,
+    :func:`mpsshear.geometry.base.sphere_foot_components`, block by block from the offsets), and the wall
+    point's own frame elsewhere; the per-wall tables are read by column gathers. ``rel_rows`` (P,): ``rel``
+    is a table (F, d) and the samples' velocities its rows."""
     circ_w = np.isfinite(scene.circle_radius[wall_m])
     ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
         else np.zeros(len(wall_m), bool)
     if isinstance(mine, slice):
         if not circ_w.any() and ball_w.all():  # every sample on an osculating sphere: no index arrays, no copies
-            _ball_samples(scene, wall_m, x_m, rel, d, u)
+            _ball_samples(scene, wall_m, disp_m, rel, d, u, rel_rows)
             return
         mine = np.arange(len(d))[mine]
+    if rel_rows is not None:
+        rel = take_rows(rel, rel_rows)
     plain = np.flatnonzero(~circ_w & ~ball_w)
     if len(plain):  # (points on a curved wall without a fitted circle or sphere: their own frame)
         u[mine[plain]] = _along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
     circ = np.flatnonzero(circ_w)
     if len(circ):  # estimated curved wall: distance to its osculating circle
         w_c = wall_m[circ]
-        rel_c = x_m[circ] - scene.circle_center[w_c]
+        x_c = take_rows(x_m, circ) if x_m is not None else _at_walls(scene.point, w_c, take_rows(disp_m, circ))
+        rel_c = x_c - scene.circle_center[w_c]
         if scene.dimension == 3:  # an osculating cylinder: the offset across its axis
             a_c = scene.circle_axis[w_c]
             rel_c -= _rowdot(rel_c, a_c)[:, None] * a_c
@@ -385,21 +452,19 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray, 
         whole = len(ball) == len(wall_m)
         d_b = np.empty(len(ball))
         u_b = np.empty((2, len(ball))).T
-        _ball_samples(scene, wall_m if whole else wall_m[ball], x_m if whole else take_rows(x_m, ball),
+        _ball_samples(scene, wall_m if whole else wall_m[ball], disp_m if whole else take_rows(disp_m, ball),
                       rel if whole else take_rows(rel, ball), d_b, u_b)
         d[mine[ball]] = d_b
         u[mine[ball]] = u_b
 
 
-def _ball_samples(scene: Scene, w_s: np.ndarray, x_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
-                  u: np.ndarray) -> None:
-    """``d`` (P,) and ``u`` (P, 2) of samples at ``x_s`` (P, 3) [m] (velocities ``rel`` (P, 3) relative to the
-    wall) whose wall points ``w_s`` (P,) have osculating spheres: the distance to the sphere and the
-    velocity along the frame at the foot continued from the wall point's (written in place; ``x_s`` is
-    overwritten with the offsets from the centres, then the foot normals)."""
-    tmp = np.empty(len(w_s))
-    for c in range(3):  # (x - c_i) column by column
-        x_s[:, c] -= np.take(scene.sphere_center[:, c], w_s, out=tmp)
-    d[:], u[:] = geometry.sphere_foot_components(
-        x_s, np.take(scene.sphere_radius, w_s), np.take(scene.sphere_side, w_s),
-        [np.take(scene.tangents[:, 0, c], w_s) for c in range(3)], rel)
+def _ball_samples(scene: Scene, w_s: np.ndarray, disp_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
+                  u: np.ndarray, rel_rows: np.ndarray | None = None) -> None:
+    """``d`` (P,) and ``u`` (P, 2) of samples at ``point[w_s] + disp_s`` ((P, 3) [m] offsets from their wall
+    points' surface points; velocities ``rel`` (P, 3) relative to the wall) whose wall points ``w_s`` (P,)
+    have osculating spheres: the distance to the sphere and the velocity along the frame at the foot
+    continued from the wall point's, written in place (:func:`mpsshear.geometry.sphere_foot_components`
+    forms the samples and reads the per-wall tables block by block; ``rel_rows``: ``rel`` is a table whose
+    rows these are)."""
+    geometry.sphere_foot_components(scene.point, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
+                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s, velocity_rows=rel_rows)

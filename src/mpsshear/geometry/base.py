@@ -54,58 +54,103 @@ def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
     return np.stack([t1, np.cross(normal, t1)], axis=1)
 
 
-def sphere_foot_components(rel: np.ndarray, radius, side, t0: list, velocity: np.ndarray):
-    """The true distance and the velocity components of samples around spheres, column by column.
+#: pairs per block of :func:`sphere_foot_components` (its scratch columns stay in cache)
+FOOT_BLOCK = 16384
 
-    ``rel`` (P, 3) [m] each sample's offset from its sphere's centre (Fortran order best; overwritten
-    with the foot normal), ``radius`` [m] and ``side`` (+1 fluid outside, -1 inside): scalars or (P,);
-    ``t0``: the three (P,) columns of the first tangent of each sample's wall point (overwritten);
-    ``velocity`` (P, 3) [m/s] relative to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m] and
-    ``u`` (P, 2) [m/s], the velocity along :func:`continued_frame` at the foot (``t1 = t0 - (t0 . n) n``
-    normalised, ``t2 = n x t1``): the same numbers as forming those frames, to round-off of the dot
-    products, in place in a few (P,) buffers (fresh large arrays cost a pass each in page faults) and
-    without (P, 2, 3) frames."""
-    n_pairs = len(rel)
-    n = [rel[:, c] for c in range(3)]
-    r = np.multiply(n[0], n[0])
-    tmp = np.empty(n_pairs)
-    for c in (1, 2):
-        r += np.multiply(n[c], n[c], out=tmp)
-    np.sqrt(r, out=r)
-    d = np.subtract(r, radius)
-    d *= side  # (side = +-1: exact)
-    r[r <= 0] = 1.0
-    flip = np.ndim(side) or side != 1.0
-    for c in range(3):  # the foot normal side rel / |rel| (side * (rel / r): the same bits as (side rel) / r)
-        n[c] /= r
+
+def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, radius, side, tangent: np.ndarray,
+                           velocity: np.ndarray, out: tuple | None = None, offset: np.ndarray | None = None,
+                           velocity_rows: np.ndarray | None = None):
+    """The true distance and the velocity components of samples around spheres, in blocks of pairs.
+
+    ``x`` (P, 3) [m] the samples (Fortran order best; read only); ``wall`` (P,) each sample's row in the
+    per-wall tables: ``centre`` (M, 3) [m] (or one (3,)), ``radius`` (M,) [m] and ``side`` (M,) (+1 fluid
+    outside, -1 inside; or scalars), ``tangent`` (M, 3) the first (unit) tangent of each wall point;
+    ``velocity`` (P, 3) [m/s] relative to the wall. Returns ``d = side (|rel| - radius)`` (P,) [m],
+    ``rel = x - centre``, and ``u`` (P, 2) [m/s], the velocity along :func:`continued_frame` at the foot
+    normal ``n = side rel / |rel|`` (``t1 = t0 - (t0 . n) n`` normalised, ``t2 = n x t1``), without forming
+    the frames: with ``a = t0 . rel``, ``|t1| = sqrt(1 - a^2 / |rel|^2)``,
+
+        u1 = (t0 . v - a (rel . v) / |rel|^2) / |t1|,    u2 = side (rel . (t0 x v)) / (|rel| |t1|)
+
+    (the same numbers as forming the frames, to round-off). ``out``: ``(d, u)`` arrays to write into.
+    ``offset`` (P, 3) [m]: the samples are ``x[wall] + offset`` (``x`` then the per-wall table (M, 3) of
+    the points they are offset from), formed block by block (the same bits as forming them first).
+    ``velocity_rows`` (P,): the samples' velocities are ``velocity[velocity_rows]`` (``velocity`` then a
+    table (F, 3), Fortran order best), gathered block by block.
+    Blocks of :data:`FOOT_BLOCK` pairs: the per-wall gathers and every pass stay in a few scratch columns
+    in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
+    n_pairs = len(x) if offset is None else len(offset)
+    d, u = (np.empty(n_pairs), np.empty((2, n_pairs)).T) if out is None else out
+    centre = np.asarray(centre, dtype=float)
+    tables = {"c": [np.ascontiguousarray(centre[:, c]) for c in range(3)] if centre.ndim == 2 else None,
+              "t": [np.ascontiguousarray(tangent[:, c]) for c in range(3)],
+              "radius": np.asarray(radius, dtype=float) if np.ndim(radius) else None,
+              "side": np.asarray(side, dtype=float) if np.ndim(side) else None}
+    flip = tables["side"] is not None or side != 1.0
+    scratch = np.empty((16, min(FOOT_BLOCK, n_pairs)))
+    v_cols = None if velocity_rows is None else [velocity[:, c] for c in range(3)]
+    for lo in range(0, n_pairs, FOOT_BLOCK):  # a loop over blocks of pairs
+        hi = min(lo + FOOT_BLOCK, n_pairs)
+        rows = [row[: hi - lo] for row in scratch]
+        r2, a, rv, tv, w, tmp, tmp2 = rows[:7]
+        rel, t = rows[7:10], rows[10:13]
+        at = wall[lo:hi]
+        for c in range(3):  # rel = x - centre, t = the wall point's tangent, gathered per block
+            if offset is None:
+                x_c = x[lo:hi, c]
+            else:  # x = point[wall] + offset, as the caller would form it
+                x_c = np.take(x[:, c], at, out=tmp2)
+                x_c += offset[lo:hi, c]
+            if tables["c"] is None:
+                np.subtract(x_c, centre[c], out=rel[c])
+            else:
+                np.subtract(x_c, np.take(tables["c"][c], at, out=tmp), out=rel[c])
+            np.take(tables["t"][c], at, out=t[c])
+        if v_cols is None:
+            v = [velocity[lo:hi, c] for c in range(3)]
+        else:
+            v = [np.take(v_cols[c], velocity_rows[lo:hi], out=rows[13 + c]) for c in range(3)]
+
+        def dot(p, q, res):  # p . q, column by column
+            np.multiply(p[0], q[0], out=res)
+            for c in (1, 2):
+                res += np.multiply(p[c], q[c], out=tmp)
+
+        dot(rel, rel, r2)
+        dot(t, rel, a)
+        dot(rel, v, rv)
+        dot(t, v, tv)
+        w[:] = 0.0
+        for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # rel . (t0 x v): (t0 x v)_c = t_i v_j - t_j v_i
+            np.multiply(t[i], v[j], out=tmp)
+            tmp -= np.multiply(t[j], v[i], out=tmp2)
+            tmp *= rel[c]
+            w += tmp
+        r = d[lo:hi]
+        np.sqrt(r2, out=r)
+        r_safe = r
+        if not (r2 > 0).all():  # a sample at the centre: rel = 0, so a = rel . v = w = 0 and t1 = t0
+            r2[r2 <= 0] = 1.0
+            r_safe = np.sqrt(r2)
+        norm = tmp2  # |t1| = sqrt(1 - a^2 / r^2)
+        np.multiply(a, a, out=norm)
+        norm /= r2
+        np.subtract(1.0, norm, out=norm)
+        np.sqrt(norm, out=norm)
+        u0, u1 = u[lo:hi, 0], u[lo:hi, 1]
+        np.multiply(a, rv, out=tmp)
+        tmp /= r2
+        np.subtract(tv, tmp, out=u0)
+        u0 /= norm
+        np.multiply(r_safe, norm, out=tmp)
+        np.divide(w, tmp, out=u1)
+        side_b = side if tables["side"] is None else np.take(tables["side"], at, out=tmp)
         if flip:
-            n[c] *= side
-    a = r  # (r is spent: its buffer holds t0 . n, then |t1|)
-    np.multiply(t0[0], n[0], out=a)
-    for c in (1, 2):
-        a += np.multiply(t0[c], n[c], out=tmp)
-    t1 = t0
-    for c in range(3):  # t1 = t0 - (t0 . n) n, in the t0 buffers
-        t1[c] -= np.multiply(a, n[c], out=tmp)
-    norm = a
-    np.multiply(t1[0], t1[0], out=norm)
-    for c in (1, 2):
-        norm += np.multiply(t1[c], t1[c], out=tmp)
-    np.sqrt(norm, out=norm)
-    for c in range(3):
-        t1[c] /= norm
-    u = np.empty((2, n_pairs)).T
-    u0, u1 = u[:, 0], u[:, 1]
-    np.multiply(t1[0], velocity[:, 0], out=u0)
-    for c in (1, 2):
-        u0 += np.multiply(t1[c], velocity[:, c], out=tmp)
-    u1[:] = 0.0
-    other = norm  # (spent too)
-    for c, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # (n x t1)_c = n_i t1_j - n_j t1_i
-        np.multiply(n[i], t1[j], out=tmp)
-        tmp -= np.multiply(n[j], t1[i], out=other)
-        tmp *= velocity[:, c]
-        u1 += tmp
+            u1 *= side_b
+        r -= radius if tables["radius"] is None else np.take(tables["radius"], at, out=tmp2)
+        if flip:
+            r *= side_b  # (side = +-1: exact)
     return d, u
 
 
@@ -203,13 +248,23 @@ class Surface:
         d, n = self.signed_distance(x)
         return d, self.frame(n)
 
-    def sample_components(self, x: np.ndarray, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
-                          normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray):
+    def sample_components(self, x: np.ndarray | None, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
+                          normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray, *,
+                          offset: np.ndarray | None = None, out: tuple | None = None,
+                          velocity_rows: np.ndarray | None = None):
         """Per fluid sample: its true signed distance (P,) [m] and its velocity components (P, d-1) [m/s]
         along the frame at its own foot point (:meth:`sample_geometry`'s frame). ``x`` (P, d) [m] the
         samples, ``fluid`` (P,) their index in the scene's fluid, ``wall`` (P,) their wall point's row in
         the per-wall tables ``point`` (M, d) [m], ``normal`` (M, d), ``tangents`` (M, d-1, d); ``velocity``
-        (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames."""
+        (P, d) [m/s] relative to the wall's motion. A kind may answer without forming the frames.
+        ``x`` None: the samples are ``point[wall] + offset`` (``offset`` (P, d) [m]; a kind may read them
+        without forming them). ``out``: ``(d, u)`` arrays a kind may write into (the caller reads the
+        arrays returned). ``velocity_rows`` (P,): the velocities are ``velocity[velocity_rows]`` (``velocity``
+        a table (F, d)), for a kind to gather as it reads them."""
+        if x is None:
+            x = np.take(point, wall, axis=0) + offset
+        if velocity_rows is not None:
+            velocity = np.take(velocity, velocity_rows, axis=0)
         w_point = np.take(point, wall, axis=0)
         d, t = self.sample_geometry(x, fluid, x - w_point, np.take(normal, wall, axis=0),
                                     np.take(tangents, wall, axis=0))
