@@ -69,7 +69,7 @@ fit and the resolution indicator 0.07 s, particle checks 0.02 s (docs/benchmarks
 (``wall_pressure.PRESSURE_BASIS = "quadratic"``: about 0.15 s less, the wall pressure at twice the error)
 and a scene built in a third of today's time.
 
-2026-12-25, h/lsq (the fits; measured with ``/work/wt/_p9/sphere_speed.py``, CPU, best of 3, interleaved
+2026-12-25, h/lsq (the fits; measured with ``benchmarks/sphere_speed.py``, CPU, best of 3, interleaved
 with main's code on the same machine, load average 1.4-2.3 on 2 cores, three runs): the default against the bare
 search, sphere a/l0 = 20 undeclared 8.0-8.6x -> 6.2-6.4x (0.69-0.74 -> 0.52-0.57 s), declared 6.4-7.0x ->
 4.7-5.1x (0.53-0.57 -> 0.41-0.44 s). The fits' own CPU (the pressure fit without its search, the shear fits, the
@@ -104,12 +104,13 @@ are the orientation's 16-nearest query (~17 ms, the same neighbours kept), the r
 quadric fit over 3.6e5 and 1.4e5 pairs (~25 ms), the facing masks, densities and elements (~20 ms).
 
 Then (h/gather, 2026-12-25) the scene's searches and the samples (``benchmarks/bench_gather.py``: CPU of
-``gather`` + ``pairs_within`` inside one default ``wall_shear``; /work/wt/_p9/sphere_speed.py for the ratios):
-``pairs_within`` a cell grid in open boxes (neighbors/cells.py, the same pairs and numbers as the trees) and
-one tree with its unordered pairs for a set among itself; build_scene inside ``neighbors.reuse_searches``
-(its five self-searches of the wall particles, 3.0-4.8 spacings, one search); the sphere's samples formed
-block by block in cache from the pairs' offsets and velocity rows (no frames, positions, velocities or
-copies). main / this branch, three alternating runs of each (best of 3 calls a run; the best run and the
+``gather`` + ``pairs_within`` inside one default ``wall_shear``; benchmarks/sphere_speed.py for the ratios):
+the sphere's samples formed block by block in cache from the pairs' offsets and velocity rows (no frames,
+positions, velocities or copies), the per-wall dot products in blocks, the k-nearest trees built as
+``pairs_within``'s. (The branch also had a hand-written cell-grid search for open boxes and a cache of
+searches; the integrator left both out: cKDTree is the neighbour search here, and build_scene's one search
+among the wall particles is h/build's explicit ``pairs_self`` / ``pairs_among``. The table below is the
+branch's, with them.) main / this branch, three alternating runs of each (best of 3 calls a run; the best run and the
 spread), CPU, load average 0.9-1.3 on 2 cores:
 
     sphere a/l0 = 20          gather + pairs_within [s]        wall_shear [s]            ratio to the bare search
@@ -118,7 +119,7 @@ spread), CPU, load average 0.9-1.3 on 2 cores:
 
 (results on sphere_speed.py's 7 scenes: wall shear stress and wall pressure within 1.3e-11 of max of main's,
 statuses equal; measure_bodies_targets.py 3: every figure as listed there). Not the half the part aimed
-at on the declared sphere: the cell search (0.035-0.045 s for 785k pairs, ~2.1 candidates a pair) and the
+at on the declared sphere: the search (0.035-0.045 s for 785k pairs with the cell grid) and the
 sphere components (0.016 s, ~50 passes a pair) are near what numpy column operations give; inside
 ``wall_shear`` the first touch of the gather's pair arrays costs 3-15k page faults (up to 0.04 s, with
 glibc's default trimming; none with ``MALLOC_TRIM_THRESHOLD_`` and ``MALLOC_MMAP_THRESHOLD_`` large).

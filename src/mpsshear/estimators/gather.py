@@ -17,7 +17,7 @@ in one default ``wall_shear`` there, the code before and after run one after the
 3.7): undeclared 1.085 before, 0.301 after; declared 1.364 before, 0.318 after (the bare cKDTree search of
 bench_bodies.py: 0.09-0.11 s).
 
-Then (h/gather, 2026-12-25): the search is a cell grid in open boxes (:mod:`mpsshear.neighbors.cells`); the
+Then (h/gather, 2026-12-25): the
 sphere's frames are never formed (:func:`mpsshear.geometry.sphere_foot_components` reads the samples'
 offsets, the velocity rows of a body at rest and the per-wall tables block by block in cache and writes into
 this gather's ``d``, ``u``); the positions ``point_i + disp`` are formed only for rotating bodies and

@@ -23,7 +23,7 @@ from mpsshear.estimators.profile import parse_fallback
 from mpsshear.estimators.scene import build_scene
 from mpsshear.estimators.scene_checks import check_radius
 from mpsshear.estimators.scene_flags import apply_scene_flags, wall_curvature
-from mpsshear.neighbors import check_spacing, fluid_spacing, make_box, pairs_within, reuse_searches
+from mpsshear.neighbors import check_spacing, fluid_spacing, make_box, pairs_within
 
 __all__ = ["wall_shear"]
 
@@ -199,9 +199,9 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
                                                 reach=reach + spacing + abs(float(wall_offset)))
         scene, out = estimate_snapshot(
             snap["position"].values, snap["velocity"].values, kind_t, case,
-            build=lambda p, v, k, c: _build(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
-                                            wall_offset=float(wall_offset), source=str(source),
-                                            neighbors=neighbors or pairs_within, said=said),
+            build=lambda p, v, k, c: build_scene(p, v, k, c, spacing=spacing, box=box, search_radius=reach + spacing,
+                                                 wall_offset=float(wall_offset), source=str(source),
+                                                 neighbors=neighbors or pairs_within, said=said),
             estimate=estimate,
             method=method, spacing=spacing, box=box, radius=radius, search_radius=reach + spacing,
             neighbors=neighbors or pairs_within, said=said,
@@ -224,13 +224,6 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
                                                                  "data (attrs radius_auto)")
         res.attrs["radius_auto"] = json.dumps([out.get("auto_report", {}) for _, out in per_time])
     return res
-
-
-def _build(*args, **kwargs):
-    """:func:`build_scene`, its searches of the wall particles among themselves one search
-    (:func:`mpsshear.neighbors.reuse_searches`)."""
-    with reuse_searches():
-        return build_scene(*args, **kwargs)
 
 
 def _curvature_summary(per_time) -> dict:

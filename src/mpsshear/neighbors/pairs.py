@@ -3,24 +3,17 @@
 A :class:`PairList` is the whole answer of a query: for query point ``i`` its neighbours are
 ``index[offset[i]:offset[i + 1]]`` (point indices, sorted by query) with displacements
 ``displacement[offset[i]:offset[i + 1]]`` (point - query, minimum image, [m]) and distances.
-
-Within :func:`reuse_searches` a search of the same points, queries and box as an earlier one, at a
-radius within its reach, is that search's subset (a scene's normals, refinement, osculating surfaces
-and surface elements ask the wall particles for their neighbours at 3.0-4.8 spacings: one search).
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
-from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, column_max, column_min, finite_rows, take_rows
-from mpsshear.neighbors.cells import CELLS_PER_RADIUS, cell_grid_size, cell_pairs
+from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, finite_rows, take_rows
 
 try:  # the C counting sort behind coo_matrix.tocsr (skips its index checks); the public path otherwise
     from scipy.sparse._sparsetools import coo_tocsr as _coo_tocsr
@@ -111,129 +104,31 @@ def displacements(points: np.ndarray, queries: np.ndarray, index: np.ndarray, qu
     return disp, dist
 
 
-#: the cell grid searches (:func:`_use_cells`) only where points x queries reach this (small searches: trees)
-CELL_MIN_WORK = 1_000_000
-#: and only on grids of at most this many cells per point (clustered or far-apart sets: trees)
-CELL_GRID_PER_POINT = 8
-
-#: the searches kept by :func:`reuse_searches` (None outside it): a list of :class:`_Kept`, newest last
-_KEPT: contextvars.ContextVar = contextvars.ContextVar("mpsshear_kept_searches", default=None)
-#: at most this many searches are kept at once (the oldest goes first)
-KEPT_SEARCHES = 4
-
-
-@dataclass(frozen=True)
-class _Kept:
-    """A search kept for reuse: copies of its points (N, d) and queries (M, d) [m] (the same object
-    for a search of a set against itself), its box, the radius [m] within which it holds every pair
-    and its answer."""
-
-    points: np.ndarray
-    queries: np.ndarray
-    box: Box | None
-    reach: float
-    pairs: PairList
-
-
-@contextlib.contextmanager
-def reuse_searches():
-    """Within the block, :func:`pairs_within` keeps its answers (the last :data:`KEPT_SEARCHES`) and
-    serves a later search of equal points, queries and box (compared by value) at a radius within a
-    kept one's from it: the pairs closer than the radius asked, each pair's numbers to the bit of a
-    fresh search's (the same displacements and the same test ``distance < radius``); only the order of
-    the pairs within one query may differ. The kept answers are let go at the end of the block."""
-    token = _KEPT.set([])
-    try:
-        yield
-    finally:
-        _KEPT.reset(token)
-
-
-def _same_box(a: Box | None, b: Box | None) -> bool:
-    if a is None or b is None:
-        return a is b
-    return np.array_equal(a.lower, b.lower) and np.array_equal(a.length, b.length)
-
-
-def _served(kept: list, points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: float,
-            box: Box | None) -> PairList | None:
-    """The answer of a search from a kept one that covers it (see :func:`reuse_searches`), else None."""
-    for k in reversed(kept):
-        if r_max > k.reach or k.points.shape != points.shape or k.queries.shape != queries.shape:
-            continue
-        if not (_same_box(k.box, box) and np.array_equal(k.points, points)
-                and (k.queries is k.points and queries is points or np.array_equal(k.queries, queries))):
-            continue
-        p = k.pairs
-        keep = np.flatnonzero(p.distance < (np.take(radius, p.query) if radius.ndim else radius))
-        qi = np.take(p.query, keep)
-        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=p.n_queries))]).astype(np.intp)
-        return PairList(qi, np.take(p.index, keep), offset, take_rows(p.displacement, keep),
-                        np.take(p.distance, keep))
-    return None
-
-
 def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | None = None) -> PairList:
     """All (query, point) pairs closer than ``radius`` [m] (a scalar or (n_queries,) per query).
 
-    ``points`` (N, d) and ``queries`` (M, d) [m]. Open boxes with enough work: a cell grid
-    (:mod:`mpsshear.neighbors.cells`, :func:`_use_cells`); else one cKDTree per side and a sparse
-    distance matrix (C loops), or for a set among itself (``queries is points``) one tree and its
-    unordered pairs. With a per-query radius the search uses the largest and the pairs are then
-    trimmed. The pair arrays are built column by column (``displacement`` has contiguous columns)
-    and grouped by query. Within :func:`reuse_searches`, a search covered by a kept one is its subset.
+    ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
+    (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
+    The pair arrays are built column by column (``displacement`` has contiguous columns) and grouped
+    by query with a counting sort. (A set among itself: :func:`mpsshear.neighbors.near.pairs_self`.)
     """
-    self_search = queries is points
     points = np.asarray(points, dtype=float)
-    queries = points if self_search else np.asarray(queries, dtype=float)
+    queries = np.asarray(queries, dtype=float)
     dim = points.shape[1] if points.ndim == 2 else queries.shape[1]
     radius = np.asarray(radius, dtype=float)
     r_max = float(radius.max()) if radius.size else 0.0
     if len(points) == 0 or len(queries) == 0 or r_max <= 0:
         empty = np.zeros(0, dtype=np.intp)
         return PairList(empty, empty, np.zeros(len(queries) + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
-    kept = _KEPT.get()
-    if kept is not None:
-        served = _served(kept, points, queries, radius, r_max, box)
-        if served is not None:
-            return served
-    pairs = _search(points, queries, radius, r_max, box, self_search=self_search)
-    if kept is not None:
-        copy = points.copy()
-        # (a per-query radius: every query's pairs are whole up to the smallest)
-        reach = float(radius.min()) if radius.ndim else r_max
-        kept.append(_Kept(copy, copy if self_search else queries.copy(), box, reach, pairs))
-        del kept[:-KEPT_SEARCHES]
-    return pairs
-
-
-def _search(points: np.ndarray, queries: np.ndarray, radius: np.ndarray, r_max: float, box: Box | None, *,
-            self_search: bool = False) -> PairList:
-    """:func:`pairs_within` of non-empty point sets at a positive largest radius ``r_max`` [m];
-    ``self_search``: ``queries`` is ``points`` (one tree, each unordered pair found once)."""
-    grid = None if self_search else _use_cells(points, queries, r_max, box)
-    if grid:
-        m, lower, ncell = grid
-        qi, pj, disp, dist = cell_pairs(points, queries, r_max, lower, ncell, m)
-        return _trimmed(qi, pj, disp, dist, radius, len(queries))
     origin, span = _frame(points, queries)
     p_tree, size = _tree_coordinates(points, box, origin, span)
+    q_tree, _ = _tree_coordinates(queries, box, origin, span)
     # sliding-midpoint trees without node shrinking: the same pairs, a 2-3x faster build (measured)
     tp = cKDTree(p_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
-    if self_search:
-        # the pairs i < j, both ways, and each point with itself: the pairs of the sparse distance matrix
-        # of the tree with itself in another order, in about 0.6 of its time (measured, 5k wall points)
-        ij = tp.query_pairs(r_max, output_type="ndarray")
-        own = np.arange(len(points), dtype=ij.dtype)
-        qi, pj, offset = _sort_by_query(np.concatenate([ij[:, 0], ij[:, 1], own]),
-                                        np.concatenate([ij[:, 1], ij[:, 0], own]), len(queries), len(points))
-        del ij
-    else:
-        q_tree, _ = _tree_coordinates(queries, box, origin, span)
-        tq = cKDTree(q_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
-        coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
-        qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries), len(points))
-        del coo
+    tq = cKDTree(q_tree, boxsize=size, balanced_tree=False, compact_nodes=False)
+    coo = tq.sparse_distance_matrix(tp, r_max, output_type="ndarray")
+    qi, pj, offset = _sort_by_query(coo["i"], coo["j"], len(queries), len(points))
+    del coo
     disp, dist = displacements(points, queries, pj, qi, box=box, offset=offset)
     return _trimmed(qi, pj, disp, dist, radius, len(queries), offset)
 
@@ -248,29 +143,6 @@ def _trimmed(qi: np.ndarray, pj: np.ndarray, disp: np.ndarray, dist: np.ndarray,
     if offset is None:
         offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=n_queries))]).astype(np.intp)
     return PairList(qi, pj, offset, disp, dist)
-
-
-def _use_cells(points: np.ndarray, queries: np.ndarray, r_max: float, box: Box | None) -> tuple | None:
-    """``(cells per radius, lower corner, cells per axis)`` of the cell grid (:mod:`mpsshear.neighbors.cells`)
-    that searches, or None for the trees: no periodic axis, finite coordinates, points x queries at least
-    :data:`CELL_MIN_WORK`, and the most cells per radius (3, 2, 1) whose grid has at most
-    :data:`CELL_GRID_PER_POINT` cells per point (sparse points, a search radius below their spacing: fewer;
-    clustered or far-apart sets: trees). Measured on the a/l0 = 20 sphere: the gather's search 0.032 s at 3
-    against 0.046 s (trees); the facing-row search (13,635 solids, 0.95 spacing, no pair) 0.0035 s at 1
-    against 0.006 s."""
-    if box is not None and box.periodic.any():
-        return None
-    if len(points) * len(queries) < CELL_MIN_WORK:
-        return None
-    lower, upper = column_min(points), column_max(points)
-    if not (np.isfinite(lower).all() and np.isfinite(upper).all()
-            and np.isfinite(column_min(queries)).all() and np.isfinite(column_max(queries)).all()):
-        return None
-    for m in range(CELLS_PER_RADIUS, 0, -1):
-        _, ncell = cell_grid_size(points, r_max, m, bounds=(lower, upper))
-        if float(np.prod(ncell)) <= CELL_GRID_PER_POINT * len(points) + 1000:
-            return m, lower, ncell
-    return None
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
