@@ -145,6 +145,7 @@ from scipy.spatial import cKDTree
 
 import mpsshear
 from mpsshear import estimators, synthetic
+from mpsshear.estimators import resolution, wall_pressure
 from mpsshear.estimators.status import FAILED, FLAGS
 from mpsshear.datamodel import DUMMY, FLUID, WALL, case_of, snapshot_dataset
 from timing import best_of  # benchmarks/timing.py, beside this script
@@ -265,21 +266,36 @@ def bare_search(fluid: np.ndarray, points: np.ndarray, boxsize, radius: float):
 # Runs
 
 
+def search_reach(ds, radius: float) -> float:
+    """The radius [m] of the default's one neighbour search per scene (``wall_shear``'s ``gather_reach``):
+    the largest of the shear fit's ``radius``, the resolution indicator's and the wall pressure's reach."""
+    spacing = float(case_of(ds)["spacing"])
+    dim = int(ds.sizes["axis"])
+    reach = max(radius, resolution.RADIUS * spacing)
+    return max(reach, wall_pressure.largest_reach(dim, radius, spacing)) if "pressure" in ds else reach
+
+
 def timed(ds, repeat: int) -> dict:
-    """(a), (b) and (c) on ``ds``, wall clock and CPU, interleaved per repeat so that a change of
-    load hits them alike; the best of ``repeat``."""
+    """(a), (a1) (the bare search at the default's search reach), (b), (c) and (c1) (the default on the
+    snapshot without its pressure field: no wall pressure, no balance) on ``ds``, wall clock and CPU,
+    interleaved per repeat so that a change of load hits them alike; the best of ``repeat``."""
     default = estimators.DEFAULT_METHOD
+    bare_ds = ds.drop_vars("pressure") if "pressure" in ds else ds
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # the default as a user calls it (no method: a balance term unknown is said once per wall, status ok);
         # method="compatible" by name would flag every such point balance_unknown
         results = {"quadratic": mpsshear.wall_shear(ds, method="quadratic"), default: mpsshear.wall_shear(ds)}  # warm
+        mpsshear.wall_shear(bare_ds)
         res = results[default]
         radius = float(res.attrs["radius"])
+        reach = search_reach(ds, radius)
         fluid, points, boxsize = bare_inputs(ds, res["position"].values[0])
         calls = {"quadratic": lambda: mpsshear.wall_shear(ds, method="quadratic"),
                  default: lambda: mpsshear.wall_shear(ds),
-                 "bare": lambda: bare_search(fluid, points, boxsize, radius)}
+                 "no_pressure": lambda: mpsshear.wall_shear(bare_ds),
+                 "bare": lambda: bare_search(fluid, points, boxsize, radius),
+                 "bare_reach": lambda: bare_search(fluid, points, boxsize, reach)}
         wall = {k: np.inf for k in calls}
         cpu = dict(wall)
         for _ in range(repeat):
@@ -288,7 +304,7 @@ def timed(ds, repeat: int) -> dict:
                 cpu[key] = min(cpu[key], cpu_of(call, 1))
     status = res["status"].values[0]
     return {"wall": wall, "cpu": cpu, "default": default, "walls": int(res.sizes["wall"]), "radius": radius,
-            "particles": int(ds.sizes["particle"]), "fluid": int((ds["kind"].values[0] == FLUID).sum()),
+            "reach": reach, "particles": int(ds.sizes["particle"]), "fluid": int((ds["kind"].values[0] == FLUID).sum()),
             "ok": float(np.mean(status == 0)), "trusted": float(np.mean(status < FAILED)),
             "flags": {name: int(np.sum(status == code)) for name, code in FLAGS.items() if np.any(status == code)},
             "radius_q": float(results["quadratic"].attrs["radius"])}
@@ -296,12 +312,11 @@ def timed(ds, repeat: int) -> dict:
 
 def report(name: str, row: dict) -> str:
     d = row["default"]
-    cells = []
-    for clock in ("wall", "cpu"):
-        t = row[clock]
-        cells.append(f"{t['bare']:>8.3f} {t['quadratic']:>8.3f} {t[d]:>8.3f} {t['quadratic'] / t['bare']:>6.2f} "
-                     f"{t[d] / t['bare']:>6.2f}")
-    return f"{name:<28s} {row['particles']:>9,d} {row['fluid']:>9,d} {row['walls']:>7,d} | " + " | ".join(cells)
+    t = row["cpu"]
+    return (f"{name:<28s} {row['particles']:>9,d} {row['walls']:>7,d} | {t['bare']:>7.3f} {t['bare_reach']:>7.3f} "
+            f"{t['quadratic']:>7.3f} {t[d]:>7.3f} {t['no_pressure']:>7.3f} | {t['bare_reach'] / t['bare']:>5.2f} "
+            f"{t['quadratic'] / t['bare']:>5.2f} {t[d] / t['bare']:>5.2f} {t['no_pressure'] / t['bare']:>5.2f} "
+            f"{t[d] / t['bare_reach']:>5.2f} | wall clock c/a {row['wall'][d] / row['wall']['bare']:>5.2f}")
 
 
 def profile_default(ds, top: int = 15, runs: int = 2) -> tuple[str, dict]:
@@ -364,19 +379,22 @@ def main(argv=None) -> int:
     sphere = sphere_scene(a_l0, half_width=half)
     strip = strip_scene(columns)
     print(f"scenes built in {time.perf_counter() - t0:.1f} s; default method {estimators.DEFAULT_METHOD!r}")
-    cols = f"{'(a) s':>8s} {'(b) s':>8s} {'(c) s':>8s} {'b/a':>6s} {'c/a':>6s}"
-    print(f"{'':<28s} {'':>9s} {'':>9s} {'':>7s} | {'wall clock':<42s} | {'CPU':<42s}")
-    print(f"{'scene':<28s} {'particles':>9s} {'fluid':>9s} {'walls':>7s} | {cols} | {cols}")
+    print(f"CPU [s], the best of {args.repeat} interleaved calls each; ratios of CPU")
+    print(f"{'scene':<28s} {'particles':>9s} {'walls':>7s} | {'(a)':>7s} {'(a1)':>7s} {'(b)':>7s} {'(c)':>7s} {'(c1)':>7s} | "
+          f"{'a1/a':>5s} {'b/a':>5s} {'c/a':>5s} {'c1/a':>5s} {'c/a1':>5s} |")
     rows = {}
     scenes = ((f"sphere a/l0 = {a_l0:g}, 3D", sphere), (f"sphere a/l0 = {a_l0:g}, declared", declared_sphere(sphere)),
               (f"strip res 20, {columns} l0, 2D", strip))
     for name, ds in () if args.profile_only else scenes:
         rows[name] = timed(ds, args.repeat)
         print(report(name, rows[name]), flush=True)
-    print("(a) cKDTree build over the fluid + ball query of the wall points at the default's radius; "
-          "(b) wall_shear(method='quadratic'); (c) the default; the best of", args.repeat, "interleaved calls each")
+    print("(a) cKDTree build over the fluid + ball query of the wall points at the default's radius; (a1) the same at "
+          "the default's search reach (its one search per scene: the cubic pressure fit's and the resolution indicator's "
+          "4.6 spacings in 3D); (b) wall_shear(method='quadratic'); (c) the default; (c1) the default on the snapshot "
+          "without its pressure field (no wall pressure, no momentum balance)")
     for name, row in rows.items():
-        print(f"  {name}: radius {row['radius']:.4g} m (quadratic {row['radius_q']:.4g} m); {100 * row['ok']:.1f} % of "
+        print(f"  {name}: radius {row['radius']:.4g} m, search reach {row['reach']:.4g} m (quadratic {row['radius_q']:.4g} m); "
+              f"{100 * row['ok']:.1f} % of "
               f"the default's wall points ok, {100 * row['trusted']:.1f} % trusted; statuses {row['flags']}")
 
     if not args.profile_only:
