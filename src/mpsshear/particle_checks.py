@@ -90,10 +90,12 @@ def screen(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, case: d
     _say(message, said)
     coarse, message = resolution_verdict(position_resolution(position, spacing), position, source=source)
     _say(message.replace(f"{source}: ", "", 1) if message else None, said)  # the same for every snapshot
+    declared = [x for x in surfaces if x is not None]
+    if not declared:  # (the checks below read declared surfaces only: no gathers of every particle for none)
+        return kind, coarse
     fluid = position[finite & (kind == FLUID)]
     solid_idx = np.flatnonzero(finite & ((kind == WALL) | (kind == DUMMY)))
     check_declared_planes(walls, surfaces, fluid, position[solid_idx], box, source=source)
-    declared = [x for x in surfaces if x is not None]
     if declared:
         check_kinds(declared, fluid, position[finite & (kind == WALL)], OFF_SPACINGS * spacing + abs(wall_offset),
                     source=source)

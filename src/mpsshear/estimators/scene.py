@@ -309,7 +309,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             estimated[mine] = True
             point[mine] = w_pos[mine] + wall_offset * normal[mine]
 
-    facing = geometry.facing_mask(w_pos, normal, solid_pos, spacing, box=box)
+    searched = {}  # the facing rows' candidate search, which the refined normals' test reuses
+    facing = geometry.facing_mask(w_pos, normal, solid_pos, spacing, box=box, searched=searched)
     if estimated.any():
         # the rough normals above see every row of a multi-row wall (poor quality, tilted at open ends):
         # estimate again from the facing row alone, then keep the particles still facing with those
@@ -328,7 +329,8 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
             shared.clear()  # (its last use: the memory of the pairs back)
         again = np.flatnonzero(facing & estimated)
         facing[again] = geometry.facing_mask(take_rows(w_pos, again), take_rows(normal, again), solid_pos,
-                                             spacing, box=box)
+                                             spacing, box=box, searched=searched, rows=again)
+        searched.clear()
     sel = np.flatnonzero(facing)
     w_body, w_part, quality, estimated, w_dist = (a[sel] for a in (w_body, w_part, quality, estimated, w_dist))
     w_pos, normal, point = (take_rows(a, sel) for a in (w_pos, normal, point))

@@ -11,11 +11,15 @@ __all__ = ["facing_mask", "surface_elements", "density_elements", "group_sums", 
 
 
 def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.ndarray, spacing: float, *,
-                box: Box | None = None) -> np.ndarray:
+                box: Box | None = None, searched: dict | None = None, rows: np.ndarray | None = None) -> np.ndarray:
     """(N,) bool: wall particles with no solid particle right in front of them (the row facing the fluid).
 
     A particle is a deeper row when some solid (wall or dummy) particle lies within 1.6 ``spacing``,
     more than half a spacing along its normal and less than 0.75 spacing off the normal line.
+    ``searched``: a dict that receives this call's candidate search; given again with ``rows`` (ascending
+    indices of the earlier call's particles that these ``position`` are), the particles whose search
+    centre moved less than :data:`FACING_SLACK` spacings (normals refined) take their candidates from it
+    (every solid in the region around the new centre was within the old centre's search: the same answer).
     """
     # Every point of that region lies within 0.93 spacing of position + 1.05 spacing normal: search
     # there with 0.95 spacing (about a fifth of the pairs of a 1.6-spacing search), then test the
@@ -25,12 +29,45 @@ def facing_mask(position: np.ndarray, normal: np.ndarray, solid_position: np.nda
     centre = np.empty(position.shape)
     for c in range(position.shape[1]):  # a loop over axes
         centre[:, c] = position[:, c] + (1.05 * spacing) * normal[:, c]
-    query, index = _candidates(solid_position, centre, 0.95 * spacing, box)
+    if searched and rows is not None:
+        query, index = _reused_candidates(searched, np.asarray(rows, dtype=np.intp), centre, solid_position,
+                                          spacing, box)
+    else:
+        query, index = _candidates(solid_position, centre, 0.95 * spacing, box)
+        if searched is not None:
+            searched.update(centre=centre, query=query, index=index)
     disp, dist = displacements(solid_position, position, index, query, box=box)
     along = _rowdot_rows(disp, normal, query)
     across = np.sqrt(np.maximum(dist**2 - along**2, 0.0))
     shadow = (dist < 1.6 * spacing) & (along > 0.5 * spacing) & (across < 0.75 * spacing)
     return np.bincount(query[shadow], minlength=len(position)) == 0
+
+
+#: [spacings] a search centre of :func:`facing_mask` moved by less than this keeps its candidates: the region
+#: lies within sqrt(0.55^2 + 0.75^2) = 0.93005 spacings of the centre, the search reached 0.95
+FACING_SLACK = 0.019
+
+
+def _reused_candidates(searched: dict, rows: np.ndarray, centre: np.ndarray, solid_position: np.ndarray,
+                       spacing: float, box) -> tuple[np.ndarray, np.ndarray]:
+    """``(query, index)`` as :func:`_candidates` for the centres (M, d) of the earlier call's particles
+    ``rows`` (M,): the earlier candidates where the centre moved less than :data:`FACING_SLACK` spacings
+    (the same particle: the plain difference), a new search for the others."""
+    old = searched["centre"]
+    moved = np.zeros(len(rows))
+    for c in range(centre.shape[1]):  # a loop over axes
+        moved += (centre[:, c] - np.take(old[:, c], rows)) ** 2
+    stay = moved < (FACING_SLACK * spacing) ** 2
+    local = np.full(len(old), -1, dtype=np.intp)
+    local[rows[stay]] = np.flatnonzero(stay)
+    mapped = np.take(local, searched["query"])
+    pick = mapped >= 0
+    query, index = mapped[pick], searched["index"][pick]
+    fresh = np.flatnonzero(~stay)
+    if len(fresh):
+        q, i = _candidates(solid_position, take_rows(centre, fresh), 0.95 * spacing, box)
+        query, index = np.concatenate([query, fresh[q]]), np.concatenate([index, i])
+    return query, index
 
 
 #: solid particles a k-nearest query returns per centre of :func:`facing_mask` (a lattice holds at most 4

@@ -68,8 +68,15 @@ def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     points, _ = _fluid_points(data, Box(np.zeros(1), np.full(1, np.inf)))
     if len(points) < SPACING_MIN_FLUID:
         return float("nan"), None
-    measured = _windowed_spacing(points) if len(points) > 4 * SPACING_SAMPLE else nearest_distance(points)
     lo, hi = SPACING_RATIO
+    if len(points) > 4 * SPACING_SAMPLE:
+        # the windows' distances searched up to the band's top only: a median within it is exact, one
+        # beyond it (inf) is measured again without the bound, for the message
+        measured = _windowed_spacing(points, bound=hi * spacing * (1.0 + 1e-9))
+        if not np.isfinite(measured):
+            measured = _windowed_spacing(points)
+    else:
+        measured = nearest_distance(points)
     if len(points) < SPACING_FULL_FLUID:  # a sparse set: only a gross contradiction
         if not (np.isfinite(measured) and measured < SPACING_SPARSE_LOW * spacing):
             return float("nan"), None
@@ -79,11 +86,12 @@ def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     return measured, None
 
 
-def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> float:
+def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0, bound: float = np.inf) -> float:
     """The median nearest-neighbour distance [m] of ``points`` (N, d) [m], measured in ``windows`` boxes
     around random points, each sized to hold about :data:`SPACING_SAMPLE` points at the mean density
     of the bounding box; the distances of the inner half of each window (whose nearest neighbours lie
-    inside it) are pooled. The whole query (:func:`nearest_distance`) when the windows hold too few."""
+    inside it) are pooled. The whole query (:func:`nearest_distance`) when the windows hold too few.
+    ``bound`` [m]: distances beyond it are not searched (inf): the median is exact where it is finite."""
     n, dim = points.shape
     extent = column_max(points) - column_min(points)
     extent = np.where(extent > 0, extent, 1.0)
@@ -100,7 +108,7 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0) -> fl
         inner = _within(local, 0.5 * half)
         if inner.sum() < 2 or len(local) < 100:
             continue
-        found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half))
+        found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half, bound))
     if sum(len(f) for f in found) < 100:
         return nearest_distance(points)
     return float(np.median(np.concatenate(found)))
@@ -114,18 +122,24 @@ def _within(local: np.ndarray, half: np.ndarray) -> np.ndarray:
     return out
 
 
-def _inner_nearest(local: np.ndarray, inner: np.ndarray, inner_half: np.ndarray, core_half: np.ndarray) -> np.ndarray:
+def _inner_nearest(local: np.ndarray, inner: np.ndarray, inner_half: np.ndarray, core_half: np.ndarray,
+                   bound: float = np.inf) -> np.ndarray:
     """Distance (I,) [m] from each ``inner`` point of ``local`` (n, d) [m, centred on the window] to its nearest
     other point of ``local``. A tree over the core box of half-widths ``core_half`` (d,) only (about a third of
     the window's points in 3D): an inner point (within ``inner_half``) nearer to a core point than the core
-    box's margin has its nearest there; the others (sparse or clustered data) are asked of the whole window."""
+    box's margin has its nearest there; the others (sparse or clustered data) are asked of the whole window.
+    ``bound`` [m]: distances beyond it are inf (no point outside the core lies within the margin of an
+    inner one, so where the bound is inside the margin an inf from the core is an inf of the window)."""
     core = _within(local, core_half)
     pts = local[inner]
-    dist, _ = cKDTree(local[core], balanced_tree=False, compact_nodes=False).query(pts, k=2)
+    margin = float(np.min(core_half - inner_half))
+    dist, _ = cKDTree(local[core], balanced_tree=False, compact_nodes=False).query(
+        pts, k=2, distance_upper_bound=bound)
     dist = dist[:, 1]
-    unsure = np.flatnonzero(~(dist <= float(np.min(core_half - inner_half))))
+    unsure = np.flatnonzero(~(dist <= margin) & ~((dist == np.inf) & (bound <= margin)))
     if len(unsure):
-        dist[unsure] = cKDTree(local, balanced_tree=False, compact_nodes=False).query(pts[unsure], k=2)[0][:, 1]
+        dist[unsure] = cKDTree(local, balanced_tree=False, compact_nodes=False).query(
+            pts[unsure], k=2, distance_upper_bound=bound)[0][:, 1]
     return dist
 
 
@@ -135,11 +149,23 @@ def _fluid_points(data, box: Box | None):
         if box is None:
             case = case_of(data) or {}
             box = make_box(case.get("periodic"), int(data.sizes["axis"]))
-        kind = np.asarray(data["kind"].isel(time=0).values)
-        points = take_rows(np.asarray(data["position"].isel(time=0).values), np.flatnonzero(kind == FLUID))
+        kind = _first_snapshot(data["kind"])
+        points = take_rows(_first_snapshot(data["position"]), np.flatnonzero(kind == FLUID))
     else:
         points = np.asarray(data, dtype=float)
-    return (points[finite_rows(points)] if len(points) else points), box
+    if len(points):
+        finite = finite_rows(points)
+        if not finite.all():  # (a copy only where some row is not finite)
+            points = points[finite]
+    return points, box
+
+
+def _first_snapshot(array) -> np.ndarray:
+    """The values of a DataArray at its first time, as ``array.isel(time=0).values`` (the array's first
+    row when time is its first dimension: no xarray selection)."""
+    if array.dims and array.dims[0] == "time":
+        return np.asarray(array.values)[0]
+    return np.asarray(array.isel(time=0).values)
 
 
 def _check_box_fits(points: np.ndarray, box: Box, spacing: float) -> None:
