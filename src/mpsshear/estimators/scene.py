@@ -342,7 +342,11 @@ def build_scene(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, ca
     # wall particles off their declared surface (a stray block) are a group of their own: their feet on the
     # surface shared the elements of the wall's own row (top drag -7.1 % .. -12.5 % under a block)
     far = np.abs(w_dist) > OFF_SURFACE_SPACINGS * spacing + abs(wall_offset)  # NaN (estimated) is False
-    element = geometry.surface_elements(point, tangents, np.where(far, -1 - w_body, w_body), spacing, box=box)
+    # (an undeclared 3D scene's surface points are its particles: their 4 nearest from the refine's pairs)
+    el_pairs = _among(shared, sel, FACING_PCA_RADIUS * spacing, kept=kept) \
+        if dim == 3 and shared and estimated.all() and wall_offset == 0 else None
+    element = geometry.surface_elements(point, tangents, np.where(far, -1 - w_body, w_body), spacing, box=box,
+                                        pairs=el_pairs)
     # estimated curved walls (2D): an osculating circle through each wall particle's row, so that d is
     # the distance to the circle and the tangent turns with it, as on a declared cylinder
     circle_center = np.full((len(sel), dim), np.nan)

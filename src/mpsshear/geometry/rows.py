@@ -137,15 +137,19 @@ def _group_min(group: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
 
 
 def surface_elements(point: np.ndarray, tangents: np.ndarray, body: np.ndarray, spacing: float, *,
-                     box: Box | None = None) -> np.ndarray:
+                     box: Box | None = None, pairs=None) -> np.ndarray:
     """Wall length (2D, [m]) or area (3D, [m^2]) each surface point stands for, (N,).
 
     2D: half the distance to the nearest same-body point on each side along the tangent (the one
     side's distance at an open end). 3D: the squared mean distance to the four nearest same-body
-    points. Falls back to ``spacing`` (``spacing^2``) for an isolated point.
+    points. Falls back to ``spacing`` (``spacing^2``) for an isolated point. ``pairs`` (3D): the points'
+    pairs within at least 3 spacings, same ``body`` only, when searched already (a
+    :class:`~mpsshear.neighbors.PairList` numbered as ``point``): the same nearest distances, no tree.
     """
     n, dim = point.shape
     out = np.full(n, spacing ** (dim - 1), dtype=float)
+    if dim == 3 and pairs is not None:
+        return _nearest_mean_squared_pairs(pairs, n, 4, 3.0 * spacing, spacing)
     for b in np.unique(body):
         idx = np.flatnonzero(body == b)
         if len(idx) < 2:
@@ -190,6 +194,27 @@ def _nearest_mean_squared(pts: np.ndarray, k: int, radius: float, spacing: float
     cnt = np.bincount(q, minlength=n)
     mean = np.bincount(q, dist, n) / np.maximum(cnt, 1)
     return np.where(cnt > 0, mean ** 2, spacing ** 2)
+
+
+def _nearest_mean_squared_pairs(pairs, n: int, k: int, radius: float, spacing: float) -> np.ndarray:
+    """:func:`_nearest_mean_squared` of ``n`` points from their pairs (sorted by query, same group only):
+    the ``k`` smallest distances to other points within ``radius`` [m] of each, summed nearest first (the
+    same numbers: the pairs' distances are measured as the k-nearest query's are; on ties the same values)."""
+    other = (pairs.index != pairs.query) & (pairs.distance < radius)
+    q, dist = pairs.query[other], pairs.distance[other]
+    counts = np.bincount(q, minlength=n)
+    width = int(counts.max()) if len(q) else 0
+    table = np.full((n, max(width, 1)), np.inf)
+    table[q, np.arange(len(q)) - (np.cumsum(counts) - counts)[q]] = dist
+    if table.shape[1] > k:
+        table = np.partition(table, k - 1, axis=1)[:, :k]
+    table.sort(axis=1)
+    total = np.zeros(n)
+    found = np.isfinite(table)
+    for j in range(table.shape[1]):  # nearest first, as bincount sums a k-nearest query's rows
+        total += np.where(found[:, j], table[:, j], 0.0)
+    cnt = found.sum(axis=1)
+    return np.where(cnt > 0, (total / np.maximum(cnt, 1)) ** 2, spacing ** 2)
 
 
 def _side_minima(pts: np.ndarray, tangent: np.ndarray, radius: float, box, subset=None):
