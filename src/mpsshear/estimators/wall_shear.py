@@ -136,7 +136,7 @@ def wall_shear(ds: xr.Dataset, *, case=None, viscosity=None, method: str | None 
     files = [files] if isinstance(files, str) else files
     source = str(files[0]) if files else "snapshot"
     if declared and spacing_check:  # a declared spacing against the fluid particles
-        check_spacing(ds, spacing, source=f"{source.split(' + ')[0]}: case")
+        check_spacing(ds, spacing, source=f"{source.split(' + ')[0]}: case", verdict_only=True)
     auto = isinstance(radius, str) and radius == "auto"
     if isinstance(radius, str) and not auto:
         raise EstimatorError(f"wall_shear radius {radius!r} is unknown: give a length in m or 'auto'")

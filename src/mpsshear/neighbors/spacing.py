@@ -48,23 +48,26 @@ def fluid_spacing(data, box: Box | None = None) -> float:
     return spacing
 
 
-def check_spacing(data, spacing: float, source: str = "case") -> float:
+def check_spacing(data, spacing: float, source: str = "case", *, verdict_only: bool = False) -> float:
     """Refuse a declared particle ``spacing`` [m] that the fluid particles of ``data`` (as for
-    :func:`fluid_spacing`) contradict (:func:`spacing_mismatch`). Returns the measured distance [m]."""
-    measured, told = spacing_mismatch(data, spacing)
+    :func:`fluid_spacing`) contradict (:func:`spacing_mismatch`). Returns the measured distance [m]
+    (NaN with ``verdict_only`` where the windows measured first proved the spacing right)."""
+    measured, told = spacing_mismatch(data, spacing, verdict_only=verdict_only)
     if told:
         raise EstimatorError(f"{source} spacing {spacing:.6g} m but {told}")
     return measured
 
 
-def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
+def spacing_mismatch(data, spacing: float, *, verdict_only: bool = False) -> tuple[float, str | None]:
     """(the fluid's median nearest-neighbour distance [m], what is wrong or None): a declared ``spacing``
     [m] contradicts the fluid of ``data`` when their ratio lies outside :data:`SPACING_RATIO` (not judged,
     NaN, below :data:`SPACING_MIN_FLUID` fluid particles; below :data:`SPACING_FULL_FLUID` judged only
     under :data:`SPACING_SPARSE_LOW` spacings, else NaN). Measured without the periodic box (the seam's
     few particles do not move the median, and a wrong box, refused by its own check, would overlap them).
     Above 4 :data:`SPACING_SAMPLE` fluid particles the distance is measured in four windows around random
-    fluid particles (0.1-0.16 s against 0.36-0.78 s for the whole query at 1e6)."""
+    fluid particles (0.1-0.16 s against 0.36-0.78 s for the whole query at 1e6). ``verdict_only``: the
+    windows stop once those measured prove the pooled median inside the band whatever the others hold
+    (the same verdict; the distance is then NaN); a contradiction is always measured in full."""
     points, _ = _fluid_points(data, Box(np.zeros(1), np.full(1, np.inf)))
     if len(points) < SPACING_MIN_FLUID:
         return float("nan"), None
@@ -72,7 +75,10 @@ def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     if len(points) > 4 * SPACING_SAMPLE:
         # the windows' distances searched up to the band's top only: a median within it is exact, one
         # beyond it (inf) is measured again without the bound, for the message
-        measured = _windowed_spacing(points, bound=hi * spacing * (1.0 + 1e-9))
+        measured = _windowed_spacing(points, bound=hi * spacing * (1.0 + 1e-9),
+                                     band=(lo * spacing, hi * spacing) if verdict_only else None)
+        if verdict_only and np.isnan(measured):
+            return measured, None
         if not np.isfinite(measured):
             measured = _windowed_spacing(points)
     else:
@@ -86,18 +92,22 @@ def spacing_mismatch(data, spacing: float) -> tuple[float, str | None]:
     return measured, None
 
 
-def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0, bound: float = np.inf) -> float:
+def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0, bound: float = np.inf,
+                      band: tuple | None = None) -> float:
     """The median nearest-neighbour distance [m] of ``points`` (N, d) [m], measured in ``windows`` boxes
     around random points, each sized to hold about :data:`SPACING_SAMPLE` points at the mean density
     of the bounding box; the distances of the inner half of each window (whose nearest neighbours lie
     inside it) are pooled. The whole query (:func:`nearest_distance`) when the windows hold too few.
-    ``bound`` [m]: distances beyond it are not searched (inf): the median is exact where it is finite."""
+    ``bound`` [m]: distances beyond it are not searched (inf): the median is exact where it is finite.
+    ``band`` ``(low, high)`` [m]: NaN as soon as the windows measured prove ``low <= median <= high``
+    (fewer values below ``low``, and above ``high``, than the median's rank allows, even if every value
+    still to come fell there)."""
     n, dim = points.shape
     extent = column_max(points) - column_min(points)
     extent = np.where(extent > 0, extent, 1.0)
     half = 0.5 * extent * (SPACING_SAMPLE / n) ** (1.0 / dim)
     rng = np.random.default_rng(seed)
-    found = []
+    chosen = []
     first = np.ascontiguousarray(points[:, 0])  # one contiguous copy of the column every window scans
     for centre in rng.choice(n, windows, replace=False):  # a loop over the few windows, not particles
         # one column over every point (O(N), a small constant), the others over the survivors only
@@ -108,9 +118,20 @@ def _windowed_spacing(points: np.ndarray, windows: int = 4, seed: int = 0, bound
         inner = _within(local, 0.5 * half)
         if inner.sum() < 2 or len(local) < 100:
             continue
-        found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half, bound))
-    if sum(len(f) for f in found) < 100:
+        chosen.append((local, inner))
+    total = sum(int(inner.sum()) for _, inner in chosen)
+    if total < 100:
         return nearest_distance(points)
+    found, below, above, left = [], 0, 0, total
+    first_rank, last_rank = (total + 1) // 2, total // 2 + 1  # the median's ranks (1-based) in the pool
+    for local, inner in chosen:  # a loop over the few windows
+        found.append(_inner_nearest(local, inner, 0.5 * half, 0.7 * half, bound))
+        left -= len(found[-1])
+        if band is not None and left:
+            below += int(np.count_nonzero(found[-1] < band[0]))
+            above += int(np.count_nonzero(~(found[-1] <= band[1])))
+            if below + left < first_rank and above + left <= total - last_rank:
+                return float("nan")
     return float(np.median(np.concatenate(found)))
 
 
