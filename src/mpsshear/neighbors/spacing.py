@@ -154,7 +154,7 @@ def _inner_nearest(local: np.ndarray, inner: np.ndarray, inner_half: np.ndarray,
     core = _within(local, core_half)
     pts = local[inner]
     margin = float(np.min(core_half - inner_half))
-    dist, _ = cKDTree(local[core], balanced_tree=False, compact_nodes=False).query(
+    dist, _ = cKDTree(local[core], leafsize=32, balanced_tree=False, compact_nodes=False).query(
         pts, k=2, distance_upper_bound=bound)
     dist = dist[:, 1]
     unsure = np.flatnonzero(~(dist <= margin) & ~((dist == np.inf) & (bound <= margin)))
