@@ -124,6 +124,29 @@ sphere components (0.016 s, ~50 passes a pair) are near what numpy column operat
 ``wall_shear`` the first touch of the gather's pair arrays costs 3-15k page faults (up to 0.04 s, with
 glibc's default trimming; none with ``MALLOC_TRIM_THRESHOLD_`` and ``MALLOC_MMAP_THRESHOLD_`` large).
 
+Then (h/build2, 2026-12-25) the undeclared scene build and the checks before it, on what decides their
+answers: ``particle_checks.screen`` gathers no particle for declared-surface checks when none is declared;
+``check_spacing`` searches the windows' nearest distances up to the band's top (a median inside it is exact,
+one beyond it is measured again) and, as ``wall_shear`` calls it (``verdict_only``), stops once the windows
+measured prove the median inside the band (3 of 4 windows here; a contradiction is measured in full, for its
+message); the facing test with the refined normals reuses the first test's candidates where the search centre
+moved less than ``rows.FACING_SLACK`` (the shadow region stays inside the old search: the same mask); an
+undeclared 3D scene's 4-nearest surface elements come from the refine's pairs in hand (the same distances,
+summed in the same order); leaves of 32 in the orientation's 16-nearest tree. CPU of the three calls as
+``wall_shear`` makes them on the undeclared a/l0 = 20 sphere (arguments captured from one call, best of 5 calls,
+three alternating runs of HEAD-before / after, load average 1.4-1.7 on 2 cores):
+
+    build_scene      0.105-0.106 / 0.101-0.103 s
+    check_spacing    0.021-0.022 / 0.013 s
+    screen           0.012-0.013 / 0.008 s
+    together         0.138-0.141 / 0.122-0.125 s   (0.88; the aim was 0.6)
+
+Scene arrays (normals, points, elements, curvatures, flags, kept fluid) equal to the bit; sphere_speed.py's
+7 scenes within 9.2e-13 (shear) and 8.6e-12 (pressure) of max of ref_main, statuses equal. Short of the aim:
+left are the orientation's 16-nearest query (15 of its 21 ms are cKDTree's query itself; a thinner fluid band
+saves 3 ms on MPS rows but costs 8 ms on SPH rows), the rough self-join and PCA over 3.6e5 pairs (~15 ms),
+the refine's PCA and quadric fit over 1.4e5 (~18 ms) and the osculating surfaces (~9 ms).
+
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
 = 10 and a 5e3-column strip).
