@@ -160,15 +160,20 @@ def coincident(position: np.ndarray, velocity: np.ndarray, kind: np.ndarray, spa
     :data:`COINCIDENT_SPACINGS` whose kinds or velocities differ raise an :class:`EstimatorError`: the data
     cannot say which one is right.
     """
+    rows = None  # (the positions of `used`, when gathered already)
     if within is None:
         used = np.flatnonzero(finite_rows(position) & np.isin(kind, (FLUID, WALL, DUMMY)))
     else:
-        used = within[finite_rows(take_rows(position, within)) & np.isin(np.take(kind, within), (FLUID, WALL, DUMMY))]
+        rows = take_rows(position, within)
+        ok = finite_rows(rows) & np.isin(np.take(kind, within), (FLUID, WALL, DUMMY))
+        used = within if ok.all() else within[ok]  # (near_walls' are all finite fluid, wall or dummy)
+        rows = rows if ok.all() else None
     if len(used) < 2:
         return kind, None
     # cells of COINCIDENT_SPACINGS, sorted: particles in one cell are neighbours in the order (a sort costs
     # a fifth of a k-d tree's build at 6e5 particles; a pair split by a cell face, at most one in 1e3, is missed)
-    keys = np.floor(take_rows(position, used) / (COINCIDENT_SPACINGS * spacing)).astype(np.int64)
+    keys = np.floor((take_rows(position, used) if rows is None else rows) / (COINCIDENT_SPACINGS * spacing)
+                    ).astype(np.int64)
     flat = _flat_cells(keys)
     if flat is None:  # (cell ranges too wide for one int64 key: the axes sorted one after the other)
         order = np.lexsort(keys.T[::-1])

@@ -263,8 +263,9 @@ def osculating_surfaces(position: np.ndarray, normal: np.ndarray, body: np.ndarr
     n = len(position)
     if pairs is None:
         pairs = pairs_within(position, position, radius, box=box)
-    agree = (_rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0) & \
-        (np.take(body, pairs.index) == np.take(body, pairs.query))
+    agree = _rowdot_rows(np.take(normal, pairs.index, axis=0), normal, pairs.query) > 0.0
+    if n and not np.all(body == body[0]):  # (one body: every pair is within it)
+        agree &= np.take(body, pairs.index) == np.take(body, pairs.query)
     q, disp = _kept_pairs(pairs, agree)
     if fit and len(fit["query"]) == len(q) and np.array_equal(fit["normal"], normal) and \
             _same(fit["query"], q) and _same(fit["displacement"], disp):
