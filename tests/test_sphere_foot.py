@@ -65,3 +65,44 @@ def test_samples_and_velocities_given_as_rows_are_the_same_numbers(monkeypatch):
     d1, u1 = sphere_foot_components(point, wall, centre, radius, sd, tangent, table, offset=offset, velocity_rows=rows)
     np.testing.assert_array_equal(d1, d0)
     np.testing.assert_array_equal(u1, u0)
+
+
+@pytest.mark.parametrize("tables", [False, True])
+def test_tangential_coordinates_in_the_same_pass_are_along_tables(tables, monkeypatch):
+    """``along``: the offsets' components along the wall points' two tangents, formed in the foot pass,
+    are the bits of :func:`along_table` (the same products summed in the same order); d and u unchanged;
+    the base Surface's generic path writes the same numbers."""
+    monkeypatch.setattr(base, "FOOT_BLOCK", 613)
+    rng = np.random.default_rng(7)
+    n_walls, n_fluid, n_pairs = 150, 700, 2500
+    wall = np.sort(rng.integers(0, n_walls, n_pairs))
+    point = rng.normal(size=(n_walls, 3))
+    tangents = base.coordinate_frame(base.unit(rng.normal(size=(n_walls, 3))))
+    offset = np.asfortranarray(rng.normal(size=(n_pairs, 3)))
+    table = np.asfortranarray(rng.normal(size=(n_fluid, 3)))
+    rows = rng.integers(0, n_fluid, n_pairs)
+    if tables:
+        centre, radius, sd = rng.normal(size=(n_walls, 3)), rng.uniform(0.5, 2.0, n_walls), np.ones(n_walls)
+    else:
+        centre, radius, sd = rng.normal(size=3), 1.1, -1.0
+    s = np.full((n_pairs, 2), np.nan)
+    d1, u1 = sphere_foot_components(point, wall, centre, radius, sd, tangents[:, 0], table, offset=offset,
+                                    velocity_rows=rows, along=(s, tangents[:, 1]))
+    d0, u0 = sphere_foot_components(point, wall, centre, radius, sd, tangents[:, 0], table, offset=offset,
+                                    velocity_rows=rows)
+    np.testing.assert_array_equal(s, base.along_table(tangents, offset, wall))
+    np.testing.assert_array_equal(d1, d0)
+    np.testing.assert_array_equal(u1, u0)
+    # against the plain dot products: a sum of 3 products, round-off of a few ulps of |offset|
+    assert np.abs(s - np.einsum("pkd,pd->pk", tangents[wall], offset)).max() <= 4e-16 * 3 * np.abs(offset).max()
+    if not tables:  # a declared sphere answers through its surface, the base class through along_table
+        from mpsshear.geometry.sphere import Sphere
+        sphere = Sphere(centre, radius, sd)
+        s2 = np.full((n_pairs, 2), np.nan)
+        sphere.sample_components(None, None, wall, point, None, tangents, table, offset=offset,
+                                 velocity_rows=rows, along=s2)
+        np.testing.assert_array_equal(s2, s)
+        s3 = np.full((n_pairs, 2), np.nan)
+        base.Surface.sample_components(sphere, None, np.zeros(n_pairs, int), wall, point, np.zeros((n_walls, 3)),
+                                       tangents, table, offset=offset, velocity_rows=rows, along=s3)
+        np.testing.assert_array_equal(s3, s)

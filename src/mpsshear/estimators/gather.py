@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from mpsshear import geometry
+from mpsshear.geometry.base import along_table, rowdot_table
 from mpsshear.estimators.scene import Scene
 from mpsshear.neighbors import finite_rows, near_mask, take_rows
 
@@ -78,36 +79,8 @@ def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
 
 
-#: pairs per block of :func:`_rowdot_table` (the gathered table columns stay in cache)
-ROW_BLOCK = 16384
-
-
-def _rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows), column
-    by column in blocks of :data:`ROW_BLOCK` pairs (the table's columns gathered into one scratch column in
-    cache, no (P, d) or (P,) gathers; the same sums in the same order). ``out`` (P,): written into."""
-    n = len(row)
-    out = np.empty(n) if out is None else out
-    cols = [np.ascontiguousarray(table[:, c]) for c in range(v.shape[1])]
-    scratch = np.empty(min(ROW_BLOCK, n))
-    for lo in range(0, n, ROW_BLOCK):  # a loop over blocks of pairs
-        hi = min(lo + ROW_BLOCK, n)
-        at, o, tmp = row[lo:hi], out[lo:hi], scratch[: hi - lo]
-        np.multiply(v[lo:hi, 0], np.take(cols[0], at, out=tmp), out=o)
-        for c in range(1, v.shape[1]):
-            tmp = np.take(cols[c], at, out=tmp)
-            tmp *= v[lo:hi, c]
-            o += tmp
-    return out
-
-
-def _along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Components (P, k) of v (P, d) along the tangent bases ``tangents[row]`` ((M, k, d) table)."""
-    k = tangents.shape[1]
-    out = np.empty((k, len(row))).T
-    for a in range(k):
-        _rowdot_table(v, tangents[:, a], row, out=out[:, a])
-    return out
+#: (blocked row-wise dot products with per-wall tables: :mod:`mpsshear.geometry.base`)
+_rowdot_table, _along_table = rowdot_table, along_table
 
 
 def _flat_translation(scene: Scene):
@@ -246,8 +219,8 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     if not finite_vel.all():
         keep = np.flatnonzero(np.take(finite_vel, rows))
         wall, fluid, disp, rows, dist = wall[keep], fluid[keep], take_rows(disp, keep), rows[keep], dist[keep]
-    s = _along_table(scene.tangents, disp, wall) if tangential else None
     if centre == "particle":
+        s = _along_table(scene.tangents, disp, wall) if tangential else None
         vel = take_rows(near_vel, rows)
         d = _rowdot_table(disp, scene.normal, wall)
         rel = np.empty_like(vel)
@@ -276,8 +249,13 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
             d[idx] = dp
     if not simple_w[walls_ok].any():  # every pair curved (a body's one curved wall): no flat pass at all
         u = np.empty((scene.dimension - 1, len(dist))).T
-        _curved_samples(scene, None, wall, disp, near_vel, d, u, rho, fluid, vel_rows=rows)
+        # s in the surface's own pass where it reads the offsets (a sphere's), else along the tangents here
+        s = np.empty((scene.dimension - 1, len(dist))).T if tangential else None
+        if not _curved_samples(scene, None, wall, disp, near_vel, d, u, rho, fluid, vel_rows=rows, along=s,
+                               walls=walls_ok) and s is not None:
+            _along_table(scene.tangents, disp, wall, out=s)
         return Samples(wall, fluid, d, s, u, dist, disp, rho)
+    s = _along_table(scene.tangents, disp, wall) if tangential else None
     vel = take_rows(near_vel, rows)
     simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
     fast = None if simple is None else np.flatnonzero(simple)
@@ -352,7 +330,8 @@ def _relative_velocity(motion: dict, x: np.ndarray, vel: np.ndarray) -> np.ndarr
 
 def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, disp: np.ndarray, vel: np.ndarray,
                     d: np.ndarray, u: np.ndarray, rho: np.ndarray, fluid: np.ndarray | None = None, *,
-                    vel_rows: np.ndarray | None = None) -> None:
+                    vel_rows: np.ndarray | None = None, along: np.ndarray | None = None,
+                    walls: np.ndarray | None = None) -> bool:
     """Fill ``d``, ``u``, ``rho`` at the samples ``rest`` (indices into the pair arrays; None: every pair,
     without copies) from the per-sample geometry of their body: rigid motion with rotation, declared
     curved surfaces (and planes of rotating bodies) through
@@ -361,20 +340,31 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
     them whole (rotation, circles); a surface and the osculating spheres get the offsets, and one body's
     surface writes into ``d``, ``u`` directly. ``vel_rows`` (P,): ``vel`` is a table (F, d) [m/s] and the
     pairs' velocities its rows ``vel[vel_rows]``, gathered only where a body moves or its kind asks (a
-    sphere reads them block by block)."""
+    sphere reads them block by block). ``along`` (P, d-1), with ``rest`` None: the offsets' tangential
+    components ``s`` are written into it where the samples' own pass forms them (one body whose surface,
+    or whose osculating spheres, read the offsets); returns whether it did. ``walls`` (with ``rest``
+    None): the distinct wall points of the pairs, so that one body's samples are known from its walls
+    (no per-pair body lookups)."""
     if vel_rows is not None and rest is not None:
         vel, vel_rows = take_rows(vel, vel_rows), None
     if rest is None:
         wall_r, disp_r, vel_r = wall, disp, vel
     else:
         wall_r, disp_r, vel_r = wall[rest], take_rows(disp, rest), take_rows(vel, rest)
-    body = np.take(scene.body, wall_r)
     n_rest = len(wall_r)
+    one = -1  # the one body of every pair, known from the walls
+    if rest is None and walls is not None and len(walls):
+        body_w = scene.body[walls]
+        one = int(body_w[0]) if (body_w == body_w[0]).all() else -1
+    body = np.take(scene.body, wall_r) if one < 0 else None
+    filled = False
     for b, spec in enumerate(scene.bodies):
-        sub = np.flatnonzero(body == b)
-        if not len(sub):
+        if one >= 0 and b != one:
             continue
-        whole = len(sub) == n_rest  # one body: its samples are all of them, no copies
+        sub = np.flatnonzero(body == b) if one < 0 else None
+        if sub is not None and not len(sub):
+            continue
+        whole = sub is None or len(sub) == n_rest  # one body: its samples are all of them, no copies
         mine = (slice(None) if rest is None else rest) if whole else (sub if rest is None else rest[sub])
         disp_m = disp_r if whole else take_rows(disp_r, sub)
         wall_m = wall_r if whole else wall_r[sub]
@@ -390,9 +380,11 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
         if spec.surface is not None:
             # the surface answers: the sample's true distance and its velocity along the frame at its own foot
             into = (d, u) if whole and rest is None else None
+            s_m = along if whole and rest is None else None
             d_m, u_m = spec.surface.sample_components(x_m, fluid[mine], wall_m, scene.point, scene.normal,
                                                       scene.tangents, rel, offset=disp_m, out=into,
-                                                      velocity_rows=rows_m)
+                                                      velocity_rows=rows_m, along=s_m)
+            filled |= s_m is not None
             if d_m is not d:
                 d[mine] = d_m
             if u_m is not u:
@@ -406,26 +398,36 @@ def _curved_samples(scene: Scene, rest: np.ndarray | None, wall: np.ndarray, dis
                     at = np.arange(len(d))[mine][circ]
                     rho[at] = scene.circle_radius[wall_m[circ]] + scene.circle_side[wall_m[circ]] * d_m[circ]
             continue
-        _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho, rel_rows=rows_m)
+        whole_all = whole and rest is None
+        filled |= _estimated_samples(scene, mine, wall_m, x_m, disp_m, rel, d, u, rho, rel_rows=rows_m,
+                                     along=along if whole_all else None, walls=walls if whole_all else None)
+    return filled
 
 
 def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray | None, disp_m: np.ndarray,
                        rel: np.ndarray, d: np.ndarray, u: np.ndarray, rho: np.ndarray, *,
-                       rel_rows: np.ndarray | None = None) -> None:
+                       rel_rows: np.ndarray | None = None, along: np.ndarray | None = None,
+                       walls: np.ndarray | None = None) -> bool:
     """:func:`_curved_samples` on an estimated wall: the samples ``mine`` (pair indices, or a slice of all
     of them) of wall points ``wall_m``, at ``x_m`` (P, d) [m] (or None: not formed), ``point[wall_m] +
     disp_m``, with velocities ``rel`` (P, d) [m/s] relative to the wall's motion. Osculating circles and
     cylinders, osculating spheres (the frame at the foot continued from the wall point's,
     :func:`mpsshear.geometry.base.sphere_foot_components`, block by block from the offsets), and the wall
     point's own frame elsewhere; the per-wall tables are read by column gathers. ``rel_rows`` (P,): ``rel``
-    is a table (F, d) and the samples' velocities its rows."""
-    circ_w = np.isfinite(scene.circle_radius[wall_m])
-    ball_w = np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius is not None \
-        else np.zeros(len(wall_m), bool)
+    is a table (F, d) and the samples' velocities its rows. ``along``, ``walls``: as :func:`_curved_samples`'s
+    (``walls`` the distinct walls of ``wall_m``: the kinds decided on them); returns whether ``along`` was
+    written."""
+    on = wall_m if walls is None else walls  # the kinds of the walls are decided on these
+    circ_on = np.isfinite(scene.circle_radius[on])
+    ball_on = np.isfinite(scene.sphere_radius[on]) if scene.sphere_radius is not None else np.zeros(len(on), bool)
+    if isinstance(mine, slice) and not circ_on.any() and ball_on.all():
+        # every sample on an osculating sphere: no index arrays, no copies, s in the same pass
+        _ball_samples(scene, wall_m, disp_m, rel, d, u, rel_rows, along=along)
+        return along is not None
+    circ_w = circ_on if walls is None else np.isfinite(scene.circle_radius[wall_m])
+    ball_w = ball_on if walls is None else (np.isfinite(scene.sphere_radius[wall_m]) if scene.sphere_radius
+                                            is not None else np.zeros(len(wall_m), bool))
     if isinstance(mine, slice):
-        if not circ_w.any() and ball_w.all():  # every sample on an osculating sphere: no index arrays, no copies
-            _ball_samples(scene, wall_m, disp_m, rel, d, u, rel_rows)
-            return
         mine = np.arange(len(d))[mine]
     if rel_rows is not None:
         rel = take_rows(rel, rel_rows)
@@ -456,15 +458,17 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray |
                       rel if whole else take_rows(rel, ball), d_b, u_b)
         d[mine[ball]] = d_b
         u[mine[ball]] = u_b
+    return False
 
 
 def _ball_samples(scene: Scene, w_s: np.ndarray, disp_s: np.ndarray, rel: np.ndarray, d: np.ndarray,
-                  u: np.ndarray, rel_rows: np.ndarray | None = None) -> None:
+                  u: np.ndarray, rel_rows: np.ndarray | None = None, along: np.ndarray | None = None) -> None:
     """``d`` (P,) and ``u`` (P, 2) of samples at ``point[w_s] + disp_s`` ((P, 3) [m] offsets from their wall
     points' surface points; velocities ``rel`` (P, 3) relative to the wall) whose wall points ``w_s`` (P,)
     have osculating spheres: the distance to the sphere and the velocity along the frame at the foot
     continued from the wall point's, written in place (:func:`mpsshear.geometry.sphere_foot_components`
     forms the samples and reads the per-wall tables block by block; ``rel_rows``: ``rel`` is a table whose
-    rows these are)."""
+    rows these are; ``along`` (P, 2): the offsets' components along the wall points' tangents, same pass)."""
     geometry.sphere_foot_components(scene.point, w_s, scene.sphere_center, scene.sphere_radius, scene.sphere_side,
-                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s, velocity_rows=rel_rows)
+                                    scene.tangents[:, 0], rel, out=(d, u), offset=disp_s, velocity_rows=rel_rows,
+                                    along=None if along is None else (along, scene.tangents[:, 1]))

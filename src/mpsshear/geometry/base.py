@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Surface", "RoundSurface", "unit", "coordinate_frame", "continued_frame", "sphere_foot_components"]
+__all__ = ["Surface", "RoundSurface", "unit", "coordinate_frame", "continued_frame", "sphere_foot_components",
+           "rowdot_table", "along_table"]
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -57,10 +58,42 @@ def continued_frame(tangents: np.ndarray, normal: np.ndarray) -> np.ndarray:
 #: pairs per block of :func:`sphere_foot_components` (its scratch columns stay in cache)
 FOOT_BLOCK = 16384
 
+#: pairs per block of :func:`rowdot_table` (the gathered table columns stay in cache)
+ROW_BLOCK = 16384
+
+
+def rowdot_table(v: np.ndarray, table: np.ndarray, row: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Row-wise dot products (P,) of vectors v (P, d) with ``table[row]`` ((M, d) table, (P,) rows), column
+    by column in blocks of :data:`ROW_BLOCK` pairs (the table's columns gathered into one scratch column in
+    cache, no (P, d) or (P,) gathers; the same sums in the same order). ``out`` (P,): written into."""
+    n = len(row)
+    out = np.empty(n) if out is None else out
+    cols = [np.ascontiguousarray(table[:, c]) for c in range(v.shape[1])]
+    scratch = np.empty(min(ROW_BLOCK, n))
+    for lo in range(0, n, ROW_BLOCK):  # a loop over blocks of pairs
+        hi = min(lo + ROW_BLOCK, n)
+        at, o, tmp = row[lo:hi], out[lo:hi], scratch[: hi - lo]
+        np.multiply(v[lo:hi, 0], np.take(cols[0], at, out=tmp), out=o)
+        for c in range(1, v.shape[1]):
+            tmp = np.take(cols[c], at, out=tmp)
+            tmp *= v[lo:hi, c]
+            o += tmp
+    return out
+
+
+def along_table(tangents: np.ndarray, v: np.ndarray, row: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Components (P, k) of v (P, d) along the tangent bases ``tangents[row]`` ((M, k, d) table), by
+    :func:`rowdot_table`; ``out`` (P, k): written into."""
+    k = tangents.shape[1]
+    out = np.empty((k, len(row))).T if out is None else out
+    for a in range(k):
+        rowdot_table(v, tangents[:, a], row, out=out[:, a])
+    return out
+
 
 def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, radius, side, tangent: np.ndarray,
                            velocity: np.ndarray, out: tuple | None = None, offset: np.ndarray | None = None,
-                           velocity_rows: np.ndarray | None = None):
+                           velocity_rows: np.ndarray | None = None, along: tuple | None = None):
     """The true distance and the velocity components of samples around spheres, in blocks of pairs.
 
     ``x`` (P, 3) [m] the samples (Fortran order best; read only); ``wall`` (P,) each sample's row in the
@@ -78,6 +111,9 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
     the points they are offset from), formed block by block (the same bits as forming them first).
     ``velocity_rows`` (P,): the samples' velocities are ``velocity[velocity_rows]`` (``velocity`` then a
     table (F, 3), Fortran order best), gathered block by block.
+    ``along`` ``(s, tangent2)`` (with ``offset``): also the offsets' components ``s`` (P, 2) [m] along the wall
+    points' tangents ``(tangent, tangent2[wall])`` ((M, 3) tables), written into ``s`` in the same pass (the
+    same sums in the same order as :func:`along_table`).
     Blocks of :data:`FOOT_BLOCK` pairs: the per-wall gathers and every pass stay in a few scratch columns
     in cache. A sample at a centre (``rel = 0``) gets ``t1 = t0``."""
     n_pairs = len(x) if offset is None else len(offset)
@@ -90,6 +126,8 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
     flip = tables["side"] is not None or side != 1.0
     scratch = np.empty((16, min(FOOT_BLOCK, n_pairs)))
     v_cols = None if velocity_rows is None else [velocity[:, c] for c in range(3)]
+    s_out, t2_cols = (None, None) if along is None else (along[0], [np.ascontiguousarray(along[1][:, c])
+                                                                   for c in range(3)])
     for lo in range(0, n_pairs, FOOT_BLOCK):  # a loop over blocks of pairs
         hi = min(lo + FOOT_BLOCK, n_pairs)
         rows = [row[: hi - lo] for row in scratch]
@@ -107,6 +145,15 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
             else:
                 np.subtract(x_c, np.take(tables["c"][c], at, out=tmp), out=rel[c])
             np.take(tables["t"][c], at, out=t[c])
+        if s_out is not None:  # s = (t0 . offset, t1 . offset), t0 already gathered
+            for k in range(2):
+                o = s_out[lo:hi, k]
+                for c in range(3):
+                    t_c = t[c] if k == 0 else np.take(t2_cols[c], at, out=tmp)
+                    if c == 0:
+                        np.multiply(offset[lo:hi, 0], t_c, out=o)
+                    else:
+                        o += np.multiply(t_c, offset[lo:hi, c], out=tmp2)
         if v_cols is None:
             v = [velocity[lo:hi, c] for c in range(3)]
         else:
@@ -251,7 +298,7 @@ class Surface:
     def sample_components(self, x: np.ndarray | None, fluid: np.ndarray, wall: np.ndarray, point: np.ndarray,
                           normal: np.ndarray, tangents: np.ndarray, velocity: np.ndarray, *,
                           offset: np.ndarray | None = None, out: tuple | None = None,
-                          velocity_rows: np.ndarray | None = None):
+                          velocity_rows: np.ndarray | None = None, along: np.ndarray | None = None):
         """Per fluid sample: its true signed distance (P,) [m] and its velocity components (P, d-1) [m/s]
         along the frame at its own foot point (:meth:`sample_geometry`'s frame). ``x`` (P, d) [m] the
         samples, ``fluid`` (P,) their index in the scene's fluid, ``wall`` (P,) their wall point's row in
@@ -260,7 +307,11 @@ class Surface:
         ``x`` None: the samples are ``point[wall] + offset`` (``offset`` (P, d) [m]; a kind may read them
         without forming them). ``out``: ``(d, u)`` arrays a kind may write into (the caller reads the
         arrays returned). ``velocity_rows`` (P,): the velocities are ``velocity[velocity_rows]`` (``velocity``
-        a table (F, d)), for a kind to gather as it reads them."""
+        a table (F, d)), for a kind to gather as it reads them. ``along`` (P, d-1) (with ``offset``): written
+        with the offsets' components along the wall points' tangents (:func:`along_table`; a kind may form
+        them in its own pass, the same numbers)."""
+        if along is not None:
+            along_table(tangents, offset, wall, out=along)
         if x is None:
             x = np.take(point, wall, axis=0) + offset
         if velocity_rows is not None:

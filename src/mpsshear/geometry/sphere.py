@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from mpsshear.errors import CaseError
-from mpsshear.geometry.base import RoundSurface, continued_frame, sphere_foot_components
+from mpsshear.geometry.base import RoundSurface, along_table, continued_frame, sphere_foot_components
 from mpsshear.geometry.rows import spherical_cell_areas
 from mpsshear.geometry.samples import SurfaceSamples
 
@@ -78,14 +78,18 @@ class Sphere(RoundSurface):
         return d, continued_frame(tangents, n)
 
     def sample_components(self, x, fluid, wall, point, normal, tangents, velocity, *, offset=None, out=None,
-                          velocity_rows=None):
+                          velocity_rows=None, along=None):
         """:meth:`sample_geometry`'s distance and the velocity along its frames, block by block
         (:func:`~mpsshear.geometry.base.sphere_foot_components`: no (P, 2, 3) frames; with ``x`` None the
         samples ``point[wall] + offset`` are formed there, and the velocities ``velocity[velocity_rows]``
-        gathered there, block by block; written into ``out``)."""
+        gathered there, block by block; written into ``out``; ``along``: the offsets' tangential components
+        written in the same pass)."""
         if x is None:
             return sphere_foot_components(point, wall, self.center, self.radius, self.side, tangents[:, 0], velocity,
-                                          out=out, offset=offset, velocity_rows=velocity_rows)
+                                          out=out, offset=offset, velocity_rows=velocity_rows,
+                                          along=None if along is None else (along, tangents[:, 1]))
+        if along is not None:
+            along_table(tangents, offset, wall, out=along)
         return sphere_foot_components(x, wall, self.center, self.radius, self.side, tangents[:, 0], velocity, out=out,
                                       velocity_rows=velocity_rows)
 
