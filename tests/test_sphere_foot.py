@@ -9,7 +9,7 @@ from mpsshear.geometry import base
 from mpsshear.geometry.base import continued_frame, sphere_foot_components
 
 
-@pytest.mark.parametrize("tables", [False, True])
+@pytest.mark.parametrize("tables", [False, True, "outside"])
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_components_are_those_along_the_continued_frames(side, tables, monkeypatch):
     monkeypatch.setattr(base, "FOOT_BLOCK", 1000)  # several blocks, the last one short
@@ -20,7 +20,8 @@ def test_components_are_those_along_the_continued_frames(side, tables, monkeypat
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     if tables:  # osculating spheres: a centre, radius and side per wall point
         centre, radius = rng.normal(size=(n_walls, 3)), rng.uniform(0.5, 2.0, n_walls)
-        sd = rng.choice([-1.0, 1.0], n_walls) * side
+        # ("outside": one side for every wall point, a table of +1 or -1: the products by +1 skipped)
+        sd = (rng.choice([-1.0, 1.0], n_walls) if tables is True else np.ones(n_walls)) * side
         c_p, r_p, s_p = centre[wall], radius[wall], sd[wall]
     else:
         centre, radius, sd = rng.normal(size=3), 1.3, side

@@ -123,6 +123,8 @@ def sphere_foot_components(x: np.ndarray, wall: np.ndarray, centre: np.ndarray, 
               "t": [np.ascontiguousarray(tangent[:, c]) for c in range(3)],
               "radius": np.asarray(radius, dtype=float) if np.ndim(radius) else None,
               "side": np.asarray(side, dtype=float) if np.ndim(side) else None}
+    if tables["side"] is not None and bool(np.all(tables["side"] == 1.0)):
+        tables["side"], side = None, 1.0  # every side +1 (fluid outside): the products by it are the identity
     flip = tables["side"] is not None or side != 1.0
     scratch = np.empty((16, min(FOOT_BLOCK, n_pairs)))
     v_cols = None if velocity_rows is None else [velocity[:, c] for c in range(3)]
