@@ -134,6 +134,11 @@ def test_subsets_of_one_search_are_the_exact_samples(dim):
         np.testing.assert_allclose(got.u[order], u_ref, rtol=0, atol=16 * EPS * np.abs(v).max())
         s_ref = np.einsum("pkd,pd->pk", scene.tangents[w], x - scene.point[w])
         np.testing.assert_allclose(got.s[order], s_ref, rtol=0, atol=16 * EPS * radius)
+    # no wall asked for: no samples, the shapes of the kept search's (served without a pass over its pairs)
+    none = gather_mod.gather(scene, np.zeros(0), walls[:0], tangential=False)
+    assert none.s is None and none.u.shape == (0, dim - 1) and none.displacement.shape == (0, dim)
+    assert len(none.wall) == len(none.fluid) == len(none.d) == len(none.distance) == len(none.rho) == 0
+    assert none.wall.dtype == got.wall.dtype and none.fluid.dtype == got.fluid.dtype
     assert scene.samples_cache["surface"][1] == 5.4 * l0  # one search, at the reach
     # a caller that replaces the fluid velocities gets samples of the new ones, not the kept search's
     kept = scene.samples_cache["surface"][2]

@@ -183,7 +183,9 @@ def _served(kept: tuple, n_walls: int, walls_ok: np.ndarray, r, tangential: bool
         return None
     if same and np.ndim(r) == 0 and float(r) == reach:
         return samples if tangential else replace(samples, s=None)
-    if same and np.ndim(r) == 0:
+    if not len(walls_ok):  # no wall asked for: no pass over the kept pairs
+        keep = np.zeros(0, dtype=np.intp)
+    elif same and np.ndim(r) == 0:
         keep = samples.distance < float(r)
     else:  # per wall: the radius asked, -inf for walls not asked for
         limit = np.full(n_walls, -np.inf)
