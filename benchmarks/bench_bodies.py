@@ -124,6 +124,27 @@ sphere components (0.016 s, ~50 passes a pair) are near what numpy column operat
 ``wall_shear`` the first touch of the gather's pair arrays costs 3-15k page faults (up to 0.04 s, with
 glibc's default trimming; none with ``MALLOC_TRIM_THRESHOLD_`` and ``MALLOC_MMAP_THRESHOLD_`` large).
 
+Then (h/gather2, 2026-12-25, round 2 of the search and the samples): the sphere pass
+(``sphere_foot_components``) forms the samples' tangential coordinates ``s`` in its own blocks from the t0 it
+already gathers (``along=``; before, a separate ``along_table`` pass over the 785k pairs: 7.5 ms alone, now
+~1 ms inside the pass), one body's and all-osculating-sphere walls are decided on the 5,027 walls rather than
+per pair, a table of sides all +1 skips the products by it, and a request for no walls skips the pass over the
+kept pairs (1.7 ms). The same bits as before (every Samples array equal; wall_shear_stress bit-equal in one
+process, old vs new). CPU in ``gather`` (its ``_gather`` + ``_served``) inside one default ``wall_shear``, the
+start commit's gather (67191a4) and the branch's alternating in one process, best of 8 each, load 2.3-3.8 on
+2 cores (``benchmarks/gather_side_by_side.py --other <67191a4's src>``): undeclared 0.130 -> 0.117 s (0.90;
+0.88 in a second run), declared 0.149 -> 0.140 s (0.94-0.95); the first ``_gather`` alone,
+interleaved: undeclared 0.91-0.93, declared 0.95-0.97. The whole default (this script's table, two alternating
+runs, best): undeclared 0.466 -> 0.432 s, declared 0.400 -> 0.390 s, c/a1 3.30 -> 3.22 and 2.79 -> 2.53, within
+the load's noise. Far from the 0.65 aimed at: ``pairs_within`` is ~70 % the cKDTree dual-tree query itself
+(sparse_distance_matrix over 54k near-wall fluid x 5,027 wall points, 785k pairs: 0.035 s quiet; leafsize 8-64,
+balanced_tree, compact_nodes tried: the default 16 / sliding midpoint / no shrinking is the fastest build +
+query; query_ball_point with lists 2x slower), and the sphere pass is ~80 element passes a pair. Tried and left
+out: the tree's own distances instead of the displacements' lengths (bit-equal without periodic axes, no
+measurable gain); the sphere pass on (3, B) row blocks (one gather and one reduce per vector, fewer calls):
+5-7 % slower than the column loop. Left: the per-pair arrays' first touch inside ``wall_shear`` (the same gather
+costs 0.09-0.10 s called alone, 0.12-0.14 s inside: page faults of ~75 MB of fresh pair arrays).
+
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
 = 10 and a 5e3-column strip).

@@ -27,6 +27,10 @@ NaN where no wall has an axis; and the wall rows of all walls in order are the p
 first gather of the a/l0 = 20 sphere alone (CPU, best of 7): 0.127-0.14 s before, 0.072-0.075 s after;
 inside ``wall_shear`` (fresh pages of its pair arrays included) about 0.07-0.08 s
 (benchmarks/bench_bodies.py's docstring has the whole part's before/after).
+
+Then (h/gather2, 2026-12-25): where one body's surface or osculating spheres read the offsets, ``s`` is formed
+in that pass (``along=``), and one body's walls are known from the walls, not per pair: the same bits, gather
+inside the undeclared default 0.88-0.90 of before (benchmarks/gather_side_by_side.py).
 """
 
 from __future__ import annotations
