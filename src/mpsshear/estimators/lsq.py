@@ -183,21 +183,67 @@ def _pseudo_inverse(A: np.ndarray, rcond: float, limit: float | None):
     return A_inv, condition
 
 
-def _padded(columns: np.ndarray) -> np.ndarray:
-    """``columns`` (P, c) row-major with a zero row P appended (P + 1, c): the row padded lanes point at."""
-    out = np.empty((columns.shape[0] + 1, columns.shape[1]))
-    out[:-1] = columns
-    out[-1] = 0.0
+def _settled_solve(A: np.ndarray, R: np.ndarray, read: np.ndarray, rcond: float, limit: float):
+    """Where every member of a block is provably well-posed: the coefficients ``A^-1 R`` (n, p, k) and the columns
+    ``read`` (c,) of ``A^-1`` (n, p, c) from one LU solve, without the full inverse; else None (the caller takes
+    :func:`_pseudo_inverse`'s path).
+
+    The proof is a Cholesky factorisation of ``A - t I`` with ``t = |A|_F / min(limit^2, 0.5 / rcond)``: it succeeds
+    only where the smallest eigenvalue exceeds t, so (``|A|_F`` bounding the largest) ``cond2(A) < min(limit^2,
+    0.5 / rcond)``: the condition is below ``limit`` and no eigenvalue is cut. It settles more fits than the
+    Frobenius bound of :func:`_pseudo_inverse` (``1 / lambda_min <= |A^-1|_F``) at a fifth of the inverse's cost;
+    round-off moves t by about ``p eps |A|``, 1e-10 of it."""
+    n, p = A.shape[0], A.shape[1]
+    with np.errstate(over="ignore", invalid="ignore"):  # a non-finite shift fails the factorisation below
+        shift = np.sqrt(np.einsum("nij,nij->n", A, A)) / min(float(limit) ** 2, 0.5 / rcond)
+    shifted = A.copy()
+    shifted.reshape(n, p * p)[:, :: p + 1] -= shift[:, None]
+    try:
+        np.linalg.cholesky(shifted)
+    except np.linalg.LinAlgError:  # some member not settled (or not finite): the whole block the long way
+        return None
+    k = R.shape[2]
+    rhs = np.zeros((n, p, k + len(read)))
+    rhs[:, :, :k] = R
+    rhs[:, read, k + np.arange(len(read))] = 1.0
+    x = np.linalg.solve(A, rhs)
+    return x[:, :, :k], x[:, :, k:]
+
+
+def _gathered(values: np.ndarray, pos: np.ndarray, pads: np.ndarray | None) -> np.ndarray:
+    """The rows ``pos`` (n, width) of ``values`` (P, ...) as (n, width, ...), zero at the padded lanes ``pads``
+    (n, width) bool (None: none): exact zeros whatever the sample gathered there (a NaN too). Column-major
+    ``values`` (P, k) are gathered column by column, (k, n, width) returned transposed: no row-major copy."""
+    if values.ndim == 2 and not values.flags.c_contiguous and values.flags.f_contiguous:
+        out = np.take(values.T, pos, axis=1)
+        if pads is not None:
+            out[:, pads] = 0.0
+        return out.transpose(1, 2, 0)
+    out = np.take(values, pos, axis=0)
+    if pads is not None:
+        out[pads] = 0.0
     return out
+
+
+def _rss(resid: np.ndarray, wp: np.ndarray | None) -> np.ndarray:
+    """(n, k) weighted residual sums of the residuals ``resid`` (n, width, k) (consumed) at weights ``wp`` (n, width;
+    None: 1)."""
+    if wp is None:  # the diagonal of resid^T resid: a BLAS product, twice as fast as einsum's sum here
+        return np.einsum("nkk->nk", resid.transpose(0, 2, 1) @ resid)
+    resid *= resid
+    return np.einsum("nw,nwk->nk", wp, resid)
 
 
 class _Parts:
     """One fit's per-group arrays, filled block by block: weighted, ``A`` and ``B`` (n_groups, p, p), unweighted
     (B = A) ``trace`` (n_groups,) of ``A^+ A`` instead; ``condition`` (n_groups,), ``A_inv`` (n_groups, p, p),
-    ``coef`` (n_groups, p, k), ``rss`` (n_groups, k)."""
+    ``coef`` (n_groups, p, k), ``rss`` (n_groups, k). ``read`` (c,) or None: unweighted with a condition limit,
+    only these columns of ``A_inv`` are formed where :func:`_settled_solve` proves the fit well-posed (the others
+    NaN everywhere in the :class:`Fit`)."""
 
-    def __init__(self, n_groups: int, p: int, k: int, weighted: bool):
+    def __init__(self, n_groups: int, p: int, k: int, weighted: bool, read=None):
         self.weighted = weighted
+        self.read = None if read is None or weighted else np.asarray(read, dtype=np.intp)
         self.A = np.zeros((n_groups, p, p)) if weighted else None
         self.B = np.zeros((n_groups, p, p)) if weighted else None
         self.trace = None if weighted else np.zeros(n_groups)
@@ -210,6 +256,19 @@ class _Parts:
         """Solve a block's ``groups`` (n,) from their ``A_b`` (n, p, p) and ``R_b`` (n, p, k), the residuals
         sample by sample from the padded rows ``X`` (n, width, p), ``U`` (n, width, k) at weights ``wp``
         (n, width; None: 1, the padded lanes being zero rows)."""
+        coef_b = self.coefficients(groups, A_b, R_b, rcond, limit)
+        self.residuals(groups, U - X @ coef_b, wp)  # 0 at the padded lanes (zero rows, zero rhs)
+
+    def coefficients(self, groups, A_b, R_b, rcond: float, limit: float | None) -> np.ndarray:
+        """A block's coefficients (n, p, k) (kept), its inverse's columns, condition and trace (or ``A``)."""
+        settled = None if self.read is None or limit is None else _settled_solve(A_b, R_b, self.read, rcond, limit)
+        if settled is not None:  # every member below the limit, full rank: trace(A^-1 A) = p
+            coef_b, inv_cols = settled
+            self.condition[groups] = limit
+            self.A_inv[groups[:, None], :, self.read[None, :]] = inv_cols.transpose(0, 2, 1)
+            self.trace[groups] = A_b.shape[1]
+            self.coef[groups] = coef_b
+            return coef_b
         inv_b, self.condition[groups] = _pseudo_inverse(A_b, rcond, limit)
         self.A_inv[groups] = inv_b
         if self.weighted:
@@ -218,15 +277,16 @@ class _Parts:
             self.trace[groups] = np.einsum("nij,nji->n", inv_b, A_b)
         coef_b = inv_b @ R_b
         self.coef[groups] = coef_b
-        resid = U - X @ coef_b  # 0 at the padded lanes (zero rows, zero rhs)
-        if wp is None:  # the diagonal of resid^T resid: a BLAS product, twice as fast as einsum's sum here
-            self.rss[groups] = np.einsum("nkk->nk", resid.transpose(0, 2, 1) @ resid)
-        else:
-            resid *= resid
-            self.rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
+        return coef_b
+
+    def residuals(self, groups, resid, wp) -> None:
+        """The weighted residual sums of ``groups`` from their residuals ``resid`` (n, width, k), consumed."""
+        self.rss[groups] = _rss(resid, wp)
 
     def fit(self, count: np.ndarray, wsum: np.ndarray) -> Fit:
         """The :class:`Fit` of these sums, ``count`` (n_groups,) rows and ``wsum`` (n_groups,) weights a group."""
+        if self.read is not None:  # the same columns everywhere: the others are not formed where settled
+            self.A_inv[:, :, np.setdiff1d(np.arange(self.A_inv.shape[2]), self.read)] = np.nan
         if not self.weighted:  # B = A: A^+ A A^+ = A^+ (the pseudo-inverse's own identity)
             cov_shape = self.A_inv
             trace = self.trace
@@ -243,61 +303,62 @@ class _Parts:
 
 
 def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarray | None, counts: np.ndarray,
-                  n_groups: int, perm, start: np.ndarray, rcond: float, limit: float | None, also=None):
+                  n_groups: int, perm, start: np.ndarray, rcond: float, limit: float | None, also=None, read=None):
     """Per group: ``A = sum w phi phi^T`` and ``B = sum w^2 phi phi^T`` (n_groups, p, p), the pseudo-inverse of A,
     the condition (see :func:`_pseudo_inverse`), the coefficients ``A^-1 sum w phi u^T`` (n_groups, p, k) and the
     weighted residual sums (n_groups, k), block by block (a :class:`_Parts`; with ``also``, unweighted, a second).
 
-    ``source``: the design (P + 1, p) or, with ``basis``, the coordinates (q, P + 1), each with a zero sample
-    P appended; ``rhs`` (P + 1, k) and ``w`` (P + 1,) the same; ``also``: ``(columns (p2,), rhs2 (P + 1, k2),
-    limit2)``, the fit of rhs2 on those columns of the design alone (its normal matrix A's sub-matrix). Each
-    block's groups are padded to its largest count with lanes pointing at sample P: zero rows at zero weight,
+    ``source``: the design (P, p) row-major or, with ``basis``, the q coordinates (P,); ``rhs`` (P, k), ``w`` (P,);
+    ``also``: ``(columns (p2,), rhs2 (P, k2), limit2)``, the fit of rhs2 on those columns of the design alone (its
+    normal matrix A's sub-matrix). Each block's groups are padded to its largest count with lanes gathered from
+    sample 0 and then set to zero (:func:`_gathered`, no padded copy of the inputs): zero rows at zero weight,
     which add nothing to any sum and leave a non-finite value in its own group. The sums are batched BLAS
     products, the residuals formed sample by sample from the same padded rows (not from the sums: no
     cancellation)."""
-    pad = rhs.shape[0] - 1
     p = basis.columns if basis is not None else source.shape[1]
     k = rhs.shape[1]
-    main = _Parts(n_groups, p, k, w is not None)
+    main = _Parts(n_groups, p, k, w is not None, read)
     sub = None if also is None else _Parts(n_groups, len(also[0]), also[1].shape[1], False)
+    c = None if also is None else np.asarray(also[0])
     row_bytes = 8 * (p * (1 if w is None else 2) + 2 * k + 2)  # a padded row: design (and its weighted copy), rhs, residual
     for groups, width in _blocks(counts, row_bytes):
         lane = np.arange(width)
         valid = lane[None, :] < counts[groups][:, None]  # (n, width)
-        pos = np.where(valid, start[groups][:, None] + lane[None, :], pad)
-        if perm is not None:  # (ending in pad itself: the padded lanes stay at the zero sample)
+        pos = np.where(valid, start[groups][:, None] + lane[None, :], 0)
+        if perm is not None:
             pos = np.take(perm, pos)
+        pads = None if bool(valid[:, -1].all()) else ~valid  # (every group of the block full: no padded lane)
         if basis is None:
-            X = np.take(source, pos, axis=0)  # (n, width, p)
+            X = _gathered(source, pos, pads)  # (n, width, p)
             Xt = X.transpose(0, 2, 1)
         else:
             cols = np.empty((p,) + pos.shape)  # (p, n, width): each column one contiguous pass
-            basis.fill([np.take(v, pos) for v in source], valid.astype(float), cols)
+            basis.fill([_gathered(v, pos, pads) for v in source], valid.astype(float), cols)
             Xt = cols.transpose(1, 0, 2)  # (n, p, width), a BLAS operand as it stands (leading dimension n width)
             X = cols.transpose(1, 2, 0)
-        U = np.take(rhs, pos, axis=0)  # (n, width, k)
+        U = _gathered(rhs, pos, pads)  # (n, width, k)
         wp = None
         if w is None:
             A_b = Xt @ X  # the same buffer twice: a symmetric rank-k update
             R_b = Xt @ U
         else:
-            wp = np.take(w, pos)
+            wp = _gathered(w, pos, pads)
             Xwt = Xt * wp[:, None, :]
             A_b = Xwt @ X
             main.B[groups] = (Xwt * wp[:, None, :]) @ X
             R_b = Xwt @ U
         main.solve(groups, A_b, R_b, X, U, wp, rcond, limit)
         if sub is not None:
-            c = np.asarray(also[0])
             X2 = np.take(X, c, axis=2) if basis is None else cols[c].transpose(1, 2, 0)
-            U2 = np.take(also[1], pos, axis=0)
+            U2 = _gathered(also[1], pos, pads)
             sub.solve(groups, A_b[:, c[:, None], c[None, :]], X2.transpose(0, 2, 1) @ U2, X2, U2, None, rcond, also[2])
     return main, sub
 
 
 def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
                   weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False,
-                  basis: BlockBasis | None = None, condition_limit: float | None = None, also=None):
+                  basis: BlockBasis | None = None, condition_limit: float | None = None, also=None,
+                  inverse_columns=None):
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
 
     ``group`` (P,) int in [0, n_groups); ``design`` (P, p), or with ``basis`` the q per-sample coordinates it
@@ -313,6 +374,11 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     of ``rhs2`` against the design's ``columns`` alone (``limit2`` its ``condition_limit``), formed from the same
     blocks; then the result is the pair ``(Fit, Fit)``. The second is the fit of that sub-design on its own,
     to round-off.
+
+    ``inverse_columns`` (c,) (unweighted with a ``condition_limit`` only; None: all): the caller reads ``A^-1``
+    (``normal_inv``, ``cov_shape``, ``std_error``, :meth:`Fit.contrast`) in these columns only; the others are NaN.
+    Where a block's fits are all provably below the limit (:func:`_settled_solve`) the coefficients and those
+    columns come from one LU solve instead of the inverse, and ``condition`` is the limit itself.
     """
     rhs = np.asarray(rhs, dtype=float)
     if rhs.ndim == 1:
@@ -320,35 +386,28 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     group = np.asarray(group, dtype=np.intp)
     n = len(group)
     if basis is None:
-        source = _padded(np.asarray(design, dtype=float))  # row-major: the blocks gather whole rows
+        source = np.ascontiguousarray(design, dtype=float)  # row-major: the blocks gather whole rows
     else:
-        source = np.empty((len(design), n + 1))
-        for i, v in enumerate(design):
-            source[i, :n] = v
-        source[:, n] = 0.0
+        source = [np.asarray(v, dtype=float) for v in design]
     w = None
     if weight is not None:
         if also is not None:
             raise ValueError("batched_lstsq: `also` (a second fit on a column subset) is for unweighted fits only")
-        w = np.empty(n + 1)
-        w[:n] = weight
-        w[n] = 0.0
+        w = np.asarray(weight, dtype=float)
     counts = np.bincount(group, minlength=n_groups)
     if w is None:
         count = counts
         wsum = count.astype(float)
     else:
         sums = _GroupSums(group, n_groups)
-        count = sums.of((w[:n] > 0).astype(float))
-        wsum = sums.of(w[:n])
+        count = sums.of((w > 0).astype(float))
+        wsum = sums.of(w)
     perm, start = _group_order(group, n_groups, counts)
-    if perm is not None:
-        perm = np.append(perm, n)  # the zero sample maps to itself
     second = None
     if also is not None:
         rhs2 = np.asarray(also[1], dtype=float)
-        second = (np.asarray(also[0], dtype=np.intp), _padded(rhs2[:, None] if rhs2.ndim == 1 else rhs2), also[2])
-    main, sub = _solve_blocks(source, basis, _padded(rhs), w, counts, n_groups, perm, start, rcond, condition_limit,
-                              second)
+        second = (np.asarray(also[0], dtype=np.intp), rhs2[:, None] if rhs2.ndim == 1 else rhs2, also[2])
+    main, sub = _solve_blocks(source, basis, rhs, w, counts, n_groups, perm, start, rcond, condition_limit,
+                              second, inverse_columns)
     fit = main.fit(count, wsum)
     return fit if sub is None else (fit, sub.fit(count, wsum))

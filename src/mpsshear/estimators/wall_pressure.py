@@ -176,7 +176,7 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         also = None if u is None else (D_COLUMNS[scene.dimension], u, resolution.SPEC.max_condition)
         del samples, d, s
         fit_ = batched_lstsq(g, variables, p[:, None], len(walls), ones_column=True, basis=CUBIC_BLOCKS[scene.dimension],
-                             condition_limit=MAX_CONDITION, also=also)
+                             condition_limit=MAX_CONDITION, also=also, inverse_columns=np.r_[0, cols])
         if u is not None:
             fit_, cubic = fit_
             resolution.keep(scene, walls, u, cubic)
@@ -184,7 +184,8 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         design, cols = _design(d / scale, s / (scale if uniform else scale[:, None]))
         p_columns = design.shape[1]
         del samples, d, s
-        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION)
+        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION,
+                             inverse_columns=np.r_[0, cols])  # the standard errors read: the value's and the gradient's
     count = np.bincount(g, minlength=len(walls))
     need = p_columns + 1
     ok = (count >= need) & (fit_.condition <= MAX_CONDITION)
