@@ -194,8 +194,10 @@ def _settled_solve(A: np.ndarray, R: np.ndarray, read: np.ndarray, rcond: float,
     Frobenius bound of :func:`_pseudo_inverse` (``1 / lambda_min <= |A^-1|_F``) at a fifth of the inverse's cost;
     round-off moves t by about ``p eps |A|``, 1e-10 of it."""
     n, p = A.shape[0], A.shape[1]
-    with np.errstate(over="ignore", invalid="ignore"):  # a non-finite shift fails the factorisation below
+    with np.errstate(over="ignore", invalid="ignore"):
         shift = np.sqrt(np.einsum("nij,nij->n", A, A)) / min(float(limit) ** 2, 0.5 / rcond)
+    if not np.isfinite(shift).all():  # a non-finite entry (the factorisation need not fail on a NaN)
+        return None
     shifted = A.copy()
     shifted.reshape(n, p * p)[:, :: p + 1] -= shift[:, None]
     try:
