@@ -3,19 +3,22 @@
 Every pair (wall particle m, fluid neighbour j) contributes one row ``phi_j`` (p,) of a design
 matrix, a weight ``w_j`` and a right-hand side ``u_j`` (k,). Per group the normal matrix
 ``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are batched BLAS products
-over blocks of groups of similar size, each group's rows padded to its block's largest count (lanes that
-point at an appended zero sample: zero rows at zero weight, so an unweighted block needs no weight pass)
-so that a block is one stacked matrix product; blocks hold at most about :data:`BLOCK_BYTES`, so memory
+over blocks of groups of similar size, each group's rows padded to its block's largest count (lanes set to
+zero in the block: zero rows at zero weight, so an unweighted block needs no weight pass, and the inputs are
+gathered as they are, no padded copy) so that a block is one stacked matrix product; blocks hold at most about :data:`BLOCK_BYTES`, so memory
 stays linear in the groups whatever the pair count and a block stays in cache between its products. The
 design is either given whole (P, p) or formed block by block from the per-sample coordinates
 (:class:`BlockBasis`: the pressure fit's 20-column cubic is never formed as a (P, 20) array). Each block
 is then solved at once: the plain inverse where no eigenvalue is cut (every well-posed fit) and a
 pseudo-inverse from the eigendecomposition that cuts eigenvalues below ``rcond * max`` elsewhere; the
 condition from the eigenvalues, or, where the caller reads it only against a limit
-(``condition_limit``), from the Frobenius bound where that settles it. The residuals are formed sample
-by sample from the same padded rows. Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20
+(``condition_limit``), from the Frobenius bound where that settles it. Where the caller also reads only some
+columns of the inverse (``inverse_columns``: the pressure fit's value and gradient), a block whose every fit a
+shifted Cholesky factorisation proves below the limit takes one LU solve for the coefficients and those columns
+instead (:func:`_settled_solve`). The residuals are formed sample by sample from the same padded rows. Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20
 columns): 0.26 s CPU before (whole design, 32 MB blocks, eigenvalues everywhere), 0.10 s now, the same
-numbers to round-off (``tests/test_lsq_blocks.py``).
+numbers to round-off (``tests/test_lsq_blocks.py``); h/lsq2 (``inverse_columns``, no padded copies) 0.10 -> 0.09 s
+(``tests/test_lsq_settled.py``).
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
 radius), so the condition numbers are scale free: they do not change with units or magnitudes.
@@ -39,8 +42,10 @@ class Fit:
     scaled design matrix (``sqrt`` of the normal matrix's eigenvalue ratio, inf when singular) — exact,
     except where the fit was asked with a ``condition_limit`` L and the value is at most L: there it may
     be the upper bound ``sqrt(|A|_F |A^-1|_F)``, between the exact value and ``sqrt(p)`` times it (so
-    ``condition <= L`` decides as the exact value would; above L it is exact);
-    ``count`` (M,) rows used; ``rss`` (M, k) weighted residual sum of squares.
+    ``condition <= L`` decides as the exact value would; above L it is exact), or, asked with
+    ``inverse_columns`` too, L itself where the shifted Cholesky proved it below (:func:`_settled_solve`);
+    ``count`` (M,) rows used; ``rss`` (M, k) weighted residual sum of squares. Fitted with ``inverse_columns``
+    (c,), ``std_error``, ``cov_shape`` and ``normal_inv`` hold those columns only (NaN in the others).
     """
 
     coef: np.ndarray

@@ -23,6 +23,10 @@ blocks also fit the velocities on the cubic's columns ``1, d, d^2, d^3`` (``batc
 indicator's own fit to round-off, kept for it (:func:`mpsshear.estimators.resolution.keep`) where
 :func:`mpsshear.estimators.resolution.shares` says the samples and variables are its own.
 
+The fit reads the inverse normal matrix in the value's and the gradient's columns only (``inverse_columns``:
+the standard errors it reports) and its condition only against ``MAX_CONDITION``, so a block of well-posed fits
+is solved without the full inverse (:func:`mpsshear.estimators.lsq._settled_solve`).
+
 Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
 
 The reach is ``PRESSURE_REACH`` times the radius the shear fit used at that point (its fallback or
