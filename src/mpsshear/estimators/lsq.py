@@ -5,9 +5,9 @@ matrix, a weight ``w_j`` and a right-hand side ``u_j`` (k,). Per group the norma
 ``A = sum w phi phi^T``, ``B = sum w^2 phi phi^T`` and ``R = sum w phi u^T`` are batched BLAS products
 over blocks of groups of similar size, each group's rows padded to its block's largest count (lanes set to
 zero in the block: zero rows at zero weight, so an unweighted block needs no weight pass, and the inputs are
-gathered as they are, no padded copy) so that a block is one stacked matrix product; blocks hold at most about :data:`BLOCK_BYTES`, so memory
-stays linear in the groups whatever the pair count and a block stays in cache between its products. The
-design is either given whole (P, p) or formed block by block from the per-sample coordinates
+gathered as they are, no padded copy) so that a block is one stacked matrix product; blocks hold at most
+about :data:`BLOCK_BYTES`, so memory stays linear in the groups whatever the pair count and a block stays
+in cache between its products. The design is either given whole (P, p) or formed block by block from the per-sample coordinates
 (:class:`BlockBasis`: the pressure fit's 20-column cubic is never formed as a (P, 20) array). Each block
 is then solved at once: the plain inverse where no eigenvalue is cut (every well-posed fit) and a
 pseudo-inverse from the eigendecomposition that cuts eigenvalues below ``rcond * max`` elsewhere; the
@@ -15,10 +15,11 @@ condition from the eigenvalues, or, where the caller reads it only against a lim
 (``condition_limit``), from the Frobenius bound where that settles it. Where the caller also reads only some
 columns of the inverse (``inverse_columns``: the pressure fit's value and gradient), a block whose every fit a
 shifted Cholesky factorisation proves below the limit takes one LU solve for the coefficients and those columns
-instead (:func:`_settled_solve`). The residuals are formed sample by sample from the same padded rows. Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20
-columns): 0.26 s CPU before (whole design, 32 MB blocks, eigenvalues everywhere), 0.10 s now, the same
-numbers to round-off (``tests/test_lsq_blocks.py``); h/lsq2 (``inverse_columns``, no padded copies) 0.10 -> 0.09 s
-(``tests/test_lsq_settled.py``).
+instead (:func:`_settled_solve`). The residuals are formed sample by sample from the same padded rows.
+Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20 columns): 0.26 s CPU before (whole
+design, 32 MB blocks, eigenvalues everywhere), 0.10 s after, the same numbers to round-off
+(``tests/test_lsq_blocks.py``); then (h/lsq2: ``inverse_columns``, no padded copies) 0.94-0.99 of that
+(``tests/test_lsq_settled.py``; benchmarks/bench_bodies.py).
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
 radius), so the condition numbers are scale free: they do not change with units or magnitudes.
@@ -197,7 +198,7 @@ def _settled_solve(A: np.ndarray, R: np.ndarray, read: np.ndarray, rcond: float,
     only where the smallest eigenvalue exceeds t, so (``|A|_F`` bounding the largest) ``cond2(A) < min(limit^2,
     0.5 / rcond)``: the condition is below ``limit`` and no eigenvalue is cut. It settles more fits than the
     Frobenius bound of :func:`_pseudo_inverse` (``1 / lambda_min <= |A^-1|_F``) at a fifth of the inverse's cost;
-    round-off moves t by about ``p eps |A|``, 1e-10 of it."""
+    round-off moves t by about ``p eps |A|``, 1e-9 of it."""
     n, p = A.shape[0], A.shape[1]
     with np.errstate(over="ignore", invalid="ignore"):
         shift = np.sqrt(np.einsum("nij,nij->n", A, A)) / min(float(limit) ** 2, 0.5 / rcond)
