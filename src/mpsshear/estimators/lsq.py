@@ -265,7 +265,12 @@ class _Parts:
         sample by sample from the padded rows ``X`` (n, width, p), ``U`` (n, width, k) at weights ``wp``
         (n, width; None: 1, the padded lanes being zero rows)."""
         coef_b = self.coefficients(groups, A_b, R_b, rcond, limit)
-        self.residuals(groups, U - X @ coef_b, wp)  # 0 at the padded lanes (zero rows, zero rhs)
+        if wp is None:  # (n, k, width): each residual row contiguous, summed along it (the sum faster than a product)
+            resid = np.swapaxes(U, 1, 2) - np.swapaxes(coef_b, 1, 2) @ X.transpose(0, 2, 1)
+            resid *= resid
+            self.rss[groups] = resid.sum(axis=2)
+        else:
+            self.residuals(groups, U - X @ coef_b, wp)  # 0 at the padded lanes (zero rows, zero rhs)
 
     def coefficients(self, groups, A_b, R_b, rcond: float, limit: float | None) -> np.ndarray:
         """A block's coefficients (n, p, k) (kept), its inverse's columns, condition and trace (or ``A``)."""
