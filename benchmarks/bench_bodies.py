@@ -130,17 +130,21 @@ of fits that a Cholesky factorisation of ``A - (|A|_F / 500^2) I`` proves below 
 the undeclared a/l0 = 20 sphere) takes one LU solve for the coefficients and those columns instead of the inverse
 and the Frobenius bound (``batched_lstsq(..., inverse_columns=...)``); the blocks are gathered straight from the
 caller's arrays (padded lanes zeroed in the block; before, padded copies of the coordinates and right-hand sides,
-~44 MB). CPU, best of 15, the pressure fit's own ``batched_lstsq`` call (its inputs captured, main's lsq.py and the
-branch's interleaved in one process, load average 1.4-2.9 on 2 cores, four runs): 0.116-0.146 s -> 0.111-0.137 s,
-ratio 0.94-0.99; the block solves alone (the 73 blocks' normal matrices replayed) 36.6 -> 28.8 ms (0.79). The
-target, 0.6, is not reached: the LAPACK part is at numpy's floor for 5,027 20x20 systems (cholesky 6 ms + solve 15
-ms against inv 27 ms; scipy's batched solve and cho_solve are slower), and the rest is the blocks' BLAS products
-(the rank-k updates ~21 ms), the cubic's fill (~13 ms) and gathers (~13 ms), the indicator's 4-column fit (~12
-ms) and ~100 numpy calls a block; 1-16 MB blocks measured again, 2 MB still the best. The whole default call moves
-within the noise of a shared machine (undeclared 0.45-0.48 s both, three alternating runs). Results: wall shear
-stress equal to main's to 1e-13, wall pressure within 9.9e-12 of its maximum of main-before-round-1's on the 7
-scenes (main: 8.6e-12; the declared sphere 1.1e-12 -> 9.9e-12: an LU solve's round-off against the inverse's at
-design conditions up to 500), statuses equal.
+~44 MB); the unweighted residuals are formed as (n, k, width) rows and summed along them (the indicator's 4-column
+fit over the same blocks cost 27 ms of the call's ~120 ms, most of it tiny per-group products). CPU of the
+pressure fit's own ``batched_lstsq`` call (its inputs captured on the undeclared sphere; main's lsq.py and the
+branch's in one process, 40 interleaved pairs, load average 2.3-2.7 on 2 cores, ``make test`` of another session
+running): median ratio of the pairs 0.875 and 0.887 in two runs (quartiles 0.77-0.93), best-of ratio 0.86-0.93
+(0.12-0.14 s -> 0.10-0.12 s); the block solves alone (the 73 blocks' normal matrices replayed) 36.6 -> 28.8 ms
+(0.79). The target, 0.6, is not reached: the LAPACK part is at numpy's floor for 5,027 20x20 systems (cholesky
+6 ms + solve 15 ms against inv 27 ms; scipy's batched solve and cho_solve are slower), and the rest is the
+blocks' BLAS products (the rank-k updates ~21 ms; the right-hand sides as extra columns of one update: no
+faster), the cubic's fill (~13 ms) and gathers (~13 ms), the indicator's fit and ~100 numpy calls a block;
+1-16 MB blocks measured again, 2 MB still the best. The whole default call moves by about 0.01-0.015 s, within
+the noise of the shared machine (alternating runs of main and the branch, undeclared 0.45-0.50 s both). Results:
+wall shear stress equal to main's to 1e-13, wall pressure within 9.9e-12 of its maximum of main-before-round-1's on
+the 7 scenes (main: 8.6e-12; the declared sphere 1.1e-12 -> 9.9e-12: an LU solve's round-off against the
+inverse's at design conditions up to 500), statuses equal.
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0

@@ -18,7 +18,7 @@ shifted Cholesky factorisation proves below the limit takes one LU solve for the
 instead (:func:`_settled_solve`). The residuals are formed sample by sample from the same padded rows.
 Issue 18, on the a/l0 = 20 sphere's pressure fit (7.9e5 pairs, 20 columns): 0.26 s CPU before (whole
 design, 32 MB blocks, eigenvalues everywhere), 0.10 s after, the same numbers to round-off
-(``tests/test_lsq_blocks.py``); then (h/lsq2: ``inverse_columns``, no padded copies) 0.94-0.99 of that
+(``tests/test_lsq_blocks.py``); then (h/lsq2: ``inverse_columns``, no padded copies, residual rows) about 0.88 of that
 (``tests/test_lsq_settled.py``; benchmarks/bench_bodies.py).
 
 Callers pass a design built from non-dimensional coordinates (distances divided by the search
