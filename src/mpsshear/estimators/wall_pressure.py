@@ -23,6 +23,10 @@ blocks also fit the velocities on the cubic's columns ``1, d, d^2, d^3`` (``batc
 indicator's own fit to round-off, kept for it (:func:`mpsshear.estimators.resolution.keep`) where
 :func:`mpsshear.estimators.resolution.shares` says the samples and variables are its own.
 
+The fit reads the inverse normal matrix in the value's and the gradient's columns only (``inverse_columns``:
+the standard errors it reports) and its condition only against ``MAX_CONDITION``, so a block of well-posed fits
+is solved without the full inverse (:func:`mpsshear.estimators.lsq._settled_solve`).
+
 Only fluid particles enter: the wall and dummy particles' own pressures are a solver's boundary condition (mirrored, extrapolated or solved), not a measurement of the fluid at the wall.
 
 The reach is ``PRESSURE_REACH`` times the radius the shear fit used at that point (its fallback or
@@ -176,7 +180,7 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         also = None if u is None else (D_COLUMNS[scene.dimension], u, resolution.SPEC.max_condition)
         del samples, d, s
         fit_ = batched_lstsq(g, variables, p[:, None], len(walls), ones_column=True, basis=CUBIC_BLOCKS[scene.dimension],
-                             condition_limit=MAX_CONDITION, also=also)
+                             condition_limit=MAX_CONDITION, also=also, inverse_columns=np.r_[0, cols])
         if u is not None:
             fit_, cubic = fit_
             resolution.keep(scene, walls, u, cubic)
@@ -184,7 +188,8 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         design, cols = _design(d / scale, s / (scale if uniform else scale[:, None]))
         p_columns = design.shape[1]
         del samples, d, s
-        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION)
+        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION,
+                             inverse_columns=np.r_[0, cols])  # the standard errors read: the value's and the gradient's
     count = np.bincount(g, minlength=len(walls))
     need = p_columns + 1
     ok = (count >= need) & (fit_.condition <= MAX_CONDITION)
