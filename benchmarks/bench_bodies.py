@@ -38,8 +38,9 @@ of the neighbour query it needs (c/a1), not of the narrower one (c/a). Every res
 ``benchmarks/sphere_speed.py --save DIR`` before, ``--compare DIR`` after). The dated records of each step,
 what was tried and left out: docs/benchmarks/bodies_speed_history.md.
 The full run that day (``--repeat 3``): the sphere 4.13x / 3.72x (c/a), 3.01x / 2.72x (c/a1); the strip
-(no pressure field) default 2.63x, ``quadratic`` 2.10x; against the box the default 0.37 / 0.35 / 0.46 s at
-1.8e5 / 6.8e5 / 1.6e6 particles, the bare search 0.10 / 0.25 / 0.59 s.
+(no pressure field) default 2.63x, ``quadratic`` 2.10x; against the box the default 0.34 / 0.39 / 0.48 s at
+1.8e5 / 6.8e5 / 1.6e6 particles, the bare search 0.09 / 0.27 / 0.64 s (``box_growth`` alone, again: 0.37 /
+0.35 / 0.46 s against 0.10 / 0.25 / 0.59 s; the start-of-day code 0.81 / 0.87 / 0.93 s).
 
 Asserts nothing; times are the best of ``--repeat`` calls (the machine is shared), the ratios are
 what to compare. Run: ``.venv/bin/python benchmarks/bench_bodies.py [--quick]`` (``--quick``: a/l0
