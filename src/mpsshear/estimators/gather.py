@@ -22,7 +22,7 @@ sphere's frames are never formed (:func:`mpsshear.geometry.sphere_foot_component
 offsets, the velocity rows of a body at rest and the per-wall tables block by block in cache and writes into
 this gather's ``d``, ``u``); the positions ``point_i + disp`` are formed only for rotating bodies and
 osculating circles, the pairs' velocities only where a body moves or a pair is flat; the per-wall dot
-products (``s``, flat ``d`` and ``u``) run in blocks (:func:`_rowdot_table`); ``rho`` is one read-only
+products (``s``, flat ``d`` and ``u``) run in blocks (:func:`mpsshear.geometry.base.rowdot_table`); ``rho`` is one read-only
 NaN where no wall has an axis; and the wall rows of all walls in order are the pairs' query rows. The
 first gather of the a/l0 = 20 sphere alone (CPU, best of 7): 0.127-0.14 s before, 0.072-0.075 s after;
 inside ``wall_shear`` (fresh pages of its pair arrays included) about 0.07-0.08 s
@@ -82,9 +82,6 @@ def _along(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Components (P, k) of vectors v (P, d) along tangent bases t (P, k, d)."""
     return np.stack([_rowdot(t[:, k], v) for k in range(t.shape[1])], axis=1)
 
-
-#: (blocked row-wise dot products with per-wall tables: :mod:`mpsshear.geometry.base`)
-_rowdot_table, _along_table = rowdot_table, along_table
 
 
 def _flat_translation(scene: Scene):
@@ -226,13 +223,13 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         keep = np.flatnonzero(np.take(finite_vel, rows))
         wall, fluid, disp, rows, dist = wall[keep], fluid[keep], take_rows(disp, keep), rows[keep], dist[keep]
     if centre == "particle":
-        s = _along_table(scene.tangents, disp, wall) if tangential else None
+        s = along_table(scene.tangents, disp, wall) if tangential else None
         vel = take_rows(near_vel, rows)
-        d = _rowdot_table(disp, scene.normal, wall)
+        d = rowdot_table(disp, scene.normal, wall)
         rel = np.empty_like(vel)
         for c in range(vel.shape[1]):
             rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
-        u = _along_table(scene.tangents, rel, wall)
+        u = along_table(scene.tangents, rel, wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
     # rho: NaN but at declared cylinders and osculating circles (elsewhere one read-only NaN, no (P,) array)
     rho = np.full(len(dist), np.nan) if _has_rho(scene, walls_ok) else np.broadcast_to(np.nan, (len(dist),))
@@ -242,7 +239,7 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     all_planes = bool(plane_w[walls_ok].all())
     plane = None if all_planes else np.take(plane_w, wall)
     # (every pair curved: the per-sample geometry gives every d, no pass along the wall normals)
-    d = None if all_planes else (_rowdot_table(disp, scene.normal, wall) if simple_w[walls_ok].any()
+    d = None if all_planes else (rowdot_table(disp, scene.normal, wall) if simple_w[walls_ok].any()
                                  else np.empty(len(dist)))
     if all_planes or plane.any():
         idx = None if all_planes else np.flatnonzero(plane)
@@ -259,9 +256,9 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         s = np.empty((scene.dimension - 1, len(dist))).T if tangential else None
         if not _curved_samples(scene, None, wall, disp, near_vel, d, u, rho, fluid, vel_rows=rows, along=s,
                                walls=walls_ok) and s is not None:
-            _along_table(scene.tangents, disp, wall, out=s)
+            along_table(scene.tangents, disp, wall, out=s)
         return Samples(wall, fluid, d, s, u, dist, disp, rho)
-    s = _along_table(scene.tangents, disp, wall) if tangential else None
+    s = along_table(scene.tangents, disp, wall) if tangential else None
     vel = take_rows(near_vel, rows)
     simple = None if simple_w[walls_ok].all() else np.take(simple_w, wall)
     fast = None if simple is None else np.flatnonzero(simple)
@@ -271,7 +268,7 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     rel = np.empty_like(vf)
     for c in range(vf.shape[1]):
         rel[:, c] = vf[:, c] - np.take(velocity_w[:, c], wf)
-    uf = _along_table(scene.tangents, rel, wf)
+    uf = along_table(scene.tangents, rel, wf)
     if fast is None:
         u = uf
     else:
@@ -439,7 +436,7 @@ def _estimated_samples(scene: Scene, mine, wall_m: np.ndarray, x_m: np.ndarray |
         rel = take_rows(rel, rel_rows)
     plain = np.flatnonzero(~circ_w & ~ball_w)
     if len(plain):  # (points on a curved wall without a fitted circle or sphere: their own frame)
-        u[mine[plain]] = _along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
+        u[mine[plain]] = along_table(scene.tangents, take_rows(rel, plain), wall_m[plain])
     circ = np.flatnonzero(circ_w)
     if len(circ):  # estimated curved wall: distance to its osculating circle
         w_c = wall_m[circ]
