@@ -44,9 +44,8 @@ def configure():
     if basis and hasattr(wp, "PRESSURE_BASIS"):
         wp.PRESSURE_BASIS = basis
     if reach:
-        wp.PRESSURE_REACH = float(reach)
-    r = wp.PRESSURE_REACH
-    reach = ", ".join(f"{d}D {f:g}" for d, f in r.items()) if isinstance(r, dict) else f"{r:g}"
+        wp.PRESSURE_REACH = {2: float(reach), 3: float(reach)}
+    reach = ", ".join(f"{d}D {f:g}" for d, f in wp.PRESSURE_REACH.items())
     floor = f", at least {wp.CUBIC_MIN_SPACINGS:g} spacings" if getattr(wp, "CUBIC_MIN_SPACINGS", None) else ""
     return f"{getattr(wp, 'PRESSURE_BASIS', 'cubic (before)')} at {reach} radii{floor}"
 

@@ -47,7 +47,7 @@ def test_blocks_give_each_groups_own_solution(monkeypatch, shuffled, weighted, b
     rng = np.random.default_rng(7)
     n_groups, p = 30, 6
     group, design, rhs, weight = _groups(rng, n_groups, p, shuffled=shuffled, weighted=weighted)
-    fit = lsq.batched_lstsq(group, design, rhs, n_groups, weight=weight, ones_column=True)
+    fit = lsq.batched_lstsq(group, design, rhs, n_groups, weight=weight)
     assert fit.count[3] == 0 and not np.isfinite(fit.condition[3])
     for g in range(n_groups):
         if g == 3:
@@ -74,7 +74,7 @@ def test_singular_groups_get_the_minimum_norm_solution():
     design[:, 0] = 1.0
     design[20:40, 3] = design[20:40, 2]  # group 1 singular
     rhs = rng.standard_normal((60, 1))
-    fit = lsq.batched_lstsq(group, design, rhs, 3, ones_column=True)
+    fit = lsq.batched_lstsq(group, design, rhs, 3)
     X, U = design[20:40], rhs[20:40]
     want = np.linalg.lstsq(X, U, rcond=None)[0]
     np.testing.assert_allclose(fit.coef[1], want, rtol=0, atol=1e-10 * np.abs(want).max())

@@ -86,8 +86,8 @@ def test_inverse_columns_are_the_full_fits_columns(monkeypatch, block_bytes):
     n_groups, p = 24, 5
     group, design, rhs, counts = _mixed_groups(rng, n_groups, p)
     read = np.array([0, 2, 3])
-    ref = lsq.batched_lstsq(group, design, rhs, n_groups, ones_column=True, condition_limit=LIMIT)
-    fit = lsq.batched_lstsq(group, design, rhs, n_groups, ones_column=True, condition_limit=LIMIT,
+    ref = lsq.batched_lstsq(group, design, rhs, n_groups, condition_limit=LIMIT)
+    fit = lsq.batched_lstsq(group, design, rhs, n_groups, condition_limit=LIMIT,
                             inverse_columns=read)
     exact = np.full(n_groups, np.inf)
     for g in range(n_groups):

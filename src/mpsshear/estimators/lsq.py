@@ -233,15 +233,6 @@ def _gathered(values: np.ndarray, pos: np.ndarray, pads: np.ndarray | None) -> n
     return out
 
 
-def _rss(resid: np.ndarray, wp: np.ndarray | None) -> np.ndarray:
-    """(n, k) weighted residual sums of the residuals ``resid`` (n, width, k) (consumed) at weights ``wp`` (n, width;
-    None: 1)."""
-    if wp is None:  # the diagonal of resid^T resid: a BLAS product, twice as fast as einsum's sum here
-        return np.einsum("nkk->nk", resid.transpose(0, 2, 1) @ resid)
-    resid *= resid
-    return np.einsum("nw,nwk->nk", wp, resid)
-
-
 class _Parts:
     """One fit's per-group arrays, filled block by block: weighted, ``A`` and ``B`` (n_groups, p, p), unweighted
     (B = A) ``trace`` (n_groups,) of ``A^+ A`` instead; ``condition`` (n_groups,), ``A_inv`` (n_groups, p, p),
@@ -269,8 +260,10 @@ class _Parts:
             resid = np.swapaxes(U, 1, 2) - np.swapaxes(coef_b, 1, 2) @ X.transpose(0, 2, 1)
             resid *= resid
             self.rss[groups] = resid.sum(axis=2)
-        else:
-            self.residuals(groups, U - X @ coef_b, wp)  # 0 at the padded lanes (zero rows, zero rhs)
+        else:  # 0 at the padded lanes (zero rows, zero rhs)
+            resid = U - X @ coef_b
+            resid *= resid
+            self.rss[groups] = np.einsum("nw,nwk->nk", wp, resid)
 
     def coefficients(self, groups, A_b, R_b, rcond: float, limit: float | None) -> np.ndarray:
         """A block's coefficients (n, p, k) (kept), its inverse's columns, condition and trace (or ``A``)."""
@@ -291,10 +284,6 @@ class _Parts:
         coef_b = inv_b @ R_b
         self.coef[groups] = coef_b
         return coef_b
-
-    def residuals(self, groups, resid, wp) -> None:
-        """The weighted residual sums of ``groups`` from their residuals ``resid`` (n, width, k), consumed."""
-        self.rss[groups] = _rss(resid, wp)
 
     def fit(self, count: np.ndarray, wsum: np.ndarray) -> Fit:
         """The :class:`Fit` of these sums, ``count`` (n_groups,) rows and ``wsum`` (n_groups,) weights a group."""
@@ -369,7 +358,7 @@ def _solve_blocks(source, basis: BlockBasis | None, rhs: np.ndarray, w: np.ndarr
 
 
 def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
-                  weight: np.ndarray | None = None, rcond: float = 1e-13, ones_column: bool = False,
+                  weight: np.ndarray | None = None, rcond: float = 1e-13,
                   basis: BlockBasis | None = None, condition_limit: float | None = None, also=None,
                   inverse_columns=None):
     """Solve ``min sum_j w_j |phi_j . c - u_j|^2`` for every group at once.
@@ -380,8 +369,6 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     (a minimum-norm solution where the fit is singular: the caller flags it by ``condition``).
     ``condition_limit``: the caller reads ``condition`` only against this limit, so where it is provably
     below the limit it may be an upper bound (see :func:`_pseudo_inverse` and :class:`Fit`); None: exact.
-    ``ones_column``: the caller's promise that column 0 of the design is all ones (an intercept); the block
-    products form its sums as any other column's, so it changes nothing now.
 
     ``also`` (unweighted only): ``(columns (p2,), rhs2 (P, k2), limit2)``, a second fit over the same samples,
     of ``rhs2`` against the design's ``columns`` alone (``limit2`` its ``condition_limit``), formed from the same
@@ -397,7 +384,6 @@ def batched_lstsq(group: np.ndarray, design, rhs: np.ndarray, n_groups: int, *,
     if rhs.ndim == 1:
         rhs = rhs[:, None]
     group = np.asarray(group, dtype=np.intp)
-    n = len(group)
     if basis is None:
         source = np.ascontiguousarray(design, dtype=float)  # row-major: the blocks gather whole rows
     else:

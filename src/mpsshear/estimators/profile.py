@@ -130,7 +130,7 @@ def _axial_plane_fit(spec: FitSpec, g, d_hat, s_hat, u, m, weight, radius, cyl, 
         y = y - (0.5 * np.take(spec.known_curvature[walls][:, 1] * r_pair ** 2, g) * d_hat * d_hat)[:, None]
         coupling = np.where(cyl, side * r_pair / (2.0 * radius_c), 0.0)  # per wall
         design[:, spec.slope_column] = d_hat - np.take(coupling, g) * d_hat * d_hat
-    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept)
+    fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond)
     contrast = np.zeros((m, design.shape[1]))
     contrast[:, spec.slope_column] = 1.0 / radius
     axial, axial_std = fit.contrast(contrast)
@@ -169,11 +169,6 @@ def fit_status(fit, max_condition: float) -> np.ndarray:
     status[n < p] = st.TOO_FEW
     status[n == 0] = st.NO_FLUID
     return status
-
-
-def coefficient_std(fit) -> np.ndarray:
-    """(M, p, k) standard errors of a :class:`~mpsshear.estimators.lsq.Fit`'s coefficients from its residuals."""
-    return np.sqrt(np.maximum(np.einsum("mpp->mp", fit.cov_shape)[:, :, None] * fit.sigma2[:, None, :], 0.0))
 
 
 def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray, *, pair_weights: bool = False,
@@ -246,7 +241,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             and not (spec.known_curvature is not None and scene.dimension == 3):
         # a polynomial in x alone, not modified per pair: the fit forms it block by block from x
         del samples, s, d_hat, dist, rho_all
-        fit = batched_lstsq(g, [x], y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept, basis=blocks,
+        fit = batched_lstsq(g, [x], y, m, weight=weight, rcond=spec.rcond, basis=blocks,
                             condition_limit=limit)
         del x
     else:
@@ -261,7 +256,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             factor[pc] = radius_c[g[pc]] / rho_all[pc]  # y = (R / r) u on cylinders
         # release the pair arrays the fit does not read: their memory serves the fit's own (P,) buffers
         del samples, s, x, d_hat, dist, rho_all
-        fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond, ones_column=spec.intercept,
+        fit = batched_lstsq(g, design, y, m, weight=weight, rcond=spec.rcond,
                             condition_limit=limit)
     p = fit.coef.shape[1]
     contrast = np.zeros((m, p))
@@ -290,7 +285,7 @@ def fit_once(scene: Scene, spec: FitSpec, walls: np.ndarray, radius: np.ndarray,
             "status": status, "behind": behind,
             # (M, p, k) in the fit's variables, and their standard errors from the residuals
             "coefficients": fit.coef,
-            "coefficient_std": coefficient_std(fit),
+            "coefficient_std": fit.std_error,
             # (M, k) the known term's coefficient of x^2 (known_apart: not subtracted, the fit's x^2 column holds it)
             "known_coefficient": known,
             **extra}

@@ -41,7 +41,7 @@ import numpy as np
 
 from mpsshear.estimators import status as st
 from mpsshear.estimators.gather import gather
-from mpsshear.estimators.profile import FitSpec, basis_cubic, coefficient_std, cylinder_walls, fit_once, fit_status
+from mpsshear.estimators.profile import FitSpec, basis_cubic, cylinder_walls, fit_once, fit_status
 from mpsshear.estimators.scene import POOR_NORMAL_QUALITY
 
 #: [spacings] the indicator's fit radius: five normal layers on a lattice, a well-posed cubic
@@ -85,7 +85,7 @@ def _cubic_fit(scene, walls: np.ndarray) -> dict:
     if kept is not None and np.array_equal(kept[0], walls):
         if gather(scene, radius, walls, centre="surface", tangential=False).u is kept[1]:
             fit = kept[2]
-            return {"coefficients": fit.coef, "coefficient_std": coefficient_std(fit),
+            return {"coefficients": fit.coef, "coefficient_std": fit.std_error,
                     "status": fit_status(fit, SPEC.max_condition)}
     return fit_once(scene, SPEC, walls, radius, exact_condition=False)
 

@@ -48,7 +48,7 @@ def no_slip_test(scene: Scene, radius: float) -> tuple[np.ndarray, np.ndarray]:
     g, x, u = samples.wall, samples.d / r, samples.u
     design = np.empty((3, len(x))).T
     design[:, 0], design[:, 1], design[:, 2] = 1.0, x, x * x
-    fit = batched_lstsq(g, design, u, m, ones_column=True)
+    fit = batched_lstsq(g, design, u, m)
     c = np.zeros((m, 3))
     c[:, 0] = 1.0
     a, se = fit.contrast(c)

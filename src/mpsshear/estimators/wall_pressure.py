@@ -118,19 +118,19 @@ def reach_for(scene, radius) -> np.ndarray:
     ``PRESSURE_REACH * MIN_RADIUS_SPACINGS`` and (the cubic) ``CUBIC_MIN_SPACINGS`` spacings."""
     r = np.broadcast_to(np.asarray(radius, dtype=float), (scene.n_walls,))
     r = np.where(np.isfinite(r), r, np.nanmax(r) if np.isfinite(r).any() else 0.0)
-    reach = _reach_factor(scene.dimension) * np.maximum(r, MIN_RADIUS_SPACINGS * scene.spacing)
-    return np.maximum(reach, CUBIC_MIN_SPACINGS * scene.spacing) if PRESSURE_BASIS == "cubic" else reach
+    return _reach(scene.dimension, r, scene.spacing)
 
 
 def largest_reach(dimension: int, radius: float, spacing: float) -> float:
     """The reach [m] :func:`reach_for` gives a shear-fit radius ``radius`` [m] in ``dimension`` (2 or 3) at
     ``spacing`` [m]: how far a scene's one search must reach for the pressure fit."""
-    reach = _reach_factor(dimension) * max(float(radius), MIN_RADIUS_SPACINGS * spacing)
-    return max(reach, CUBIC_MIN_SPACINGS * spacing) if PRESSURE_BASIS == "cubic" else reach
+    return float(_reach(dimension, float(radius), spacing))
 
 
-def _reach_factor(dimension: int) -> float:
-    return float(PRESSURE_REACH[dimension] if isinstance(PRESSURE_REACH, dict) else PRESSURE_REACH)
+def _reach(dimension: int, radius, spacing: float):
+    """:func:`reach_for`'s rule for finite shear-fit radii ``radius`` [m] (scalar or array)."""
+    reach = PRESSURE_REACH[dimension] * np.maximum(radius, MIN_RADIUS_SPACINGS * spacing)
+    return np.maximum(reach, CUBIC_MIN_SPACINGS * spacing) if PRESSURE_BASIS == "cubic" else reach
 
 
 def _design(d: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +179,7 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         u = samples.u if good.all() and uniform and resolution.shares(scene, walls, float(reach[0])) else None
         also = None if u is None else (D_COLUMNS[scene.dimension], u, resolution.SPEC.max_condition)
         del samples, d, s
-        fit_ = batched_lstsq(g, variables, p[:, None], len(walls), ones_column=True, basis=CUBIC_BLOCKS[scene.dimension],
+        fit_ = batched_lstsq(g, variables, p[:, None], len(walls), basis=CUBIC_BLOCKS[scene.dimension],
                              condition_limit=MAX_CONDITION, also=also, inverse_columns=np.r_[0, cols])
         if u is not None:
             fit_, cubic = fit_
@@ -188,7 +188,7 @@ def fit(scene, pressure: np.ndarray, reach: np.ndarray, walls: np.ndarray) -> di
         design, cols = _design(d / scale, s / (scale if uniform else scale[:, None]))
         p_columns = design.shape[1]
         del samples, d, s
-        fit_ = batched_lstsq(g, design, p[:, None], len(walls), ones_column=True, condition_limit=MAX_CONDITION,
+        fit_ = batched_lstsq(g, design, p[:, None], len(walls), condition_limit=MAX_CONDITION,
                              inverse_columns=np.r_[0, cols])  # the standard errors read: the value's and the gradient's
     count = np.bincount(g, minlength=len(walls))
     need = p_columns + 1
