@@ -1,40 +1,12 @@
 """Which points may lie near a set of anchors: a cell-grid superset, no tree over all points; and the
-pairs of one search among a subset of its points (:func:`pairs_among`: one search serves several radii), and
-a point set's pairs with itself from one tree (:func:`pairs_self`)."""
+pairs of one search among a subset of its points (:func:`pairs_among`: one search serves several radii)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from scipy.spatial import cKDTree
-
-from mpsshear.neighbors.box import Box, _frame, _tree_coordinates, column_max, column_min, take_rows
-from mpsshear.neighbors.pairs import PairList, _sort_by_query, displacements
-
-
-def pairs_self(points: np.ndarray, radius: float, *, box: Box | None = None) -> PairList:
-    """The pairs of ``pairs_within(points, points, radius)`` (each point with itself too), from one tree and
-    each pair found once (``query_pairs``, then both orders: half a two-tree search's time at 5e3 wall points
-    and 3.6e5 pairs). ``points`` (N, d) [m]; the same pairs, displacements and distances, in another order
-    within each query."""
-    points = np.asarray(points, dtype=float)
-    n, dim = points.shape
-    if n == 0 or not radius > 0:
-        empty = np.zeros(0, dtype=np.intp)
-        return PairList(empty, empty, np.zeros(n + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
-    origin, span = _frame(points, points[:0])
-    coords, size = _tree_coordinates(points, box, origin, span)
-    found = cKDTree(coords, boxsize=size, balanced_tree=False, compact_nodes=False).query_pairs(
-        float(radius), output_type="ndarray")
-    own = np.arange(n)
-    qi, pj, offset = _sort_by_query(np.concatenate([found[:, 0], found[:, 1], own]),
-                                    np.concatenate([found[:, 1], found[:, 0], own]), n, n)
-    disp, dist = displacements(points, points, pj, qi, box=box, offset=offset)
-    keep = dist < radius
-    if not keep.all():
-        qi, pj, disp, dist = qi[keep], pj[keep], take_rows(disp, keep), dist[keep]
-        offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=n))]).astype(np.intp)
-    return PairList(qi, pj, offset, disp, dist)
+from mpsshear.neighbors.box import Box, column_max, column_min, take_rows
+from mpsshear.neighbors.pairs import PairList, _trimmed, displacements
 
 
 def pairs_among(pairs: PairList, rows: np.ndarray, n: int, radius: float, *, points: np.ndarray | None = None,
@@ -68,12 +40,7 @@ def pairs_among(pairs: PairList, rows: np.ndarray, n: int, radius: float, *, poi
         disp = pairs.displacement if pick is None else take_rows(pairs.displacement, pick)
         return PairList(q, j, offset, disp, pairs.distance if pick is None else pairs.distance[pick])
     disp, dist = displacements(points, points, j, q, box=box, offset=offset)
-    keep = dist < radius
-    if keep.all():
-        return PairList(q, j, offset, disp, dist)
-    q = q[keep]
-    offset = np.concatenate([[0], np.cumsum(np.bincount(q, minlength=m))]).astype(np.intp)
-    return PairList(q, j[keep], offset, take_rows(disp, keep), dist[keep])
+    return _trimmed(q, j, disp, dist, np.asarray(radius, dtype=float), m, offset)
 
 
 def near_mask(points: np.ndarray, anchors: np.ndarray, radius: float, *, box: Box | None = None,

@@ -110,7 +110,7 @@ def pairs_within(points: np.ndarray, queries: np.ndarray, radius, *, box: Box | 
     ``points`` (N, d) and ``queries`` (M, d) [m]. One cKDTree per side and a sparse distance matrix
     (C loops); with a per-query radius the search uses the largest and the pairs are then trimmed.
     The pair arrays are built column by column (``displacement`` has contiguous columns) and grouped
-    by query with a counting sort. (A set among itself: :func:`mpsshear.neighbors.near.pairs_self`.)
+    by query with a counting sort. (A set among itself: :func:`pairs_self`.)
     """
     points = np.asarray(points, dtype=float)
     queries = np.asarray(queries, dtype=float)
@@ -143,6 +143,27 @@ def _trimmed(qi: np.ndarray, pj: np.ndarray, disp: np.ndarray, dist: np.ndarray,
     if offset is None:
         offset = np.concatenate([[0], np.cumsum(np.bincount(qi, minlength=n_queries))]).astype(np.intp)
     return PairList(qi, pj, offset, disp, dist)
+
+
+def pairs_self(points: np.ndarray, radius: float, *, box: Box | None = None) -> PairList:
+    """The pairs of ``pairs_within(points, points, radius)`` (each point with itself too), from one tree and
+    each pair found once (``query_pairs``, then both orders: half a two-tree search's time at 5e3 wall points
+    and 3.6e5 pairs). ``points`` (N, d) [m]; the same pairs, displacements and distances, in another order
+    within each query."""
+    points = np.asarray(points, dtype=float)
+    n, dim = points.shape
+    if n == 0 or not radius > 0:
+        empty = np.zeros(0, dtype=np.intp)
+        return PairList(empty, empty, np.zeros(n + 1, dtype=np.intp), np.zeros((0, dim)), np.zeros(0))
+    origin, span = _frame(points, points[:0])
+    coords, size = _tree_coordinates(points, box, origin, span)
+    found = cKDTree(coords, boxsize=size, balanced_tree=False, compact_nodes=False).query_pairs(
+        float(radius), output_type="ndarray")
+    own = np.arange(n)
+    qi, pj, offset = _sort_by_query(np.concatenate([found[:, 0], found[:, 1], own]),
+                                    np.concatenate([found[:, 1], found[:, 0], own]), n, n)
+    disp, dist = displacements(points, points, pj, qi, box=box, offset=offset)
+    return _trimmed(qi, pj, disp, dist, np.asarray(radius, dtype=float), n, offset)
 
 
 def nearest_distance(points: np.ndarray, *, box: Box | None = None, sample: int = 20000, seed: int = 0) -> float:
