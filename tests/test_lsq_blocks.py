@@ -8,18 +8,30 @@ from mpsshear.estimators import lsq
 EPS = np.finfo(float).eps
 
 
-def _groups(rng, n_groups, p, *, shuffled, weighted):
-    counts = rng.integers(p + 2, 4 * p, n_groups)
-    counts[3] = 0  # an empty group
-    group = np.repeat(np.arange(n_groups), counts)
-    design = rng.standard_normal((len(group), p))
-    design[:, 0] = 1.0
+def _samples(rng, counts, rows, *, shuffled, weighted):
+    """Groups (P,) of ``counts`` samples each, their rows ``rows(P)`` (P, q) drawn from ``rng``, a 2-column
+    right-hand side, weights (or None); shuffled out of group order or not."""
+    group = np.repeat(np.arange(len(counts)), counts)
+    x = rows(len(group))
     rhs = rng.standard_normal((len(group), 2))
     weight = rng.uniform(0.0, 1.0, len(group)) if weighted else None
     if shuffled:
         order = rng.permutation(len(group))
-        group, design, rhs = group[order], design[order], rhs[order]
+        group, x, rhs = group[order], x[order], rhs[order]
         weight = None if weight is None else weight[order]
+    return group, x, rhs, weight
+
+
+def _groups(rng, n_groups, p, *, shuffled, weighted):
+    counts = rng.integers(p + 2, 4 * p, n_groups)
+    counts[3] = 0  # an empty group
+
+    def rows(n):
+        design = rng.standard_normal((n, p))
+        design[:, 0] = 1.0
+        return design
+
+    group, design, rhs, weight = _samples(rng, counts, rows, shuffled=shuffled, weighted=weighted)
     return group, np.asfortranarray(design), rhs, weight
 
 
@@ -111,14 +123,8 @@ def test_block_basis_is_the_explicit_design(monkeypatch, shuffled, weighted, blo
     n_groups = 12
     counts = rng.integers(25, 60, n_groups)
     counts[5] = 0
-    group = np.repeat(np.arange(n_groups), counts)
-    coords = rng.uniform(-1.0, 1.0, (len(group), 3))
-    rhs = rng.standard_normal((len(group), 2))
-    weight = rng.uniform(0.0, 1.0, len(group)) if weighted else None
-    if shuffled:
-        order = rng.permutation(len(group))
-        group, coords, rhs = group[order], coords[order], rhs[order]
-        weight = None if weight is None else weight[order]
+    group, coords, rhs, weight = _samples(rng, counts, lambda n: rng.uniform(-1.0, 1.0, (n, 3)), shuffled=shuffled,
+                                          weighted=weighted)
     design = wp.basis_cubic_surface(coords[:, 0], coords[:, 1:])
     assert design.shape[1] == wp.CUBIC_BLOCKS[3].columns == 20
     ref = lsq.batched_lstsq(group, design, rhs, n_groups, weight=weight)
