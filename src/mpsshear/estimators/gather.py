@@ -226,10 +226,7 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         s = along_table(scene.tangents, disp, wall) if tangential else None
         vel = take_rows(near_vel, rows)
         d = rowdot_table(disp, scene.normal, wall)
-        rel = np.empty_like(vel)
-        for c in range(vel.shape[1]):
-            rel[:, c] = vel[:, c] - np.take(scene.wall_velocity[:, c], wall)
-        u = along_table(scene.tangents, rel, wall)
+        u = along_table(scene.tangents, _relative(vel, scene.wall_velocity, wall), wall)
         return Samples(wall, fluid, d, s, u, dist, disp, np.full(len(d), np.nan))
     # rho: NaN but at declared cylinders and osculating circles (elsewhere one read-only NaN, no (P,) array)
     rho = np.full(len(dist), np.nan) if _has_rho(scene, walls_ok) else np.broadcast_to(np.nan, (len(dist),))
@@ -265,10 +262,7 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
     # planes and flat estimated walls of translating bodies: t_j = t_i, V_wall constant per body
     wf = wall if fast is None else wall[fast]
     vf = vel if fast is None else take_rows(vel, fast)
-    rel = np.empty_like(vf)
-    for c in range(vf.shape[1]):
-        rel[:, c] = vf[:, c] - np.take(velocity_w[:, c], wf)
-    uf = along_table(scene.tangents, rel, wf)
+    uf = along_table(scene.tangents, _relative(vf, velocity_w, wf), wf)
     if fast is None:
         u = uf
     else:
@@ -278,6 +272,15 @@ def _gather(scene: Scene, r, walls_ok: np.ndarray, centre: str, tangential: bool
         rest = np.flatnonzero(~simple)
         _curved_samples(scene, rest, wall, disp, vel, d, u, rho, fluid)
     return Samples(wall, fluid, d, s, u, dist, disp, rho)
+
+
+def _relative(velocity: np.ndarray, table: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """The samples' ``velocity`` (P, d) [m/s] less the velocity ``table`` (M, d) of their wall points ``wall``
+    (P,), column by column (each a gather of one column of the table)."""
+    rel = np.empty_like(velocity)
+    for c in range(velocity.shape[1]):  # a loop over axes
+        rel[:, c] = velocity[:, c] - np.take(table[:, c], wall)
+    return rel
 
 
 def _has_rho(scene: Scene, walls_ok: np.ndarray) -> bool:
